@@ -1,0 +1,2 @@
+//! Criterion benchmarks of the kinematic core.
+fn main() {}

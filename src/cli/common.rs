@@ -1,0 +1,123 @@
+//! Options shared by several subcommands (the plan options) and process set-up (logging).
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use deburr::job::{BlockPath, JobSpec, Profile};
+use deburr::kinematics::{ReachConfig, RobotModel, TaskMode};
+use std::path::{Path, PathBuf};
+
+/// Task mode names on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TaskArg {
+    /// Full 6-D task.
+    Full,
+    /// Free spin about the tool axis, joint-limit gradient in the null space.
+    FreeSpin,
+    /// The seed's option 3: position along the tool axis free.
+    FreePlunge,
+    /// The seed's option 4: spin and plunge free.
+    FreeSpinAndPlunge,
+}
+
+impl From<TaskArg> for TaskMode {
+    fn from(t: TaskArg) -> TaskMode {
+        match t {
+            TaskArg::Full => TaskMode::Full,
+            TaskArg::FreeSpin => TaskMode::FreeSpin,
+            TaskArg::FreePlunge => TaskMode::FreePlunge,
+            TaskArg::FreeSpinAndPlunge => TaskMode::FreeSpinAndPlunge,
+        }
+    }
+}
+
+/// Profile names on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ProfileArg {
+    /// The corrected algorithm (default).
+    Exact,
+    /// The 2006 MATLAB program, quirks included.
+    Seed,
+}
+
+/// The options that define a plan.
+#[derive(Args, Clone, Debug, Default)]
+pub struct PlanArgs {
+    /// Rows per edge (a turn has 4 x N rows) [default: 100].
+    #[arg(long, value_name = "N")]
+    pub points_per_edge: Option<u32>,
+    /// Continuous turns around the block [default: 4].
+    #[arg(long, value_name = "K")]
+    pub turns: Option<u32>,
+    /// Time between setpoints in seconds, written to the .trj header [default: 0.04].
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
+    /// Twist projector [default: full].
+    #[arg(long, value_enum)]
+    pub task: Option<TaskArg>,
+    /// exact, or seed to reproduce the 2006 MATLAB program [default: exact].
+    #[arg(long, value_enum)]
+    pub profile: Option<ProfileArg>,
+    /// Robot model TOML file [default: the built-in M-16iB].
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
+}
+
+impl PlanArgs {
+    /// The robot model and checked job these options describe.
+    pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
+        let model = load_model(self.robot.as_deref())?;
+        let defaults = JobSpec::default();
+        let job = JobSpec {
+            path: BlockPath {
+                points_per_edge: self
+                    .points_per_edge
+                    .unwrap_or(defaults.path.points_per_edge),
+                turns: self.turns.unwrap_or(defaults.path.turns),
+                ..defaults.path
+            },
+            dt: self.dt.unwrap_or(defaults.dt),
+            reach: ReachConfig {
+                task: self.task.map(Into::into).unwrap_or(defaults.reach.task),
+                ..defaults.reach
+            },
+            profile: match self.profile {
+                Some(ProfileArg::Seed) => Profile::Seed,
+                _ => Profile::Exact,
+            },
+            ..defaults
+        };
+        job.validate().context("the job is not valid")?;
+        Ok((model, job))
+    }
+}
+
+/// Loads a robot model file, or the built-in M-16iB.
+pub fn load_model(path: Option<&Path>) -> Result<RobotModel> {
+    match path {
+        None => Ok(RobotModel::m16ib()),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read robot model {}", path.display()))?;
+            Ok(RobotModel::from_toml_str(
+                &text,
+                &path.display().to_string(),
+            )?)
+        }
+    }
+}
+
+/// Sends `tracing` output to stderr; `-v` raises the level, `RUST_LOG` overrides it.
+pub fn init_logging(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}

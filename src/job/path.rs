@@ -1,0 +1,301 @@
+//! The deburring path of SPEC section 5 as data: the four edges of a square projected onto a
+//! sphere, the tool normal to the sphere, and the row layout every other tool relies on.
+
+use crate::kinematics::Target;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Geometry and sampling of the spherical-block job.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockPath {
+    /// Sphere centre in the robot base frame, metres.
+    pub centre: [f64; 3],
+    /// Sphere radius, metres.
+    pub radius: f64,
+    /// Half the side of the square whose projection onto the sphere is the edge, metres.
+    pub half_width: f64,
+    /// The direction x0 that fixes the tool's spin about its axis.
+    pub spin_reference: [f64; 3],
+    /// Rows per edge N; a turn has 4 N rows.
+    pub points_per_edge: u32,
+    /// Continuous turns around the block.
+    pub turns: u32,
+}
+
+impl Default for BlockPath {
+    fn default() -> Self {
+        BlockPath {
+            centre: [0.0, 1.0, 0.3],
+            radius: 0.25,
+            half_width: 0.125,
+            spin_reference: [0.0, -1.0, 0.0],
+            points_per_edge: 100,
+            turns: 4,
+        }
+    }
+}
+
+/// Where a row sits on the path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowPlace {
+    /// Turn, from 0.
+    pub turn: u32,
+    /// Edge within the turn, 0..4: edge e runs from corner e to corner e+1.
+    pub edge: u32,
+    /// Steps of 1/N from the edge's first corner, 0..N.
+    pub index_in_edge: u32,
+}
+
+/// Why a path is impossible; names the key and what would be accepted.
+#[derive(Debug, thiserror::Error)]
+#[error("path: {key} = {value}: {problem}")]
+pub struct PathError {
+    /// The offending setting.
+    pub key: &'static str,
+    /// Its value as given.
+    pub value: String,
+    /// What is wrong and what is accepted.
+    pub problem: String,
+}
+
+/// Corner directions in xy, in the seed's order: (-,+) -> (-,-) -> (+,-) -> (+,+).
+const CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0], [1.0, 1.0]];
+
+impl BlockPath {
+    /// Checks that the path is well formed: finite numbers, positive sizes, the square inside the
+    /// sphere, at least one row, and a spin reference not parallel to any tool axis on the path.
+    pub fn validate(&self) -> Result<(), PathError> {
+        let bad = |key: &'static str, value: String, problem: &str| {
+            Err(PathError {
+                key,
+                value,
+                problem: problem.to_string(),
+            })
+        };
+        if self.centre.iter().any(|v| !v.is_finite()) {
+            return bad(
+                "centre",
+                format!("{:?}", self.centre),
+                "must be three finite numbers (metres)",
+            );
+        }
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            return bad(
+                "radius",
+                self.radius.to_string(),
+                "must be a finite number above 0 (metres)",
+            );
+        }
+        if !(self.half_width.is_finite() && self.half_width > 0.0) {
+            return bad(
+                "half_width",
+                self.half_width.to_string(),
+                "must be a finite number above 0 (metres)",
+            );
+        }
+        if 2.0 * self.half_width * self.half_width >= self.radius * self.radius {
+            return bad(
+                "half_width",
+                self.half_width.to_string(),
+                &format!(
+                    "the square's corners must lie inside the sphere: half_width must be below radius / sqrt(2) = {:.6}",
+                    self.radius / 2f64.sqrt()
+                ),
+            );
+        }
+        let x0 = Vector3::from(self.spin_reference);
+        if !x0.iter().all(|v| v.is_finite()) || x0.norm() == 0.0 {
+            return bad(
+                "spin_reference",
+                format!("{:?}", self.spin_reference),
+                "must be a finite, non-zero direction",
+            );
+        }
+        if self.points_per_edge == 0 {
+            return bad("points_per_edge", "0".into(), "must be at least 1");
+        }
+        if self.turns == 0 {
+            return bad("turns", "0".into(), "must be at least 1");
+        }
+        // The spin reference must not be parallel to the tool axis anywhere: the axis is at most
+        // the corner's angle away from vertical, so check the tool axes at the corners and centre.
+        let mut worst = f64::INFINITY;
+        for row in [
+            0,
+            self.points_per_edge as u64 / 2,
+            self.points_per_edge as u64,
+        ] {
+            for e in 0..4u64 {
+                let t = self.target(
+                    e * self.points_per_edge as u64 + row.min(self.points_per_edge as u64 - 1),
+                );
+                worst = worst.min(x0.normalize().cross(&t.rotation.column(2)).norm());
+            }
+        }
+        if worst < 1e-3 {
+            return bad(
+                "spin_reference",
+                format!("{:?}", self.spin_reference),
+                "is (nearly) parallel to the tool axis on the path; pick a direction across it",
+            );
+        }
+        Ok(())
+    }
+
+    /// Rows in one turn (4 N).
+    pub fn rows_per_turn(&self) -> u64 {
+        4 * self.points_per_edge as u64
+    }
+
+    /// Rows in the whole job.
+    pub fn rows(&self) -> u64 {
+        self.rows_per_turn() * self.turns as u64
+    }
+
+    /// Where row `row` sits: row `e*N + k` of a turn is k steps of 1/N along edge e.
+    pub fn place(&self, row: u64) -> RowPlace {
+        let n = self.points_per_edge as u64;
+        let in_turn = row % self.rows_per_turn();
+        RowPlace {
+            turn: (row / self.rows_per_turn()) as u32,
+            edge: (in_turn / n) as u32,
+            index_in_edge: (in_turn % n) as u32,
+        }
+    }
+
+    /// Corner `e` (0..4, wrapping) in xy.
+    pub fn corner_xy(&self, e: u32) -> [f64; 2] {
+        let s = CORNER_SIGNS[(e % 4) as usize];
+        [
+            self.centre[0] + s[0] * self.half_width,
+            self.centre[1] + s[1] * self.half_width,
+        ]
+    }
+
+    /// The point on the sphere above `(x, y)`.
+    pub fn lift(&self, x: f64, y: f64) -> Vector3<f64> {
+        let [cx, cy, cz] = self.centre;
+        let z = cz + (self.radius * self.radius - (x - cx) * (x - cx) - (y - cy) * (y - cy)).sqrt();
+        Vector3::new(x, y, z)
+    }
+
+    /// The tool orientation at `p`: z normal into the sphere, spin fixed by the reference x0.
+    pub fn orientation_at(&self, p: &Vector3<f64>) -> Matrix3<f64> {
+        tool_orientation(
+            &Vector3::from(self.centre),
+            self.radius,
+            &Vector3::from(self.spin_reference),
+            p,
+        )
+    }
+
+    /// The target pose of row `row` (exact layout: `corner_e + k/N (corner_e+1 - corner_e)`).
+    pub fn target(&self, row: u64) -> Target {
+        let place = self.place(row);
+        let a = self.corner_xy(place.edge);
+        let b = self.corner_xy(place.edge + 1);
+        let f = place.index_in_edge as f64 / self.points_per_edge as f64;
+        let p = self.lift(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
+        Target {
+            position: p,
+            rotation: self.orientation_at(&p),
+        }
+    }
+}
+
+/// SPEC section 5: `vz = (c - p)/r`, `vx = -cross(x0, vz)/|..|`, `vy = cross(vz, vx)/|..|`.
+pub fn tool_orientation(
+    centre: &Vector3<f64>,
+    radius: f64,
+    x0: &Vector3<f64>,
+    p: &Vector3<f64>,
+) -> Matrix3<f64> {
+    let vz = (centre - p) / radius;
+    let vx = x0.cross(&vz);
+    let vx = -vx / vx.norm();
+    let vy = vz.cross(&vx);
+    let vy = vy / vy.norm();
+    Matrix3::from_columns(&[vx, vy, vz])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_corner_appears_once_per_turn_in_order() {
+        let path = BlockPath {
+            points_per_edge: 10,
+            turns: 2,
+            ..BlockPath::default()
+        };
+        assert_eq!(path.rows(), 80);
+        let corners: Vec<u64> = (0..path.rows())
+            .filter(|&r| path.place(r).index_in_edge == 0)
+            .collect();
+        assert_eq!(corners, vec![0, 10, 20, 30, 40, 50, 60, 70]);
+        let c1 = path.target(0).position;
+        assert!((c1 - Vector3::new(-0.125, 1.125, c1.z)).norm() < 1e-15);
+        assert_eq!(path.target(0).position, path.target(40).position);
+        let c2 = path.target(10).position;
+        assert!((c2 - Vector3::new(-0.125, 0.875, c1.z)).norm() < 1e-15);
+        let last = path.target(39).position;
+        assert!((last.x - (0.125 - 0.025)).abs() < 1e-12 && (last.y - 1.125).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tool_axis_points_at_the_centre() {
+        let path = BlockPath::default();
+        let t = path.target(57);
+        let c = Vector3::from(path.centre);
+        let to_centre = (c - t.position).normalize();
+        assert!((t.rotation.column(2) - to_centre).norm() < 1e-12);
+        assert!((t.rotation.transpose() * t.rotation - Matrix3::identity()).norm() < 1e-12);
+        assert!((t.rotation.determinant() - 1.0).abs() < 1e-12);
+        assert!(((t.position - c).norm() - path.radius).abs() < 1e-12);
+    }
+
+    #[test]
+    fn impossible_paths_are_rejected_with_the_key() {
+        let cases = [
+            BlockPath {
+                radius: -0.25,
+                ..Default::default()
+            },
+            BlockPath {
+                radius: f64::NAN,
+                ..Default::default()
+            },
+            BlockPath {
+                half_width: 0.2,
+                ..Default::default()
+            },
+            BlockPath {
+                points_per_edge: 0,
+                ..Default::default()
+            },
+            BlockPath {
+                turns: 0,
+                ..Default::default()
+            },
+            BlockPath {
+                spin_reference: [0.0, 0.0, 0.0],
+                ..Default::default()
+            },
+        ];
+        let keys = [
+            "radius",
+            "radius",
+            "half_width",
+            "points_per_edge",
+            "turns",
+            "spin_reference",
+        ];
+        for (case, key) in cases.iter().zip(keys) {
+            let err = case.validate().unwrap_err();
+            assert_eq!(err.key, key, "{err}");
+        }
+        BlockPath::default().validate().unwrap();
+    }
+}

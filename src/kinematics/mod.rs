@@ -1,0 +1,12 @@
+//! The kinematic core: the robot model, forward kinematics, the Jacobian and the reach step.
+//! Pure math on nalgebra fixed-size types: it imports nothing else of the project and does no
+//! I/O, logging or allocation on its hot paths.
+
+pub mod forward;
+pub mod model;
+pub mod reach;
+pub mod seed;
+
+pub use forward::{forward, frames, jacobian, pose_and_jacobian, Frames, Pose};
+pub use model::{DhJoint, Joints, ModelError, RobotModel, JOINTS};
+pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};

@@ -1,0 +1,327 @@
+//! The reach step (SPEC section 4): resolved-motion-rate inverse kinematics with twist
+//! decomposition, warm-started from the previous joints. Allocation-free: every matrix is 6x6
+//! or smaller and lives on the stack.
+
+use super::forward::{asin_clamped, orientation_error_vector, pose_and_jacobian, Pose};
+use super::model::{Joints, RobotModel, JOINTS};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use std::f64::consts::TAU;
+
+/// The twist projector T: which parts of the error twist the reach must cancel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TaskMode {
+    /// Full 6-D task, T = I (the seed's choice).
+    Full,
+    /// Free spin about the tool axis: orientation block I - e e^T, position block I, and the
+    /// joint-limit gradient in the freed direction.
+    FreeSpin,
+    /// The seed's option 3: full orientation, position free along the tool axis.
+    FreePlunge,
+    /// The seed's option 4: spin and position along the tool axis both free.
+    FreeSpinAndPlunge,
+}
+
+impl TaskMode {
+    fn frees_spin(self) -> bool {
+        matches!(self, TaskMode::FreeSpin | TaskMode::FreeSpinAndPlunge)
+    }
+
+    fn frees_plunge(self) -> bool {
+        matches!(self, TaskMode::FreePlunge | TaskMode::FreeSpinAndPlunge)
+    }
+}
+
+/// Parameters of the reach iteration; [`ReachConfig::default`] is SPEC section 4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReachConfig {
+    /// Gain a applied to the error twist each iteration.
+    pub gain: f64,
+    /// Iteration budget; running out is a reach error.
+    pub max_iterations: u32,
+    /// Position tolerance in metres.
+    pub position_tolerance: f64,
+    /// Orientation tolerance in radians.
+    pub orientation_tolerance: f64,
+    /// Which twist components are tasks.
+    pub task: TaskMode,
+    /// Step size of the joint-limit gradient in the freed directions (per iteration). The seed's
+    /// unscaled `h = -W (t - t_mean)` would turn the tool by tens of radians per iteration.
+    pub limit_gradient_gain: f64,
+}
+
+impl Default for ReachConfig {
+    fn default() -> Self {
+        ReachConfig {
+            gain: 0.75,
+            max_iterations: 25,
+            position_tolerance: 1e-4,
+            orientation_tolerance: 1e-3,
+            task: TaskMode::Full,
+            limit_gradient_gain: 0.002,
+        }
+    }
+}
+
+/// A tool pose to reach: position and orientation (columns = tool axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    /// Tool point position in metres.
+    pub position: Vector3<f64>,
+    /// Tool orientation.
+    pub rotation: Matrix3<f64>,
+}
+
+/// How a reach ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ReachStatus {
+    /// Both errors within tolerance and the joints inside their limits.
+    Converged,
+    /// The iteration budget ran out before both errors were within tolerance.
+    BudgetExhausted,
+    /// The budget ran out with the Jacobian near a singularity.
+    Singular,
+    /// Converged, but a joint ended outside its limits.
+    OutsideJointLimits,
+}
+
+impl ReachStatus {
+    /// Short lower-case name for messages and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ReachStatus::Converged => "converged",
+            ReachStatus::BudgetExhausted => "iteration budget exhausted",
+            ReachStatus::Singular => "singular",
+            ReachStatus::OutsideJointLimits => "outside joint limits",
+        }
+    }
+}
+
+/// The result of one reach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReachOutcome {
+    /// Final joints, each kept in [-2 pi, 2 pi].
+    pub joints: Joints,
+    /// Number of joint updates applied.
+    pub iterations: u32,
+    /// Task position error at the final joints, in metres.
+    pub position_error: f64,
+    /// Task orientation error at the final joints, in radians.
+    pub orientation_error: f64,
+    /// How the reach ended.
+    pub status: ReachStatus,
+}
+
+/// Task position and orientation errors of `pose` against `target` under `task`: the norms of
+/// the projected error twist (orientation as asin of its norm).
+#[inline]
+pub fn task_errors(pose: &Pose, target: &Target, task: TaskMode) -> (f64, f64) {
+    let e = pose.rotation.column(2).into_owned();
+    let mut dp = target.position - pose.position;
+    let mut dq = orientation_error_vector(&pose.rotation, &target.rotation);
+    if task.frees_plunge() {
+        dp -= e * e.dot(&dp);
+    }
+    if task.frees_spin() {
+        dq -= e * e.dot(&dq);
+    }
+    (dp.norm(), asin_clamped(dq.norm()))
+}
+
+/// Relative pivot size below which the LU solve is distrusted and damped least squares used.
+const SINGULAR_PIVOT_RATIO: f64 = 1e-7;
+/// Damping factor of the damped least-squares step near a singularity.
+const DAMPING: f64 = 1e-2;
+
+/// Solves `a x = b` by Gaussian elimination with partial pivoting; also returns the ratio of the
+/// smallest to the largest pivot, a cheap sign of near-singularity (0 when singular).
+#[inline(always)]
+fn solve6(mut a: Matrix6<f64>, mut b: Vector6<f64>) -> (Vector6<f64>, f64) {
+    let mut min_pivot = f64::INFINITY;
+    let mut max_pivot = 0.0f64;
+    for k in 0..6 {
+        let mut p = k;
+        let mut best = a[(k, k)].abs();
+        for r in k + 1..6 {
+            let v = a[(r, k)].abs();
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
+        min_pivot = min_pivot.min(best);
+        max_pivot = max_pivot.max(best);
+        if best == 0.0 {
+            return (Vector6::zeros(), 0.0);
+        }
+        if p != k {
+            a.swap_rows(k, p);
+            b.swap_rows(k, p);
+        }
+        let inv = 1.0 / a[(k, k)];
+        for r in k + 1..6 {
+            let f = a[(r, k)] * inv;
+            if f != 0.0 {
+                for c in k + 1..6 {
+                    a[(r, c)] -= f * a[(k, c)];
+                }
+                b[r] -= f * b[k];
+            }
+        }
+    }
+    let mut x = Vector6::zeros();
+    for k in (0..6).rev() {
+        let mut s = b[k];
+        for c in k + 1..6 {
+            s -= a[(k, c)] * x[c];
+        }
+        x[k] = s / a[(k, k)];
+    }
+    (x, min_pivot / max_pivot)
+}
+
+/// One joint step `dtheta` with `J dtheta = rhs`: an LU solve where J is well conditioned, a
+/// damped least-squares step `J^T (J J^T + l^2 I)^-1 rhs` near a singularity. Returns whether
+/// the damped step was needed.
+#[inline(always)]
+fn joint_step(jac: &Matrix6<f64>, rhs: Vector6<f64>) -> (Vector6<f64>, bool) {
+    let (x, ratio) = solve6(*jac, rhs);
+    if ratio > SINGULAR_PIVOT_RATIO && x.iter().all(|v| v.is_finite()) {
+        return (x, false);
+    }
+    let jjt = jac * jac.transpose() + Matrix6::identity() * (DAMPING * DAMPING);
+    let (y, _) = solve6(jjt, rhs);
+    (jac.transpose() * y, true)
+}
+
+/// Keeps an angle within [-2 pi, 2 pi] by adding or removing whole turns, as the seed does.
+#[inline(always)]
+pub fn wrap_two_turns(mut angle: f64) -> f64 {
+    while angle > TAU {
+        angle -= TAU;
+    }
+    while angle < -TAU {
+        angle += TAU;
+    }
+    angle
+}
+
+/// Moves the joints from `start` until the tool reaches `target` (SPEC section 4), or the budget
+/// runs out. Never allocates.
+pub fn reach(
+    model: &RobotModel,
+    config: &ReachConfig,
+    target: &Target,
+    start: &Joints,
+) -> ReachOutcome {
+    let mut q = *start;
+    let mut iterations = 0u32;
+    let mut damped = false;
+    loop {
+        let (pose, jac) = pose_and_jacobian(model, &q);
+        let (position_error, orientation_error) = task_errors(&pose, target, config.task);
+        let converged = position_error <= config.position_tolerance
+            && orientation_error <= config.orientation_tolerance;
+        if converged || iterations >= config.max_iterations {
+            for v in q.iter_mut() {
+                *v = wrap_two_turns(*v);
+            }
+            let status = if converged {
+                if model.first_joint_outside_limits(&q).is_some() {
+                    ReachStatus::OutsideJointLimits
+                } else {
+                    ReachStatus::Converged
+                }
+            } else if damped {
+                ReachStatus::Singular
+            } else {
+                ReachStatus::BudgetExhausted
+            };
+            return ReachOutcome {
+                joints: q,
+                iterations,
+                position_error,
+                orientation_error,
+                status,
+            };
+        }
+        let dp = (target.position - pose.position) * config.gain;
+        let dq = orientation_error_vector(&pose.rotation, &target.rotation) * config.gain;
+        let mut rhs = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
+        if config.task != TaskMode::Full {
+            let freed = projected_limit_gradient(model, config, &pose, &jac, &q, &mut rhs);
+            rhs += freed;
+        }
+        let (step, was_damped) = joint_step(&jac, rhs);
+        damped = was_damped;
+        q += step;
+        iterations += 1;
+    }
+}
+
+/// Projects the task part of `rhs` with T and returns `(I - T) J h`, the freed directions'
+/// share of the joint-limit gradient `h = -k W (t - t_mean)`.
+#[inline(always)]
+fn projected_limit_gradient(
+    model: &RobotModel,
+    config: &ReachConfig,
+    pose: &Pose,
+    jac: &Matrix6<f64>,
+    q: &Joints,
+    rhs: &mut Vector6<f64>,
+) -> Vector6<f64> {
+    let e = pose.rotation.column(2).into_owned();
+    let mut h = Vector6::zeros();
+    for i in 0..JOINTS {
+        let j = &model.joints[i];
+        let range = j.max - j.min;
+        h[i] = -config.limit_gradient_gain * range * (q[i] - 0.5 * (j.max + j.min));
+    }
+    let jh = jac * h;
+    let mut freed = Vector6::zeros();
+    if config.task.frees_spin() {
+        let w = Vector3::new(rhs[0], rhs[1], rhs[2]);
+        let w = w - e * e.dot(&w);
+        rhs.fixed_rows_mut::<3>(0).copy_from(&w);
+        let jw = Vector3::new(jh[0], jh[1], jh[2]);
+        freed.fixed_rows_mut::<3>(0).copy_from(&(e * e.dot(&jw)));
+    }
+    if config.task.frees_plunge() {
+        let v = Vector3::new(rhs[3], rhs[4], rhs[5]);
+        let v = v - e * e.dot(&v);
+        rhs.fixed_rows_mut::<3>(3).copy_from(&v);
+        let jv = Vector3::new(jh[3], jh[4], jh[5]);
+        freed.fixed_rows_mut::<3>(3).copy_from(&(e * e.dot(&jv)));
+    }
+    freed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve6_matches_nalgebra_lu() {
+        let a =
+            Matrix6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 + if r == c { 5.0 } else { 0.0 });
+        let b = Vector6::new(1.0, -2.0, 3.0, 0.5, 0.25, -1.0);
+        let (x, ratio) = solve6(a, b);
+        let expected = a.lu().solve(&b).unwrap();
+        assert!((x - expected).norm() < 1e-12);
+        assert!(ratio > 0.0);
+    }
+
+    #[test]
+    fn solve6_reports_singular_matrix() {
+        let mut a = Matrix6::identity();
+        a[(3, 3)] = 0.0;
+        let (_, ratio) = solve6(a, Vector6::repeat(1.0));
+        assert_eq!(ratio, 0.0);
+    }
+
+    #[test]
+    fn wrap_keeps_angles_within_two_turns() {
+        assert_eq!(wrap_two_turns(1.0), 1.0);
+        assert!((wrap_two_turns(7.0) - (7.0 - TAU)).abs() < 1e-15);
+        assert!((wrap_two_turns(-13.0) - (-13.0 + TAU)).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,14 @@
+//! `deburr` plans and streams the joint setpoints of a FANUC M-16iB deburring the four edges of
+//! a spherical block: resolved-motion-rate inverse kinematics ahead of time, published over
+//! iceoryx2 shared memory to a controller that takes one setpoint per period.
+//!
+//! The crate map, one line per module:
+
+/// The spherical-block path and the planner that walks it with reach.
+pub mod job;
+/// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
+pub mod kinematics;
+/// Statistics, histograms and reports of plans and streams.
+pub mod report;
+/// The `.trj` trajectory file format, read and write.
+pub mod trj;

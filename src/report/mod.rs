@@ -1,0 +1,7 @@
+//! Reports: statistics of a trajectory against its targets, latency histograms and their JSON.
+
+pub mod latency;
+pub mod summary;
+
+pub use latency::{Latencies, LatencySummary};
+pub use summary::{trajectory_stats, Tolerances, TrajectoryStats};
