@@ -1,0 +1,60 @@
+//! `deburr-ipc`: the wire types of the deburr setpoint stream and the functions that open its
+//! iceoryx2 services with one agreed QoS, so that planner and controller cannot disagree.
+//!
+//! This crate owns: the shared-memory layout of [`Setpoint`] and [`ControllerFeedback`]
+//! ([`wire`]), the service names under a namespace ([`names`]), the iceoryx2 config and node
+//! set-up ([`setup`]), the two services and their ports ([`services`]), the monotonic clock both
+//! processes stamp messages with ([`clock`]), and its error type ([`IpcError`]). It knows nothing
+//! of the `deburr` crate.
+//!
+//! Planner side:
+//! ```no_run
+//! use deburr_ipc::*;
+//! # fn main() -> Result<(), IpcError> {
+//! let config = build_config(None, None)?;
+//! let node = create_node(&config, "deburr-planner")?;
+//! let ns = Namespace::default();
+//! let setpoints = open_setpoint_service(&node, &ns, DEFAULT_LOOKAHEAD, Role::Planner)?;
+//! let publisher = setpoints.publisher(DEFAULT_MAX_SEND_WAIT)?;
+//! let feedback = open_feedback_service(&node, &ns, Role::Planner)?.subscriber()?;
+//! let mut sp = Setpoint { seq: 0, total_rows: 1, ..Setpoint::default() };
+//! sp.set_end_of_job(true);
+//! sp.publish_time_ns = monotonic_ns();
+//! match publisher.send(&sp) {
+//!     Ok(()) => {}
+//!     Err(e) if e.is_not_delivered() => { /* report, wait, send the same setpoint again */ }
+//!     Err(e) => return Err(e),
+//! }
+//! let _last = feedback.latest()?;
+//! # Ok(()) }
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod clock;
+pub mod error;
+pub mod names;
+pub mod services;
+pub mod setup;
+pub mod wire;
+
+pub use clock::{monotonic_ns, sleep_until_ns, Tick, Ticker};
+pub use error::IpcError;
+pub use names::{Namespace, DEFAULT_NAMESPACE};
+pub use services::{
+    open_feedback_service, open_setpoint_service, FeedbackPublisher, FeedbackService,
+    FeedbackSubscriber, Role, SetpointPublisher, SetpointService, SetpointSubscriber,
+    DEFAULT_LOOKAHEAD, DEFAULT_MAX_SEND_WAIT, MAX_LOOKAHEAD,
+};
+pub use setup::{build_config, create_node, PREFIX_ENV_VAR};
+pub use wire::{
+    ControllerFeedback, ControllerState, ReachStatusCode, Setpoint, WireError,
+    FEEDBACK_LAYOUT_VERSION, NO_SEQ_CONSUMED, SETPOINT_LAYOUT_VERSION,
+};
+
+/// The iceoryx2 service flavour used by both processes: inter-process, with thread-safe ports
+/// (`Send + Sync`, so a publisher may live on another thread than the one that made it).
+pub type IpcService = iceoryx2::service::ipc_threadsafe::Service;
+
+/// Re-export of the iceoryx2 crate this crate was built against, for `Node`, `WaitSet`, `Config`.
+pub use iceoryx2;

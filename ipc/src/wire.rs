@@ -1,0 +1,320 @@
+//! Wire types: the `#[repr(C)]` payloads that live in shared memory, and the typed views of their
+//! integer codes. Nothing here touches iceoryx2 services; it only fixes the bytes.
+//!
+//! Every field is a plain integer or float: no `bool`, no Rust enum, so that any byte pattern a
+//! peer writes is a valid value of the type. Codes are checked when read ([`Setpoint::status`],
+//! [`Setpoint::is_end_of_job`], [`ControllerFeedback::state`]) and an unknown value is an error,
+//! never a panic.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Layout version of [`Setpoint`]; it is also the `.vN` suffix of its iceoryx2 type name.
+pub const SETPOINT_LAYOUT_VERSION: u32 = 1;
+/// iceoryx2 type name of [`Setpoint`]: peers with another name (another layout) cannot connect.
+pub const SETPOINT_TYPE_NAME: &str = "deburr.Setpoint.v1";
+/// Layout version of [`ControllerFeedback`]; it is also the `.vN` suffix of its iceoryx2 type name.
+pub const FEEDBACK_LAYOUT_VERSION: u32 = 1;
+/// iceoryx2 type name of [`ControllerFeedback`].
+pub const FEEDBACK_TYPE_NAME: &str = "deburr.ControllerFeedback.v1";
+
+/// Value of [`ControllerFeedback::last_consumed_seq`] before the controller consumed any setpoint.
+pub const NO_SEQ_CONSUMED: u64 = u64::MAX;
+
+/// A malformed code in a received message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    /// `Setpoint::status` holds a value that is not a [`ReachStatusCode`].
+    #[error("unknown reach status code {0} in a setpoint (accepted: 0 converged, 1 budget exhausted, 2 singular, 3 outside joint limits)")]
+    UnknownReachStatus(u32),
+    /// `ControllerFeedback::state` holds a value that is not a [`ControllerState`].
+    #[error("unknown controller state code {0} in controller feedback (accepted: 0 waiting, 1 running, 2 holding, 3 finished)")]
+    UnknownControllerState(u32),
+    /// A 0/1 flag field holds another value.
+    #[error("flag field `{field}` holds {value}; accepted: 0 or 1")]
+    InvalidFlag {
+        /// Name of the field.
+        field: &'static str,
+        /// The value found.
+        value: u32,
+    },
+}
+
+/// Outcome of the reach (inverse kinematics) solve of one setpoint, as carried in [`Setpoint::status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ReachStatusCode {
+    /// The solver converged within tolerance.
+    Converged = 0,
+    /// The solver ran out of its iteration budget.
+    BudgetExhausted = 1,
+    /// The arm is at or near a singularity.
+    Singular = 2,
+    /// The solution lies outside the joint limits.
+    OutsideJointLimits = 3,
+}
+
+impl ReachStatusCode {
+    /// The wire code of this status.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+impl TryFrom<u32> for ReachStatusCode {
+    type Error = WireError;
+    fn try_from(value: u32) -> Result<Self, WireError> {
+        match value {
+            0 => Ok(Self::Converged),
+            1 => Ok(Self::BudgetExhausted),
+            2 => Ok(Self::Singular),
+            3 => Ok(Self::OutsideJointLimits),
+            v => Err(WireError::UnknownReachStatus(v)),
+        }
+    }
+}
+
+impl From<ReachStatusCode> for u32 {
+    fn from(value: ReachStatusCode) -> u32 {
+        value.code()
+    }
+}
+
+/// State of the controller, as carried in [`ControllerFeedback::state`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ControllerState {
+    /// No setpoint consumed yet.
+    Waiting = 0,
+    /// Consuming one setpoint per tick.
+    Running = 1,
+    /// Underrun: holding the last good setpoint.
+    Holding = 2,
+    /// The end-of-job setpoint was consumed.
+    Finished = 3,
+}
+
+impl ControllerState {
+    /// The wire code of this state.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+impl TryFrom<u32> for ControllerState {
+    type Error = WireError;
+    fn try_from(value: u32) -> Result<Self, WireError> {
+        match value {
+            0 => Ok(Self::Waiting),
+            1 => Ok(Self::Running),
+            2 => Ok(Self::Holding),
+            3 => Ok(Self::Finished),
+            v => Err(WireError::UnknownControllerState(v)),
+        }
+    }
+}
+
+impl From<ControllerState> for u32 {
+    fn from(value: ControllerState) -> u32 {
+        value.code()
+    }
+}
+
+/// One joint setpoint of the job, published by the planner and consumed once by the controller.
+///
+/// Field order: all 8-byte fields first, then the 4-byte ones, so the struct has no padding
+/// (152 bytes, alignment 8; checked at compile time).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("deburr.Setpoint.v1")]
+#[repr(C)]
+pub struct Setpoint {
+    /// Sequence number, 0 upwards across the whole job, no gaps.
+    pub seq: u64,
+    /// Planner's CLOCK_MONOTONIC in ns at publish (see [`crate::clock::monotonic_ns`]).
+    pub publish_time_ns: u64,
+    /// Number of rows (setpoints) in the whole job.
+    pub total_rows: u64,
+    /// Hash of the job parameters; a controller refuses setpoints of another job.
+    pub job_fingerprint: u64,
+    /// Wall time of the reach solve of this setpoint, in ns.
+    pub solve_ns: u64,
+    /// Joint angles in rad, J1..J6.
+    pub joints: [f64; 6],
+    /// Tool target position in m, base frame.
+    pub target_position: [f64; 3],
+    /// Position error of the solve, in m.
+    pub position_error_m: f64,
+    /// Orientation error of the solve, in rad.
+    pub orientation_error_rad: f64,
+    /// Turn (pass) index of the path.
+    pub turn: u32,
+    /// Edge index within the turn.
+    pub edge: u32,
+    /// Index of this row within its edge.
+    pub index_in_edge: u32,
+    /// Iterations the reach solver used.
+    pub iterations: u32,
+    /// Reach status code, see [`ReachStatusCode`]; read it with [`Setpoint::status`].
+    pub status: u32,
+    /// 1 on the last setpoint of the job, else 0; read it with [`Setpoint::is_end_of_job`].
+    pub end_of_job: u32,
+}
+
+/// Size of [`Setpoint`] in bytes; part of layout version 1.
+pub const SETPOINT_SIZE: usize = 152;
+const _: () = assert!(core::mem::size_of::<Setpoint>() == SETPOINT_SIZE);
+const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);
+
+impl Setpoint {
+    /// The typed reach status, or an error for an unknown code.
+    pub fn status(&self) -> Result<ReachStatusCode, WireError> {
+        ReachStatusCode::try_from(self.status)
+    }
+
+    /// Sets the reach status code.
+    pub fn set_status(&mut self, status: ReachStatusCode) {
+        self.status = status.code();
+    }
+
+    /// Whether this is the last setpoint of the job, or an error if the flag is neither 0 nor 1.
+    pub fn is_end_of_job(&self) -> Result<bool, WireError> {
+        flag("end_of_job", self.end_of_job)
+    }
+
+    /// Sets the end-of-job flag.
+    pub fn set_end_of_job(&mut self, value: bool) {
+        self.end_of_job = u32::from(value);
+    }
+}
+
+/// What the controller reports every tick, read by the planner (latest value only).
+///
+/// No padding: 56 bytes, alignment 8 (checked at compile time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("deburr.ControllerFeedback.v1")]
+#[repr(C)]
+pub struct ControllerFeedback {
+    /// `seq` of the last consumed setpoint, or [`NO_SEQ_CONSUMED`] before the first one.
+    pub last_consumed_seq: u64,
+    /// Number of setpoints consumed so far.
+    pub consumed: u64,
+    /// Number of ticks that found no setpoint (underruns) so far.
+    pub underruns: u64,
+    /// Fingerprint of the job being executed, 0 before the first setpoint.
+    pub job_fingerprint: u64,
+    /// Controller tick counter, 0 upwards.
+    pub tick: u64,
+    /// Controller's CLOCK_MONOTONIC in ns when this feedback was published.
+    pub publish_time_ns: u64,
+    /// Controller state code, see [`ControllerState`]; read it with [`ControllerFeedback::state`].
+    pub state: u32,
+    /// Explicit padding, always 0.
+    pub reserved: u32,
+}
+
+/// Size of [`ControllerFeedback`] in bytes; part of layout version 1.
+pub const FEEDBACK_SIZE: usize = 56;
+const _: () = assert!(core::mem::size_of::<ControllerFeedback>() == FEEDBACK_SIZE);
+const _: () = assert!(core::mem::align_of::<ControllerFeedback>() == 8);
+
+impl Default for ControllerFeedback {
+    fn default() -> Self {
+        Self {
+            last_consumed_seq: NO_SEQ_CONSUMED,
+            consumed: 0,
+            underruns: 0,
+            job_fingerprint: 0,
+            tick: 0,
+            publish_time_ns: 0,
+            state: ControllerState::Waiting.code(),
+            reserved: 0,
+        }
+    }
+}
+
+impl ControllerFeedback {
+    /// The typed controller state, or an error for an unknown code.
+    pub fn state(&self) -> Result<ControllerState, WireError> {
+        ControllerState::try_from(self.state)
+    }
+
+    /// Sets the controller state code.
+    pub fn set_state(&mut self, state: ControllerState) {
+        self.state = state.code();
+    }
+
+    /// `seq` of the last consumed setpoint, `None` before the first one.
+    pub fn last_consumed(&self) -> Option<u64> {
+        (self.last_consumed_seq != NO_SEQ_CONSUMED).then_some(self.last_consumed_seq)
+    }
+
+    /// The `seq` the stream continues with: 0 before the first setpoint, else last consumed + 1.
+    pub fn next_seq(&self) -> u64 {
+        self.last_consumed().map_or(0, |s| s + 1)
+    }
+}
+
+fn flag(field: &'static str, value: u32) -> Result<bool, WireError> {
+    match value {
+        0 => Ok(false),
+        1 => Ok(true),
+        value => Err(WireError::InvalidFlag { field, value }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use iceoryx2::prelude::ZeroCopySend;
+
+    #[test]
+    fn type_names_carry_the_layout_version() {
+        // SAFETY: `type_name` is only unsafe to discourage implementing it by hand.
+        let name = unsafe { <Setpoint as ZeroCopySend>::type_name() };
+        assert_eq!(name, SETPOINT_TYPE_NAME);
+        assert!(name.ends_with(&format!(".v{SETPOINT_LAYOUT_VERSION}")));
+        let name = unsafe { <ControllerFeedback as ZeroCopySend>::type_name() };
+        assert_eq!(name, FEEDBACK_TYPE_NAME);
+        assert!(name.ends_with(&format!(".v{FEEDBACK_LAYOUT_VERSION}")));
+    }
+
+    #[test]
+    fn codes_round_trip_and_unknown_values_are_errors() {
+        for s in [
+            ReachStatusCode::Converged,
+            ReachStatusCode::BudgetExhausted,
+            ReachStatusCode::Singular,
+            ReachStatusCode::OutsideJointLimits,
+        ] {
+            assert_eq!(ReachStatusCode::try_from(s.code()), Ok(s));
+        }
+        for s in [
+            ControllerState::Waiting,
+            ControllerState::Running,
+            ControllerState::Holding,
+            ControllerState::Finished,
+        ] {
+            assert_eq!(ControllerState::try_from(s.code()), Ok(s));
+        }
+        assert_eq!(ReachStatusCode::try_from(4), Err(WireError::UnknownReachStatus(4)));
+        assert_eq!(
+            ControllerState::try_from(u32::MAX),
+            Err(WireError::UnknownControllerState(u32::MAX))
+        );
+        let sp = Setpoint { end_of_job: 7, status: 9, ..Setpoint::default() };
+        assert_eq!(
+            sp.is_end_of_job(),
+            Err(WireError::InvalidFlag { field: "end_of_job", value: 7 })
+        );
+        assert!(sp.status().unwrap_err().to_string().contains("unknown reach status code 9"));
+    }
+
+    #[test]
+    fn feedback_none_yet() {
+        let fb = ControllerFeedback::default();
+        assert_eq!(fb.last_consumed(), None);
+        assert_eq!(fb.next_seq(), 0);
+        assert_eq!(fb.state(), Ok(ControllerState::Waiting));
+        let fb = ControllerFeedback { last_consumed_seq: 41, ..fb };
+        assert_eq!(fb.next_seq(), 42);
+    }
+}
