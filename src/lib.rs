@@ -8,6 +8,10 @@
 pub mod job;
 /// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
 pub mod kinematics;
+/// The planner and controller processes: publishing, ticking, validation, real-time set-up.
+pub mod stream;
+/// A counting global allocator that proves the real-time loops allocate nothing.
+pub mod alloc_count;
 /// Statistics, histograms and reports of plans and streams.
 pub mod report;
 /// The `.trj` trajectory file format, read and write.

@@ -2,7 +2,13 @@
 
 mod check;
 mod common;
+mod config;
+mod controller;
+mod demo;
 mod plan;
+mod planner;
+mod plot;
+mod stream_args;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +30,16 @@ enum Command {
     Plan(plan::PlanCmd),
     /// Read any .trj file and report limit, speed and (on the default layout) path errors.
     Check(check::CheckCmd),
+    /// Write the commented default job config (--print-default), or check one (--check FILE).
+    Config(config::ConfigCmd),
+    /// Stream the plan to a controller over iceoryx2, up to the lookahead ahead.
+    Planner(planner::PlannerCmd),
+    /// Consume exactly one checked setpoint per period and report latency histograms.
+    Controller(controller::ControllerCmd),
+    /// The main job on its defaults: planner child process plus controller in the foreground.
+    Demo(demo::DemoCmd),
+    /// Draw a picture (PNG or SVG) of a trajectory or of latency reports.
+    Plot(plot::PlotCmd),
 }
 
 /// Runs the command line and returns the process exit code (1 on any failure).
@@ -33,6 +49,11 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Plan(cmd) => cmd.run(),
         Command::Check(cmd) => cmd.run(),
+        Command::Config(cmd) => cmd.run(),
+        Command::Planner(cmd) => cmd.run(),
+        Command::Controller(cmd) => cmd.run(),
+        Command::Demo(cmd) => cmd.run(),
+        Command::Plot(cmd) => cmd.run(),
     };
     match result {
         Ok(code) => code,

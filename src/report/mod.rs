@@ -1,6 +1,9 @@
 //! Reports: statistics of a trajectory against its targets, latency histograms and their JSON.
 
+pub mod hgrm;
 pub mod latency;
+pub mod plot;
+pub mod stream;
 pub mod summary;
 
 pub use latency::{Latencies, LatencySummary};

@@ -1,0 +1,46 @@
+//! `deburr controller`: the controller-side client, one checked setpoint per period.
+
+use super::common::load_model;
+use super::stream_args::{ControllerArgs, ServiceArgs};
+use anyhow::{bail, Result};
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Options of `deburr controller`.
+#[derive(Args)]
+pub struct ControllerCmd {
+    #[command(flatten)]
+    service: ServiceArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
+    /// Robot model whose limits and speeds every setpoint is checked against.
+    #[arg(long, value_name = "FILE")]
+    robot: Option<PathBuf>,
+    /// Check each step against the speed limits over this many ms instead of the period (a
+    /// faster-than-real-time dry run of a plan made for a longer dt; never with a robot attached).
+    #[arg(long, value_name = "MS")]
+    speed_check_period_ms: Option<f64>,
+}
+
+impl ControllerCmd {
+    /// Runs the controller until the end of the job.
+    pub fn run(self) -> Result<ExitCode> {
+        let model = load_model(self.robot.as_deref())?;
+        let speed_check = match self.speed_check_period_ms {
+            Some(ms) if ms.is_finite() && ms > 0.0 => Some(Duration::from_secs_f64(ms / 1000.0)),
+            Some(ms) => {
+                bail!("--speed-check-period-ms {ms}: accepted a number of milliseconds above 0")
+            }
+            None => None,
+        };
+        let options = self.controller.options(&self.service, speed_check)?;
+        let (report, totals) = deburr::stream::run_controller(&model, &options, true)?;
+        self.controller.write_outputs(&report, &totals)?;
+        if !report.finished {
+            bail!("the job did not finish: {}", report.ending);
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}

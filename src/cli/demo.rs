@@ -1,0 +1,137 @@
+//! `deburr demo`: the main job on its defaults. Starts the planner as a child process and runs
+//! the controller in the foreground for the whole job, then prints the report.
+
+use super::common::{load_model, PlanArgs};
+use super::stream_args::{ControllerArgs, ServiceArgs};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::process::{Child, Command, ExitCode};
+use std::time::Duration;
+
+/// Options of `deburr demo`.
+#[derive(Args)]
+pub struct DemoCmd {
+    #[command(flatten)]
+    plan: PlanArgs,
+    #[command(flatten)]
+    service: ServiceArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
+}
+
+/// The planner child's command line for these plan and service options.
+pub fn planner_command(plan: &PlanArgs, service: &ServiceArgs) -> Result<Command> {
+    let exe = std::env::current_exe()
+        .context("cannot find the deburr executable to start the planner")?;
+    let mut cmd = Command::new(exe);
+    cmd.arg("planner");
+    cmd.args(plan_arguments(plan));
+    cmd.arg("--service").arg(&service.service);
+    cmd.arg("--lookahead").arg(service.lookahead.to_string());
+    if let Some(iox) = &service.iox_config {
+        cmd.arg("--iox-config").arg(iox);
+    }
+    Ok(cmd)
+}
+
+/// The plan options as command-line arguments, for a child process.
+pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = Vec::new();
+    let mut push = |flag: &str, value: String| {
+        args.push(flag.into());
+        args.push(value.into());
+    };
+    if let Some(v) = plan.points_per_edge {
+        push("--points-per-edge", v.to_string());
+    }
+    if let Some(v) = plan.turns {
+        push("--turns", v.to_string());
+    }
+    if let Some(v) = plan.dt {
+        push("--dt", v.to_string());
+    }
+    if let Some(v) = plan.task {
+        push(
+            "--task",
+            clap::ValueEnum::to_possible_value(&v)
+                .expect("named")
+                .get_name()
+                .to_string(),
+        );
+    }
+    if let Some(v) = plan.profile {
+        push(
+            "--profile",
+            clap::ValueEnum::to_possible_value(&v)
+                .expect("named")
+                .get_name()
+                .to_string(),
+        );
+    }
+    if let Some(v) = &plan.robot {
+        args.push("--robot".into());
+        args.push(v.into());
+    }
+    args
+}
+
+/// Kills and reaps a child that is still running.
+pub fn stop_child(child: &mut Child) {
+    if let Ok(None) = child.try_wait() {
+        let _ = child.kill();
+    }
+    let _ = child.wait();
+}
+
+/// The speed-check period of a dry run: the plan's dt when the stream runs faster than it.
+pub fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
+    let dt = Duration::from_secs_f64(dt);
+    (period < dt).then(|| {
+        eprintln!(
+            "demo: dry run {:.1}x faster than real time: steps are checked against the speed limits over the plan's dt of {} ms",
+            dt.as_secs_f64() / period.as_secs_f64(),
+            dt.as_secs_f64() * 1000.0
+        );
+        dt
+    })
+}
+
+impl DemoCmd {
+    /// Runs planner and controller for the whole job.
+    pub fn run(self) -> Result<ExitCode> {
+        let (_, job) = self.plan.resolve()?;
+        let model = load_model(self.plan.robot.as_deref())?;
+        let period = self.controller.period()?;
+        let options = self
+            .controller
+            .options(&self.service, dry_run_speed_check(period, job.dt))?;
+        eprintln!(
+            "demo: {} setpoints at {} ms ({:.1} s) on {}",
+            job.path.rows(),
+            self.controller.period_ms,
+            job.path.rows() as f64 * period.as_secs_f64(),
+            options.namespace.as_str()
+        );
+        let mut planner = planner_command(&self.plan, &self.service)?
+            .spawn()
+            .context("cannot start the planner process")?;
+        let result = deburr::stream::run_controller(&model, &options, true);
+        let planner_status = match result {
+            Ok((ref report, _)) if report.finished => planner.wait().ok(),
+            _ => {
+                stop_child(&mut planner);
+                None
+            }
+        };
+        let (report, totals) = result?;
+        self.controller.write_outputs(&report, &totals)?;
+        if !report.finished {
+            bail!("the job did not finish: {}", report.ending);
+        }
+        match planner_status {
+            Some(s) if s.success() => Ok(ExitCode::SUCCESS),
+            Some(s) => bail!("the planner process ended with {s}"),
+            None => bail!("the planner process could not be waited for"),
+        }
+    }
+}

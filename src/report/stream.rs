@@ -1,0 +1,326 @@
+//! The controller's reporter thread: drains the tick queue, keeps the HdrHistograms (reach solve
+//! time, tick lateness, setpoint age), counts, the consumed rows for `--record`, the resident
+//! memory, and prints a live status line. Also the controller's JSON report.
+
+use super::latency::{Latencies, LatencySummary};
+use crate::kinematics::Joints;
+use crate::stream::controller::TickRecord;
+use crossbeam::queue::ArrayQueue;
+use deburr_ipc::FeedbackPublisher;
+use serde::{Deserialize, Serialize};
+use std::io::{IsTerminal, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What the reporter has gathered by the end of the run.
+pub struct ReporterTotals {
+    /// Reach solve time of each consumed setpoint.
+    pub solve: Latencies,
+    /// Wake-up minus deadline of each tick.
+    pub lateness: Latencies,
+    /// Consumption minus publish time of each consumed setpoint.
+    pub age: Latencies,
+    /// Ticks seen.
+    pub ticks: u64,
+    /// Setpoints consumed.
+    pub consumed: u64,
+    /// First consumed sequence number.
+    pub first_seq: Option<u64>,
+    /// Last consumed sequence number.
+    pub last_seq: Option<u64>,
+    /// Ticks that held the last good setpoint.
+    pub underruns: u64,
+    /// Duplicates dropped.
+    pub duplicates: u64,
+    /// Setpoints refused.
+    pub rejected: u64,
+    /// Refusals because of a missing sequence number.
+    pub gaps: u64,
+    /// Whole periods overrun.
+    pub skipped_ticks: u64,
+    /// Every consumed setpoint's joints, in order (for `--record`).
+    pub rows: Vec<Joints>,
+    /// Every consumed setpoint's sequence number, in order.
+    pub seqs: Vec<u64>,
+    /// Rows in the job, from the setpoints.
+    pub total_rows: u64,
+    /// Job fingerprint, from the setpoints.
+    pub job_fingerprint: u64,
+    /// Resident memory samples.
+    pub rss: RssSamples,
+}
+
+/// Resident set size of the controller process at key moments, bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RssSamples {
+    /// When the first setpoint of the second turn was consumed (after the first turn).
+    pub after_first_turn: Option<u64>,
+    /// At the end of the run.
+    pub at_end: u64,
+    /// Largest sample.
+    pub max: u64,
+}
+
+/// Resident set size of this process in bytes, from /proc/self/statm.
+pub fn resident_bytes() -> u64 {
+    let page = 4096u64;
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |pages| pages * page)
+}
+
+/// The reporter thread and its stop flag.
+pub struct Reporter {
+    done: Arc<AtomicBool>,
+    handle: JoinHandle<ReporterTotals>,
+}
+
+impl Reporter {
+    /// Starts the reporter on `queue`; it publishes each tick's feedback on `feedback`, and
+    /// `status` prints a live status line to stderr.
+    pub fn spawn(
+        queue: Arc<ArrayQueue<TickRecord>>,
+        status: bool,
+        feedback: FeedbackPublisher,
+    ) -> Reporter {
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&done);
+        let handle = std::thread::Builder::new()
+            .name("deburr-reporter".into())
+            .spawn(move || drain(&queue, &flag, status, &feedback))
+            .expect("spawning the reporter thread");
+        Reporter { done, handle }
+    }
+
+    /// Stops the reporter after it has drained the queue and returns what it gathered.
+    pub fn finish(self) -> ReporterTotals {
+        self.done.store(true, Ordering::Release);
+        self.handle
+            .join()
+            .expect("the reporter thread does not panic")
+    }
+}
+
+fn drain(
+    queue: &ArrayQueue<TickRecord>,
+    done: &AtomicBool,
+    status: bool,
+    feedback: &FeedbackPublisher,
+) -> ReporterTotals {
+    let mut t = ReporterTotals {
+        solve: Latencies::new(),
+        lateness: Latencies::new(),
+        age: Latencies::new(),
+        ticks: 0,
+        consumed: 0,
+        first_seq: None,
+        last_seq: None,
+        underruns: 0,
+        duplicates: 0,
+        rejected: 0,
+        gaps: 0,
+        skipped_ticks: 0,
+        rows: Vec::new(),
+        seqs: Vec::new(),
+        total_rows: 0,
+        job_fingerprint: 0,
+        rss: RssSamples::default(),
+    };
+    let terminal = std::io::stderr().is_terminal();
+    let status_every = if terminal {
+        Duration::from_millis(250)
+    } else {
+        Duration::from_secs(5)
+    };
+    let mut last_status = Instant::now();
+    let mut last_rss = Instant::now();
+    loop {
+        let finishing = done.load(Ordering::Acquire);
+        let mut newest = None;
+        while let Some(rec) = queue.pop() {
+            absorb(&mut t, &rec);
+            newest = Some(rec.feedback);
+        }
+        if let Some(fb) = newest {
+            if let Err(e) = feedback.send(&fb) {
+                tracing::warn!(error = %e, "cannot publish controller feedback");
+            }
+        }
+        if last_rss.elapsed() > Duration::from_secs(1) {
+            t.rss.max = t.rss.max.max(resident_bytes());
+            last_rss = Instant::now();
+        }
+        if status && last_status.elapsed() >= status_every {
+            print_status(&t, terminal);
+            last_status = Instant::now();
+        }
+        if finishing {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    if status && terminal {
+        eprintln!();
+    }
+    t.rss.at_end = resident_bytes();
+    t.rss.max = t.rss.max.max(t.rss.at_end);
+    t
+}
+
+fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
+    t.ticks += 1;
+    t.lateness.record(rec.lateness_ns);
+    t.skipped_ticks += rec.skipped;
+    t.duplicates += rec.duplicates as u64;
+    t.underruns += rec.underrun as u64;
+    if let Some((_, why)) = rec.rejected {
+        t.rejected += 1;
+        t.gaps += matches!(why, crate::stream::gate::Rejection::Gap { .. }) as u64;
+    }
+    if let Some(sp) = &rec.consumed {
+        t.consumed += 1;
+        t.first_seq.get_or_insert(sp.seq);
+        t.last_seq = Some(sp.seq);
+        t.total_rows = sp.total_rows;
+        t.job_fingerprint = sp.job_fingerprint;
+        t.solve.record(sp.solve_ns);
+        t.age.record(rec.age_ns);
+        t.rows.push(Joints::from(sp.joints));
+        t.seqs.push(sp.seq);
+        if sp.turn == 1 && sp.edge == 0 && sp.index_in_edge == 0 && t.rss.after_first_turn.is_none()
+        {
+            let rss = resident_bytes();
+            t.rss.after_first_turn = Some(rss);
+            t.rss.max = t.rss.max.max(rss);
+        }
+    }
+}
+
+fn print_status(t: &ReporterTotals, terminal: bool) {
+    let line = format!(
+        "tick {:>7}  consumed {:>6}/{:<6} seq {:>6}  underruns {}  duplicates {}  rejected {}  lateness p99 {} us  age p50 {} ms",
+        t.ticks,
+        t.consumed,
+        t.total_rows,
+        t.last_seq.map_or("-".to_string(), |s| s.to_string()),
+        t.underruns,
+        t.duplicates,
+        t.rejected,
+        t.lateness.summary().p99 / 1000,
+        t.age.summary().p50 / 1_000_000,
+    );
+    let mut err = std::io::stderr().lock();
+    if terminal {
+        let _ = write!(err, "\r{line}");
+    } else {
+        let _ = writeln!(err, "{line}");
+    }
+    let _ = err.flush();
+}
+
+/// The three latency histograms of the report.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ControllerHistograms {
+    /// Reach solve time of each consumed setpoint.
+    pub solve_ns: LatencySummary,
+    /// Tick wake-up minus deadline.
+    pub tick_lateness_ns: LatencySummary,
+    /// Consumption minus publish time.
+    pub age_ns: LatencySummary,
+}
+
+/// The controller's JSON report (documented in the README).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ControllerReport {
+    /// Setpoints consumed.
+    pub consumed: u64,
+    /// First consumed sequence number (None if none).
+    pub first_seq: Option<u64>,
+    /// Last consumed sequence number.
+    pub last_seq: Option<u64>,
+    /// Ticks that held the last good setpoint once the job had started.
+    pub underruns: u64,
+    /// Duplicates dropped (they do not use up a tick).
+    pub duplicates: u64,
+    /// Setpoints refused.
+    pub rejected: u64,
+    /// Refusals because a sequence number was missing.
+    pub gaps: u64,
+    /// Whether the end-of-job setpoint was consumed.
+    pub finished: bool,
+    /// How the run ended, in words.
+    pub ending: String,
+    /// Tick period, ns.
+    pub period_ns: u64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Whole periods overrun (ticks skipped, not fired late in a burst).
+    pub skipped_ticks: u64,
+    /// Rows in the job.
+    pub total_rows: u64,
+    /// Job fingerprint.
+    pub job_fingerprint: u64,
+    /// Tick records lost because the reporter fell behind (should be 0).
+    pub lost_records: u64,
+    /// Heap allocations in the tick loop after warm-up (should be 0; None if not counted).
+    pub tick_loop_allocations: Option<u64>,
+    /// What `--rt` was granted, line by line.
+    pub rt: Vec<String>,
+    /// Resident memory.
+    pub rss_bytes: RssSamples,
+    /// The latency histograms, ns.
+    pub histograms: ControllerHistograms,
+}
+
+impl ControllerReport {
+    /// The final table, as printed at the end of a run.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let h = &self.histograms;
+        s.push_str(&format!(
+            "{:<18} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+            "histogram (us)", "count", "p50", "p90", "p99", "p99.9", "max"
+        ));
+        for (name, l) in [
+            ("reach solve", &h.solve_ns),
+            ("tick lateness", &h.tick_lateness_ns),
+            ("setpoint age", &h.age_ns),
+        ] {
+            let us = |v: u64| format!("{:.1}", v as f64 / 1000.0);
+            s.push_str(&format!(
+                "{:<18} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+                name,
+                l.count,
+                us(l.p50),
+                us(l.p90),
+                us(l.p99),
+                us(l.p999),
+                us(l.max)
+            ));
+        }
+        s.push_str(&format!(
+            "consumed {} (seq {} .. {}) of {}  underruns {}  duplicates {}  rejected {}  gaps {}  skipped ticks {}\n",
+            self.consumed,
+            self.first_seq.map_or("-".into(), |v| v.to_string()),
+            self.last_seq.map_or("-".into(), |v| v.to_string()),
+            self.total_rows,
+            self.underruns,
+            self.duplicates,
+            self.rejected,
+            self.gaps,
+            self.skipped_ticks
+        ));
+        s.push_str(&format!(
+            "period {} ms  finished {}  ending: {}  tick-loop allocations {}\n",
+            self.period_ns as f64 / 1e6,
+            self.finished,
+            self.ending,
+            self.tick_loop_allocations
+                .map_or("not counted".into(), |v| v.to_string())
+        ));
+        s
+    }
+}

@@ -1,0 +1,173 @@
+//! The controller's check of each setpoint before it is accepted: the next sequence number, the
+//! same job, a good reach, finite angles inside the limits, and a step within each joint's
+//! speed limit. Allocation-free: it runs inside the tick.
+
+use crate::kinematics::{RobotModel, JOINTS};
+use deburr_ipc::{ReachStatusCode, Setpoint};
+
+/// Why a setpoint was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rejection {
+    /// A later sequence number than the next one: setpoints were lost.
+    Gap {
+        /// The sequence number the controller expected.
+        expected: u64,
+    },
+    /// A setpoint of another job.
+    OtherJob {
+        /// The job this controller runs.
+        expected: u64,
+    },
+    /// The planner marked it with a failed reach (on an end-of-job marker: the planner ended the job).
+    FailedReach {
+        /// The reach status code on the wire.
+        code: u32,
+    },
+    /// A field holds an unknown code.
+    Malformed,
+    /// A joint angle is NaN or infinite.
+    NonFinite {
+        /// 0-based joint.
+        joint: usize,
+    },
+    /// A joint angle is outside the model's limits.
+    OutsideLimits {
+        /// 0-based joint.
+        joint: usize,
+        /// The angle.
+        value: f64,
+    },
+    /// The step from the last accepted setpoint is faster than the joint's limit.
+    TooFast {
+        /// 0-based joint.
+        joint: usize,
+        /// The step in radians.
+        step: f64,
+        /// The largest allowed step (max speed x period) in radians.
+        limit: f64,
+    },
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Rejection::Gap { expected } => write!(f, "gap: expected seq {expected}"),
+            Rejection::OtherJob { expected } => {
+                write!(f, "setpoint of another job (this controller runs job {expected:#018x})")
+            }
+            Rejection::FailedReach { code } => {
+                let what = ReachStatusCode::try_from(code).map_or("unknown status", |c| match c {
+                    ReachStatusCode::Converged => "converged",
+                    ReachStatusCode::BudgetExhausted => "iteration budget exhausted",
+                    ReachStatusCode::Singular => "singular",
+                    ReachStatusCode::OutsideJointLimits => "outside joint limits",
+                });
+                write!(f, "reach failed ({what})")
+            }
+            Rejection::Malformed => write!(f, "malformed setpoint (unknown status or flag code)"),
+            Rejection::NonFinite { joint } => write!(f, "joint {} is not a finite angle", joint + 1),
+            Rejection::OutsideLimits { joint, value } => {
+                write!(f, "joint {} = {value:.6} rad is outside its limits", joint + 1)
+            }
+            Rejection::TooFast { joint, step, limit } => write!(
+                f,
+                "joint {} steps {step:.6} rad in one tick, above its limit of {limit:.6} rad (max speed x period)",
+                joint + 1
+            ),
+        }
+    }
+}
+
+/// What to do with a received setpoint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Verdict {
+    /// Take it this tick.
+    Accept,
+    /// Already consumed (e.g. re-sent by a restarted planner): drop it, count it, keep looking.
+    Duplicate,
+    /// Refuse it and fault.
+    Reject(Rejection),
+}
+
+/// The controller's memory of the stream: what comes next and where the arm is.
+pub struct SetpointGate {
+    min: [f64; JOINTS],
+    max: [f64; JOINTS],
+    max_step: [f64; JOINTS],
+    expected_seq: Option<u64>,
+    job: Option<u64>,
+    last: Option<[f64; JOINTS]>,
+}
+
+impl SetpointGate {
+    /// A gate for `model`, with steps checked over `speed_check_period_s` seconds.
+    pub fn new(model: &RobotModel, speed_check_period_s: f64) -> Self {
+        SetpointGate {
+            min: std::array::from_fn(|i| model.joints[i].min),
+            max: std::array::from_fn(|i| model.joints[i].max),
+            max_step: std::array::from_fn(|i| model.joints[i].max_speed * speed_check_period_s),
+            expected_seq: None,
+            job: None,
+            last: None,
+        }
+    }
+
+    /// The next sequence number expected (None before the first setpoint).
+    pub fn expected_seq(&self) -> Option<u64> {
+        self.expected_seq
+    }
+
+    /// The last accepted joints (what the arm holds).
+    pub fn last_accepted(&self) -> Option<&[f64; JOINTS]> {
+        self.last.as_ref()
+    }
+
+    /// Judges `sp` without changing the gate.
+    pub fn check(&self, sp: &Setpoint) -> Verdict {
+        if let Some(job) = self.job {
+            if sp.job_fingerprint != job {
+                return Verdict::Reject(Rejection::OtherJob { expected: job });
+            }
+        }
+        if let Some(expected) = self.expected_seq {
+            if sp.seq < expected {
+                return Verdict::Duplicate;
+            }
+            if sp.seq > expected {
+                return Verdict::Reject(Rejection::Gap { expected });
+            }
+        }
+        match (sp.status(), sp.is_end_of_job()) {
+            (Ok(ReachStatusCode::Converged), Ok(_)) => {}
+            (Ok(_), Ok(_)) => return Verdict::Reject(Rejection::FailedReach { code: sp.status }),
+            _ => return Verdict::Reject(Rejection::Malformed),
+        }
+        for j in 0..JOINTS {
+            let v = sp.joints[j];
+            if !v.is_finite() {
+                return Verdict::Reject(Rejection::NonFinite { joint: j });
+            }
+            if v < self.min[j] || v > self.max[j] {
+                return Verdict::Reject(Rejection::OutsideLimits { joint: j, value: v });
+            }
+            if let Some(last) = &self.last {
+                let step = (v - last[j]).abs();
+                if step > self.max_step[j] {
+                    return Verdict::Reject(Rejection::TooFast {
+                        joint: j,
+                        step,
+                        limit: self.max_step[j],
+                    });
+                }
+            }
+        }
+        Verdict::Accept
+    }
+
+    /// Records `sp` as accepted.
+    pub fn accept(&mut self, sp: &Setpoint) {
+        self.expected_seq = Some(sp.seq + 1);
+        self.job = Some(sp.job_fingerprint);
+        self.last = Some(sp.joints);
+    }
+}

@@ -1,0 +1,79 @@
+//! The two streaming processes: the planner's publishing loop with resume, and the controller's
+//! tick loop with validation and hold, plus their real-time set-up and signal handling.
+
+pub mod controller;
+pub mod gate;
+pub mod planner;
+pub mod rt;
+pub mod signals;
+pub mod source;
+
+use crate::kinematics::RobotModel;
+use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
+use controller::{ControllerOptions, Ending, TickRecord};
+use crossbeam::queue::ArrayQueue;
+use std::sync::Arc;
+
+/// Tick records the queue holds before the reporter must have drained it (~160 s at 40 ms).
+const QUEUE_CAPACITY: usize = 4096;
+
+/// Runs a whole controller: the reporter thread, the tick loop on this thread, then the report.
+/// Returns the report and the reporter's totals (consumed rows for `--record`, histograms).
+pub fn run_controller(
+    model: &RobotModel,
+    options: &ControllerOptions,
+    status_line: bool,
+) -> Result<(ControllerReport, ReporterTotals), deburr_ipc::IpcError> {
+    let ports = controller::open_ports(options)?;
+    let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
+    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, ports.feedback);
+    let run = controller::run_tick_loop(model, options, &ports.subscriber, &queue);
+    let totals = reporter.finish();
+    let ending = match &run.ending {
+        Ending::Finished => "finished: the end-of-job setpoint was consumed".to_string(),
+        Ending::PlannerAborted { seq, why } => {
+            format!("the planner ended the job at seq {seq}: {why}; the arm holds the last good setpoint")
+        }
+        Ending::Fault { seq, why } => {
+            format!("refused setpoint seq {seq}: {why}; the arm holds the last good setpoint")
+        }
+        Ending::IdleTimeout { started: false } => format!(
+            "no setpoint arrived within {:.0} s; is a planner running on {}?",
+            options.idle_timeout.as_secs_f64(),
+            options.namespace.setpoints()
+        ),
+        Ending::IdleTimeout { started: true } => format!(
+            "held for {:.0} s without a setpoint after seq {}; the planner is gone",
+            options.idle_timeout.as_secs_f64(),
+            totals.last_seq.map_or(-1, |s| s as i64)
+        ),
+        Ending::Ipc(e) => format!("transport failure: {e}"),
+        Ending::Interrupted => "stopped by a signal".to_string(),
+    };
+    let report = ControllerReport {
+        consumed: totals.consumed,
+        first_seq: totals.first_seq,
+        last_seq: totals.last_seq,
+        underruns: totals.underruns,
+        duplicates: totals.duplicates,
+        rejected: totals.rejected,
+        gaps: totals.gaps,
+        finished: run.ending == Ending::Finished,
+        ending,
+        period_ns: run.period_ns,
+        ticks: totals.ticks,
+        skipped_ticks: totals.skipped_ticks,
+        total_rows: totals.total_rows,
+        job_fingerprint: totals.job_fingerprint,
+        lost_records: run.lost_records,
+        tick_loop_allocations: run.tick_loop_allocations,
+        rt: run.rt.map(|r| r.notes).unwrap_or_default(),
+        rss_bytes: totals.rss,
+        histograms: ControllerHistograms {
+            solve_ns: totals.solve.summary(),
+            tick_lateness_ns: totals.lateness.summary(),
+            age_ns: totals.age.summary(),
+        },
+    };
+    Ok((report, totals))
+}

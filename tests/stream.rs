@@ -1,0 +1,177 @@
+//! Streaming between real processes over real iceoryx2 services: the built binary twice, each
+//! test in its own iceoryx2 prefix.
+
+mod common;
+
+use common::{json, text, trj_rows, World};
+use std::time::Duration;
+
+const MINUTE: Duration = Duration::from_secs(60);
+
+/// `deburr plan` rows for the default job at `points` per edge.
+fn plan_rows(w: &World, points: u32) -> Vec<String> {
+    let out = w.path("plan.trj");
+    let status = w
+        .cmd("plan")
+        .args(["--points-per-edge", &points.to_string(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", text(&status));
+    trj_rows(&out)
+}
+
+/// Adds `defaults` (flag, value) unless `extra` sets the flag itself, then `extra`.
+fn with_defaults(c: &mut std::process::Command, defaults: &[(&str, &str)], extra: &[&str]) {
+    for (flag, value) in defaults {
+        if !extra.contains(flag) {
+            c.args([flag, value]);
+        }
+    }
+    c.args(extra);
+}
+
+fn controller(w: &World, extra: &[&str]) -> std::process::Command {
+    let mut c = w.cmd("controller");
+    c.arg("--report").arg(w.path("controller.json"));
+    c.arg("--record").arg(w.path("record.trj"));
+    let defaults = [
+        ("--period-ms", "2"),
+        ("--speed-check-period-ms", "40"),
+        ("--idle-timeout-s", "20"),
+    ];
+    with_defaults(&mut c, &defaults, extra);
+    c
+}
+
+fn planner(w: &World, extra: &[&str]) -> std::process::Command {
+    let mut c = w.cmd("planner");
+    c.arg("--report").arg(w.path("planner.json"));
+    with_defaults(&mut c, &[("--controller-timeout-s", "20")], extra);
+    c
+}
+
+fn assert_complete_job(w: &World, rows: usize) {
+    let r = json(&w.path("controller.json"));
+    assert_eq!(r["consumed"], rows as u64, "{r:#}");
+    assert_eq!(r["first_seq"], 0, "{r:#}");
+    assert_eq!(r["last_seq"], rows as u64 - 1, "{r:#}");
+    assert_eq!(r["underruns"], 0, "{r:#}");
+    assert_eq!(r["duplicates"], 0, "{r:#}");
+    assert_eq!(r["rejected"], 0, "{r:#}");
+    assert_eq!(r["gaps"], 0, "{r:#}");
+    assert_eq!(r["finished"], true, "{r:#}");
+    assert_eq!(r["period_ns"], 2_000_000, "{r:#}");
+    for h in ["solve_ns", "tick_lateness_ns", "age_ns"] {
+        assert!(
+            r["histograms"][h]["count"].as_u64().unwrap() >= rows as u64,
+            "{h}: {r:#}"
+        );
+        assert!(
+            r["histograms"][h]["p50"].as_u64().unwrap() > 0,
+            "{h}: {r:#}"
+        );
+    }
+    assert_eq!(
+        r["tick_loop_allocations"], 0,
+        "the tick loop allocated: {r:#}"
+    );
+    let p = json(&w.path("planner.json"));
+    // iceoryx2 0.10 puts one reference-counted handle per loaned sample on the heap (its
+    // `ChunkMutSharedState`), counted apart; everything else in the publish loop allocates nothing.
+    assert_eq!(
+        p["publish_loop_allocations"], 0,
+        "the publish loop allocated: {p:#}"
+    );
+    assert!(
+        p["send_allocations"].as_u64().unwrap() >= p["sent"].as_u64().unwrap() - 8,
+        "{p:#}"
+    );
+    assert_eq!(p["resumed_at"], 0, "{p:#}");
+}
+
+#[test]
+fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() {
+    let w = World::new("ctlfirst");
+    let expected = plan_rows(&w, 100);
+    assert_eq!(expected.len(), 1600);
+    let c = w.spawn(controller(&w, &[]));
+    std::thread::sleep(Duration::from_millis(300));
+    let p = w.spawn(planner(&w, &[]));
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    assert_complete_job(&w, 1600);
+    assert_eq!(
+        trj_rows(&w.path("record.trj")),
+        expected,
+        "recorded rows differ from deburr plan"
+    );
+    let header = std::fs::read_to_string(w.path("record.trj")).unwrap();
+    assert!(
+        header.starts_with("      1600    0.00200 \n"),
+        "record header gives the period"
+    );
+}
+
+#[test]
+fn planner_first_works_too() {
+    let w = World::new("plnfirst");
+    let expected = plan_rows(&w, 100);
+    let p = w.spawn(planner(&w, &[]));
+    std::thread::sleep(Duration::from_millis(500));
+    let c = w.spawn(controller(&w, &[]));
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    assert_complete_job(&w, 1600);
+    assert_eq!(trj_rows(&w.path("record.trj")), expected);
+}
+
+#[test]
+fn planner_with_more_lookahead_than_the_controller_buffer_is_refused_clearly() {
+    let w = World::new("lookahead");
+    let c = w.spawn(controller(
+        &w,
+        &["--lookahead", "32", "--idle-timeout-s", "5"],
+    ));
+    std::thread::sleep(Duration::from_millis(300));
+    let p = w.spawn(planner(&w, &["--lookahead", "64"]));
+    let p = p.wait(MINUTE);
+    assert!(!p.status.success(), "{}", text(&p));
+    let err = String::from_utf8_lossy(&p.stderr);
+    assert!(
+        err.contains("32") && err.contains("64") && err.contains("lookahead"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    drop(c);
+}
+
+#[test]
+fn controller_that_exits_early_is_reported_by_the_planner() {
+    let w = World::new("ctlearly");
+    let c = w.spawn(controller(&w, &[]));
+    std::thread::sleep(Duration::from_millis(300));
+    let p = w.spawn(planner(&w, &["--controller-timeout-s", "2"]));
+    std::thread::sleep(Duration::from_millis(800));
+    c.signal(libc::SIGTERM);
+    let c = c.wait(MINUTE);
+    assert!(
+        !c.status.success(),
+        "a controller stopped mid-job does not report success: {}",
+        text(&c)
+    );
+    let cerr = String::from_utf8_lossy(&c.stderr);
+    assert!(cerr.contains("did not finish"), "{cerr}");
+    let p = p.wait(MINUTE);
+    assert!(!p.status.success(), "{}", text(&p));
+    let err = String::from_utf8_lossy(&p.stderr);
+    assert!(
+        err.contains("went away") && err.contains("no controller"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
