@@ -429,7 +429,8 @@ pub struct SetpointPublisher {
 impl SetpointPublisher {
     /// Delivers `setpoint` to the controller. Waits while the controller's buffer is full, at most
     /// the publisher's `max_wait`. On [`IpcError::is_not_delivered`] errors the setpoint was not
-    /// delivered and the same one may be sent again. Does not allocate on success.
+    /// delivered and the same one may be sent again. Allocates one ~100-byte heap block per call
+    /// (iceoryx2 0.10's `loan_uninit` wraps every sample's state in an `Arc`), freed by the send.
     pub fn send(&self, setpoint: &Setpoint) -> Result<(), IpcError> {
         let service = &self.service;
         let sample = self.publisher.loan_uninit().map_err(|error| IpcError::Loan { service: service.clone(), error })?;
@@ -615,7 +616,7 @@ pub struct FeedbackPublisher {
 
 impl FeedbackPublisher {
     /// Publishes `feedback` (never waits: readers keep only the latest); returns how many
-    /// subscribers got it. Does not allocate unless a subscriber (re)connected since the last call.
+    /// subscribers got it. Allocates one ~100-byte heap block per call (iceoryx2 0.10's loan).
     pub fn send(&self, feedback: &ControllerFeedback) -> Result<usize, IpcError> {
         let service = &self.service;
         let sample = self.publisher.loan_uninit().map_err(|error| IpcError::Loan { service: service.clone(), error })?;
