@@ -28,6 +28,38 @@
 //! let _last = feedback.latest()?;
 //! # Ok(()) }
 //! ```
+//!
+//! Controller side (one setpoint per tick, feedback every tick):
+//! ```no_run
+//! use deburr_ipc::*;
+//! # fn main() -> Result<(), IpcError> {
+//! let config = build_config(None, None)?;
+//! let node = create_node(&config, "deburr-controller")?;
+//! let ns = Namespace::default();
+//! let setpoints = open_setpoint_service(&node, &ns, DEFAULT_LOOKAHEAD, Role::Controller)?;
+//! let subscriber = setpoints.subscriber()?;
+//! let feedback = open_feedback_service(&node, &ns, Role::Controller)?.publisher()?;
+//! let mut fb = ControllerFeedback::default();
+//! let mut ticker = Ticker::new(std::time::Duration::from_millis(40));
+//! loop {
+//!     let tick = ticker.wait();
+//!     fb.tick = tick.index;
+//!     match subscriber.receive()? {
+//!         // Skip seq <= last consumed: a restarted planner resends from last consumed + 1
+//!         // while the dead planner's buffered setpoints are still delivered first.
+//!         Some(sp) if fb.last_consumed().is_some_and(|last| sp.seq <= last) => {}
+//!         Some(sp) => {
+//!             fb.last_consumed_seq = sp.seq;
+//!             fb.consumed += 1;
+//!             fb.set_state(ControllerState::Running);
+//!         }
+//!         None => fb.underruns += 1,
+//!     }
+//!     fb.publish_time_ns = monotonic_ns();
+//!     feedback.send(&fb)?;
+//! }
+//! # }
+//! ```
 
 #![warn(missing_docs)]
 
@@ -58,3 +90,19 @@ pub type IpcService = iceoryx2::service::ipc_threadsafe::Service;
 
 /// Re-export of the iceoryx2 crate this crate was built against, for `Node`, `WaitSet`, `Config`.
 pub use iceoryx2;
+
+#[cfg(test)]
+mod tests {
+    fn send_sync<T: Send + Sync>() {}
+
+    #[test]
+    fn ports_can_move_to_other_threads() {
+        send_sync::<crate::SetpointPublisher>();
+        send_sync::<crate::SetpointSubscriber>();
+        send_sync::<crate::FeedbackPublisher>();
+        send_sync::<crate::FeedbackSubscriber>();
+        send_sync::<crate::SetpointService>();
+        send_sync::<crate::FeedbackService>();
+        send_sync::<crate::IpcError>();
+    }
+}

@@ -316,3 +316,38 @@ fn feedback_history_is_delivered_by_the_next_publish() {
     publisher.send(&feedback(42)).unwrap();
     assert_eq!(sub.latest().unwrap().map(|f| f.tick), Some(42));
 }
+
+#[test]
+fn shared_memory_is_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let env = common::env("perm");
+    let planner = env.node("planner");
+    let controller = env.node("controller");
+    let publisher = open_setpoint_service(&planner, &common::ns(), 4, Role::Planner)
+        .unwrap()
+        .publisher(Duration::from_millis(100))
+        .unwrap();
+    let _sub = open_setpoint_service(&controller, &common::ns(), 4, Role::Controller)
+        .unwrap()
+        .subscriber()
+        .unwrap();
+    let _fb = open_feedback_service(&controller, &common::ns(), Role::Controller).unwrap().publisher().unwrap();
+    publisher.send(&setpoint(0)).unwrap();
+    let prefix = env.prefix();
+    let mut checked = 0;
+    for entry in std::fs::read_dir("/dev/shm").unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(&prefix) {
+            continue;
+        }
+        let mode = entry.metadata().unwrap().permissions().mode() & 0o777;
+        if name.ends_with(".global_mgmt") {
+            // iceoryx2 0.10's per-prefix node counter is created world-accessible on purpose.
+            continue;
+        }
+        assert_eq!(mode & 0o077, 0, "{name} has mode {mode:o}");
+        checked += 1;
+    }
+    assert!(checked >= 4, "only {checked} shared memory files found for prefix {prefix}");
+}
