@@ -18,8 +18,8 @@ pub struct Trajectory {
 /// Why a trajectory file was rejected.
 #[derive(Debug, thiserror::Error)]
 pub enum TrjError {
-    /// The file could not be read or written.
-    #[error("{origin}: {source}")]
+    /// The file could not be read or written (the OS error is the source, shown after it).
+    #[error("cannot read or write {origin}")]
     Io {
         /// The file.
         origin: String,
@@ -110,10 +110,17 @@ pub fn parse(text: &str, origin: &str, model: Option<&RobotModel>) -> Result<Tra
             "the last line does not end with a newline".into(),
         ));
     }
+    if let Some(at) = text.find('\r') {
+        return Err(fail(
+            text[..at].matches('\n').count() + 1,
+            "has a carriage return (a Windows CRLF line end?); lines end with `\\n` only".into(),
+        ));
+    }
     let mut lines = text[..text.len() - 1].split('\n');
     let header = lines.next().unwrap_or_default();
     let (count, dt) = parse_header(header).map_err(|m| fail(1, m))?;
-    let mut rows = Vec::with_capacity(count.min(1 << 24));
+    // A row takes at least 72 bytes, so a header cannot make us reserve more than the text holds.
+    let mut rows = Vec::with_capacity(count.min(text.len() / 72 + 1));
     for (i, line) in lines.enumerate() {
         let number = i + 2;
         let q = parse_row(line).map_err(|m| fail(number, m))?;
@@ -206,6 +213,9 @@ fn parse_header(line: &str) -> Result<(usize, f64), String> {
 
 fn parse_row(line: &str) -> Result<Joints, String> {
     let expected = "expected six angles with 9 decimals, each followed by one space";
+    if line.is_empty() {
+        return Err(format!("the line is empty; {expected}"));
+    }
     let Some(body) = line.strip_suffix(' ') else {
         return Err(format!(
             "`{}` does not end with a space; {expected}",

@@ -19,7 +19,12 @@ pub struct CheckCmd {
     #[arg(long, value_name = "FILE")]
     robot: Option<PathBuf>,
     /// Rows per edge of the path layout the rows are compared with.
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 100,
+        value_parser = clap::value_parser!(u32).range(1..)
+    )]
     points_per_edge: u32,
     /// Task mode the errors are measured in.
     #[arg(long, value_enum, default_value = "full")]
@@ -108,10 +113,30 @@ impl CheckCmd {
         }
         let violations = s.limit_violations + s.speed_violations + s.rows_out_of_tolerance;
         if violations > 0 {
-            eprintln!(
-                "error: {}: {violations} violations (see above)",
-                self.file.display()
-            );
+            let mut kinds = Vec::new();
+            if let Some(row) = s.first_limit_violation {
+                kinds.push(format!(
+                    "{} rows outside the joint limits (LIMIT VIOLATION, first at line {})",
+                    s.limit_violations,
+                    row + 2
+                ));
+            }
+            if s.speed_violations > 0 {
+                kinds.push(format!(
+                    "{} steps faster than a joint's max speed (SPEED VIOLATION, largest {:.3} x at line {})",
+                    s.speed_violations,
+                    s.max_speed_ratio,
+                    s.max_speed_at.0 + 2
+                ));
+            }
+            if s.rows_out_of_tolerance > 0 {
+                kinds.push(format!(
+                    "{} rows beyond 1e-4 m or 1e-3 rad of their targets (TOLERANCE VIOLATION, worst at line {})",
+                    s.rows_out_of_tolerance,
+                    s.worst_position_row + 2
+                ));
+            }
+            eprintln!("error: {}: {}", self.file.display(), kinds.join("; "));
             return Ok(ExitCode::FAILURE);
         }
         println!("  verdict                 ok");

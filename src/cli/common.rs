@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use deburr::job::{BlockPath, JobSpec, Profile};
-use deburr::kinematics::{ReachConfig, RobotModel, TaskMode};
+use deburr::job::{JobConfig, JobSpec, Profile};
+use deburr::kinematics::{RobotModel, TaskMode};
 use std::path::{Path, PathBuf};
 
 /// Task mode names on the command line.
@@ -43,13 +43,13 @@ pub enum ProfileArg {
 #[derive(Args, Clone, Debug, Default)]
 pub struct PlanArgs {
     /// Rows per edge (a turn has 4 x N rows) [default: 100].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub points_per_edge: Option<u32>,
     /// Continuous turns around the block [default: 4].
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub turns: Option<u32>,
     /// Time between setpoints in seconds, written to the .trj header [default: 0.04].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Twist projector [default: full].
     #[arg(long, value_enum)]
@@ -60,34 +60,59 @@ pub struct PlanArgs {
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
+    /// Job config TOML file (`deburr config --print-default`); the flags above override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 impl PlanArgs {
+    /// The job config these options describe: `--config FILE` (or the built-in default) with
+    /// each plan flag given replacing its value, checked. Precedence: flag > file > default.
+    pub fn resolve_config(&self) -> Result<JobConfig> {
+        let mut cfg = JobConfig::load(self.config.as_deref())?;
+        if let Some(v) = self.points_per_edge {
+            cfg.path.points_per_edge = v;
+        }
+        if let Some(v) = self.turns {
+            cfg.path.turns = v;
+        }
+        if let Some(v) = self.dt {
+            cfg.dt = v;
+        }
+        if let Some(v) = self.task {
+            cfg.task = v.into();
+        }
+        if let Some(v) = self.profile {
+            cfg.profile = match v {
+                ProfileArg::Seed => Profile::Seed,
+                ProfileArg::Exact => Profile::Exact,
+            };
+        }
+        if let Some(v) = &self.robot {
+            cfg.robot = Some(v.clone());
+        }
+        cfg.job_spec().validate().map_err(|e| {
+            // Name the command-line flag where the setting is one and was given.
+            let flag = match e.key {
+                "dt" if self.dt.is_some() => Some("--dt"),
+                "points_per_edge" if self.points_per_edge.is_some() => Some("--points-per-edge"),
+                "turns" if self.turns.is_some() => Some("--turns"),
+                "task" if self.task.is_some() || self.profile.is_some() => Some("--task"),
+                _ => None,
+            };
+            match flag {
+                Some(flag) => anyhow::anyhow!("{flag} {}: {}", e.value, e.problem),
+                None => anyhow::Error::new(e).context("the job is not valid"),
+            }
+        })?;
+        Ok(cfg)
+    }
+
     /// The robot model and checked job these options describe.
     pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
-        let model = load_model(self.robot.as_deref())?;
-        let defaults = JobSpec::default();
-        let job = JobSpec {
-            path: BlockPath {
-                points_per_edge: self
-                    .points_per_edge
-                    .unwrap_or(defaults.path.points_per_edge),
-                turns: self.turns.unwrap_or(defaults.path.turns),
-                ..defaults.path
-            },
-            dt: self.dt.unwrap_or(defaults.dt),
-            reach: ReachConfig {
-                task: self.task.map(Into::into).unwrap_or(defaults.reach.task),
-                ..defaults.reach
-            },
-            profile: match self.profile {
-                Some(ProfileArg::Seed) => Profile::Seed,
-                _ => Profile::Exact,
-            },
-            ..defaults
-        };
-        job.validate().context("the job is not valid")?;
-        Ok((model, job))
+        let cfg = self.resolve_config()?;
+        let model = load_model(cfg.robot.as_deref())?;
+        Ok((model, cfg.job_spec()))
     }
 }
 

@@ -12,6 +12,9 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The most rows `deburr plan` accepts (about 0.5 GB of joints in memory, 0.8 GB of file).
+const MAX_PLAN_ROWS: u64 = 10_000_000;
+
 /// Options of `deburr plan`.
 #[derive(Args)]
 pub struct PlanCmd {
@@ -61,6 +64,20 @@ impl PlanCmd {
     pub fn run(self) -> Result<ExitCode> {
         let (model, job) = self.plan.resolve()?;
         let total = job.path.rows();
+        if total > MAX_PLAN_ROWS {
+            bail!(
+                "--points-per-edge {} x 4 edges x --turns {} = {total} rows: deburr plan keeps every row in memory and writes one file, so it accepts at most {MAX_PLAN_ROWS} rows",
+                job.path.points_per_edge,
+                job.path.turns
+            );
+        }
+        let header_dt: f64 = format!("{:.5}", job.dt).parse()?;
+        if header_dt != job.dt {
+            bail!(
+                "--dt {}: the .trj header keeps the time step to 5 decimals (`%10.5f`), so it must be a multiple of 0.00001 s, at least 0.00001 s",
+                job.dt
+            );
+        }
         let bar = ProgressBar::new(total);
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed_precise} eta {eta}")

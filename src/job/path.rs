@@ -241,7 +241,8 @@ mod tests {
         let c2 = path.target(10).position;
         assert!((c2 - Vector3::new(-0.125, 0.875, c1.z)).norm() < 1e-15);
         let last = path.target(39).position;
-        assert!((last.x - (0.125 - 0.025)).abs() < 1e-12 && (last.y - 1.125).abs() < 1e-12);
+        // Edge 3 runs from corner 3 (+0.125, 1.125) back to corner 0 (-0.125, 1.125).
+        assert!((last.x - (-0.125 + 0.025)).abs() < 1e-12 && (last.y - 1.125).abs() < 1e-12);
     }
 
     #[test]

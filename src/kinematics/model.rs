@@ -103,7 +103,7 @@ impl RobotModel {
             origin: origin.to_string(),
             message,
         };
-        let file: ModelFile = toml::from_str(text).map_err(|e| err(one_line(&e.to_string())))?;
+        let file: ModelFile = toml::from_str(text).map_err(|e| err(toml_message(text, &e)))?;
         if file.joint.len() != JOINTS {
             return Err(err(format!(
                 "has {} [[joint]] tables; a six-axis arm needs exactly {JOINTS}",
@@ -114,7 +114,9 @@ impl RobotModel {
             if value.is_finite() {
                 Ok(value)
             } else {
-                Err(err(format!("{key} = {value} is not a finite number")))
+                Err(err(format!(
+                    "{key} = {value} is not a finite number; every number of a model must be finite (`nan` and `inf` are not accepted)"
+                )))
             }
         };
         for (i, v) in file.tool.translation_m.iter().enumerate() {
@@ -232,13 +234,33 @@ fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     rz * ry * rx
 }
 
-/// Folds a multi-line parser message onto one line for a terminal error.
-fn one_line(text: &str) -> String {
-    text.lines()
-        .map(str::trim_end)
-        .filter(|l| !l.trim().is_empty())
+/// What a model file holds, appended to parse errors so the user sees what would be accepted.
+const MODEL_LAYOUT: &str = "a model file has `name = \"...\"`, a [tool] table with \
+    `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, and six [[joint]] tables with \
+    the numbers `a_m`, `d_m`, `alpha_deg`, `min_rad`, `max_rad` and `max_speed_deg_s` \
+    (see deploy/robots/m16ib.toml)";
+
+/// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let message = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join(" | ")
+        .join(" ");
+    let place = match e.span() {
+        // A missing key has no place of its own (the parser points at the file's start).
+        Some(_) if message.starts_with("missing field") => String::new(),
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: ")
+        }
+        None => String::new(),
+    };
+    format!("{place}{message}; {MODEL_LAYOUT}")
 }
 
 #[cfg(test)]

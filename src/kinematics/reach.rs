@@ -111,20 +111,25 @@ pub struct ReachOutcome {
     pub status: ReachStatus,
 }
 
-/// Task position and orientation errors of `pose` against `target` under `task`: the norms of
-/// the projected error twist (orientation as asin of its norm).
+/// Task position and orientation errors of `pose` against `target` under `task`: the norm of
+/// the projected position error, and the orientation error as asin of the error twist's norm
+/// (full orientation) or, where the spin is free, the angle between the two tool axes.
 #[inline]
 pub fn task_errors(pose: &Pose, target: &Target, task: TaskMode) -> (f64, f64) {
     let e = pose.rotation.column(2).into_owned();
     let mut dp = target.position - pose.position;
-    let mut dq = orientation_error_vector(&pose.rotation, &target.rotation);
     if task.frees_plunge() {
         dp -= e * e.dot(&dp);
     }
-    if task.frees_spin() {
-        dq -= e * e.dot(&dq);
-    }
-    (dp.norm(), asin_clamped(dq.norm()))
+    let orientation = if task.frees_spin() {
+        // The projected twist `(I - e e^T) Q vect(Q^T Qf)` shrinks the tilt by cos(spin / 2) when
+        // the spin differs from the target's, so measure the tool axes' angle itself.
+        let ef = target.rotation.column(2);
+        e.cross(&ef).norm().atan2(e.dot(&ef))
+    } else {
+        asin_clamped(orientation_error_vector(&pose.rotation, &target.rotation).norm())
+    };
+    (dp.norm(), orientation)
 }
 
 /// Relative pivot size below which the LU solve is distrusted and damped least squares used.
@@ -322,6 +327,7 @@ mod tests {
     fn wrap_keeps_angles_within_two_turns() {
         assert_eq!(wrap_two_turns(1.0), 1.0);
         assert!((wrap_two_turns(7.0) - (7.0 - TAU)).abs() < 1e-15);
-        assert!((wrap_two_turns(-13.0) - (-13.0 + TAU)).abs() < 1e-15);
+        // -13 + 2 pi is still below -2 pi, so two turns come off.
+        assert!((wrap_two_turns(-13.0) - (-13.0 + 2.0 * TAU)).abs() < 1e-15);
     }
 }

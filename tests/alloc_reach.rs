@@ -1,0 +1,151 @@
+//! The real-time path allocates nothing: a counting global allocator (the system allocator plus
+//! a counter that only counts while the calling thread has switched it on) shows that `reach`
+//! and the exact planner's `next()` make no heap allocation once constructed and warmed up.
+//! A control check allocates inside the same window, so the counter is seen to count.
+
+use deburr::job::{BlockPath, JobSpec, Planner, Profile};
+use deburr::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The system allocator, counting allocations (alloc, alloc_zeroed, realloc) made by threads
+/// whose counting flag is on.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Whether this thread's allocations are counted (const-initialised: no allocation, no
+    /// destructor, safe to read from inside the allocator).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to `System`; the bookkeeping only reads a
+// const-initialised thread-local and bumps an atomic.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Runs `f` with counting on for this thread and returns how many allocations it made.
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+/// The tests share one counter, so they take turns (each counts its own thread only, but a
+/// difference of two loads must not see another test's window).
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+#[test]
+fn the_counter_counts() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let n = allocations_in(|| {
+        let v: Vec<u64> = black_box(Vec::with_capacity(1000));
+        black_box(&v);
+        let mut s = String::new();
+        for i in 0..100 {
+            s.push_str(&i.to_string());
+        }
+        black_box(&s);
+    });
+    assert!(n >= 2, "the counting allocator saw {n} allocations");
+}
+
+/// 1000 reaches along the path (1000 points per edge), each warm-started from the previous
+/// one, in the full and free-spin task modes: no allocation.
+#[test]
+fn reach_does_not_allocate() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let model = RobotModel::m16ib();
+    let path = BlockPath {
+        points_per_edge: 1000,
+        ..BlockPath::default()
+    };
+    let targets: Vec<_> = (0..1001).map(|row| path.target(row)).collect();
+    for task in [TaskMode::Full, TaskMode::FreeSpin] {
+        let config = ReachConfig {
+            task,
+            ..ReachConfig::default()
+        };
+        // Warm up: the first row from the seed guess.
+        let first = reach(
+            &model,
+            &config,
+            &targets[0],
+            &Joints::from(deburr::job::SEED_GUESS),
+        );
+        let mut q = first.joints;
+        let mut converged = 0usize;
+        let mut iterations = 0u64;
+        let n = allocations_in(|| {
+            for target in &targets[1..] {
+                let out = reach(&model, &config, black_box(target), &q);
+                converged += (out.status == ReachStatus::Converged) as usize;
+                iterations += out.iterations as u64;
+                q = out.joints;
+            }
+        });
+        assert_eq!(n, 0, "{task:?}: {n} allocations in 1000 reaches");
+        assert!(iterations >= 1000, "{task:?}: the reaches did work");
+        if task == TaskMode::Full {
+            assert_eq!(converged, 1000, "the full-task reaches all converge");
+        }
+    }
+}
+
+/// The exact planner's `next()`: 1000 rows after construction and a warm-up row, no allocation.
+#[test]
+fn planner_next_does_not_allocate() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let model = RobotModel::m16ib();
+    let mut job = JobSpec::default();
+    job.path.points_per_edge = 1000;
+    assert_eq!(job.profile, Profile::Exact);
+    job.validate().unwrap();
+    let mut planner = Planner::new(&model, job);
+    let first = planner.next().expect("row 0");
+    assert!(first.is_good(), "{first:?}");
+    let mut good = 0usize;
+    let mut last_row = 0u64;
+    let n = allocations_in(|| {
+        for _ in 0..1000 {
+            let row = planner.next().expect("the job has 16000 rows");
+            good += row.is_good() as usize;
+            last_row = row.row;
+            black_box(&row);
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in 1000 planner rows");
+    assert_eq!((good, last_row), (1000, 1000));
+}

@@ -1,0 +1,363 @@
+//! `deburr plan` and `deburr check` through the real binary, in temporary directories: the
+//! default plan (1600 rows) and the 1000-point one (16000 rows) meet the tolerances by forward
+//! kinematics of the angles as written, and no joint is faster than its max speed; the seed
+//! profile equals the MATLAB/Octave output byte for byte; a failing plan says which row failed and
+//! keeps the good rows; the `.trj` writer and reader round-trip.
+
+use deburr::job::BlockPath;
+use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
+use deburr::report::{trajectory_stats, Tolerances};
+use deburr::trj;
+use nalgebra::Rotation3;
+use proptest::prelude::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const DEBURR: &str = env!("CARGO_BIN_EXE_deburr");
+
+/// Runs `deburr ARGS` in `dir` and returns its output.
+fn deburr(dir: &Path, args: &[&str]) -> Output {
+    Command::new(DEBURR)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the deburr binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Panics with the command's output unless it exited 0.
+fn assert_success(out: &Output, what: &str) {
+    assert!(
+        out.status.success(),
+        "{what} failed ({}):\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+}
+
+fn seed_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/seed")
+        .join(name)
+}
+
+/// A number at `path` (dot-separated keys) of the report, or a panic naming the missing key.
+fn number(report: &Value, path: &str) -> f64 {
+    let mut v = report;
+    for key in path.split('.') {
+        v = v
+            .get(key)
+            .unwrap_or_else(|| panic!("report has no `{path}`: {report:#}"));
+    }
+    v.as_f64()
+        .unwrap_or_else(|| panic!("report `{path}` is not a number: {v}"))
+}
+
+/// Plans with `extra` arguments and checks the file and report against the demands:
+/// `rows` rows, no reach error, every row within 1e-4 m and 1e-3 rad of its target by forward
+/// kinematics (computed here), no joint faster than its max speed, and a report that agrees.
+fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let ppe = points_per_edge.to_string();
+    let mut args = vec![
+        "plan",
+        "--out",
+        "plan.trj",
+        "--report",
+        "plan.json",
+        "--points-per-edge",
+        &ppe,
+    ];
+    args.extend_from_slice(extra);
+    let out = deburr(dir.path(), &args);
+    assert_success(&out, "deburr plan");
+    let rows = 16 * points_per_edge as usize;
+
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("plan.json")).unwrap())
+            .expect("the report is JSON");
+    for key in [
+        "rows",
+        "reach_errors",
+        "max_position_error_m",
+        "max_orientation_error_rad",
+        "iterations.mean",
+        "iterations.max",
+        "max_speed_ratio",
+        "solve_ns.p50",
+        "solve_ns.p99",
+        "solve_ns.p999",
+        "solve_ns.max",
+    ] {
+        number(&report, key);
+    }
+    assert_eq!(number(&report, "rows"), rows as f64);
+    assert_eq!(number(&report, "reach_errors"), 0.0);
+    let (p50, p99, p999, max) = (
+        number(&report, "solve_ns.p50"),
+        number(&report, "solve_ns.p99"),
+        number(&report, "solve_ns.p999"),
+        number(&report, "solve_ns.max"),
+    );
+    assert!(
+        0.0 < p50 && p50 <= p99 && p99 <= p999 && p999 <= max,
+        "{p50} {p99} {p999} {max}"
+    );
+    let iter_max = number(&report, "iterations.max");
+    let iter_mean = number(&report, "iterations.mean");
+    assert!(1.0 <= iter_mean && iter_mean <= iter_max && iter_max <= 25.0);
+
+    let model = RobotModel::m16ib();
+    let t = trj::read_file(&dir.path().join("plan.trj"), Some(&model)).expect("plan re-reads");
+    assert_eq!(t.rows.len(), rows);
+    assert_eq!(t.dt, 0.04);
+    let path = BlockPath {
+        points_per_edge,
+        ..BlockPath::default()
+    };
+    let (mut worst_p, mut worst_o) = (0.0f64, 0.0f64);
+    for (i, q) in t.rows.iter().enumerate() {
+        let target = path.target(i as u64);
+        let pose = forward(&model, q);
+        let pe = (pose.position - target.position).norm();
+        let oe =
+            Rotation3::from_matrix_unchecked(pose.rotation.transpose() * target.rotation).angle();
+        assert!(pe <= 1e-4, "row {i}: {pe} m from its target");
+        assert!(oe <= 1e-3, "row {i}: {oe} rad from its target");
+        worst_p = worst_p.max(pe);
+        worst_o = worst_o.max(oe);
+    }
+    let speeds = model.max_speeds();
+    let mut worst_ratio = 0.0f64;
+    for (i, pair) in t.rows.windows(2).enumerate() {
+        for j in 0..JOINTS {
+            let ratio = (pair[1][j] - pair[0][j]).abs() / (speeds[j] * t.dt);
+            assert!(
+                ratio <= 1.0,
+                "row {}: joint {} at {ratio} x its max speed",
+                i + 1,
+                j + 1
+            );
+            worst_ratio = worst_ratio.max(ratio);
+        }
+    }
+    // The report's figures are those of the file as written.
+    assert!((number(&report, "max_position_error_m") - worst_p).abs() < 1e-12);
+    assert!((number(&report, "max_orientation_error_rad") - worst_o).abs() < 1e-9);
+    assert!((number(&report, "max_speed_ratio") - worst_ratio).abs() < 1e-12);
+    // And the library's statistics agree.
+    let s = trajectory_stats(
+        &model,
+        &t.rows,
+        t.dt,
+        Some((&path, deburr::kinematics::TaskMode::Full)),
+        Tolerances::default(),
+    );
+    assert_eq!(
+        (
+            s.rows_out_of_tolerance,
+            s.speed_violations,
+            s.limit_violations
+        ),
+        (0, 0, 0)
+    );
+
+    // `deburr check` agrees: exit 0.
+    let check = deburr(
+        dir.path(),
+        &["check", "plan.trj", "--points-per-edge", &ppe],
+    );
+    assert_success(&check, "deburr check of the plan");
+    assert!(text(&check.stdout).contains("verdict                 ok"));
+}
+
+#[test]
+fn default_plan_has_1600_rows_within_tolerance_and_speed() {
+    plan_and_verify(100, &[]);
+}
+
+#[test]
+fn plan_at_1000_points_per_edge_has_16000_rows_within_tolerance_and_speed() {
+    plan_and_verify(1000, &[]);
+}
+
+#[test]
+fn plan_defaults_write_full_path_trj_in_the_working_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = deburr(dir.path(), &["plan"]);
+    assert_success(&out, "deburr plan");
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("1600 rows"), "{stdout}");
+    assert!(stdout.contains("reach errors            0"), "{stdout}");
+    let t = trj::read_file(&dir.path().join("full_path.trj"), None).unwrap();
+    assert_eq!((t.rows.len(), t.dt), (1600, 0.04));
+    assert!(!trj::partial_path(&dir.path().join("full_path.trj")).exists());
+}
+
+fn seed_profile_equals_reference(points_per_edge: u32) {
+    let dir = tempfile::tempdir().unwrap();
+    let ppe = points_per_edge.to_string();
+    let out = deburr(
+        dir.path(),
+        &[
+            "plan",
+            "--profile",
+            "seed",
+            "--points-per-edge",
+            &ppe,
+            "--out",
+            "seed.trj",
+        ],
+    );
+    assert_success(&out, "deburr plan --profile seed");
+    let ours = std::fs::read(dir.path().join("seed.trj")).unwrap();
+    let reference = std::fs::read(seed_file(&format!("full_path4_{points_per_edge}.trj"))).unwrap();
+    if ours != reference {
+        let (a, b) = (text(&ours), text(&reference));
+        let first = a
+            .lines()
+            .zip(b.lines())
+            .position(|(x, y)| x != y)
+            .map_or("none".to_string(), |i| format!("line {}", i + 1));
+        panic!(
+            "seed profile differs from the Octave run (first different {first}; {} vs {} bytes)",
+            ours.len(),
+            reference.len()
+        );
+    }
+}
+
+#[test]
+fn seed_profile_equals_the_2006_program_at_100_points() {
+    seed_profile_equals_reference(100);
+}
+
+#[test]
+fn seed_profile_equals_the_2006_program_at_1000_points() {
+    seed_profile_equals_reference(1000);
+}
+
+#[test]
+fn check_rejects_the_seed_output_naming_the_tolerance_violation() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = seed_file("full_path4_100.trj");
+    let out = deburr(dir.path(), &["check", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(stdout.contains("TOLERANCE VIOLATION"), "{stdout}");
+    assert!(stderr.contains("TOLERANCE VIOLATION"), "{stderr}");
+    // The seed's worst row (SPEC: up to 4.25 mm with the corner dwells) is named.
+    assert!(stdout.contains("max 4.250e-3 m"), "{stdout}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// A failing plan: a model whose joint 1 may not go past the middle of the range the default
+/// plan uses. The plan must stop at the first row that needs more, exit non-zero, say which row
+/// and why, and leave exactly the good rows before it in the file, under a header that keeps the
+/// job's 1600 rows so the file does not pass for a complete plan.
+#[test]
+fn a_failing_plan_names_the_row_and_keeps_the_good_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_success(
+        &deburr(dir.path(), &["plan", "--out", "good.trj"]),
+        "deburr plan",
+    );
+    let good = trj::read_file(&dir.path().join("good.trj"), None).unwrap();
+    let q1: Vec<f64> = good.rows.iter().map(|q| q[0]).collect();
+    let (lo, hi) = q1
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    // Cut joint 1's range between the start and the far end of its travel.
+    let start = q1[0];
+    let cut = if (hi - start) > (start - lo) {
+        (start + hi) / 2.0
+    } else {
+        (start + lo) / 2.0
+    };
+    let cut = (cut * 1e4).round() / 1e4;
+    let first_bad = q1
+        .iter()
+        .position(|&v| if cut > start { v > cut } else { v < cut })
+        .expect("the cut is inside the travel");
+    let m16ib = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/robots/m16ib.toml"),
+    )
+    .unwrap();
+    let limit = if cut > start {
+        format!("min_rad = -2.9671\nmax_rad = {cut}")
+    } else {
+        format!("min_rad = {cut}\nmax_rad = 2.9671")
+    };
+    let narrow = m16ib.replacen("min_rad = -2.9671\nmax_rad = 2.9671", &limit, 1);
+    assert_ne!(narrow, m16ib);
+    std::fs::write(dir.path().join("narrow.toml"), narrow).unwrap();
+
+    let out = deburr(
+        dir.path(),
+        &["plan", "--robot", "narrow.toml", "--out", "cut.trj"],
+    );
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("row {first_bad} ")) && stderr.contains("outside joint limits"),
+        "expected row {first_bad} outside joint limits: {stderr}"
+    );
+    let cut_text = std::fs::read_to_string(dir.path().join("cut.trj")).unwrap();
+    let good_text = std::fs::read_to_string(dir.path().join("good.trj")).unwrap();
+    let cut_lines: Vec<&str> = cut_text.lines().collect();
+    let good_lines: Vec<&str> = good_text.lines().collect();
+    assert_eq!(
+        cut_lines[0], good_lines[0],
+        "the header keeps the job's row count"
+    );
+    assert_eq!(
+        cut_lines.len(),
+        1 + first_bad,
+        "rows up to the last good one"
+    );
+    assert_eq!(&cut_lines[1..], &good_lines[1..=first_bad]);
+    // A reader does not take it for a complete plan.
+    let err = trj::read_file(&dir.path().join("cut.trj"), None).unwrap_err();
+    assert!(err.to_string().contains("header says 1600 points"), "{err}");
+}
+
+/// Rows within the model's limits, 1 to 40 of them.
+fn rows_in_limits() -> impl Strategy<Value = Vec<Joints>> {
+    let m = RobotModel::m16ib();
+    let row: Vec<_> = m.joints.iter().map(|j| j.min..=j.max).collect();
+    proptest::collection::vec(row.prop_map(|v| Joints::from_column_slice(&v)), 1..40)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// write_to -> parse gives back the rows as written (nine decimals) and the time step, the
+    /// strict reader accepts them with the model's limits, and writing them again gives the very
+    /// same bytes.
+    #[test]
+    fn writer_and_reader_round_trip(rows in rows_in_limits(), dt_steps in 1u32..=10_000_000) {
+        let dt = format!("{:.5}", dt_steps as f64 * 1e-5).parse::<f64>().unwrap();
+        let model = RobotModel::m16ib();
+        let mut bytes = Vec::new();
+        trj::write_to(&mut bytes, dt, &rows).unwrap();
+        let written = std::str::from_utf8(&bytes).unwrap();
+        let t = trj::parse(written, "round trip", Some(&model)).unwrap();
+        prop_assert_eq!(t.dt, dt);
+        let expected: Vec<Joints> = rows.iter().map(trj::as_written).collect();
+        prop_assert_eq!(&t.rows, &expected);
+        for (q, w) in rows.iter().zip(&t.rows) {
+            prop_assert!((q - w).amax() <= 5e-10 + 1e-15, "{:?} vs {:?}", q, w);
+        }
+        let mut again = Vec::new();
+        trj::write_to(&mut again, t.dt, &t.rows).unwrap();
+        prop_assert_eq!(again, bytes);
+    }
+}
