@@ -253,7 +253,11 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
         // A missing key has no place of its own (the parser points at the file's start).
         Some(_) if message.starts_with("missing field") => String::new(),
         Some(span) => {
-            let before = &text[..span.start.min(text.len())];
+            let mut start = span.start.min(text.len());
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let before = &text[..start];
             let line = before.matches('\n').count() + 1;
             let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
             format!("line {line}, column {column}: ")
