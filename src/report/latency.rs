@@ -1,7 +1,8 @@
-//! Latency histograms (HdrHistogram) and their percentile summary.
+//! Latency histograms (HdrHistogram), their percentile summary and their percentile
+//! distribution (the shape a JSON report carries for `deburr plot latency`).
 
 use hdrhistogram::Histogram;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Percentiles of one latency histogram, in nanoseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
@@ -18,6 +19,28 @@ pub struct LatencySummary {
     pub p999: u64,
     /// Largest value.
     pub max: u64,
+}
+
+/// One point of a percentile distribution: `(quantile, value_ns)`, the quantile a fraction in
+/// `0..=1` (0.999 is the 99.9th percentile), the value the highest latency at or below it; in
+/// JSON a pair `[0.999, 4771839]`.
+pub type QuantileValue = (f64, u64);
+
+/// Ticks per halving of `1 - quantile` in [`Latencies::distribution`] (HdrHistogram's default
+/// percentile output uses 5).
+pub const DISTRIBUTION_TICKS_PER_HALF: u32 = 5;
+
+/// A histogram as a JSON report carries it: the summary's fields (`count`, `p50`, `p90`, `p99`,
+/// `p999`, `max`) and, for plots, the percentile distribution `[[quantile, value_ns], ...]`
+/// (quantiles rising from 0 to 1, the last point `[1.0, max]`; empty when nothing was recorded).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HistogramReport {
+    /// The percentile summary, flattened into the same JSON object.
+    #[serde(flatten)]
+    pub summary: LatencySummary,
+    /// The percentile distribution; absent in older reports (plots then use the summary).
+    #[serde(default)]
+    pub distribution: Vec<QuantileValue>,
 }
 
 /// A histogram of nanosecond latencies from 1 ns to 100 s at three significant digits.
@@ -63,6 +86,37 @@ impl Latencies {
             p99: h.value_at_quantile(0.99),
             p999: h.value_at_quantile(0.999),
             max: h.max(),
+        }
+    }
+
+    /// The percentile distribution in the HdrHistogram convention: quantile ticks that halve
+    /// the distance to 1 every [`DISTRIBUTION_TICKS_PER_HALF`] ticks, each with the highest
+    /// value at or below it, up to the data's resolution `1 - 1/count`, then `(1.0, max)`.
+    pub fn distribution(&self) -> Vec<QuantileValue> {
+        let h = &self.histogram;
+        if h.is_empty() {
+            return Vec::new();
+        }
+        let resolution = 1.0 - 1.0 / h.len() as f64;
+        let mut points: Vec<QuantileValue> = Vec::new();
+        for v in h.iter_quantiles(DISTRIBUTION_TICKS_PER_HALF) {
+            let q = v.quantile_iterated_to();
+            if q >= 1.0 {
+                break;
+            }
+            if q <= resolution || points.is_empty() {
+                points.push((q, v.value_iterated_to()));
+            }
+        }
+        points.push((1.0, h.max()));
+        points
+    }
+
+    /// The summary and the distribution, as a JSON report carries them.
+    pub fn report(&self) -> HistogramReport {
+        HistogramReport {
+            summary: self.summary(),
+            distribution: self.distribution(),
         }
     }
 }

@@ -1,0 +1,251 @@
+//! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors) and of
+//! controller reports (latency percentiles), as PNG or SVG by the output's extension.
+
+use super::common::{load_model, TaskArg};
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use deburr::job::BlockPath;
+use deburr::kinematics::ReachConfig;
+use deburr::report::plot::{
+    self, errors, joints, latency, robot, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
+    LatencyReport, RobotPlot,
+};
+use deburr::report::Tolerances;
+use deburr::trj::{self, Trajectory};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Options of `deburr plot`.
+#[derive(Args)]
+pub struct PlotCmd {
+    #[command(subcommand)]
+    what: PlotWhat,
+}
+
+#[derive(Subcommand)]
+enum PlotWhat {
+    /// The six joint angles against time, each joint's limits shaded, turns and corners marked.
+    Joints(JointsArgs),
+    /// The arm drawn in 3-D over the block at chosen moments of the job, one panel each.
+    Robot(RobotArgs),
+    /// Latency percentile plots (HdrHistogram convention) of one or more JSON reports, overlaid.
+    Latency(LatencyArgs),
+    /// Position and orientation error of every row against its target, with the tolerances.
+    Errors(ErrorsArgs),
+}
+
+/// Output options every picture takes.
+#[derive(Args)]
+struct OutArgs {
+    /// The picture to write; .png or .svg picks the format.
+    #[arg(short, long, value_name = "FILE.png|FILE.svg")]
+    out: PathBuf,
+    /// Picture size in pixels, WIDTHxHEIGHT [default: per picture, at least 1600x800].
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+}
+
+impl OutArgs {
+    /// Checks the extension and parses the size (before any input is read).
+    fn resolve(&self, default: (u32, u32)) -> Result<(u32, u32)> {
+        ImageFormat::from_path(&self.out)?;
+        let Some(size) = &self.size else {
+            return Ok(default);
+        };
+        let parsed = size.split_once(['x', 'X']).and_then(|(w, h)| {
+            Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?))
+        });
+        match parsed {
+            Some(wh) => Ok(wh),
+            None => bail!("--size {size}: expected WIDTHxHEIGHT in pixels, e.g. --size 1600x1000"),
+        }
+    }
+}
+
+/// A trajectory file and the layout it is read against.
+#[derive(Args)]
+struct TrajectoryArgs {
+    /// The trajectory file.
+    file: PathBuf,
+    /// Robot model TOML file [default: the built-in M-16iB].
+    #[arg(long, value_name = "FILE")]
+    robot: Option<PathBuf>,
+    /// Rows per edge of the path layout the rows follow (a turn is 4 x N rows).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 100,
+        value_parser = clap::value_parser!(u32).range(1..)
+    )]
+    points_per_edge: u32,
+}
+
+impl TrajectoryArgs {
+    fn read(&self) -> Result<Trajectory> {
+        let t = trj::read_file(&self.file, None)?;
+        if t.rows.is_empty() {
+            bail!(
+                "{}: the trajectory has no rows to plot",
+                self.file.display()
+            );
+        }
+        Ok(t)
+    }
+
+    /// The default path with `points_per_edge`, if the row count is a whole number of turns.
+    fn layout(&self, rows: usize) -> Option<BlockPath> {
+        let per_turn = 4 * self.points_per_edge as usize;
+        (rows > 0 && rows.is_multiple_of(per_turn)).then(|| BlockPath {
+            points_per_edge: self.points_per_edge,
+            turns: (rows / per_turn) as u32,
+            ..BlockPath::default()
+        })
+    }
+}
+
+#[derive(Args)]
+struct JointsArgs {
+    #[command(flatten)]
+    input: TrajectoryArgs,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+#[derive(Args)]
+struct RobotArgs {
+    #[command(flatten)]
+    input: TrajectoryArgs,
+    /// Fractions of the job to draw, 0 = first row .. 1 = last row, comma-separated (1 to 9)
+    /// [default: the middle of each edge of the first turn].
+    #[arg(long, value_name = "F,F,..", allow_hyphen_values = true)]
+    at: Option<String>,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+#[derive(Args)]
+struct LatencyArgs {
+    /// JSON reports (controller reports with `histograms`, or plan reports); label = file stem.
+    #[arg(required = true, value_name = "REPORT.json")]
+    reports: Vec<PathBuf>,
+    /// Only these histograms, one panel each (e.g. solve_ns, tick_lateness_ns, age_ns).
+    #[arg(long = "histogram", value_name = "NAME")]
+    histograms: Vec<String>,
+    /// Latency on a log axis (default linear, as HdrHistogram's plotter).
+    #[arg(long)]
+    log_y: bool,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+#[derive(Args)]
+struct ErrorsArgs {
+    #[command(flatten)]
+    input: TrajectoryArgs,
+    /// Task mode the errors are measured in.
+    #[arg(long, value_enum, default_value = "full")]
+    task: TaskArg,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+fn title(path: &Path) -> String {
+    path.display().to_string()
+}
+
+fn done(out: &Path, size: (u32, u32)) -> Result<ExitCode> {
+    println!("wrote {} ({}x{})", out.display(), size.0, size.1);
+    Ok(ExitCode::SUCCESS)
+}
+
+impl PlotCmd {
+    /// Draws the picture.
+    pub fn run(self) -> Result<ExitCode> {
+        match self.what {
+            PlotWhat::Joints(a) => {
+                let size = a.out.resolve(joints::SIZE)?;
+                let model = load_model(a.input.robot.as_deref())?;
+                let t = a.input.read()?;
+                let picture = JointsPlot {
+                    model: &model,
+                    trajectory: &t,
+                    layout: a.input.layout(t.rows.len()),
+                    title: title(&a.input.file),
+                };
+                plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Robot(a) => {
+                let size = a.out.resolve(robot::SIZE)?;
+                let at = a.at.as_deref().map(robot::parse_fractions).transpose()?;
+                let model = load_model(a.input.robot.as_deref())?;
+                let t = a.input.read()?;
+                let layout = a.input.layout(t.rows.len());
+                let last = (t.rows.len() - 1).max(1) as f64;
+                let at = at.unwrap_or_else(|| match &layout {
+                    Some(p) => (0..4u64)
+                        .map(|e| {
+                            let n = p.points_per_edge as u64;
+                            ((e * n + n / 2) as f64 / last).min(1.0)
+                        })
+                        .collect(),
+                    None => vec![0.0, 0.25, 0.5, 0.75],
+                });
+                let picture = RobotPlot {
+                    model: &model,
+                    trajectory: &t,
+                    block: layout.unwrap_or_default(),
+                    follows_layout: layout.is_some(),
+                    at,
+                    title: title(&a.input.file),
+                };
+                plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Latency(a) => {
+                let size = a.out.resolve(latency::SIZE)?;
+                let reports = a
+                    .reports
+                    .iter()
+                    .map(|p| LatencyReport::read(p))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let picture = LatencyPlot {
+                    reports,
+                    only: a.histograms,
+                    log_y: a.log_y,
+                };
+                picture.panels()?;
+                plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Errors(a) => {
+                let size = a.out.resolve(errors::SIZE)?;
+                let model = load_model(a.input.robot.as_deref())?;
+                let t = a.input.read()?;
+                let Some(layout) = a.input.layout(t.rows.len()) else {
+                    bail!(
+                        "{}: {} rows is not a whole number of turns of 4 x {} rows, so the rows cannot be matched with path targets; pass the plan's --points-per-edge N",
+                        a.input.file.display(),
+                        t.rows.len(),
+                        a.input.points_per_edge
+                    );
+                };
+                let reach = ReachConfig::default();
+                let picture = ErrorsPlot {
+                    model: &model,
+                    trajectory: &t,
+                    layout,
+                    task: a.task.into(),
+                    tolerances: Tolerances {
+                        position_m: reach.position_tolerance,
+                        orientation_rad: reach.orientation_tolerance,
+                    },
+                    title: title(&a.input.file),
+                };
+                plot::render(&picture, &a.out.out, size)
+                    .with_context(|| format!("plotting {}", a.input.file.display()))?;
+                done(&a.out.out, size)
+            }
+        }
+    }
+}
