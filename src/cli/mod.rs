@@ -8,6 +8,7 @@ mod demo;
 mod plan;
 mod planner;
 mod plot;
+mod soak;
 mod stream_args;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,8 @@ enum Command {
     Demo(demo::DemoCmd),
     /// Draw a picture (PNG or SVG) of a trajectory or of latency reports.
     Plot(plot::PlotCmd),
+    /// Run the whole job with the real processes and check it: order, underruns, targets, memory.
+    Soak(soak::SoakCmd),
 }
 
 /// Runs the command line and returns the process exit code (1 on any failure).
@@ -54,6 +57,7 @@ pub fn main() -> ExitCode {
         Command::Controller(cmd) => cmd.run(),
         Command::Demo(cmd) => cmd.run(),
         Command::Plot(cmd) => cmd.run(),
+        Command::Soak(cmd) => cmd.run(),
     };
     match result {
         Ok(code) => code,

@@ -3,6 +3,7 @@
 pub mod hgrm;
 pub mod latency;
 pub mod plot;
+pub mod soak;
 pub mod stream;
 pub mod summary;
 

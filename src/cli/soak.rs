@@ -1,0 +1,120 @@
+//! `deburr soak`: the operator's check before a real robot moves. Runs the continuous turns with
+//! the real processes (the planner as a child process, the controller in the foreground), then
+//! judges the run: every setpoint consumed once and in order, no underrun, forward kinematics of
+//! every consumed setpoint within the tolerances of its target, resident memory flat. Prints the
+//! verdict table and exits non-zero on any failure.
+
+use super::common::{load_model, PlanArgs};
+use super::demo::{dry_run_speed_check, planner_command, stop_child};
+use super::stream_args::{write_atomically, ControllerArgs, ServiceArgs};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use deburr::report::soak::{judge, PlannerExit, SoakReport};
+use std::path::Path;
+use std::process::{Child, ExitCode};
+use std::time::{Duration, Instant};
+
+/// How long the planner may take to exit once the controller consumed the end of the job.
+const PLANNER_EXIT_WAIT: Duration = Duration::from_secs(10);
+
+/// Options of `deburr soak`.
+#[derive(Args)]
+pub struct SoakCmd {
+    #[command(flatten)]
+    plan: PlanArgs,
+    #[command(flatten)]
+    service: ServiceArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
+}
+
+impl SoakCmd {
+    /// Runs the soak and prints the verdict; exit 1 if any check failed.
+    pub fn run(self) -> Result<ExitCode> {
+        let (_, job) = self.plan.resolve()?;
+        if job.path.turns < 2 {
+            bail!(
+                "--turns {}: a soak needs at least 2 turns (resident memory is compared after the first turn and at the end)",
+                job.path.turns
+            );
+        }
+        let model = load_model(self.plan.robot.as_deref())?;
+        let period = self.controller.period()?;
+        let options = self
+            .controller
+            .options(&self.service, dry_run_speed_check(period, job.dt))?;
+        // `--report` is the soak report (which holds the controller's); the rest as `controller`.
+        let soak_report = self.controller.report.clone();
+        let outputs = ControllerArgs {
+            report: None,
+            ..self.controller.clone()
+        };
+        eprintln!(
+            "soak: {} setpoints ({} turns of 4 x {}) at {} ms ({:.1} s) on {}",
+            job.path.rows(),
+            job.path.turns,
+            job.path.points_per_edge,
+            self.controller.period_ms,
+            job.path.rows() as f64 * period.as_secs_f64(),
+            options.namespace.as_str()
+        );
+        let mut command = planner_command(&self.plan, &self.service)?;
+        if let Some(config) = &self.plan.config {
+            // `planner_command` passes the plan flags; the job file must reach the planner too.
+            command.arg("--config").arg(config);
+        }
+        let mut planner = command
+            .spawn()
+            .context("cannot start the planner process")?;
+        let result = deburr::stream::run_controller(&model, &options, true);
+        let planner_exit = match &result {
+            Ok((report, _)) if report.finished => wait_for_planner(&mut planner),
+            _ => {
+                stop_child(&mut planner);
+                PlannerExit::Failed("was stopped: the controller did not finish the job".into())
+            }
+        };
+        let (report, totals) = result?;
+        outputs.write_outputs(&report, &totals)?;
+        let verdict = judge(&model, &job, &report, &totals, &planner_exit);
+        print!("{}", verdict.table());
+        if let Some(path) = &soak_report {
+            let planner_words = match &planner_exit {
+                PlannerExit::Success => "exited 0".to_string(),
+                PlannerExit::Failed(how) => how.clone(),
+            };
+            let json = SoakReport::new(&job, &verdict, &planner_words, &report);
+            write_report(path, &json)?;
+        }
+        Ok(if verdict.passed {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        })
+    }
+}
+
+fn write_report(path: &Path, report: &SoakReport) -> Result<()> {
+    let json = serde_json::to_string_pretty(report).expect("the soak report serialises");
+    write_atomically(path, json.as_bytes())
+}
+
+/// Waits (bounded) for the planner to exit after the end of the job.
+fn wait_for_planner(planner: &mut Child) -> PlannerExit {
+    let since = Instant::now();
+    loop {
+        match planner.try_wait() {
+            Ok(Some(status)) if status.success() => return PlannerExit::Success,
+            Ok(Some(status)) => return PlannerExit::Failed(format!("ended with {status}")),
+            Ok(None) if since.elapsed() > PLANNER_EXIT_WAIT => {
+                stop_child(planner);
+                return PlannerExit::Failed(format!(
+                    "had not exited {} s after the end of the job and was killed",
+                    PLANNER_EXIT_WAIT.as_secs()
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => return PlannerExit::Failed(format!("could not be waited for: {e}")),
+        }
+    }
+}
