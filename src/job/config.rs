@@ -990,6 +990,17 @@ mod tests {
     }
 
     #[test]
+    fn the_commented_text_lists_every_accepted_name() {
+        let text = JobConfig::default().to_commented_toml();
+        for name in TASK_NAMES.iter().chain(&PROFILE_NAMES) {
+            assert!(
+                text.contains(&format!("\"{name}\"")),
+                "{name} is not explained"
+            );
+        }
+    }
+
+    #[test]
     fn task_and_profile_names_are_their_inverses() {
         for name in TASK_NAMES {
             assert_eq!(task_name(parse_task(name).unwrap()), name);
