@@ -188,7 +188,7 @@ impl ErrorsPlot<'_> {
             .margin_right(RIGHT)
             .y_label_area_size(Y_LABELS)
             .x_label_area_size(if last { 58 } else { 8 })
-            .build_cartesian_2d(0f64..end, (y0..y1).log_scale())?;
+            .build_cartesian_2d(0f64..end, (y0 * 0.98..y1 * 1.02).log_scale())?;
         let no_label = |_: &f64| String::new();
         let tick = |v: &f64| style::power_of_ten(*v);
         let mut mesh = chart.configure_mesh();

@@ -96,7 +96,7 @@ pub fn number(v: f64) -> String {
 /// A power of ten as a tick label: `1e-4`, `0.01`, `1`, `100`.
 pub fn power_of_ten(v: f64) -> String {
     let e = v.log10().round() as i32;
-    if (10f64.powi(e) - v).abs() > v * 1e-6 {
+    if (10f64.powi(e) - v).abs() > v * 1e-3 {
         return String::new();
     }
     match e {
