@@ -1,10 +1,13 @@
-//! `deburr planner`: the streaming planner, publishing setpoints as soon as there is room.
+//! `deburr planner`: the streaming planner, publishing setpoints as soon as there is room, either
+//! solving the job as it goes or (`--trj FILE`) replaying a pre-recorded, checked trajectory.
 
 use super::common::PlanArgs;
 use super::stream_args::{write_atomically, ServiceArgs};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::report::Tolerances;
 use deburr::stream::planner::{run_planner, PlannerOptions};
+use deburr::stream::replay::{ReplayCheck, ReplaySource};
 use deburr::stream::source::PlanSource;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,6 +29,12 @@ pub struct PlannerCmd {
     /// Write the planner's summary (sent, resumed_at, allocations) as JSON.
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
+    /// Stream this pre-recorded .trj file instead of solving. It is checked before anything is
+    /// published: the strict reader with the model's joint limits, every step within the joint
+    /// speeds over the file's dt, and, where the rows are whole turns of 4 x --points-per-edge,
+    /// every pose within the tolerances of its target (--task, --config geometry).
+    #[arg(long, value_name = "FILE.trj", conflicts_with_all = ["dt", "turns", "profile"])]
+    trj: Option<PathBuf>,
 }
 
 impl PlannerCmd {
@@ -49,8 +58,28 @@ impl PlannerCmd {
             controller_timeout: Duration::from_secs_f64(self.controller_timeout_s),
             iox_config: self.service.iox_config.clone(),
         };
-        let mut source = PlanSource::new(&model, job);
-        let summary = run_planner(&mut source, &options)?;
+        let summary = match &self.trj {
+            None => run_planner(&mut PlanSource::new(&model, job), &options)?,
+            Some(path) => {
+                let check = ReplayCheck {
+                    path: job.path,
+                    task: job.reach.task,
+                    tolerances: Tolerances {
+                        position_m: job.reach.position_tolerance,
+                        orientation_rad: job.reach.orientation_tolerance,
+                    },
+                };
+                let mut source =
+                    ReplaySource::from_file(path, &model, &check).with_context(|| {
+                        format!(
+                            "--trj {}: not replayed (nothing was published)",
+                            path.display()
+                        )
+                    })?;
+                eprintln!("planner: {}", replay_summary(path, &source, &model.name));
+                run_planner(&mut source, &options)?
+            }
+        };
         tracing::info!(
             sent = summary.sent,
             resumed_at = summary.resumed_at,
@@ -61,4 +90,29 @@ impl PlannerCmd {
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// One line saying what the replayed file is and what its checks found.
+fn replay_summary(path: &std::path::Path, source: &ReplaySource, robot: &str) -> String {
+    use deburr::stream::source::SetpointSource;
+    let s = source.stats();
+    let margin = s
+        .joint_limit_margin_rad
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let path_check = match source.layout() {
+        Some(p) => format!(
+            "poses within tolerance of the path ({} turns of 4 x {} rows; max {:.3e} m, {:.3e} rad)",
+            p.turns, p.points_per_edge, s.max_position_error_m, s.max_orientation_error_rad
+        ),
+        None => "poses not compared (the rows are not whole turns of the path layout)".to_string(),
+    };
+    format!(
+        "replaying {}: {} rows at dt {} s for {robot}; checked: joint limits (smallest margin {margin:.3} rad), speeds (largest step {:.3} of max speed x dt), {path_check}",
+        path.display(),
+        source.total_rows(),
+        source.dt(),
+        s.max_speed_ratio,
+    )
 }

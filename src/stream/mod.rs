@@ -4,6 +4,7 @@
 pub mod controller;
 pub mod gate;
 pub mod planner;
+pub mod replay;
 pub mod rt;
 pub mod signals;
 pub mod source;
