@@ -7,7 +7,7 @@ use super::source::{setpoint_of, SetpointSource};
 use crate::alloc_count::thread_allocations;
 use deburr_ipc::{
     build_config, create_node, monotonic_ns, open_feedback_service, open_setpoint_service,
-    ControllerFeedback, ControllerState, IpcError, Namespace, Role, Setpoint,
+    ControllerFeedback, ControllerState, FeedbackSubscriber, IpcError, Namespace, Role, Setpoint,
 };
 use serde::Serialize;
 use std::path::PathBuf;
@@ -243,6 +243,7 @@ pub fn run_planner(
                     &service,
                     options,
                     &setpoints,
+                    (&feedback, ours),
                     &mut failure,
                 )?;
                 source.seek(next_seq);
@@ -279,6 +280,7 @@ pub fn run_planner(
                     &service,
                     options,
                     &setpoints,
+                    (&feedback, ours),
                     &mut failure,
                 )?;
                 source.seek(next_seq);
@@ -319,6 +321,7 @@ pub fn run_planner(
                     &service,
                     options,
                     &setpoints,
+                    (&feedback, ours),
                     &mut failure,
                 )?;
                 source.seek(next_seq);
@@ -375,8 +378,22 @@ fn controller_went_away(
     service: &str,
     options: &PlannerOptions,
     setpoints: &deburr_ipc::SetpointService,
+    (feedback, ours): (&FeedbackSubscriber, u64),
     failure: &mut Option<PlannerError>,
 ) -> Result<u64, PlannerError> {
+    // The feedback read before the send that noticed the death is older than the dead
+    // controller's last: it kept consuming while that send waited. Resuming from the older one
+    // would hand the successor setpoints the dead controller already executed. Take the newest
+    // consumption of this job (never a successor's "waiting" feedback, which has no seq).
+    if let Some(fb) = feedback.latest()? {
+        let newer = match progress.last_feedback.and_then(|old| old.last_consumed()) {
+            Some(old) => fb.last_consumed().is_some_and(|seq| seq > old),
+            None => fb.last_consumed().is_some(),
+        };
+        if fb.job_fingerprint == ours && newer {
+            progress.last_feedback = Some(fb);
+        }
+    }
     let resume = progress.last_feedback.map_or(0, |fb| fb.next_seq());
     tracing::warn!(%service, resume_seq = resume, timeout_s = options.controller_timeout.as_secs_f64(),
         "the controller went away; waiting for a controller to take over");
