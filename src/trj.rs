@@ -18,9 +18,17 @@ pub struct Trajectory {
 /// Why a trajectory file was rejected.
 #[derive(Debug, thiserror::Error)]
 pub enum TrjError {
-    /// The file could not be read or written (the OS error is the source, shown after it).
-    #[error("cannot read or write {origin}")]
+    /// The file could not be read (the OS error is the source, shown after it).
+    #[error("cannot read {origin}")]
     Io {
+        /// The file.
+        origin: String,
+        /// The OS error.
+        source: io::Error,
+    },
+    /// The file could not be written (the OS error is the source, shown after it).
+    #[error("cannot write {origin}")]
+    Write {
         /// The file.
         origin: String,
         /// The OS error.
@@ -61,21 +69,30 @@ pub fn write_to(mut w: impl Write, dt: f64, rows: &[Joints]) -> io::Result<()> {
 }
 
 /// Writes a trajectory file atomically: to `path.partial`, then renamed, so that a file that
-/// looks complete always is.
+/// looks complete always is. On failure the partial file is removed.
 pub fn write_file(path: &Path, dt: f64, rows: &[Joints]) -> Result<(), TrjError> {
-    let io_err = |source| TrjError::Io {
+    let io_err = |source| TrjError::Write {
         origin: path.display().to_string(),
         source,
     };
+    if path.is_dir() {
+        return Err(io_err(io::Error::new(
+            io::ErrorKind::IsADirectory,
+            "it is a directory; give a file name such as full_path.trj",
+        )));
+    }
     let partial = partial_path(path);
     let file = std::fs::File::create(&partial).map_err(io_err)?;
-    let mut w = io::BufWriter::new(file);
-    write_to(&mut w, dt, rows).map_err(io_err)?;
-    w.into_inner()
-        .map_err(|e| io_err(e.into_error()))?
-        .sync_all()
-        .map_err(io_err)?;
-    std::fs::rename(&partial, path).map_err(io_err)
+    let written = (|| {
+        let mut w = io::BufWriter::new(file);
+        write_to(&mut w, dt, rows)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&partial, path)
+    })();
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&partial);
+        io_err(e)
+    })
 }
 
 /// The temporary name a file is written under before it is complete.

@@ -20,7 +20,7 @@ pub struct ControllerCmd {
     robot: Option<PathBuf>,
     /// Check each step against the speed limits over this many ms instead of the period (a
     /// faster-than-real-time dry run of a plan made for a longer dt; never with a robot attached).
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
     speed_check_period_ms: Option<f64>,
 }
 

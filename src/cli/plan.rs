@@ -130,7 +130,7 @@ impl PlanCmd {
         }
         if let Some(f) = failure {
             bail!(
-                "row {} (turn {}, edge {}, index {}) failed: {} after {} iterations, position error {:.3e} m, orientation error {:.3e} rad; {} wrote the {} good rows before it (its header keeps the job's {} rows, so it does not pass for a complete plan)",
+                "row {} (turn {}, edge {}, index {}) failed: {} after {} iterations, position error {:.3e} m, orientation error {:.3e} rad; {} holds only the {} good rows before it (its header keeps the job's {} rows, so it does not pass for a complete plan)",
                 f.row,
                 f.place.turn,
                 f.place.edge,

@@ -21,7 +21,12 @@ pub struct PlannerCmd {
     #[command(flatten)]
     service: ServiceArgs,
     /// Seconds to wait for a controller (at start, or after one went away) before giving up.
-    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 60.0,
+        allow_negative_numbers = true
+    )]
     controller_timeout_s: f64,
     /// Longest single wait in ms on a full buffer before the controller's health is re-examined.
     #[arg(long, value_name = "MS", default_value_t = 1000)]

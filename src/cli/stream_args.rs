@@ -44,7 +44,12 @@ impl ServiceArgs {
 #[derive(Args, Clone, Debug)]
 pub struct ControllerArgs {
     /// Tick period in milliseconds (fractions allowed, e.g. 0.5).
-    #[arg(long, value_name = "MS", default_value_t = 40.0)]
+    #[arg(
+        long,
+        value_name = "MS",
+        default_value_t = 40.0,
+        allow_negative_numbers = true
+    )]
     pub period_ms: f64,
     /// Write the JSON report here.
     #[arg(long, value_name = "FILE.json")]
@@ -59,13 +64,23 @@ pub struct ControllerArgs {
     #[arg(long)]
     pub rt: bool,
     /// SCHED_FIFO priority with --rt (1-99).
-    #[arg(long, value_name = "P", default_value_t = 80)]
+    #[arg(
+        long,
+        value_name = "P",
+        default_value_t = 80,
+        allow_negative_numbers = true
+    )]
     pub rt_priority: i32,
     /// CPU for the tick thread with --rt [default: the last CPU].
     #[arg(long, value_name = "N")]
     pub rt_cpu: Option<usize>,
     /// Give up after this many seconds without a setpoint (waiting for the first, or holding).
-    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 60.0,
+        allow_negative_numbers = true
+    )]
     pub idle_timeout_s: f64,
 }
 
@@ -144,7 +159,12 @@ impl ControllerArgs {
 /// Writes `bytes` to `path` through a `.partial` file, so a file that exists is complete.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let partial = trj::partial_path(path);
-    std::fs::write(&partial, bytes)
-        .with_context(|| format!("cannot write {}", partial.display()))?;
+    std::fs::write(&partial, bytes).with_context(|| {
+        format!(
+            "cannot write {} (through {})",
+            path.display(),
+            partial.display()
+        )
+    })?;
     std::fs::rename(&partial, path).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -39,12 +39,12 @@ pub fn run_controller(
             format!("refused setpoint seq {seq}: {why}; the arm holds the last good setpoint")
         }
         Ending::IdleTimeout { started: false } => format!(
-            "no setpoint arrived within {:.0} s; is a planner running on {}?",
+            "no setpoint arrived within {} s; is a planner running on {}?",
             options.idle_timeout.as_secs_f64(),
             options.namespace.setpoints()
         ),
         Ending::IdleTimeout { started: true } => format!(
-            "held for {:.0} s without a setpoint after seq {}; the planner is gone",
+            "held for {} s without a setpoint after seq {}; the planner is gone",
             options.idle_timeout.as_secs_f64(),
             totals.last_seq.map_or(-1, |s| s as i64)
         ),
