@@ -299,15 +299,11 @@ fn five_metres_away_is_budget_exhausted() {
     assert!(out.position_error > 3.0, "{out:?}");
 }
 
-/// KNOWN BUG (reported, not fixed here): with the default joint-limit gradient gain (0.002) the
-/// free-spin reach does not converge away from the joints' mid-range, because the null-space
-/// step is applied on every iteration and its second-order task error (about 1e-4 m per step
-/// here) keeps the position error above tolerance. Example: q = [0, 0, 0, 0, 1.7753, -4.8279],
-/// start = q with joint 6 off by -0.036 rad, target = forward(q): `BudgetExhausted` after 25
-/// iterations, 4.6e-4 m and 1.1e-3 rad off. `deburr plan --task free-spin` fails at row 0 for the
-/// same reason. Run with `cargo test --test kinematics -- --ignored` to see it.
+/// Regression: the free-spin reach with the default joint-limit gradient converges where it once
+/// did not (the null-space step was applied every iteration and its second-order task error kept
+/// the position error above tolerance). q = [0, 0, 0, 0, 1.7753, -4.8279], start = q with joint 6
+/// off by -0.036 rad, target = forward(q).
 #[test]
-#[ignore = "known bug: free-spin reach with the joint-limit gradient does not converge"]
 fn free_spin_with_the_default_limit_gradient_converges() {
     let m = model();
     let config = ReachConfig {

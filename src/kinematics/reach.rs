@@ -57,7 +57,7 @@ impl Default for ReachConfig {
             position_tolerance: 1e-4,
             orientation_tolerance: 1e-3,
             task: TaskMode::Full,
-            limit_gradient_gain: 0.002,
+            limit_gradient_gain: 1.0,
         }
     }
 }
@@ -136,6 +136,8 @@ pub fn task_errors(pose: &Pose, target: &Target, task: TaskMode) -> (f64, f64) {
 const SINGULAR_PIVOT_RATIO: f64 = 1e-7;
 /// Damping factor of the damped least-squares step near a singularity.
 const DAMPING: f64 = 1e-2;
+/// Largest change of any joint in one iteration, in radians.
+const MAX_JOINT_STEP: f64 = 0.5;
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; also returns the ratio of the
 /// smallest to the largest pivot, a cheap sign of near-singularity (0 when singular).
@@ -250,54 +252,93 @@ pub fn reach(
             };
         }
         let dp = (target.position - pose.position) * config.gain;
-        let dq = orientation_error_vector(&pose.rotation, &target.rotation) * config.gain;
-        let mut rhs = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
-        if config.task != TaskMode::Full {
-            let freed = projected_limit_gradient(model, config, &pose, &jac, &q, &mut rhs);
-            rhs += freed;
+        let dq = if config.task.frees_spin() {
+            // Only the tool axis is a task: turn it straight onto the target's axis. The full
+            // error twist, projected, would vanish as the free spin drifts half a turn away.
+            pose.rotation.column(2).cross(&target.rotation.column(2)) * config.gain
+        } else {
+            orientation_error_vector(&pose.rotation, &target.rotation) * config.gain
+        };
+        let dx = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
+        let mut step = if config.task == TaskMode::Full {
+            let (step, was_damped) = joint_step(&jac, dx);
+            damped = was_damped;
+            step
+        } else {
+            projected_task_step(model, config, &pose, &jac, &q, dx, iterations == 0)
+        };
+        // A step this large only happens far from any solution (an unreachable target): keep
+        // the joints finite and the iteration bounded.
+        let largest = step.amax();
+        if largest > MAX_JOINT_STEP {
+            step *= MAX_JOINT_STEP / largest;
         }
-        let (step, was_damped) = joint_step(&jac, rhs);
-        damped = was_damped;
         q += step;
         iterations += 1;
     }
 }
 
-/// Projects the task part of `rhs` with T and returns `(I - T) J h`, the freed directions'
-/// share of the joint-limit gradient `h = -k W (t - t_mean)`.
+/// Damping of the projected-task solve: far below the task Jacobian's smallest singular value
+/// on this arm's workspace, it only keeps the rank-deficient normal matrix invertible.
+const TASK_DAMPING_SQ: f64 = 1e-8;
+/// Largest joint motion, in radians, the joint-limit gradient may add to one reach.
+const MAX_LIMIT_STEP: f64 = 0.05;
+/// Fraction of the half range from mid-range where the joint-limit penalty starts.
+const LIMIT_PENALTY_START: f64 = 0.5;
+
+/// The joint step of a task with freed directions: the least-squares solution of the projected
+/// task `T J dtheta = T dx` (T drops the spin and/or the plunge along the tool axis), plus, on
+/// the reach's first iteration only, the joint-limit gradient `h = -k W (t - t_mean)` projected
+/// onto the task's null space `(I - (TJ)^+ TJ) h`, so it moves the arm without moving the task.
+/// Solving the projected task rather than the full 6x6 system keeps the step well conditioned
+/// where the full Jacobian is singular but the 5-D task is not.
 #[inline(always)]
-fn projected_limit_gradient(
+fn projected_task_step(
     model: &RobotModel,
     config: &ReachConfig,
     pose: &Pose,
     jac: &Matrix6<f64>,
     q: &Joints,
-    rhs: &mut Vector6<f64>,
+    dx: Vector6<f64>,
+    first_iteration: bool,
 ) -> Vector6<f64> {
     let e = pose.rotation.column(2).into_owned();
-    let mut h = Vector6::zeros();
-    for i in 0..JOINTS {
-        let j = &model.joints[i];
-        let range = j.max - j.min;
-        h[i] = -config.limit_gradient_gain * range * (q[i] - 0.5 * (j.max + j.min));
-    }
-    let jh = jac * h;
-    let mut freed = Vector6::zeros();
+    let plane = Matrix3::identity() - e * e.transpose();
+    let mut t = Matrix6::identity();
     if config.task.frees_spin() {
-        let w = Vector3::new(rhs[0], rhs[1], rhs[2]);
-        let w = w - e * e.dot(&w);
-        rhs.fixed_rows_mut::<3>(0).copy_from(&w);
-        let jw = Vector3::new(jh[0], jh[1], jh[2]);
-        freed.fixed_rows_mut::<3>(0).copy_from(&(e * e.dot(&jw)));
+        t.fixed_view_mut::<3, 3>(0, 0).copy_from(&plane);
     }
     if config.task.frees_plunge() {
-        let v = Vector3::new(rhs[3], rhs[4], rhs[5]);
-        let v = v - e * e.dot(&v);
-        rhs.fixed_rows_mut::<3>(3).copy_from(&v);
-        let jv = Vector3::new(jh[3], jh[4], jh[5]);
-        freed.fixed_rows_mut::<3>(3).copy_from(&(e * e.dot(&jv)));
+        t.fixed_view_mut::<3, 3>(3, 3).copy_from(&plane);
     }
-    freed
+    let a = t * jac;
+    let normal = a * a.transpose() + Matrix6::identity() * TASK_DAMPING_SQ;
+    let (y, _) = solve6(normal, t * dx);
+    let mut step = a.transpose() * y;
+    if first_iteration && config.limit_gradient_gain > 0.0 {
+        let mut h = Vector6::zeros();
+        for i in 0..JOINTS {
+            let j = &model.joints[i];
+            // Gradient of a penalty that is flat over the middle half of the range and grows
+            // quadratically towards each limit: it leaves a joint alone until it nears a limit
+            // (a pull to mid-range would drive J5 into the wrist singularity at 0).
+            let half_range = 0.5 * (j.max - j.min);
+            let offset = (q[i] - 0.5 * (j.max + j.min)) / half_range;
+            let beyond = offset.abs() - LIMIT_PENALTY_START;
+            if beyond > 0.0 {
+                h[i] = -config.limit_gradient_gain * beyond * offset.signum() / half_range;
+            }
+        }
+        let (z, _) = solve6(normal, a * h);
+        let null = h - a.transpose() * z;
+        let largest = null.amax();
+        step += if largest > MAX_LIMIT_STEP {
+            null * (MAX_LIMIT_STEP / largest)
+        } else {
+            null
+        };
+    }
+    step
 }
 
 #[cfg(test)]
