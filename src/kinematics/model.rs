@@ -122,8 +122,20 @@ impl RobotModel {
         for (i, v) in file.tool.translation_m.iter().enumerate() {
             finite(*v, format!("tool.translation_m[{i}]"))?;
         }
+        // A number in degrees must stay finite in radians too: above about 5.7e307 the
+        // conversion overflows to infinity (an infinite speed limit would pass every step).
+        let finite_deg = |value: f64, key: String| {
+            let value = finite(value, key.clone())?;
+            if deg_to_rad(value).is_finite() {
+                Ok(value)
+            } else {
+                Err(err(format!(
+                    "{key} = {value:e} is too large: it is not a finite number once converted to radians"
+                )))
+            }
+        };
         for (i, v) in file.tool.rpy_deg.iter().enumerate() {
-            finite(*v, format!("tool.rpy_deg[{i}]"))?;
+            finite_deg(*v, format!("tool.rpy_deg[{i}]"))?;
         }
         let mut joints = [DhJoint {
             a: 0.0,
@@ -139,10 +151,10 @@ impl RobotModel {
             let key = |k: &str| format!("joint {} {k}", i + 1);
             let a = finite(j.a_m, key("a_m"))?;
             let d = finite(j.d_m, key("d_m"))?;
-            let alpha = deg_to_rad(finite(j.alpha_deg, key("alpha_deg"))?);
+            let alpha = deg_to_rad(finite_deg(j.alpha_deg, key("alpha_deg"))?);
             let min = finite(j.min_rad, key("min_rad"))?;
             let max = finite(j.max_rad, key("max_rad"))?;
-            let speed = finite(j.max_speed_deg_s, key("max_speed_deg_s"))?;
+            let speed = finite_deg(j.max_speed_deg_s, key("max_speed_deg_s"))?;
             if min >= max {
                 return Err(err(format!(
                     "joint {}: min_rad = {min} is not below max_rad = {max}; the limits must satisfy min < max",
@@ -270,6 +282,30 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn degrees_that_overflow_in_radians_are_refused() {
+        // Found while writing the fuzz/ robot_model checks: 1e308 deg/s became an infinite
+        // speed limit, so every step passed the speed check.
+        for (from, to, key) in [
+            (
+                "max_speed_deg_s = 520.0",
+                "max_speed_deg_s = 1e308",
+                "joint 6 max_speed_deg_s",
+            ),
+            ("alpha_deg = 0.0", "alpha_deg = -1e308", "joint 2 alpha_deg"),
+            (
+                "rpy_deg = [0.0, 25.2, 0.0]",
+                "rpy_deg = [0.0, 1e308, 0.0]",
+                "tool.rpy_deg[1]",
+            ),
+        ] {
+            let text = M16IB_TOML.replacen(from, to, 1);
+            let e = RobotModel::from_toml_str(&text, "m.toml").unwrap_err();
+            assert!(e.to_string().contains(key), "{e}");
+            assert!(e.to_string().contains("too large"), "{e}");
+        }
+    }
 
     #[test]
     fn built_in_model_matches_spec_table() {
