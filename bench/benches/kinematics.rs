@@ -1,2 +1,136 @@
-//! Criterion benchmarks of the kinematic core.
-fn main() {}
+//! Criterion benchmarks of the kinematic core: forward kinematics, the Jacobian, one reach along
+//! the path warm-started from the previous row's joints (100 and 1000 points per edge) beside the
+//! seed profile's reach and the peer solvers on the same poses, and the whole 16000-row plan.
+//! Run with `cargo bench -p deburr-bench --bench kinematics`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use deburr::job::Planner;
+use deburr::kinematics::seed::seed_reach;
+use deburr::kinematics::{forward, pose_and_jacobian, reach, RobotModel};
+use deburr_bench::peers::{IkGeoPeer, KPeer};
+use deburr_bench::{job, PathCase};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// A cycling row index: 0, 1, .., n-1, 0, ..
+struct Cycle {
+    next: usize,
+    len: usize,
+}
+
+impl Cycle {
+    fn new(len: usize) -> Cycle {
+        Cycle { next: 0, len }
+    }
+
+    #[inline(always)]
+    fn step(&mut self) -> usize {
+        let i = self.next;
+        self.next += 1;
+        if self.next == self.len {
+            self.next = 0;
+        }
+        i
+    }
+}
+
+fn case(points_per_edge: u32) -> PathCase {
+    PathCase::new(points_per_edge)
+        .unwrap_or_else(|e| panic!("the path at {points_per_edge} points per edge: {e}"))
+}
+
+fn kinematics(c: &mut Criterion) {
+    let case = case(100);
+    let model = &case.model;
+    let mut group = c.benchmark_group("kinematics");
+    let mut cycle = Cycle::new(case.len());
+    group.bench_function("forward", |b| {
+        b.iter(|| forward(model, black_box(&case.joints[cycle.step()])))
+    });
+    group.bench_function("pose_and_jacobian", |b| {
+        b.iter(|| pose_and_jacobian(model, black_box(&case.joints[cycle.step()])))
+    });
+    group.finish();
+}
+
+fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
+    let case = case(points_per_edge);
+    let (model, config) = (&case.model, &case.config);
+    let k = KPeer::new(model, config);
+    let geo = IkGeoPeer::new(model).unwrap_or_else(|e| panic!("ik-geo cannot model the arm: {e}"));
+    let k_targets: Vec<_> = case.targets.iter().map(|t| k.target(t)).collect();
+    let geo_targets: Vec<_> = case.targets.iter().map(|t| geo.target(t)).collect();
+    let mut group = c.benchmark_group(format!("reach_{points_per_edge}"));
+    let mut cycle = Cycle::new(case.len());
+    group.bench_function("deburr", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            reach(
+                model,
+                config,
+                black_box(&case.targets[i]),
+                black_box(case.start(i)),
+            )
+        })
+    });
+    group.bench_function("seed_profile", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            seed_reach(
+                model,
+                black_box(&case.targets[i]),
+                black_box(case.start(i)),
+                config.gain,
+            )
+        })
+    });
+    // Includes putting the arm at the start joints, which k's API needs before each solve.
+    group.bench_function("k_jacobian_ik", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            k.set_start(case.start(i))
+                .expect("start joints are inside the limits");
+            k.solve(black_box(&k_targets[i]))
+        })
+    });
+    group.bench_function("ik_geo_spherical_two_parallel", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            geo.solve(black_box(&geo_targets[i]), black_box(case.start(i)))
+        })
+    });
+    group.finish();
+}
+
+fn reach_100(c: &mut Criterion) {
+    reach_along_path(c, 100);
+}
+
+fn reach_1000(c: &mut Criterion) {
+    reach_along_path(c, 1000);
+}
+
+fn plan(c: &mut Criterion) {
+    let model = RobotModel::m16ib();
+    let mut group = c.benchmark_group("plan");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(10));
+    for (points_per_edge, turns) in [(100, 4), (1000, 4)] {
+        let job = job(points_per_edge, turns);
+        let rows = job.path.rows();
+        group.throughput(Throughput::Elements(rows));
+        group.bench_function(format!("{rows}_rows"), |b| {
+            b.iter(|| {
+                let good = Planner::new(&model, black_box(job))
+                    .filter(|r| r.is_good())
+                    .count();
+                assert_eq!(good as u64, rows);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, kinematics, reach_100, reach_1000, plan);
+criterion_main!(benches);
