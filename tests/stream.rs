@@ -7,6 +7,9 @@ use common::{json, text, trj_rows, World};
 use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
+/// The lookahead as time, not count: 1000 setpoints at 2 ms is 2 s of motion, like the default
+/// 64 at 40 ms (2.56 s), so a busy test machine does not starve the controller.
+const LOOKAHEAD: &str = "1000";
 
 /// `deburr plan` rows for the default job at `points` per edge.
 fn plan_rows(w: &World, points: u32) -> Vec<String> {
@@ -39,6 +42,7 @@ fn controller(w: &World, extra: &[&str]) -> std::process::Command {
         ("--period-ms", "2"),
         ("--speed-check-period-ms", "40"),
         ("--idle-timeout-s", "20"),
+        ("--lookahead", LOOKAHEAD),
     ];
     with_defaults(&mut c, &defaults, extra);
     c
@@ -47,7 +51,11 @@ fn controller(w: &World, extra: &[&str]) -> std::process::Command {
 fn planner(w: &World, extra: &[&str]) -> std::process::Command {
     let mut c = w.cmd("planner");
     c.arg("--report").arg(w.path("planner.json"));
-    with_defaults(&mut c, &[("--controller-timeout-s", "20")], extra);
+    with_defaults(
+        &mut c,
+        &[("--controller-timeout-s", "20"), ("--lookahead", LOOKAHEAD)],
+        extra,
+    );
     c
 }
 

@@ -1,10 +1,11 @@
 //! `deburr demo`: the main job on its defaults. Starts the planner as a child process and runs
 //! the controller in the foreground for the whole job, then prints the report.
 
-use super::common::{load_model, PlanArgs};
+use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::job::StreamConfig;
 use std::process::{Child, Command, ExitCode};
 use std::time::Duration;
 
@@ -19,16 +20,16 @@ pub struct DemoCmd {
     controller: ControllerArgs,
 }
 
-/// The planner child's command line for these plan and service options.
-pub fn planner_command(plan: &PlanArgs, service: &ServiceArgs) -> Result<Command> {
+/// The planner child's command line for these plan options and `[stream]` settings.
+pub fn planner_command(plan: &PlanArgs, stream: &StreamConfig) -> Result<Command> {
     let exe = std::env::current_exe()
         .context("cannot find the deburr executable to start the planner")?;
     let mut cmd = Command::new(exe);
     cmd.arg("planner");
     cmd.args(plan_arguments(plan));
-    cmd.arg("--service").arg(&service.service);
-    cmd.arg("--lookahead").arg(service.lookahead.to_string());
-    if let Some(iox) = &service.iox_config {
+    cmd.arg("--service").arg(&stream.service);
+    cmd.arg("--lookahead").arg(stream.lookahead.to_string());
+    if let Some(iox) = &stream.iox_config {
         cmd.arg("--iox-config").arg(iox);
     }
     Ok(cmd)
@@ -72,6 +73,10 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
         args.push("--robot".into());
         args.push(v.into());
     }
+    if let Some(v) = &plan.config {
+        args.push("--config".into());
+        args.push(v.into());
+    }
     args
 }
 
@@ -99,20 +104,22 @@ pub fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
 impl DemoCmd {
     /// Runs planner and controller for the whole job.
     pub fn run(self) -> Result<ExitCode> {
-        let (_, job) = self.plan.resolve()?;
-        let model = load_model(self.plan.robot.as_deref())?;
-        let period = self.controller.period()?;
+        let (model, job) = self.plan.resolve()?;
+        let stream = self
+            .service
+            .stream(&self.plan.resolve_config()?, self.controller.period_ms)?;
+        let period = stream.period();
         let options = self
             .controller
-            .options(&self.service, dry_run_speed_check(period, job.dt))?;
+            .options_for(&stream, dry_run_speed_check(period, job.dt))?;
         eprintln!(
             "demo: {} setpoints at {} ms ({:.1} s) on {}",
             job.path.rows(),
-            self.controller.period_ms,
+            stream.period_ms,
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let mut planner = planner_command(&self.plan, &self.service)?
+        let mut planner = planner_command(&self.plan, &stream)?
             .spawn()
             .context("cannot start the planner process")?;
         let result = deburr::stream::run_controller(&model, &options, true);

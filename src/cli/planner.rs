@@ -46,7 +46,8 @@ impl PlannerCmd {
     /// Runs the streaming planner until the controller consumed the end of the job.
     pub fn run(self) -> Result<ExitCode> {
         let (model, job) = self.plan.resolve()?;
-        let (namespace, lookahead) = self.service.resolve()?;
+        let stream = self.service.stream(&self.plan.resolve_config()?, None)?;
+        let (namespace, lookahead) = (stream.namespace()?, stream.lookahead);
         if !(self.controller_timeout_s.is_finite() && self.controller_timeout_s > 0.0) {
             bail!(
                 "--controller-timeout-s {}: accepted a number of seconds above 0",
@@ -61,7 +62,7 @@ impl PlannerCmd {
             lookahead,
             max_send_wait: Duration::from_millis(self.max_send_wait_ms),
             controller_timeout: Duration::from_secs_f64(self.controller_timeout_s),
-            iox_config: self.service.iox_config.clone(),
+            iox_config: stream.iox_config.clone(),
         };
         let summary = match &self.trj {
             None => run_planner(&mut PlanSource::new(&model, job), &options)?,

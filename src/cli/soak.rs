@@ -4,7 +4,7 @@
 //! every consumed setpoint within the tolerances of its target, resident memory flat. Prints the
 //! verdict table and exits non-zero on any failure.
 
-use super::common::{load_model, PlanArgs};
+use super::common::PlanArgs;
 use super::demo::{dry_run_speed_check, planner_command, stop_child};
 use super::stream_args::{write_atomically, ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
@@ -38,11 +38,14 @@ impl SoakCmd {
                 job.path.turns
             );
         }
-        let model = load_model(self.plan.robot.as_deref())?;
-        let period = self.controller.period()?;
+        let (model, _) = self.plan.resolve()?;
+        let stream = self
+            .service
+            .stream(&self.plan.resolve_config()?, self.controller.period_ms)?;
+        let period = stream.period();
         let options = self
             .controller
-            .options(&self.service, dry_run_speed_check(period, job.dt))?;
+            .options_for(&stream, dry_run_speed_check(period, job.dt))?;
         // `--report` is the soak report (which holds the controller's); the rest as `controller`.
         let soak_report = self.controller.report.clone();
         let outputs = ControllerArgs {
@@ -54,16 +57,11 @@ impl SoakCmd {
             job.path.rows(),
             job.path.turns,
             job.path.points_per_edge,
-            self.controller.period_ms,
+            stream.period_ms,
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let mut command = planner_command(&self.plan, &self.service)?;
-        if let Some(config) = &self.plan.config {
-            // `planner_command` passes the plan flags; the job file must reach the planner too.
-            command.arg("--config").arg(config);
-        }
-        let mut planner = command
+        let mut planner = planner_command(&self.plan, &stream)?
             .spawn()
             .context("cannot start the planner process")?;
         let result = deburr::stream::run_controller(&model, &options, true);

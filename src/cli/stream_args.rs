@@ -3,54 +3,50 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::job::{JobConfig, StreamConfig, StreamOverrides};
 use deburr::report::hgrm::percentile_distribution;
 use deburr::report::stream::{ControllerReport, ReporterTotals};
 use deburr::stream::controller::ControllerOptions;
 use deburr::stream::rt::RtRequest;
 use deburr::trj;
-use deburr_ipc::{Namespace, DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE, MAX_LOOKAHEAD};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Where the two processes meet.
+/// Where the two processes meet. Each flag overrides the job config's `[stream]` table.
 #[derive(Args, Clone, Debug)]
 pub struct ServiceArgs {
-    /// iceoryx2 service namespace shared by planner and controller.
-    #[arg(long, value_name = "NAME", default_value = DEFAULT_NAMESPACE)]
-    pub service: String,
-    /// Setpoints the planner may run ahead: the controller's buffer (64 = 2.56 s at 40 ms).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_LOOKAHEAD)]
-    pub lookahead: usize,
+    /// iceoryx2 service namespace shared by planner and controller [default: deburr/m16ib].
+    #[arg(long, value_name = "NAME")]
+    pub service: Option<String>,
+    /// Setpoints the planner may run ahead: the controller's buffer [default: 64 = 2.56 s at 40 ms].
+    #[arg(long, value_name = "N")]
+    pub lookahead: Option<usize>,
     /// iceoryx2 config file used by both processes [default: iceoryx2's built-in defaults].
     #[arg(long, value_name = "FILE")]
     pub iox_config: Option<PathBuf>,
 }
 
 impl ServiceArgs {
-    /// The checked namespace and lookahead.
-    pub fn resolve(&self) -> Result<(Namespace, usize)> {
-        let ns = Namespace::new(&self.service).context("--service")?;
-        if self.lookahead == 0 || self.lookahead > MAX_LOOKAHEAD {
-            bail!(
-                "--lookahead {}: accepted 1 to {MAX_LOOKAHEAD} setpoints",
-                self.lookahead
-            );
-        }
-        Ok((ns, self.lookahead))
+    /// The `[stream]` settings: the job config's, with each flag given (and `period_ms`)
+    /// replacing its value, checked. Precedence: flag > file > default.
+    pub fn stream(&self, cfg: &JobConfig, period_ms: Option<f64>) -> Result<StreamConfig> {
+        let mut stream = cfg.stream.clone();
+        stream.apply(&StreamOverrides {
+            period_ms,
+            lookahead: self.lookahead,
+            service: self.service.clone(),
+            iox_config: self.iox_config.clone(),
+        })?;
+        Ok(stream)
     }
 }
 
 /// The controller's options (shared by `controller`, `demo` and `soak`).
 #[derive(Args, Clone, Debug)]
 pub struct ControllerArgs {
-    /// Tick period in milliseconds (fractions allowed, e.g. 0.5).
-    #[arg(
-        long,
-        value_name = "MS",
-        default_value_t = 40.0,
-        allow_negative_numbers = true
-    )]
-    pub period_ms: f64,
+    /// Tick period in milliseconds, fractions allowed [default: 40].
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    pub period_ms: Option<f64>,
     /// Write the JSON report here.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -85,25 +81,13 @@ pub struct ControllerArgs {
 }
 
 impl ControllerArgs {
-    /// The tick period, checked.
-    pub fn period(&self) -> Result<Duration> {
-        if !(self.period_ms.is_finite() && self.period_ms >= 0.1 && self.period_ms <= 10_000.0) {
-            bail!(
-                "--period-ms {}: accepted 0.1 to 10000 milliseconds",
-                self.period_ms
-            );
-        }
-        Ok(Duration::from_secs_f64(self.period_ms / 1000.0))
-    }
-
-    /// The controller options; steps are checked against the speed limits over `speed_check`.
-    pub fn options(
+    /// The controller options for `stream`; steps are checked against the speed limits over
+    /// `speed_check` (default: the period).
+    pub fn options_for(
         &self,
-        service: &ServiceArgs,
+        stream: &StreamConfig,
         speed_check: Option<Duration>,
     ) -> Result<ControllerOptions> {
-        let (namespace, lookahead) = service.resolve()?;
-        let period = self.period()?;
         if !(self.idle_timeout_s.is_finite() && self.idle_timeout_s > 0.0) {
             bail!(
                 "--idle-timeout-s {}: accepted a number of seconds above 0",
@@ -113,9 +97,10 @@ impl ControllerArgs {
         if self.rt && !(1..=99).contains(&self.rt_priority) {
             bail!("--rt-priority {}: accepted 1 to 99", self.rt_priority);
         }
+        let period = stream.period();
         Ok(ControllerOptions {
-            namespace,
-            lookahead,
+            namespace: stream.namespace()?,
+            lookahead: stream.lookahead,
             period,
             speed_check_period: speed_check.unwrap_or(period),
             idle_timeout: Duration::from_secs_f64(self.idle_timeout_s),
@@ -123,7 +108,7 @@ impl ControllerArgs {
                 priority: self.rt_priority,
                 cpu: self.rt_cpu,
             }),
-            iox_config: service.iox_config.clone(),
+            iox_config: stream.iox_config.clone(),
         })
     }
 

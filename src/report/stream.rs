@@ -2,7 +2,7 @@
 //! time, tick lateness, setpoint age), counts, the consumed rows for `--record`, the resident
 //! memory, and prints a live status line. Also the controller's JSON report.
 
-use super::latency::{Latencies, LatencySummary};
+use super::latency::{HistogramReport, Latencies};
 use crate::kinematics::Joints;
 use crate::stream::controller::TickRecord;
 use crossbeam::queue::ArrayQueue;
@@ -32,6 +32,8 @@ pub struct ReporterTotals {
     pub last_seq: Option<u64>,
     /// Ticks that held the last good setpoint.
     pub underruns: u64,
+    /// The last sequence number consumed before the first underrun.
+    pub first_underrun_after_seq: Option<u64>,
     /// Duplicates dropped.
     pub duplicates: u64,
     /// Setpoints refused.
@@ -119,6 +121,7 @@ fn drain(
         first_seq: None,
         last_seq: None,
         underruns: 0,
+        first_underrun_after_seq: None,
         duplicates: 0,
         rejected: 0,
         gaps: 0,
@@ -176,6 +179,9 @@ fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
     t.skipped_ticks += rec.skipped;
     t.duplicates += rec.duplicates as u64;
     t.underruns += rec.underrun as u64;
+    if rec.underrun && t.first_underrun_after_seq.is_none() {
+        t.first_underrun_after_seq = t.last_seq;
+    }
     if let Some((_, why)) = rec.rejected {
         t.rejected += 1;
         t.gaps += matches!(why, crate::stream::gate::Rejection::Gap { .. }) as u64;
@@ -225,11 +231,11 @@ fn print_status(t: &ReporterTotals, terminal: bool) {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerHistograms {
     /// Reach solve time of each consumed setpoint.
-    pub solve_ns: LatencySummary,
+    pub solve_ns: HistogramReport,
     /// Tick wake-up minus deadline.
-    pub tick_lateness_ns: LatencySummary,
+    pub tick_lateness_ns: HistogramReport,
     /// Consumption minus publish time.
-    pub age_ns: LatencySummary,
+    pub age_ns: HistogramReport,
 }
 
 /// The controller's JSON report (documented in the README).
@@ -243,6 +249,8 @@ pub struct ControllerReport {
     pub last_seq: Option<u64>,
     /// Ticks that held the last good setpoint once the job had started.
     pub underruns: u64,
+    /// The last sequence number consumed before the first underrun (where the stream ran dry).
+    pub first_underrun_after_seq: Option<u64>,
     /// Duplicates dropped (they do not use up a tick).
     pub duplicates: u64,
     /// Setpoints refused.
@@ -285,9 +293,9 @@ impl ControllerReport {
             "histogram (us)", "count", "p50", "p90", "p99", "p99.9", "max"
         ));
         for (name, l) in [
-            ("reach solve", &h.solve_ns),
-            ("tick lateness", &h.tick_lateness_ns),
-            ("setpoint age", &h.age_ns),
+            ("reach solve", &h.solve_ns.summary),
+            ("tick lateness", &h.tick_lateness_ns.summary),
+            ("setpoint age", &h.age_ns.summary),
         ] {
             let us = |v: u64| format!("{:.1}", v as f64 / 1000.0);
             s.push_str(&format!(

@@ -106,6 +106,9 @@ pub struct ControllerRun {
     pub period_ns: u64,
 }
 
+/// How long the first setpoint waits in the buffer before the job starts (at most half the
+/// lookahead's worth of ticks).
+const PREFILL: Duration = Duration::from_millis(500);
 /// Ticks consumed before the allocation count starts (connection set-up may allocate).
 const WARM_UP_TICKS: u64 = 8;
 
@@ -160,6 +163,10 @@ pub fn run_tick_loop(
     let mut alloc_start = None;
     let mut ticks_running = 0u64;
 
+    let prefill_ticks = (PREFILL.as_nanos() as u64)
+        .div_ceil(period_ns)
+        .min(options.lookahead as u64 / 2);
+    let mut primed_since: Option<u64> = None;
     let ending = loop {
         let tick = ticker.wait();
         let mut rec = TickRecord {
@@ -169,7 +176,20 @@ pub fn run_tick_loop(
             ..TickRecord::default()
         };
         let mut end = None;
-        loop {
+        // Start moving only once the planner has had time to prime the buffer, so the first
+        // ticks of a job do not run it dry.
+        let mut take = true;
+        if gate.expected_seq().is_none() {
+            match subscriber.has_setpoints() {
+                Ok(true) => {
+                    let since = *primed_since.get_or_insert(tick.index);
+                    take = tick.index - since >= prefill_ticks;
+                }
+                Ok(false) => take = false,
+                Err(e) => end = Some(Ending::Ipc(e)),
+            }
+        }
+        while take && end.is_none() {
             match subscriber.receive() {
                 Ok(Some(sp)) => match gate.check(&sp) {
                     Verdict::Accept => {

@@ -56,6 +56,7 @@ pub fn run_controller(
         first_seq: totals.first_seq,
         last_seq: totals.last_seq,
         underruns: totals.underruns,
+        first_underrun_after_seq: totals.first_underrun_after_seq,
         duplicates: totals.duplicates,
         rejected: totals.rejected,
         gaps: totals.gaps,
@@ -71,9 +72,9 @@ pub fn run_controller(
         rt: run.rt.map(|r| r.notes).unwrap_or_default(),
         rss_bytes: totals.rss,
         histograms: ControllerHistograms {
-            solve_ns: totals.solve.summary(),
-            tick_lateness_ns: totals.lateness.summary(),
-            age_ns: totals.age.summary(),
+            solve_ns: totals.solve.report(),
+            tick_lateness_ns: totals.lateness.report(),
+            age_ns: totals.age.report(),
         },
     };
     Ok((report, totals))
