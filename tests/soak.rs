@@ -105,6 +105,9 @@ fn soak_passes(name: &str, points: u32, period_ms: &str, timeout: Duration) {
     let end = c["rss_bytes"]["at_end"].as_u64().unwrap();
     assert!(after > 0 && end.abs_diff(after) <= 1 << 20, "{r:#}");
 
+    // The figures, for the run's log (`--nocapture`).
+    eprintln!("{name}:\n{stdout}");
+
     // Independently of the soak's own checks: what the controller consumed is the plan.
     assert_eq!(
         trj_rows(&w.path("record.trj")),
