@@ -509,7 +509,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
             assert!(
                 err.contains(&format!("layout version mismatch on {service}"))
                     && err.contains("\"deburr.Setpoint.v2\" (64 bytes)")
-                    && err.contains("\"deburr.Setpoint.v1\" (152 bytes)")
+                    && err.contains("\"deburr.Setpoint.v1\" (160 bytes)")
                     && err.contains("same deburr version"),
                 "{who}: {err}"
             );

@@ -122,7 +122,7 @@ impl From<ControllerState> for u32 {
 /// One joint setpoint of the job, published by the planner and consumed once by the controller.
 ///
 /// Field order: all 8-byte fields first, then the 4-byte ones, so the struct has no padding
-/// (152 bytes, alignment 8; checked at compile time).
+/// (160 bytes, alignment 8; checked at compile time).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("deburr.Setpoint.v1")]
 #[repr(C)]
@@ -157,10 +157,17 @@ pub struct Setpoint {
     pub status: u32,
     /// 1 on the last setpoint of the job, else 0; read it with [`Setpoint::is_end_of_job`].
     pub end_of_job: u32,
+    /// 1 on the first setpoint a planner sends after it starts or rewinds for a new controller,
+    /// else 0; a controller that has not started yet begins only at such a setpoint, so setpoints
+    /// meant for a controller that died can never start a new one mid-way. Read it with
+    /// [`Setpoint::is_stream_start`].
+    pub stream_start: u32,
+    /// Explicit padding, always 0.
+    pub reserved: u32,
 }
 
 /// Size of [`Setpoint`] in bytes; part of layout version 1.
-pub const SETPOINT_SIZE: usize = 152;
+pub const SETPOINT_SIZE: usize = 160;
 const _: () = assert!(core::mem::size_of::<Setpoint>() == SETPOINT_SIZE);
 const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);
 
@@ -183,6 +190,16 @@ impl Setpoint {
     /// Sets the end-of-job flag.
     pub fn set_end_of_job(&mut self, value: bool) {
         self.end_of_job = u32::from(value);
+    }
+
+    /// Whether a planner (re)starts its stream here, or an error if the flag is neither 0 nor 1.
+    pub fn is_stream_start(&self) -> Result<bool, WireError> {
+        flag("stream_start", self.stream_start)
+    }
+
+    /// Sets the stream-start flag.
+    pub fn set_stream_start(&mut self, value: bool) {
+        self.stream_start = u32::from(value);
     }
 }
 
@@ -207,8 +224,9 @@ pub struct ControllerFeedback {
     pub publish_time_ns: u64,
     /// Controller state code, see [`ControllerState`]; read it with [`ControllerFeedback::state`].
     pub state: u32,
-    /// Explicit padding, always 0.
-    pub reserved: u32,
+    /// Process id of the controller: a planner that sees it change knows a new controller took
+    /// over, even before it notices the old one died.
+    pub controller_id: u32,
 }
 
 /// Size of [`ControllerFeedback`] in bytes; part of layout version 1.
@@ -226,7 +244,7 @@ impl Default for ControllerFeedback {
             tick: 0,
             publish_time_ns: 0,
             state: ControllerState::Waiting.code(),
-            reserved: 0,
+            controller_id: 0,
         }
     }
 }
@@ -295,17 +313,31 @@ mod tests {
         ] {
             assert_eq!(ControllerState::try_from(s.code()), Ok(s));
         }
-        assert_eq!(ReachStatusCode::try_from(4), Err(WireError::UnknownReachStatus(4)));
+        assert_eq!(
+            ReachStatusCode::try_from(4),
+            Err(WireError::UnknownReachStatus(4))
+        );
         assert_eq!(
             ControllerState::try_from(u32::MAX),
             Err(WireError::UnknownControllerState(u32::MAX))
         );
-        let sp = Setpoint { end_of_job: 7, status: 9, ..Setpoint::default() };
+        let sp = Setpoint {
+            end_of_job: 7,
+            status: 9,
+            ..Setpoint::default()
+        };
         assert_eq!(
             sp.is_end_of_job(),
-            Err(WireError::InvalidFlag { field: "end_of_job", value: 7 })
+            Err(WireError::InvalidFlag {
+                field: "end_of_job",
+                value: 7
+            })
         );
-        assert!(sp.status().unwrap_err().to_string().contains("unknown reach status code 9"));
+        assert!(sp
+            .status()
+            .unwrap_err()
+            .to_string()
+            .contains("unknown reach status code 9"));
     }
 
     #[test]
@@ -314,7 +346,10 @@ mod tests {
         assert_eq!(fb.last_consumed(), None);
         assert_eq!(fb.next_seq(), 0);
         assert_eq!(fb.state(), Ok(ControllerState::Waiting));
-        let fb = ControllerFeedback { last_consumed_seq: 41, ..fb };
+        let fb = ControllerFeedback {
+            last_consumed_seq: 41,
+            ..fb
+        };
         assert_eq!(fb.next_seq(), 42);
     }
 }

@@ -183,7 +183,7 @@ fn layout_mismatch_is_refused() {
             assert_eq!(existing_type, "deburr.Setpoint.v2");
             assert_eq!(*existing_size, 64);
             assert_eq!(*expected_type, "deburr.Setpoint.v1");
-            assert_eq!(*expected_size, 152);
+            assert_eq!(*expected_size, 160);
         }
         other => panic!("expected a layout mismatch, got {other}"),
     }

@@ -154,7 +154,10 @@ pub fn run_tick_loop(
     let rt = options.rt.map(rt::apply);
 
     let mut gate = SetpointGate::new(model, options.speed_check_period.as_secs_f64());
-    let mut fb = ControllerFeedback::default();
+    let mut fb = ControllerFeedback {
+        controller_id: std::process::id(),
+        ..ControllerFeedback::default()
+    };
     let mut ticker = Ticker::new(options.period);
     let period_ns = ticker.period_ns();
     let idle_ticks = (options.idle_timeout.as_nanos() as u64 / period_ns).max(1);

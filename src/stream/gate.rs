@@ -83,7 +83,8 @@ impl std::fmt::Display for Rejection {
 pub enum Verdict {
     /// Take it this tick.
     Accept,
-    /// Already consumed (e.g. re-sent by a restarted planner): drop it, count it, keep looking.
+    /// Already consumed (e.g. re-sent by a restarted planner), or, before the job starts, sent
+    /// ahead of the planner's (re)start: drop it, count it, keep looking.
     Duplicate,
     /// Refuse it and fault.
     Reject(Rejection),
@@ -129,13 +130,19 @@ impl SetpointGate {
                 return Verdict::Reject(Rejection::OtherJob { expected: job });
             }
         }
-        if let Some(expected) = self.expected_seq {
-            if sp.seq < expected {
-                return Verdict::Duplicate;
+        match self.expected_seq {
+            Some(expected) if sp.seq < expected => return Verdict::Duplicate,
+            Some(expected) if sp.seq > expected => {
+                return Verdict::Reject(Rejection::Gap { expected })
             }
-            if sp.seq > expected {
-                return Verdict::Reject(Rejection::Gap { expected });
-            }
+            Some(_) => {}
+            // Before the job starts, only a planner's (re)start may begin it: anything earlier
+            // was meant for a controller that went away, and the planner sends it again.
+            None => match sp.is_stream_start() {
+                Ok(true) => {}
+                Ok(false) => return Verdict::Duplicate,
+                Err(_) => return Verdict::Reject(Rejection::Malformed),
+            },
         }
         match (sp.status(), sp.is_end_of_job()) {
             (Ok(ReachStatusCode::Converged), Ok(_)) => {}
@@ -169,5 +176,64 @@ impl SetpointGate {
         self.expected_seq = Some(sp.seq + 1);
         self.job = Some(sp.job_fingerprint);
         self.last = Some(sp.joints);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setpoint(seq: u64, start: bool) -> Setpoint {
+        let mut sp = Setpoint {
+            seq,
+            joints: [1.8639, -0.70875, -3.381, -0.73032, 1.8847, 2.0493],
+            ..Setpoint::default()
+        };
+        sp.set_stream_start(start);
+        sp
+    }
+
+    #[test]
+    fn a_job_starts_only_at_a_stream_start_then_runs_in_sequence() {
+        let mut gate = SetpointGate::new(&RobotModel::m16ib(), 0.04);
+        // Sent ahead of a planner's rewind, meant for a controller that went away.
+        assert_eq!(gate.check(&setpoint(865, false)), Verdict::Duplicate);
+        let first = setpoint(801, true);
+        assert_eq!(gate.check(&first), Verdict::Accept);
+        gate.accept(&first);
+        assert_eq!(gate.check(&setpoint(801, false)), Verdict::Duplicate);
+        assert_eq!(gate.check(&setpoint(802, false)), Verdict::Accept);
+        assert_eq!(
+            gate.check(&setpoint(803, false)),
+            Verdict::Reject(Rejection::Gap { expected: 802 })
+        );
+    }
+
+    #[test]
+    fn bad_setpoints_are_refused_with_the_joint() {
+        let mut gate = SetpointGate::new(&RobotModel::m16ib(), 0.04);
+        let first = setpoint(0, true);
+        gate.accept(&first);
+        let mut sp = setpoint(1, false);
+        sp.joints[2] = f64::NAN;
+        assert_eq!(
+            gate.check(&sp),
+            Verdict::Reject(Rejection::NonFinite { joint: 2 })
+        );
+        let mut sp = setpoint(1, false);
+        sp.joints[0] += 0.2; // 165 deg/s x 40 ms = 0.115 rad at most
+        assert!(matches!(
+            gate.check(&sp),
+            Verdict::Reject(Rejection::TooFast { joint: 0, .. })
+        ));
+        let mut sp = setpoint(1, false);
+        sp.status = 1;
+        assert_eq!(
+            gate.check(&sp),
+            Verdict::Reject(Rejection::FailedReach { code: 1 })
+        );
+        let mut sp = setpoint(1, false);
+        sp.status = 9;
+        assert_eq!(gate.check(&sp), Verdict::Reject(Rejection::Malformed));
     }
 }

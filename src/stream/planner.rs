@@ -107,8 +107,37 @@ const WARM_UP_SENDS: u64 = 8;
 /// Poll interval while waiting for a controller or for the end of the job.
 const POLL: Duration = Duration::from_millis(2);
 
+/// What the planner knows of the controllers it fed.
+#[derive(Default)]
 struct Progress {
+    /// The newest feedback of the current controller.
     last_feedback: Option<ControllerFeedback>,
+    /// The highest sequence number of this job any controller reported consumed.
+    consumed_up_to: Option<u64>,
+    /// The current controller's process id, once seen.
+    controller_id: Option<u32>,
+}
+
+impl Progress {
+    /// Takes in one feedback; returns whether it comes from another controller than before.
+    fn observe(&mut self, fb: ControllerFeedback, ours: u64) -> bool {
+        let changed = matches!(self.controller_id, Some(old) if fb.controller_id != 0 && fb.controller_id != old);
+        if fb.controller_id != 0 {
+            self.controller_id = Some(fb.controller_id);
+        }
+        if fb.job_fingerprint == ours {
+            if let Some(seq) = fb.last_consumed() {
+                self.consumed_up_to = Some(self.consumed_up_to.map_or(seq, |c| c.max(seq)));
+            }
+        }
+        self.last_feedback = Some(fb);
+        changed
+    }
+
+    /// Where the stream continues: after the last setpoint of this job any controller consumed.
+    fn resume_seq(&self) -> u64 {
+        self.consumed_up_to.map_or(0, |seq| seq + 1)
+    }
 }
 
 /// Runs the streaming planner until the controller has consumed the end of the job.
@@ -126,9 +155,7 @@ pub fn run_planner(
     let service = setpoints.name().to_string();
     let total = source.total_rows();
     let ours = source.fingerprint();
-    let mut progress = Progress {
-        last_feedback: None,
-    };
+    let mut progress = Progress::default();
     let mut summary = PlannerSummary {
         total_rows: total,
         job_fingerprint: ours,
@@ -140,11 +167,14 @@ pub fn run_planner(
     if setpoints.controller_count() > 0 {
         let until = Instant::now() + Duration::from_millis(500);
         while progress.last_feedback.is_none() && Instant::now() < until {
-            progress.last_feedback = feedback.latest()?;
+            if let Some(fb) = feedback.latest()? {
+                check_same_job(&fb, ours, &service)?;
+                progress.observe(fb, ours);
+            }
             std::thread::sleep(POLL);
         }
     }
-    let resume = resume_row(&progress, ours, &service)?;
+    let resume = progress.resume_seq();
     summary.resumed_at = resume;
     if resume > 0 {
         tracing::info!(
@@ -155,6 +185,7 @@ pub fn run_planner(
     source.seek(resume);
 
     let mut pending: Option<Setpoint> = None;
+    let mut mark_start = true;
     let mut failure: Option<PlannerError> = None;
     let mut next_seq = resume;
     let mut waiting_since: Option<Instant> = None;
@@ -178,14 +209,19 @@ pub fn run_planner(
             feedback_allocations += b - a;
         }
         if let Some(fb) = latest {
-            if fb.job_fingerprint != 0 && fb.job_fingerprint != ours {
-                return Err(PlannerError::OtherJob {
-                    service,
-                    theirs: fb.job_fingerprint,
-                    ours,
-                });
+            check_same_job(&fb, ours, &service)?;
+            if progress.observe(fb, ours) {
+                // A new controller took over before a send noticed the old one had gone: what
+                // was sent since the old one's last consumption went to it, so start again
+                // there, marked, so the newcomer ignores what it was handed meanwhile.
+                pending = None;
+                failure = None;
+                next_seq = progress.resume_seq();
+                source.seek(next_seq);
+                mark_start = true;
+                summary.controller_restarts += 1;
+                eprintln!("planner: a new controller took over on {service}; continuing at seq {next_seq}");
             }
-            progress.last_feedback = Some(fb);
         }
         if let Some(fb) = progress.last_feedback {
             if fb.job_fingerprint == ours
@@ -213,6 +249,7 @@ pub fn run_planner(
                     status: row.outcome.status.as_str(),
                 });
             }
+            sp.set_stream_start(mark_start);
             pending = Some(sp);
             if let (Some(a), Some(b), Some(_)) = (before_plan, thread_allocations(), alloc_start) {
                 plan_allocations += b - a;
@@ -234,7 +271,7 @@ pub fn run_planner(
                     feedback_allocations += b - a;
                 }
                 if let Some(fb) = latest {
-                    progress.last_feedback = Some(fb);
+                    progress.observe(fb, ours);
                     continue;
                 }
                 next_seq = controller_went_away(
@@ -247,6 +284,7 @@ pub fn run_planner(
                     &mut failure,
                 )?;
                 source.seek(next_seq);
+                mark_start = true;
                 continue;
             }
             std::thread::sleep(POLL);
@@ -261,6 +299,7 @@ pub fn run_planner(
         match sent {
             Ok(()) => {
                 pending = None;
+                mark_start = false;
                 waiting_since = None;
                 summary.sent += 1;
                 next_seq = sp.seq + 1;
@@ -284,6 +323,7 @@ pub fn run_planner(
                     &mut failure,
                 )?;
                 source.seek(next_seq);
+                mark_start = true;
             }
             Err(IpcError::NoController { .. }) => {
                 let since = *waiting_since.get_or_insert_with(|| {
@@ -325,6 +365,7 @@ pub fn run_planner(
                     &mut failure,
                 )?;
                 source.seek(next_seq);
+                mark_start = true;
             }
             Err(e) => return Err(e.into()),
         }
@@ -340,11 +381,8 @@ pub fn run_planner(
     }
 }
 
-/// Where the stream starts: after the controller's last consumed setpoint of this job, else 0.
-fn resume_row(progress: &Progress, ours: u64, service: &str) -> Result<u64, PlannerError> {
-    let Some(fb) = progress.last_feedback else {
-        return Ok(0);
-    };
+/// Refuses feedback of a controller that runs another job.
+fn check_same_job(fb: &ControllerFeedback, ours: u64, service: &str) -> Result<(), PlannerError> {
     if fb.job_fingerprint != 0 && fb.job_fingerprint != ours {
         return Err(PlannerError::OtherJob {
             service: service.to_string(),
@@ -352,11 +390,7 @@ fn resume_row(progress: &Progress, ours: u64, service: &str) -> Result<u64, Plan
             ours,
         });
     }
-    Ok(if fb.job_fingerprint == ours {
-        fb.next_seq()
-    } else {
-        0
-    })
+    Ok(())
 }
 
 /// The joints of the row before `row`, recomputed (used only on the failure path).
@@ -381,20 +415,12 @@ fn controller_went_away(
     (feedback, ours): (&FeedbackSubscriber, u64),
     failure: &mut Option<PlannerError>,
 ) -> Result<u64, PlannerError> {
-    // The feedback read before the send that noticed the death is older than the dead
-    // controller's last: it kept consuming while that send waited. Resuming from the older one
-    // would hand the successor setpoints the dead controller already executed. Take the newest
-    // consumption of this job (never a successor's "waiting" feedback, which has no seq).
+    // The feedback read before the send that noticed the death may be older than the dead
+    // controller's last: it kept consuming while that send waited. Take the newest.
     if let Some(fb) = feedback.latest()? {
-        let newer = match progress.last_feedback.and_then(|old| old.last_consumed()) {
-            Some(old) => fb.last_consumed().is_some_and(|seq| seq > old),
-            None => fb.last_consumed().is_some(),
-        };
-        if fb.job_fingerprint == ours && newer {
-            progress.last_feedback = Some(fb);
-        }
+        progress.observe(fb, ours);
     }
-    let resume = progress.last_feedback.map_or(0, |fb| fb.next_seq());
+    let resume = progress.resume_seq();
     tracing::warn!(%service, resume_seq = resume, timeout_s = options.controller_timeout.as_secs_f64(),
         "the controller went away; waiting for a controller to take over");
     eprintln!(
@@ -419,8 +445,9 @@ fn controller_went_away(
         setpoints.cleanup_dead_nodes();
     }
     summary.controller_restarts += 1;
-    // The successor's feedback replaces the dead controller's.
+    // The successor's feedback replaces the dead controller's; its id is not a second change.
     progress.last_feedback = None;
+    progress.controller_id = None;
     *failure = None;
     Ok(resume)
 }

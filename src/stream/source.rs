@@ -90,6 +90,8 @@ pub fn setpoint_of(row: &PlannedRow, total_rows: u64, fingerprint: u64) -> Setpo
         iterations: row.outcome.iterations,
         status: 0,
         end_of_job: 0,
+        stream_start: 0,
+        reserved: 0,
     };
     sp.set_status(status_code(row.outcome.status));
     sp.set_end_of_job(row.row + 1 == total_rows);
