@@ -5,7 +5,9 @@ use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use deburr::job::StreamConfig;
+use deburr::job::{JobSpec, StreamConfig};
+use deburr::kinematics::RobotModel;
+use deburr::stream::controller::ControllerOptions;
 use std::process::{Child, Command, ExitCode};
 use std::time::Duration;
 
@@ -101,17 +103,46 @@ pub fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
     })
 }
 
+/// What a run of both processes needs: the model, the job, its stream settings and the
+/// controller's options (speed checks over the plan's dt when the stream runs faster).
+pub struct TwoProcessJob {
+    /// The robot model.
+    pub model: RobotModel,
+    /// The checked job.
+    pub job: JobSpec,
+    /// Service, lookahead, period and iceoryx2 config.
+    pub stream: StreamConfig,
+    /// The controller's options.
+    pub options: ControllerOptions,
+}
+
+/// Resolves plan, service and controller options (flag > job config > default) for both processes.
+pub fn two_process_job(
+    plan: &PlanArgs,
+    service: &ServiceArgs,
+    controller: &ControllerArgs,
+) -> Result<TwoProcessJob> {
+    let (model, job) = plan.resolve()?;
+    let stream = service.stream(&plan.resolve_config()?, controller.period_ms)?;
+    let options = controller.options_for(&stream, dry_run_speed_check(stream.period(), job.dt))?;
+    Ok(TwoProcessJob {
+        model,
+        job,
+        stream,
+        options,
+    })
+}
+
 impl DemoCmd {
     /// Runs planner and controller for the whole job.
     pub fn run(self) -> Result<ExitCode> {
-        let (model, job) = self.plan.resolve()?;
-        let stream = self
-            .service
-            .stream(&self.plan.resolve_config()?, self.controller.period_ms)?;
+        let TwoProcessJob {
+            model,
+            job,
+            stream,
+            options,
+        } = two_process_job(&self.plan, &self.service, &self.controller)?;
         let period = stream.period();
-        let options = self
-            .controller
-            .options_for(&stream, dry_run_speed_check(period, job.dt))?;
         eprintln!(
             "demo: {} setpoints at {} ms ({:.1} s) on {}",
             job.path.rows(),

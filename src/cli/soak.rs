@@ -5,7 +5,7 @@
 //! verdict table and exits non-zero on any failure.
 
 use super::common::PlanArgs;
-use super::demo::{dry_run_speed_check, planner_command, stop_child};
+use super::demo::{planner_command, stop_child, two_process_job, TwoProcessJob};
 use super::stream_args::{write_atomically, ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -31,21 +31,19 @@ pub struct SoakCmd {
 impl SoakCmd {
     /// Runs the soak and prints the verdict; exit 1 if any check failed.
     pub fn run(self) -> Result<ExitCode> {
-        let (_, job) = self.plan.resolve()?;
+        let TwoProcessJob {
+            model,
+            job,
+            stream,
+            options,
+        } = two_process_job(&self.plan, &self.service, &self.controller)?;
         if job.path.turns < 2 {
             bail!(
                 "--turns {}: a soak needs at least 2 turns (resident memory is compared after the first turn and at the end)",
                 job.path.turns
             );
         }
-        let (model, _) = self.plan.resolve()?;
-        let stream = self
-            .service
-            .stream(&self.plan.resolve_config()?, self.controller.period_ms)?;
         let period = stream.period();
-        let options = self
-            .controller
-            .options_for(&stream, dry_run_speed_check(period, job.dt))?;
         // `--report` is the soak report (which holds the controller's); the rest as `controller`.
         let soak_report = self.controller.report.clone();
         let outputs = ControllerArgs {

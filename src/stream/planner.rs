@@ -296,7 +296,7 @@ pub fn run_planner(
         if let (Some(a), Some(b), Some(_)) = (before_send, thread_allocations(), alloc_start) {
             send_allocations += b - a;
         }
-        match sent {
+        match &sent {
             Ok(()) => {
                 pending = None;
                 mark_start = false;
@@ -310,8 +310,10 @@ pub fn run_planner(
                     feedback_allocations = 0;
                 }
             }
-            Err(IpcError::NoController { .. }) if summary.sent > 0 => {
-                // The controller left cleanly (its subscriber is gone): same as a dead one.
+            // A controller that left cleanly (its subscriber is gone) is handled as a dead one.
+            Err(IpcError::NoController { .. } | IpcError::ControllerGone { .. })
+                if summary.sent > 0 || matches!(sent, Err(IpcError::ControllerGone { .. })) =>
+            {
                 pending = None;
                 next_seq = controller_went_away(
                     &mut progress,
@@ -353,21 +355,7 @@ pub fn run_planner(
                     });
                 }
             }
-            Err(IpcError::ControllerGone { .. }) => {
-                pending = None;
-                next_seq = controller_went_away(
-                    &mut progress,
-                    &mut summary,
-                    &service,
-                    options,
-                    &setpoints,
-                    (&feedback, ours),
-                    &mut failure,
-                )?;
-                source.seek(next_seq);
-                mark_start = true;
-            }
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(e.clone().into()),
         }
     }
     if alloc_start.is_some() {
