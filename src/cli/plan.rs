@@ -144,6 +144,17 @@ impl PlanCmd {
                 total
             );
         }
+        if report.max_speed_ratio > 1.0 {
+            let (row, joint) = report.trajectory.max_speed_at;
+            bail!(
+                "the plan is too fast for its dt of {} s: joint {} steps {:.2} x its max speed x dt into row {row} ({} steps in all); {} is written but must not be streamed at this dt: use more --points-per-edge or a longer --dt",
+                job.dt,
+                joint + 1,
+                report.max_speed_ratio,
+                report.trajectory.speed_violations,
+                self.out.display()
+            );
+        }
         Ok(ExitCode::SUCCESS)
     }
 }
