@@ -5,13 +5,15 @@
 //! clock is shared by both processes, so besides RTT/2 the one-way times A->B and B->A are
 //! measured directly. Each send is a full loan + write + send, as deburr's planner does it.
 //!
-//! Two APIs: `raw` (iceoryx2 publish-subscribe services opened here with `deburr_ipc::iceoryx2`,
-//! QoS as iceoryx2's own benchmark: buffer 1, safe overflow) and `deburr` (deburr-ipc's setpoint
-//! service: `SetpointPublisher::send` with its blocking backpressure and liveness check).
+//! Three variants: `raw` (iceoryx2 publish-subscribe services opened here with
+//! `deburr_ipc::iceoryx2`, QoS as iceoryx2's own benchmark: buffer 1, safe overflow), `deburr`
+//! (deburr-ipc's setpoint service: `SetpointPublisher::send` with its blocking backpressure and
+//! liveness check), and `threads` (`raw` with A and B two threads of one process, the set-up of
+//! iceoryx2's published benchmark, to tell the machine from the process boundary).
 //!
 //! ```text
 //! cargo run --release -p deburr-bench --bin ipc_latency -- [--iterations 100000]
-//!     [--conditions idle,loaded] [--api raw,deburr] [--rt off|on|both]
+//!     [--conditions idle,loaded] [--api raw,deburr,threads] [--rt off|on|both]
 //! ```
 
 #[path = "../load/mod.rs"]
@@ -54,8 +56,14 @@ struct Args {
     /// Conditions: idle, loaded (every core busy with stress-ng or the built-in loop).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "idle,loaded")]
     conditions: Vec<Condition>,
-    /// APIs: raw (iceoryx2 directly), deburr (deburr-ipc's setpoint service).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "raw,deburr")]
+    /// APIs: raw (iceoryx2 directly), deburr (deburr-ipc's setpoint service), threads (raw, A
+    /// and B threads of one process, as iceoryx2's own benchmark).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "raw,deburr,threads"
+    )]
     api: Vec<Api>,
     /// Run both sides SCHED_FIFO (priority 80), A on CPU 0 and B on CPU 1.
     #[arg(long, value_enum, default_value = "off")]
@@ -85,6 +93,8 @@ enum Api {
     Raw,
     /// deburr-ipc's setpoint service.
     Deburr,
+    /// iceoryx2 directly, A and B two threads of this process (as iceoryx2's own benchmark).
+    Threads,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -133,7 +143,7 @@ impl Ports {
         let config = build_config(None, Some(prefix)).map_err(|e| e.to_string())?;
         let node = create_node(&config, name).map_err(|e| e.to_string())?;
         match api {
-            Api::Raw => {
+            Api::Raw | Api::Threads => {
                 let open = |s: &str| {
                     let service_name = ServiceName::new(&format!("deburr/bench/ipc/{s}"))
                         .map_err(|e| format!("{e:?}"))?;
@@ -231,6 +241,9 @@ impl Ports {
                 if t.elapsed() > timeout {
                     return Err(format!("nothing received within {timeout:?}"));
                 }
+                if interrupt::requested() {
+                    return Err("interrupted".into());
+                }
             }
         }
     }
@@ -308,7 +321,7 @@ fn echo(role: ChildRole, prefix: &str) -> Result<(), String> {
     };
     let ports = Ports::open(api, prefix, "ipc-bench-b", "pong", "ping")?;
     if rt {
-        if std::env::var("XB").is_err() { go_realtime(1.min(load::online_cpus() - 1))?; }
+        go_realtime(1.min(load::online_cpus() - 1))?;
     }
     loop {
         let mut sp = ports.receive_spinning(MESSAGE_TIMEOUT * 3)?;
@@ -319,6 +332,84 @@ fn echo(role: ChildRole, prefix: &str) -> Result<(), String> {
         sp.solve_ns = received;
         sp.publish_time_ns = monotonic_ns();
         while !ports.send(&sp)? {}
+    }
+}
+
+/// Process (or thread) B of a run.
+enum Peer {
+    /// This binary re-executed with `--role`.
+    Process(children::Guarded),
+    /// A thread of this process running [`echo`].
+    Thread(Option<std::thread::JoinHandle<Result<(), String>>>),
+}
+
+impl Peer {
+    /// Starts B for `api`.
+    fn start(api: Api, rt: bool, prefix: &str) -> Result<Peer, String> {
+        let role = match (api, rt) {
+            (Api::Raw | Api::Threads, false) => ChildRole::Raw,
+            (Api::Deburr, false) => ChildRole::Deburr,
+            (Api::Raw | Api::Threads, true) => ChildRole::RawRt,
+            (Api::Deburr, true) => ChildRole::DeburrRt,
+        };
+        if api == Api::Threads {
+            let prefix = prefix.to_owned();
+            let handle = std::thread::Builder::new()
+                .name("echo".into())
+                .spawn(move || echo(role, &prefix))
+                .map_err(|e| format!("cannot start the echo thread: {e}"))?;
+            return Ok(Peer::Thread(Some(handle)));
+        }
+        let exe = std::env::current_exe().map_err(|e| format!("cannot find this binary: {e}"))?;
+        let mut cmd = Command::new(exe);
+        cmd.arg("--role")
+            .arg(
+                role.to_possible_value()
+                    .expect("no skipped variants")
+                    .get_name(),
+            )
+            .args(["--prefix", prefix]);
+        Ok(Peer::Process(children::spawn(
+            "echo",
+            cmd,
+            Some(&work_dir()),
+        )?))
+    }
+
+    /// Whether B is still running.
+    fn running(&self) -> bool {
+        match self {
+            Peer::Process(p) => p.running(),
+            Peer::Thread(h) => h.as_ref().is_some_and(|h| !h.is_finished()),
+        }
+    }
+
+    /// What B said when it failed.
+    fn failure(&self) -> String {
+        match self {
+            Peer::Process(p) => p.stderr_tail(3),
+            Peer::Thread(_) => String::new(),
+        }
+    }
+
+    /// Waits for B to end after the stop seq.
+    fn finish(&mut self) -> Result<(), String> {
+        match self {
+            Peer::Process(p) => match p.wait_until(Instant::now() + Duration::from_secs(10)) {
+                Ok(s) if s.success() => Ok(()),
+                Ok(s) => Err(format!(
+                    "the echo process failed ({s}): {}",
+                    p.stderr_tail(3)
+                )),
+                Err(WaitError::Timeout) => Err("the echo process did not stop".into()),
+                Err(WaitError::Interrupted) => Err("interrupted".into()),
+            },
+            Peer::Thread(h) => match h.take().map(|h| h.join()) {
+                Some(Ok(r)) => r,
+                Some(Err(_)) => Err("the echo thread panicked".into()),
+                None => Ok(()),
+            },
+        }
     }
 }
 
@@ -333,16 +424,7 @@ struct Measured {
 fn measure(args: &Args, api: Api, rt: bool, n: usize) -> Result<Measured, String> {
     let prefix = format!("dbi{}r{n}_", std::process::id());
     let ports = Ports::open(api, &prefix, "ipc-bench-a", "ping", "pong")?;
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find this binary: {e}"))?;
-    let role = match (api, rt) {
-        (Api::Raw, false) => "echo-raw",
-        (Api::Deburr, false) => "echo-deburr",
-        (Api::Raw, true) => "echo-raw-rt",
-        (Api::Deburr, true) => "echo-deburr-rt",
-    };
-    let mut cmd = Command::new(exe);
-    cmd.args(["--role", role, "--prefix", &prefix]);
-    let mut child = children::spawn("echo", cmd, Some(&work_dir()))?;
+    let mut child = Peer::start(api, rt, &prefix)?;
 
     // Handshake: resend seq 0 until the echo answers (B's ports may not exist yet).
     let mut sp = Setpoint {
@@ -354,7 +436,7 @@ fn measure(args: &Args, api: Api, rt: bool, n: usize) -> Result<Measured, String
         if Instant::now() > until || interrupt::requested() || !child.running() {
             return Err(format!(
                 "the echo process did not answer: {}",
-                child.stderr_tail(3)
+                child.failure()
             ));
         }
         if ports.send(&sp)? {
@@ -371,7 +453,7 @@ fn measure(args: &Args, api: Api, rt: bool, n: usize) -> Result<Measured, String
     std::thread::sleep(Duration::from_millis(20));
     while ports.try_receive()?.is_some() {}
     if rt {
-        if std::env::var("XA").is_err() { go_realtime(0)?; }
+        go_realtime(0)?;
     }
 
     let total = args.warmup + args.iterations;
@@ -386,10 +468,8 @@ fn measure(args: &Args, api: Api, rt: bool, n: usize) -> Result<Measured, String
         let t0 = monotonic_ns();
         sp.publish_time_ns = t0;
         if !ports.send(&sp)? {
-            let subs = match &ports { Ports::Deburr { publisher, .. } => publisher.controller_count(), _ => 99 };
-            let again = ports.send(&sp)?;
             return Err(format!(
-                "round trip {i}: the echo process is not subscribed (running: {}) subs {subs} again {again}",
+                "round trip {i}: the echo process is not subscribed (running: {})",
                 child.running()
             ));
         }
@@ -416,17 +496,7 @@ fn measure(args: &Args, api: Api, rt: bool, n: usize) -> Result<Measured, String
     }
     sp.seq = STOP_SEQ;
     let _ = ports.send(&sp);
-    match child.wait_until(Instant::now() + Duration::from_secs(10)) {
-        Ok(s) if s.success() => {}
-        Ok(s) => {
-            return Err(format!(
-                "the echo process failed ({s}): {}",
-                child.stderr_tail(3)
-            ))
-        }
-        Err(WaitError::Timeout) => return Err("the echo process did not stop".into()),
-        Err(WaitError::Interrupted) => return Err("interrupted".into()),
-    }
+    child.finish()?;
     Ok(Measured {
         half_rtt: summarize(&mut half),
         a_to_b: summarize(&mut ab),
@@ -500,6 +570,7 @@ fn run_all(args: &Args) -> Result<(), String> {
                     match api {
                         Api::Raw => "iceoryx2 (raw)",
                         Api::Deburr => "deburr-ipc",
+                        Api::Threads => "iceoryx2 (raw), two threads",
                     },
                     if rt {
                         "FIFO 80, A CPU 0, B CPU 1"
