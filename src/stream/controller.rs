@@ -151,6 +151,12 @@ pub fn run_tick_loop(
     queue: &ArrayQueue<TickRecord>,
 ) -> ControllerRun {
     signals::install();
+    // SCHED_OTHER threads get 50 µs of timer slack by default, which the kernel may add to every
+    // wake-up of the ticker (SCHED_FIFO ignores it); the tick wants its deadline exactly.
+    // SAFETY: prctl on the calling thread with an integer argument.
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+    }
     let rt = options.rt.map(rt::apply);
 
     let mut gate = SetpointGate::new(model, options.speed_check_period.as_secs_f64());
