@@ -8,6 +8,7 @@ use deburr_bench::{compare, format_table, PathCase};
 fn main() {
     // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing: run briefly then.
     let benching = std::env::args().any(|a| a == "--bench");
+    println!("{}\n", machine());
     for (points_per_edge, passes) in [(100, 200), (1000, 20)] {
         let passes = if benching { passes } else { 1 };
         let case = match PathCase::new(points_per_edge) {
@@ -27,4 +28,20 @@ fn main() {
             }
         }
     }
+}
+
+/// The CPU, the number of CPUs and the load average, which the figures depend on.
+fn machine() -> String {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = cpuinfo
+        .lines()
+        .find_map(|l| l.strip_prefix("model name"))
+        .map_or("unknown CPU", |v| v.trim_start_matches([' ', '\t', ':']));
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    format!(
+        "{model}, {cpus} CPUs, load average {} (other work on the machine slows every solver)",
+        load.join(" ")
+    )
 }

@@ -283,6 +283,19 @@ pub fn compare(case: &PathCase, passes: usize) -> Result<Vec<SolverLine>, String
     Ok(lines)
 }
 
+/// Median cost of the timer itself: an empty call timed the way [`time_per_call`] times one.
+pub fn timer_overhead_ns() -> u64 {
+    time_per_call(
+        1000,
+        100,
+        |_| {},
+        |i| {
+            black_box(i);
+        },
+    )
+    .quantile(0.5)
+}
+
 /// The comparison as a markdown table, ratios to the first line (deburr's reach).
 pub fn format_table(case: &PathCase, lines: &[SolverLine]) -> String {
     let base = lines.first().map_or(1, |l| l.timings.quantile(0.5)).max(1) as f64;
@@ -313,5 +326,9 @@ pub fn format_table(case: &PathCase, lines: &[SolverLine]) -> String {
             l.failures,
         ));
     }
+    out.push_str(&format!(
+        "\nEach time includes the timer's own median cost of {} ns (an empty call timed the same way).\n",
+        timer_overhead_ns()
+    ));
     out
 }
