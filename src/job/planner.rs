@@ -3,10 +3,11 @@
 //! planner call this code, so a stream and a file hold the same values.
 
 use super::path::{BlockPath, PathError, RowPlace};
+use crate::kinematics::reach::{reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
-    forward, reach, task_errors, Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel,
-    Target, TaskMode,
+    forward, task_errors, Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel, Target,
+    TaskMode,
 };
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -202,6 +203,7 @@ pub struct Planner<'m> {
     job: JobSpec,
     next_row: u64,
     joints: Joints,
+    last_evaluation: LastEvaluation,
     seed_point: Vector3<f64>,
 }
 
@@ -213,6 +215,7 @@ impl<'m> Planner<'m> {
             job,
             next_row: 0,
             joints: job.initial_guess,
+            last_evaluation: None,
             seed_point: Vector3::zeros(),
         }
     }
@@ -248,7 +251,13 @@ impl<'m> Planner<'m> {
     fn exact_row(&mut self, row: u64) -> PlannedRow {
         let target = self.job.path.target(row);
         let started = Instant::now();
-        let outcome = reach(self.model, &self.job.reach, &target, &self.joints);
+        let outcome = reach_warm(
+            self.model,
+            &self.job.reach,
+            &target,
+            &self.joints,
+            &mut self.last_evaluation,
+        );
         let solve_ns = started.elapsed().as_nanos() as u64;
         PlannedRow {
             row,

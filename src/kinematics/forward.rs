@@ -100,10 +100,36 @@ pub fn frames(model: &RobotModel, q: &Joints) -> Frames {
     }
 }
 
-/// The tool pose and the 6x6 geometric Jacobian at the tool point, angular rows on top:
-/// column i is `[z_{i-1}; z_{i-1} x (p_tool - o_{i-1})]` in base coordinates.
+/// The joint axes and origins of one configuration with the tool pose: everything the Jacobian
+/// and the wrist-split solve are made of.
+#[derive(Clone, Copy, Debug)]
+pub struct JointAxes {
+    /// The tool pose.
+    pub tool: Pose,
+    /// z_{i-1}: the axis joint i turns about, in base coordinates.
+    pub axes: [Vector3<f64>; JOINTS],
+    /// o_{i-1}: a point on that axis (the origin of frame i-1).
+    pub origins: [Vector3<f64>; JOINTS],
+}
+
+impl JointAxes {
+    /// The 6x6 geometric Jacobian at the tool point, angular rows on top.
+    #[inline]
+    pub fn jacobian(&self) -> Matrix6<f64> {
+        let mut jac = Matrix6::zeros();
+        for i in 0..JOINTS {
+            let z = self.axes[i];
+            let v = z.cross(&(self.tool.position - self.origins[i]));
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&z);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&v);
+        }
+        jac
+    }
+}
+
+/// The joint axes, their origins and the tool pose at `q`.
 #[inline]
-pub fn pose_and_jacobian(model: &RobotModel, q: &Joints) -> (Pose, Matrix6<f64>) {
+pub fn joint_axes(model: &RobotModel, q: &Joints) -> JointAxes {
     let mut axes = [Vector3::zeros(); JOINTS];
     let mut origins = [Vector3::zeros(); JOINTS];
     let flange = chain(model, q, |i, f| {
@@ -112,15 +138,19 @@ pub fn pose_and_jacobian(model: &RobotModel, q: &Joints) -> (Pose, Matrix6<f64>)
             origins[i] = f.p;
         }
     });
-    let tool = tool_of(model, &flange);
-    let mut jac = Matrix6::zeros();
-    for i in 0..JOINTS {
-        let z = axes[i];
-        let v = z.cross(&(tool.position - origins[i]));
-        jac.fixed_view_mut::<3, 1>(0, i).copy_from(&z);
-        jac.fixed_view_mut::<3, 1>(3, i).copy_from(&v);
+    JointAxes {
+        tool: tool_of(model, &flange),
+        axes,
+        origins,
     }
-    (tool, jac)
+}
+
+/// The tool pose and the 6x6 geometric Jacobian at the tool point, angular rows on top:
+/// column i is `[z_{i-1}; z_{i-1} x (p_tool - o_{i-1})]` in base coordinates.
+#[inline]
+pub fn pose_and_jacobian(model: &RobotModel, q: &Joints) -> (Pose, Matrix6<f64>) {
+    let j = joint_axes(model, q);
+    (j.tool, j.jacobian())
 }
 
 /// The geometric Jacobian at the tool point (see [`pose_and_jacobian`]).

@@ -7,6 +7,8 @@ pub mod model;
 pub mod reach;
 pub mod seed;
 
-pub use forward::{forward, frames, jacobian, pose_and_jacobian, Frames, Pose};
+pub use forward::{
+    forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
+};
 pub use model::{DhJoint, Joints, ModelError, RobotModel, JOINTS};
 pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};

@@ -202,6 +202,12 @@ impl RobotModel {
         Joints::from_fn(|i, _| self.joints[i].max_speed)
     }
 
+    /// Whether joints 4 to 6 form a spherical wrist (a4 = a5 = d5 = 0: their axes meet at the
+    /// origin of frame 4), which lets reach split the 6x6 solve into two 3x3 ones.
+    pub fn has_spherical_wrist(&self) -> bool {
+        self.joints[3].a == 0.0 && self.joints[4].a == 0.0 && self.joints[4].d == 0.0
+    }
+
     /// The first joint (0-based) whose angle lies outside its limits, if any.
     pub fn first_joint_outside_limits(&self, q: &Joints) -> Option<usize> {
         (0..JOINTS).find(|&i| !(q[i] >= self.joints[i].min && q[i] <= self.joints[i].max))

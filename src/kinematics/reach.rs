@@ -2,7 +2,7 @@
 //! decomposition, warm-started from the previous joints. Allocation-free: every matrix is 6x6
 //! or smaller and lives on the stack.
 
-use super::forward::{asin_clamped, orientation_error_vector, pose_and_jacobian, Pose};
+use super::forward::{asin_clamped, joint_axes, orientation_error_vector, JointAxes, Pose};
 use super::model::{Joints, RobotModel, JOINTS};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use std::f64::consts::TAU;
@@ -200,6 +200,46 @@ fn joint_step(jac: &Matrix6<f64>, rhs: Vector6<f64>) -> (Vector6<f64>, bool) {
     (jac.transpose() * y, true)
 }
 
+/// Smallest |det| of a 3x3 block, relative to the product of its column norms, that the
+/// wrist-split solve trusts; below it the arm or the wrist is near a singularity and the 6x6
+/// path (with its damped fallback) takes over.
+const SPLIT_MIN_RELATIVE_DET: f64 = 1e-6;
+
+/// Solves `[a b c] x = r` by Cramer's rule, or `None` when the block is near singular.
+#[inline(always)]
+fn solve3(
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    c: &Vector3<f64>,
+    r: &Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    let bc = b.cross(c);
+    let det = a.dot(&bc);
+    if !(det.abs() > SPLIT_MIN_RELATIVE_DET * a.norm() * b.norm() * c.norm()) {
+        return None;
+    }
+    let ca = c.cross(a);
+    let ab = a.cross(b);
+    Some(Vector3::new(bc.dot(r), ca.dot(r), ab.dot(r)) / det)
+}
+
+/// The joint step `J dtheta = [dq; dp]` of an arm with a spherical wrist, as two 3x3 solves:
+/// the wrist joints do not move the wrist centre w, so joints 1-3 alone must give it the
+/// velocity `dp - dq x (p_tool - w)`, and joints 4-6 then supply the angular velocity left.
+/// `None` near an arm or wrist singularity.
+#[inline(always)]
+fn wrist_split_step(j: &JointAxes, dx: &Vector6<f64>) -> Option<Vector6<f64>> {
+    let w = j.origins[4];
+    let dq = Vector3::new(dx[0], dx[1], dx[2]);
+    let dp = Vector3::new(dx[3], dx[4], dx[5]);
+    let v_wrist = dp - dq.cross(&(j.tool.position - w));
+    let column = |i: usize| j.axes[i].cross(&(w - j.origins[i]));
+    let arm = solve3(&column(0), &column(1), &column(2), &v_wrist)?;
+    let left = dq - (j.axes[0] * arm.x + j.axes[1] * arm.y + j.axes[2] * arm.z);
+    let wrist = solve3(&j.axes[3], &j.axes[4], &j.axes[5], &left)?;
+    Some(Vector6::new(arm.x, arm.y, arm.z, wrist.x, wrist.y, wrist.z))
+}
+
 /// Keeps an angle within [-2 pi, 2 pi] by adding or removing whole turns, as the seed does.
 #[inline(always)]
 pub fn wrap_two_turns(mut angle: f64) -> f64 {
@@ -220,17 +260,43 @@ pub fn reach(
     target: &Target,
     start: &Joints,
 ) -> ReachOutcome {
+    reach_warm(model, config, target, start, &mut None)
+}
+
+/// The forward kinematics a reach ended with: the next reach of a path starts from those very
+/// joints, so it need not evaluate them again.
+pub type LastEvaluation = Option<(Joints, JointAxes)>;
+
+/// [`reach`] that takes the evaluation of `start` from `last` when it is for those joints, and
+/// leaves its own final evaluation there for the next row. Same results, one evaluation fewer.
+pub fn reach_warm(
+    model: &RobotModel,
+    config: &ReachConfig,
+    target: &Target,
+    start: &Joints,
+    last: &mut LastEvaluation,
+) -> ReachOutcome {
     let mut q = *start;
     let mut iterations = 0u32;
     let mut damped = false;
+    let split = model.has_spherical_wrist();
+    let mut reusable = last
+        .take()
+        .filter(|(at, _)| at == start)
+        .map(|(_, axes)| axes);
     loop {
-        let (pose, jac) = pose_and_jacobian(model, &q);
+        let axes = reusable.take().unwrap_or_else(|| joint_axes(model, &q));
+        let pose = axes.tool;
         let (position_error, orientation_error) = task_errors(&pose, target, config.task);
         let converged = position_error <= config.position_tolerance
             && orientation_error <= config.orientation_tolerance;
         if converged || iterations >= config.max_iterations {
+            let evaluated_at = q;
             for v in q.iter_mut() {
                 *v = wrap_two_turns(*v);
+            }
+            if q == evaluated_at {
+                *last = Some((q, axes));
             }
             let status = if converged {
                 if model.first_joint_outside_limits(&q).is_some() {
@@ -261,11 +327,27 @@ pub fn reach(
         };
         let dx = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
         let mut step = if config.task == TaskMode::Full {
-            let (step, was_damped) = joint_step(&jac, dx);
-            damped = was_damped;
-            step
+            match split.then(|| wrist_split_step(&axes, &dx)).flatten() {
+                Some(step) => {
+                    damped = false;
+                    step
+                }
+                None => {
+                    let (step, was_damped) = joint_step(&axes.jacobian(), dx);
+                    damped = was_damped;
+                    step
+                }
+            }
         } else {
-            projected_task_step(model, config, &pose, &jac, &q, dx, iterations == 0)
+            projected_task_step(
+                model,
+                config,
+                &pose,
+                &axes.jacobian(),
+                &q,
+                dx,
+                iterations == 0,
+            )
         };
         // A step this large only happens far from any solution (an unreachable target): keep
         // the joints finite and the iteration bounded.
@@ -354,6 +436,26 @@ mod tests {
         let expected = a.lu().solve(&b).unwrap();
         assert!((x - expected).norm() < 1e-12);
         assert!(ratio > 0.0);
+    }
+
+    #[test]
+    fn wrist_split_equals_the_full_solve() {
+        let model = RobotModel::m16ib();
+        assert!(model.has_spherical_wrist());
+        let dx = Vector6::new(0.01, -0.02, 0.005, 0.003, 0.001, -0.002);
+        for k in 0..50 {
+            let f = k as f64 / 50.0;
+            let q = Joints::from_fn(|i, _| {
+                let j = &model.joints[i];
+                j.min + (j.max - j.min) * ((f * (i as f64 + 1.7) * 3.1).sin() * 0.4 + 0.5)
+            });
+            let axes = joint_axes(&model, &q);
+            let (full, ratio) = solve6(axes.jacobian(), dx);
+            if let Some(split) = wrist_split_step(&axes, &dx) {
+                assert!(ratio > 0.0);
+                assert!((split - full).norm() <= 1e-9 * full.norm().max(1.0), "{split} vs {full}");
+            }
+        }
     }
 
     #[test]
