@@ -4,15 +4,15 @@
 //!
 //! The crate map, one line per module:
 
+/// A counting global allocator that proves the real-time loops allocate nothing.
+pub mod alloc_count;
 /// The spherical-block path and the planner that walks it with reach.
 pub mod job;
 /// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
 pub mod kinematics;
-/// The planner and controller processes: publishing, ticking, validation, real-time set-up.
-pub mod stream;
-/// A counting global allocator that proves the real-time loops allocate nothing.
-pub mod alloc_count;
 /// Statistics, histograms and reports of plans and streams.
 pub mod report;
+/// The planner and controller processes: publishing, ticking, validation, real-time set-up.
+pub mod stream;
 /// The `.trj` trajectory file format, read and write.
 pub mod trj;

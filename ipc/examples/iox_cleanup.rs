@@ -25,6 +25,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         CallbackProgression::Continue
     })?;
-    println!("prefix {}: {alive} other live node(s)", deburr_ipc::setup::prefix_of(&config));
+    println!(
+        "prefix {}: {alive} other live node(s)",
+        deburr_ipc::setup::prefix_of(&config)
+    );
     Ok(())
 }

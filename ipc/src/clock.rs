@@ -8,7 +8,10 @@ use core::time::Duration;
 
 /// Current CLOCK_MONOTONIC time in ns (a syscall-free vDSO read on Linux; never allocates).
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
     let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     debug_assert_eq!(rc, 0, "clock_gettime(CLOCK_MONOTONIC) failed");
@@ -71,7 +74,11 @@ impl Ticker {
     /// A ticker whose tick 0 is due at `start_ns + period`.
     pub fn starting_at(start_ns: u64, period: Duration) -> Self {
         let period_ns = (period.as_nanos() as u64).max(1_000);
-        Self { period_ns, start_ns, next_index: 0 }
+        Self {
+            period_ns,
+            start_ns,
+            next_index: 0,
+        }
     }
 
     /// The period in ns.
@@ -95,7 +102,12 @@ impl Ticker {
         sleep_until_ns(deadline);
         let woke = monotonic_ns();
         self.next_index = index + 1;
-        Tick { index, deadline_ns: deadline, lateness_ns: woke.saturating_sub(deadline), skipped }
+        Tick {
+            index,
+            deadline_ns: deadline,
+            lateness_ns: woke.saturating_sub(deadline),
+            skipped,
+        }
     }
 
     fn deadline_of(&self, index: u64) -> u64 {

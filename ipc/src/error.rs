@@ -96,7 +96,9 @@ pub enum IpcError {
         expected_size: usize,
     },
     /// The service's single publisher slot is taken.
-    #[error("another {role} is already publishing on {service}; stop it first (only one is accepted)")]
+    #[error(
+        "another {role} is already publishing on {service}; stop it first (only one is accepted)"
+    )]
     AnotherPublisher {
         /// The service.
         service: Arc<str>,
@@ -104,7 +106,9 @@ pub enum IpcError {
         role: &'static str,
     },
     /// The service's subscriber slots are taken.
-    #[error("another {role} is already subscribed to {service}; stop it first (at most {max} accepted)")]
+    #[error(
+        "another {role} is already subscribed to {service}; stop it first (at most {max} accepted)"
+    )]
     AnotherSubscriber {
         /// The service.
         service: Arc<str>,
@@ -193,7 +197,9 @@ impl IpcError {
     pub fn is_not_delivered(&self) -> bool {
         matches!(
             self,
-            Self::NoController { .. } | Self::ControllerStalled { .. } | Self::ControllerGone { .. }
+            Self::NoController { .. }
+                | Self::ControllerStalled { .. }
+                | Self::ControllerGone { .. }
         )
     }
 }

@@ -24,7 +24,10 @@ pub struct Namespace(String);
 impl Namespace {
     /// Validates `namespace`; the error names it and says what is accepted.
     pub fn new(namespace: &str) -> Result<Self, IpcError> {
-        let invalid = |reason| IpcError::InvalidNamespace { namespace: namespace.to_owned(), reason };
+        let invalid = |reason| IpcError::InvalidNamespace {
+            namespace: namespace.to_owned(),
+            reason,
+        };
         if namespace.is_empty() {
             return Err(invalid("it is empty"));
         }
@@ -44,7 +47,9 @@ impl Namespace {
             .bytes()
             .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.' | b'/'))
         {
-            return Err(invalid("it has a character other than ASCII letters, digits, '_', '-', '.', '/'"));
+            return Err(invalid(
+                "it has a character other than ASCII letters, digits, '_', '-', '.', '/'",
+            ));
         }
         Ok(Self(namespace.to_owned()))
     }
@@ -116,7 +121,10 @@ mod tests {
         let ns = Namespace::default();
         assert_eq!(ns.setpoints(), "deburr/m16ib/setpoints");
         assert_eq!(ns.feedback(), "deburr/m16ib/feedback");
-        assert_eq!(ns.setpoints_service_name().unwrap().as_str(), "deburr/m16ib/setpoints");
+        assert_eq!(
+            ns.setpoints_service_name().unwrap().as_str(),
+            "deburr/m16ib/setpoints"
+        );
         assert_eq!(Namespace::new(DEFAULT_NAMESPACE).unwrap(), ns);
     }
 

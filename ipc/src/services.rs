@@ -136,30 +136,70 @@ fn check_existing(
                 role: role.as_str(),
             });
         }
-        return Err(mismatch(service.clone(), "subscriber buffer size", existing.subscriber_max_buffer_size(), qos.subscriber_buffer));
+        return Err(mismatch(
+            service.clone(),
+            "subscriber buffer size",
+            existing.subscriber_max_buffer_size(),
+            qos.subscriber_buffer,
+        ));
     }
     let checks: [(&'static str, String, String); 6] = [
-        ("max publishers", existing.max_publishers().to_string(), qos.max_publishers.to_string()),
-        ("max subscribers", existing.max_subscribers().to_string(), qos.max_subscribers.to_string()),
-        ("history size", existing.history_size().to_string(), qos.history.to_string()),
+        (
+            "max publishers",
+            existing.max_publishers().to_string(),
+            qos.max_publishers.to_string(),
+        ),
+        (
+            "max subscribers",
+            existing.max_subscribers().to_string(),
+            qos.max_subscribers.to_string(),
+        ),
+        (
+            "history size",
+            existing.history_size().to_string(),
+            qos.history.to_string(),
+        ),
         (
             "subscriber max borrowed samples",
             existing.subscriber_max_borrowed_samples().to_string(),
             qos.subscriber_borrowed.to_string(),
         ),
-        ("safe overflow", existing.has_safe_overflow().to_string(), qos.safe_overflow.to_string()),
-        ("max nodes", existing.max_nodes().to_string(), qos.max_nodes.to_string()),
+        (
+            "safe overflow",
+            existing.has_safe_overflow().to_string(),
+            qos.safe_overflow.to_string(),
+        ),
+        (
+            "max nodes",
+            existing.max_nodes().to_string(),
+            qos.max_nodes.to_string(),
+        ),
     ];
     for (setting, existing, expected) in checks {
         if existing != expected {
-            return Err(IpcError::QosMismatch { service: service.clone(), setting, existing, expected });
+            return Err(IpcError::QosMismatch {
+                service: service.clone(),
+                setting,
+                existing,
+                expected,
+            });
         }
     }
     Ok(())
 }
 
-fn mismatch(service: Arc<str>, setting: &'static str, existing: usize, expected: usize) -> IpcError {
-    IpcError::QosMismatch { service, setting, existing: existing.to_string(), expected: expected.to_string() }
+fn mismatch(
+    service: Arc<str>,
+    setting: &'static str,
+    existing: usize,
+    expected: usize,
+) -> IpcError {
+    IpcError::QosMismatch {
+        service,
+        setting,
+        existing: existing.to_string(),
+        expected: expected.to_string(),
+    }
 }
 
 fn explain_open_error(e: &PublishSubscribeOpenOrCreateError) -> String {
@@ -210,18 +250,30 @@ fn open_pubsub<T: Debug + ZeroCopySend + 'static>(
         Ok(factory) => {
             // iceoryx2 accepts an existing service whose limits are >= the requested ones; we
             // want them equal, so that both processes run with the same lookahead.
-            check_existing(&service, factory.static_config(), qos, expected_type, expected_size, role)?;
+            check_existing(
+                &service,
+                factory.static_config(),
+                qos,
+                expected_type,
+                expected_size,
+                role,
+            )?;
             Ok((service, factory))
         }
         Err(e) => {
             // Explain with the existing service's static config where there is one.
-            if let Ok(Some(details)) =
-                IpcService::details(&service_name, node.config(), MessagingPattern::PublishSubscribe)
-            {
+            if let Ok(Some(details)) = IpcService::details(
+                &service_name,
+                node.config(),
+                MessagingPattern::PublishSubscribe,
+            ) {
                 let existing = details.static_details.publish_subscribe();
                 check_existing(&service, existing, qos, expected_type, expected_size, role)?;
             }
-            Err(IpcError::Service { service: name.to_owned(), reason: explain_open_error(&e) })
+            Err(IpcError::Service {
+                service: name.to_owned(),
+                reason: explain_open_error(&e),
+            })
         }
     }
 }
@@ -256,7 +308,11 @@ pub fn open_setpoint_service(
         SETPOINT_TYPE_NAME,
         role,
     )?;
-    Ok(SetpointService { factory: Arc::new(factory), name, lookahead })
+    Ok(SetpointService {
+        factory: Arc::new(factory),
+        name,
+        lookahead,
+    })
 }
 
 impl SetpointService {
@@ -302,44 +358,83 @@ impl SetpointService {
                 .publisher_builder()
                 .max_loaned_samples(1)
                 .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-                .set_backpressure_handler(move |info: &BackpressureInfo| handler_state.on_backpressure(info))
+                .set_backpressure_handler(move |info: &BackpressureInfo| {
+                    handler_state.on_backpressure(info)
+                })
                 .create()
         };
         let publisher = match create() {
-            Err(PublisherCreateError::ExceedsMaxSupportedPublishers) if self.cleanup_dead_nodes() > 0 => create(),
+            Err(PublisherCreateError::ExceedsMaxSupportedPublishers)
+                if self.cleanup_dead_nodes() > 0 =>
+            {
+                create()
+            }
             other => other,
         }
         .map_err(|e| match e {
-            PublisherCreateError::ExceedsMaxSupportedPublishers => {
-                IpcError::AnotherPublisher { service: self.name.clone(), role: Role::Planner.as_str() }
-            }
-            e => IpcError::Port { service: self.name.clone(), port: "publisher", reason: format!("{e:?}") },
+            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcError::AnotherPublisher {
+                service: self.name.clone(),
+                role: Role::Planner.as_str(),
+            },
+            e => IpcError::Port {
+                service: self.name.clone(),
+                port: "publisher",
+                reason: format!("{e:?}"),
+            },
         })?;
-        Ok(SetpointPublisher { publisher, wait, service: self.name.clone() })
+        Ok(SetpointPublisher {
+            publisher,
+            wait,
+            service: self.name.clone(),
+        })
     }
 
     /// Creates the (single) controller subscriber with a buffer of `lookahead` setpoints, already
     /// connected to the publisher if there is one. A second one is refused with
     /// [`IpcError::AnotherSubscriber`].
     pub fn subscriber(&self) -> Result<SetpointSubscriber, IpcError> {
-        let create = || self.factory.subscriber_builder().buffer_size(self.lookahead).create();
+        let create = || {
+            self.factory
+                .subscriber_builder()
+                .buffer_size(self.lookahead)
+                .create()
+        };
         let subscriber = match create() {
-            Err(SubscriberCreateError::ExceedsMaxSupportedSubscribers) if self.cleanup_dead_nodes() > 0 => create(),
+            Err(SubscriberCreateError::ExceedsMaxSupportedSubscribers)
+                if self.cleanup_dead_nodes() > 0 =>
+            {
+                create()
+            }
             other => other,
         }
         .map_err(|e| subscriber_error(e, self.name.clone(), Role::Controller, 1))?;
-        let s = SetpointSubscriber { subscriber, factory: Arc::clone(&self.factory), service: self.name.clone() };
+        let s = SetpointSubscriber {
+            subscriber,
+            factory: Arc::clone(&self.factory),
+            service: self.name.clone(),
+        };
         s.connect()?;
         Ok(s)
     }
 }
 
-fn subscriber_error(e: SubscriberCreateError, service: Arc<str>, role: Role, max: usize) -> IpcError {
+fn subscriber_error(
+    e: SubscriberCreateError,
+    service: Arc<str>,
+    role: Role,
+    max: usize,
+) -> IpcError {
     match e {
-        SubscriberCreateError::ExceedsMaxSupportedSubscribers => {
-            IpcError::AnotherSubscriber { service, role: role.as_str(), max }
-        }
-        e => IpcError::Port { service, port: "subscriber", reason: format!("{e:?}") },
+        SubscriberCreateError::ExceedsMaxSupportedSubscribers => IpcError::AnotherSubscriber {
+            service,
+            role: role.as_str(),
+            max,
+        },
+        e => IpcError::Port {
+            service,
+            port: "subscriber",
+            reason: format!("{e:?}"),
+        },
     }
 }
 
@@ -368,12 +463,15 @@ impl WaitState {
     fn on_backpressure(&self, info: &BackpressureInfo) -> BackpressureAction {
         let elapsed_ns = duration_ns(info.elapsed_time);
         if info.retries == 0 {
-            self.next_check_ns.store(self.liveness_interval_ns, Ordering::Relaxed);
+            self.next_check_ns
+                .store(self.liveness_interval_ns, Ordering::Relaxed);
         }
         let timed_out = elapsed_ns >= self.max_wait_ns;
         if timed_out || elapsed_ns >= self.next_check_ns.load(Ordering::Relaxed) {
-            self.next_check_ns
-                .store(elapsed_ns.saturating_add(self.liveness_interval_ns), Ordering::Relaxed);
+            self.next_check_ns.store(
+                elapsed_ns.saturating_add(self.liveness_interval_ns),
+                Ordering::Relaxed,
+            );
             if !self.receiver_alive(info.receiver_port_id) {
                 return self.fail(VERDICT_GONE, elapsed_ns);
             }
@@ -433,11 +531,19 @@ impl SetpointPublisher {
     /// (iceoryx2 0.10's `loan_uninit` wraps every sample's state in an `Arc`), freed by the send.
     pub fn send(&self, setpoint: &Setpoint) -> Result<(), IpcError> {
         let service = &self.service;
-        let sample = self.publisher.loan_uninit().map_err(|error| IpcError::Loan { service: service.clone(), error })?;
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|error| IpcError::Loan {
+                service: service.clone(),
+                error,
+            })?;
         let sample = sample.write_payload(*setpoint);
         self.wait.verdict.store(VERDICT_NONE, Ordering::Relaxed);
         match sample.send() {
-            Ok(0) => Err(IpcError::NoController { service: service.clone() }),
+            Ok(0) => Err(IpcError::NoController {
+                service: service.clone(),
+            }),
             Ok(_) => Ok(()),
             Err(SendError::UnableToDeliver) => {
                 let waited = Duration::from_nanos(self.wait.waited_ns.load(Ordering::Relaxed));
@@ -447,13 +553,25 @@ impl SetpointPublisher {
                         // our next send does not wait on the dead connection again.
                         let removed = self.wait.factory.try_cleanup_dead_nodes();
                         tracing::warn!(service = %service, removed = removed.cleanups, "controller died while the planner waited for buffer space");
-                        Err(IpcError::ControllerGone { service: service.clone(), waited })
+                        Err(IpcError::ControllerGone {
+                            service: service.clone(),
+                            waited,
+                        })
                     }
-                    VERDICT_STALLED => Err(IpcError::ControllerStalled { service: service.clone(), waited }),
-                    _ => Err(IpcError::Send { service: service.clone(), error: SendError::UnableToDeliver }),
+                    VERDICT_STALLED => Err(IpcError::ControllerStalled {
+                        service: service.clone(),
+                        waited,
+                    }),
+                    _ => Err(IpcError::Send {
+                        service: service.clone(),
+                        error: SendError::UnableToDeliver,
+                    }),
                 }
             }
-            Err(error) => Err(IpcError::Send { service: service.clone(), error }),
+            Err(error) => Err(IpcError::Send {
+                service: service.clone(),
+                error,
+            }),
         }
     }
 
@@ -466,7 +584,10 @@ impl SetpointPublisher {
     pub fn connect(&self) -> Result<(), IpcError> {
         self.publisher
             .update_connections()
-            .map_err(|error| IpcError::Connection { service: self.service.clone(), error })
+            .map_err(|error| IpcError::Connection {
+                service: self.service.clone(),
+                error,
+            })
     }
 
     /// The service name.
@@ -490,7 +611,10 @@ impl SetpointSubscriber {
         match self.subscriber.receive() {
             Ok(Some(sample)) => Ok(Some(*sample.payload())),
             Ok(None) => Ok(None),
-            Err(error) => Err(IpcError::Receive { service: self.service.clone(), error }),
+            Err(error) => Err(IpcError::Receive {
+                service: self.service.clone(),
+                error,
+            }),
         }
     }
 
@@ -499,14 +623,20 @@ impl SetpointSubscriber {
     pub fn connect(&self) -> Result<(), IpcError> {
         self.subscriber
             .update_connections()
-            .map_err(|error| IpcError::Connection { service: self.service.clone(), error })
+            .map_err(|error| IpcError::Connection {
+                service: self.service.clone(),
+                error,
+            })
     }
 
     /// Whether a buffered setpoint is waiting.
     pub fn has_setpoints(&self) -> Result<bool, IpcError> {
         self.subscriber
             .has_samples()
-            .map_err(|error| IpcError::Connection { service: self.service.clone(), error })
+            .map_err(|error| IpcError::Connection {
+                service: self.service.clone(),
+                error,
+            })
     }
 
     /// Number of planners registered on the service (0 or 1), dead ones until cleaned up.
@@ -578,18 +708,32 @@ impl FeedbackService {
             other => other,
         }
         .map_err(|e| match e {
-            PublisherCreateError::ExceedsMaxSupportedPublishers => {
-                IpcError::AnotherPublisher { service: self.name.clone(), role: Role::Controller.as_str() }
-            }
-            e => IpcError::Port { service: self.name.clone(), port: "publisher", reason: format!("{e:?}") },
+            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcError::AnotherPublisher {
+                service: self.name.clone(),
+                role: Role::Controller.as_str(),
+            },
+            e => IpcError::Port {
+                service: self.name.clone(),
+                port: "publisher",
+                reason: format!("{e:?}"),
+            },
         })?;
-        Ok(FeedbackPublisher { publisher, service: self.name.clone() })
+        Ok(FeedbackPublisher {
+            publisher,
+            service: self.name.clone(),
+        })
     }
 
     /// Creates a subscriber that sees the latest feedback (the last one published before it
     /// subscribed is delivered with the controller's next publish or `connect`).
     pub fn subscriber(&self) -> Result<FeedbackSubscriber, IpcError> {
-        let create = || self.factory.subscriber_builder().buffer_size(1).history_request(1).create();
+        let create = || {
+            self.factory
+                .subscriber_builder()
+                .buffer_size(1)
+                .history_request(1)
+                .create()
+        };
         let subscriber = match create() {
             Err(SubscriberCreateError::ExceedsMaxSupportedSubscribers)
                 if self.factory.try_cleanup_dead_nodes().cleanups > 0 =>
@@ -598,11 +742,24 @@ impl FeedbackService {
             }
             other => other,
         }
-        .map_err(|e| subscriber_error(e, self.name.clone(), Role::Observer, MAX_FEEDBACK_SUBSCRIBERS))?;
-        let s = FeedbackSubscriber { subscriber, service: self.name.clone() };
+        .map_err(|e| {
+            subscriber_error(
+                e,
+                self.name.clone(),
+                Role::Observer,
+                MAX_FEEDBACK_SUBSCRIBERS,
+            )
+        })?;
+        let s = FeedbackSubscriber {
+            subscriber,
+            service: self.name.clone(),
+        };
         s.subscriber
             .update_connections()
-            .map_err(|error| IpcError::Connection { service: self.name.clone(), error })?;
+            .map_err(|error| IpcError::Connection {
+                service: self.name.clone(),
+                error,
+            })?;
         Ok(s)
     }
 }
@@ -619,15 +776,30 @@ impl FeedbackPublisher {
     /// subscribers got it. Allocates one ~100-byte heap block per call (iceoryx2 0.10's loan).
     pub fn send(&self, feedback: &ControllerFeedback) -> Result<usize, IpcError> {
         let service = &self.service;
-        let sample = self.publisher.loan_uninit().map_err(|error| IpcError::Loan { service: service.clone(), error })?;
-        sample.write_payload(*feedback).send().map_err(|error| IpcError::Send { service: service.clone(), error })
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|error| IpcError::Loan {
+                service: service.clone(),
+                error,
+            })?;
+        sample
+            .write_payload(*feedback)
+            .send()
+            .map_err(|error| IpcError::Send {
+                service: service.clone(),
+                error,
+            })
     }
 
     /// Connects new subscribers and hands them the last feedback (history), without publishing.
     pub fn connect(&self) -> Result<(), IpcError> {
         self.publisher
             .update_connections()
-            .map_err(|error| IpcError::Connection { service: self.service.clone(), error })
+            .map_err(|error| IpcError::Connection {
+                service: self.service.clone(),
+                error,
+            })
     }
 
     /// The service name.
@@ -651,7 +823,12 @@ impl FeedbackSubscriber {
             match self.subscriber.receive() {
                 Ok(Some(sample)) => latest = Some(*sample.payload()),
                 Ok(None) => return Ok(latest),
-                Err(error) => return Err(IpcError::Receive { service: self.service.clone(), error }),
+                Err(error) => {
+                    return Err(IpcError::Receive {
+                        service: self.service.clone(),
+                        error,
+                    })
+                }
             }
         }
     }

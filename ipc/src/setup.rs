@@ -22,10 +22,15 @@ pub fn build_config(config_file: Option<&Path>, prefix: Option<&str>) -> Result<
         Some(path) => {
             let shown = path.display().to_string();
             let file_path = FilePath::new(path.as_os_str().as_encoded_bytes()).map_err(|e| {
-                IpcError::ConfigFile { path: shown.clone(), reason: format!("not a valid file path ({e:?})") }
+                IpcError::ConfigFile {
+                    path: shown.clone(),
+                    reason: format!("not a valid file path ({e:?})"),
+                }
             })?;
-            Config::from_file(&file_path)
-                .map_err(|e| IpcError::ConfigFile { path: shown, reason: format!("{e:?}") })?
+            Config::from_file(&file_path).map_err(|e| IpcError::ConfigFile {
+                path: shown,
+                reason: format!("{e:?}"),
+            })?
         }
         None => Config::default(),
     };
@@ -44,15 +49,24 @@ pub fn build_config(config_file: Option<&Path>, prefix: Option<&str>) -> Result<
 }
 
 fn validate_prefix(prefix: &str, source_of_prefix: &'static str) -> Result<FileName, IpcError> {
-    let invalid = |reason| IpcError::InvalidPrefix { prefix: prefix.to_owned(), source_of_prefix, reason };
+    let invalid = |reason| IpcError::InvalidPrefix {
+        prefix: prefix.to_owned(),
+        source_of_prefix,
+        reason,
+    };
     if prefix.is_empty() {
         return Err(invalid("it is empty"));
     }
     if prefix.len() > MAX_PREFIX_LEN {
         return Err(invalid("it is too long"));
     }
-    if !prefix.bytes().all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.')) {
-        return Err(invalid("it has a character other than ASCII letters, digits, '_', '-', '.'"));
+    if !prefix
+        .bytes()
+        .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+    {
+        return Err(invalid(
+            "it has a character other than ASCII letters, digits, '_', '-', '.'",
+        ));
     }
     FileName::new(prefix.as_bytes()).map_err(|_| invalid("iceoryx2 refuses it as a file name"))
 }
@@ -71,13 +85,20 @@ pub fn prefix_of(config: &Config) -> String {
 pub fn create_node(config: &Config, name: &str) -> Result<Node<IpcService>, IpcError> {
     let node_name = NodeName::new(name).map_err(|_| IpcError::InvalidNodeName {
         name: name.to_owned(),
-        reason: if name.is_empty() { "it is empty" } else { "it is too long or not accepted by iceoryx2" },
+        reason: if name.is_empty() {
+            "it is empty"
+        } else {
+            "it is too long or not accepted by iceoryx2"
+        },
     })?;
     let node = NodeBuilder::new()
         .name(&node_name)
         .config(config)
         .create::<IpcService>()
-        .map_err(|e| IpcError::NodeCreation { name: name.to_owned(), reason: format!("{e:?}") })?;
+        .map_err(|e| IpcError::NodeCreation {
+            name: name.to_owned(),
+            reason: format!("{e:?}"),
+        })?;
     let cleanup = node.try_cleanup_dead_nodes();
     if cleanup.cleanups > 0 || cleanup.failed_cleanups > 0 {
         tracing::info!(
@@ -99,8 +120,13 @@ mod tests {
     fn explicit_prefix_wins_and_is_validated() {
         let c = build_config(None, Some("deburr_test_x")).unwrap();
         assert_eq!(prefix_of(&c), "deburr_test_x");
-        let e = build_config(None, Some("bad/prefix")).unwrap_err().to_string();
-        assert!(e.contains("\"bad/prefix\"") && e.contains("accepted"), "{e}");
+        let e = build_config(None, Some("bad/prefix"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("\"bad/prefix\"") && e.contains("accepted"),
+            "{e}"
+        );
         assert!(build_config(None, Some("")).is_err());
     }
 

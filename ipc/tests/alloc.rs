@@ -65,8 +65,14 @@ fn steady_state_streaming_allocations() {
         .unwrap()
         .subscriber()
         .unwrap();
-    let fb_pub = open_feedback_service(&controller, &common::ns(), Role::Controller).unwrap().publisher().unwrap();
-    let fb_sub = open_feedback_service(&planner, &common::ns(), Role::Planner).unwrap().subscriber().unwrap();
+    let fb_pub = open_feedback_service(&controller, &common::ns(), Role::Controller)
+        .unwrap()
+        .publisher()
+        .unwrap();
+    let fb_sub = open_feedback_service(&planner, &common::ns(), Role::Planner)
+        .unwrap()
+        .subscriber()
+        .unwrap();
 
     // Warm up: the first send/receive after a peer appeared (re)builds connections.
     let mut sp = Setpoint::default();
@@ -82,7 +88,11 @@ fn steady_state_streaming_allocations() {
             sp.publish_time_ns = monotonic_ns();
             publisher.send(&sp).unwrap();
         });
-        let fb = ControllerFeedback { last_consumed_seq: seq, tick: seq, ..ControllerFeedback::default() };
+        let fb = ControllerFeedback {
+            last_consumed_seq: seq,
+            tick: seq,
+            ..ControllerFeedback::default()
+        };
         sends += allocations_in(|| {
             fb_pub.send(&fb).unwrap();
         });
@@ -108,7 +118,10 @@ fn steady_state_streaming_allocations() {
     }
     let mut result = Ok(());
     let n = allocations_in(|| result = publisher.send(&sp));
-    assert!(matches!(result, Err(IpcError::ControllerStalled { .. })), "{result:?}");
+    assert!(
+        matches!(result, Err(IpcError::ControllerStalled { .. })),
+        "{result:?}"
+    );
     eprintln!("allocations in one send that waited 50 ms and failed: {n}");
 }
 
@@ -125,7 +138,10 @@ fn ticker_and_clock_do_not_allocate() {
             skipped += tick.skipped;
         }
     });
-    eprintln!("Ticker 4 ms: 50 ticks, max lateness {:.3} ms, skipped {skipped}; allocations: {n}", max_lateness as f64 / 1e6);
+    eprintln!(
+        "Ticker 4 ms: 50 ticks, max lateness {:.3} ms, skipped {skipped}; allocations: {n}",
+        max_lateness as f64 / 1e6
+    );
     assert_eq!(n, 0);
 }
 
@@ -154,7 +170,10 @@ fn waitset_interval_tick() {
                 .unwrap();
         }
     });
-    let periods: Vec<f64> = stamps.windows(2).map(|w| (w[1] - w[0]) as f64 / 1e6).collect();
+    let periods: Vec<f64> = stamps
+        .windows(2)
+        .map(|w| (w[1] - w[0]) as f64 / 1e6)
+        .collect();
     let mean = periods.iter().sum::<f64>() / periods.len() as f64;
     let min = periods.iter().cloned().fold(f64::MAX, f64::min);
     let max = periods.iter().cloned().fold(0.0, f64::max);

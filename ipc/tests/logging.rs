@@ -35,7 +35,10 @@ impl Subscriber for Capture {
         let mut v = MessageVisitor(String::new());
         event.record(&mut v);
         let m = event.metadata();
-        self.0.lock().unwrap().push((*m.level(), m.target().to_owned(), v.0));
+        self.0
+            .lock()
+            .unwrap()
+            .push((*m.level(), m.target().to_owned(), v.0));
     }
     fn enter(&self, _: &Id) {}
     fn exit(&self, _: &Id) {}

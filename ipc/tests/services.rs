@@ -37,10 +37,17 @@ fn setpoint_round_trip() {
     let env = common::env("rt");
     let planner = env.node("planner");
     let controller = env.node("controller");
-    let ctl = open_setpoint_service(&controller, &common::ns(), DEFAULT_LOOKAHEAD, Role::Controller).unwrap();
+    let ctl = open_setpoint_service(
+        &controller,
+        &common::ns(),
+        DEFAULT_LOOKAHEAD,
+        Role::Controller,
+    )
+    .unwrap();
     let sub = ctl.subscriber().unwrap();
     assert_eq!(sub.buffer_size(), DEFAULT_LOOKAHEAD);
-    let pl = open_setpoint_service(&planner, &common::ns(), DEFAULT_LOOKAHEAD, Role::Planner).unwrap();
+    let pl =
+        open_setpoint_service(&planner, &common::ns(), DEFAULT_LOOKAHEAD, Role::Planner).unwrap();
     assert_eq!(pl.name(), "deburr/m16ib/setpoints");
     let publisher = pl.publisher(Duration::from_secs(1)).unwrap();
     assert_eq!(publisher.controller_count(), 1);
@@ -89,7 +96,14 @@ fn lookahead_mismatch_is_refused_with_a_clear_error() {
     // Smaller: iceoryx2 would accept it, we do not.
     let err = open_setpoint_service(&planner, &common::ns(), 16, Role::Planner).unwrap_err();
     assert!(
-        matches!(err, IpcError::LookaheadMismatch { existing: 32, requested: 16, .. }),
+        matches!(
+            err,
+            IpcError::LookaheadMismatch {
+                existing: 32,
+                requested: 16,
+                ..
+            }
+        ),
         "{err}"
     );
     assert!(open_setpoint_service(&planner, &common::ns(), 32, Role::Planner).is_ok());
@@ -120,7 +134,13 @@ fn other_qos_mismatch_names_the_setting() {
         .unwrap();
     let err = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap_err();
     assert!(
-        matches!(&err, IpcError::QosMismatch { setting: "max publishers", .. }),
+        matches!(
+            &err,
+            IpcError::QosMismatch {
+                setting: "max publishers",
+                ..
+            }
+        ),
         "{err}"
     );
     assert!(err.to_string().contains("max publishers = 2"), "{err}");
@@ -147,7 +167,11 @@ fn second_publisher_and_second_subscriber_are_refused() {
     let fb = open_feedback_service(&b, &common::ns(), Role::Controller).unwrap();
     let _fp = fa.publisher().unwrap();
     let err = fb.publisher().unwrap_err();
-    assert!(err.to_string().starts_with("another controller is already publishing on deburr/m16ib/feedback"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with("another controller is already publishing on deburr/m16ib/feedback"),
+        "{err}"
+    );
 }
 
 /// The same service name, another layout: what a peer built from an incompatible deburr sees.
@@ -179,7 +203,13 @@ fn layout_mismatch_is_refused() {
         .unwrap();
     let err = open_setpoint_service(&v1, &common::ns(), 64, Role::Controller).unwrap_err();
     match &err {
-        IpcError::LayoutMismatch { existing_type, existing_size, expected_type, expected_size, .. } => {
+        IpcError::LayoutMismatch {
+            existing_type,
+            existing_size,
+            expected_type,
+            expected_size,
+            ..
+        } => {
             assert_eq!(existing_type, "deburr.Setpoint.v2");
             assert_eq!(*existing_size, 64);
             assert_eq!(*expected_type, "deburr.Setpoint.v1");
@@ -187,7 +217,11 @@ fn layout_mismatch_is_refused() {
         }
         other => panic!("expected a layout mismatch, got {other}"),
     }
-    assert!(err.to_string().starts_with("layout version mismatch on deburr/m16ib/setpoints"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with("layout version mismatch on deburr/m16ib/setpoints"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -203,7 +237,9 @@ fn a_v2_peer_cannot_open_our_service() {
         .unwrap_err();
     assert_eq!(
         err,
-        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(PublishSubscribeOpenError::IncompatibleTypes)
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+            PublishSubscribeOpenError::IncompatibleTypes
+        )
     );
 }
 
@@ -224,19 +260,30 @@ fn full_buffer_send_waits_then_reports_a_stalled_controller() {
     let err = publisher.send(&setpoint(4)).unwrap_err();
     let waited = start.elapsed();
     match &err {
-        IpcError::ControllerStalled { waited: reported, .. } => {
+        IpcError::ControllerStalled {
+            waited: reported, ..
+        } => {
             assert!(*reported >= Duration::from_millis(300), "{reported:?}");
         }
         other => panic!("expected a stalled controller, got {other}"),
     }
-    assert!(waited >= Duration::from_millis(300) && waited < Duration::from_secs(2), "{waited:?}");
-    assert!(err.to_string().starts_with("controller stopped consuming for 3"), "{err}");
+    assert!(
+        waited >= Duration::from_millis(300) && waited < Duration::from_secs(2),
+        "{waited:?}"
+    );
+    assert!(
+        err.to_string()
+            .starts_with("controller stopped consuming for 3"),
+        "{err}"
+    );
 
     // The 5th setpoint was not delivered; the first four are intact, and after reading one the
     // planner can send the 5th again.
     assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(0));
     publisher.send(&setpoint(4)).unwrap();
-    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap()).map(|s| s.seq).collect();
+    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap())
+        .map(|s| s.seq)
+        .collect();
     assert_eq!(seqs, vec![1, 2, 3, 4]);
 }
 
@@ -258,7 +305,9 @@ fn send_does_not_wait_before_the_controller_connected() {
     assert!(matches!(err, IpcError::NoController { .. }), "{err}");
     assert!(start.elapsed() < Duration::from_millis(500));
     // The buffered four are delivered once the controller receives (which connects it).
-    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap()).map(|s| s.seq).collect();
+    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap())
+        .map(|s| s.seq)
+        .collect();
     assert_eq!(seqs, vec![0, 1, 2, 3]);
     publisher.send(&setpoint(4)).unwrap();
     assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(4));
@@ -310,9 +359,15 @@ fn feedback_history_is_delivered_by_the_next_publish() {
     let env = common::env("fb2");
     let controller = env.node("controller");
     let planner = env.node("planner");
-    let publisher = open_feedback_service(&controller, &common::ns(), Role::Controller).unwrap().publisher().unwrap();
+    let publisher = open_feedback_service(&controller, &common::ns(), Role::Controller)
+        .unwrap()
+        .publisher()
+        .unwrap();
     publisher.send(&feedback(41)).unwrap();
-    let sub = open_feedback_service(&planner, &common::ns(), Role::Planner).unwrap().subscriber().unwrap();
+    let sub = open_feedback_service(&planner, &common::ns(), Role::Planner)
+        .unwrap()
+        .subscriber()
+        .unwrap();
     publisher.send(&feedback(42)).unwrap();
     assert_eq!(sub.latest().unwrap().map(|f| f.tick), Some(42));
 }
@@ -331,7 +386,10 @@ fn shared_memory_is_owner_only() {
         .unwrap()
         .subscriber()
         .unwrap();
-    let _fb = open_feedback_service(&controller, &common::ns(), Role::Controller).unwrap().publisher().unwrap();
+    let _fb = open_feedback_service(&controller, &common::ns(), Role::Controller)
+        .unwrap()
+        .publisher()
+        .unwrap();
     publisher.send(&setpoint(0)).unwrap();
     let prefix = env.prefix();
     let mut checked = 0;
@@ -349,5 +407,8 @@ fn shared_memory_is_owner_only() {
         assert_eq!(mode & 0o077, 0, "{name} has mode {mode:o}");
         checked += 1;
     }
-    assert!(checked >= 4, "only {checked} shared memory files found for prefix {prefix}");
+    assert!(
+        checked >= 4,
+        "only {checked} shared memory files found for prefix {prefix}"
+    );
 }

@@ -14,16 +14,29 @@ const CHILD_ENV: &str = "DEBURR_IPC_CHILD";
 const LOOKAHEAD: usize = 4;
 
 fn setpoint(seq: u64) -> Setpoint {
-    Setpoint { seq, total_rows: 1000, publish_time_ns: monotonic_ns(), ..Setpoint::default() }
+    Setpoint {
+        seq,
+        total_rows: 1000,
+        publish_time_ns: monotonic_ns(),
+        ..Setpoint::default()
+    }
 }
 
 /// Kills the child on drop, so that a failing test leaves no process behind.
-struct ChildGuard(Child, Option<std::io::Lines<BufReader<std::process::ChildStdout>>>);
+struct ChildGuard(
+    Child,
+    Option<std::io::Lines<BufReader<std::process::ChildStdout>>>,
+);
 
 impl ChildGuard {
     fn spawn(role: &str, prefix: &str) -> Self {
         let child = Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "child_process_entry", "--nocapture", "--test-threads=1"])
+            .args([
+                "--exact",
+                "child_process_entry",
+                "--nocapture",
+                "--test-threads=1",
+            ])
             .env(CHILD_ENV, role)
             .env(PREFIX_ENV_VAR, prefix)
             .stdin(Stdio::piped())
@@ -83,7 +96,9 @@ fn child_process_entry() {
         // A controller that subscribes and connects, then never reads.
         "stuck-controller" => {
             let node = create_node(&config, "stuck-controller").unwrap();
-            let svc = open_setpoint_service(&node, &Namespace::default(), LOOKAHEAD, Role::Controller).unwrap();
+            let svc =
+                open_setpoint_service(&node, &Namespace::default(), LOOKAHEAD, Role::Controller)
+                    .unwrap();
             let _sub = svc.subscriber().unwrap();
             println!("READY");
             loop {
@@ -93,7 +108,8 @@ fn child_process_entry() {
         // A planner that publishes three setpoints and is then killed.
         "dying-planner" => {
             let node = create_node(&config, "dying-planner").unwrap();
-            let svc = open_setpoint_service(&node, &Namespace::default(), LOOKAHEAD, Role::Planner).unwrap();
+            let svc = open_setpoint_service(&node, &Namespace::default(), LOOKAHEAD, Role::Planner)
+                .unwrap();
             let publisher = svc.publisher(Duration::from_secs(1)).unwrap();
             println!("READY");
             let mut go = String::new();
@@ -136,13 +152,18 @@ fn controller_killed_while_the_planner_waits_is_noticed() {
     let waited = start.elapsed();
     let _child = killer.join().unwrap();
     match &err {
-        IpcError::ControllerGone { waited: reported, .. } => {
+        IpcError::ControllerGone {
+            waited: reported, ..
+        } => {
             assert!(*reported >= Duration::from_millis(250), "{reported:?}");
         }
         other => panic!("expected ControllerGone, got {other}"),
     }
     assert!(err.is_not_delivered());
-    assert!(waited < Duration::from_secs(3), "noticed only after {waited:?} (max wait {max_wait:?})");
+    assert!(
+        waited < Duration::from_secs(3),
+        "noticed only after {waited:?} (max wait {max_wait:?})"
+    );
     assert!(err.to_string().contains("went away"), "{err}");
 
     // The dead controller was cleaned up: a new one can subscribe and the stream goes on.
@@ -153,14 +174,18 @@ fn controller_killed_while_the_planner_waits_is_noticed() {
         .subscriber()
         .unwrap();
     publisher.send(&setpoint(LOOKAHEAD as u64)).unwrap();
-    assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(LOOKAHEAD as u64));
+    assert_eq!(
+        sub.receive().unwrap().map(|s| s.seq),
+        Some(LOOKAHEAD as u64)
+    );
 }
 
 #[test]
 fn setpoints_of_a_killed_planner_stay_readable_and_a_new_planner_can_publish() {
     let env = common::env("kill_pl");
     let controller = env.node("controller");
-    let svc = open_setpoint_service(&controller, &common::ns(), LOOKAHEAD, Role::Controller).unwrap();
+    let svc =
+        open_setpoint_service(&controller, &common::ns(), LOOKAHEAD, Role::Controller).unwrap();
     let sub = svc.subscriber().unwrap();
 
     let mut child = ChildGuard::spawn("dying-planner", &env.prefix());
@@ -170,16 +195,33 @@ fn setpoints_of_a_killed_planner_stay_readable_and_a_new_planner_can_publish() {
     child.say("GO");
     child.wait_for_line("SENT");
     let status = child.0.wait().unwrap();
-    assert!(!status.success(), "the planner child should have been killed: {status}");
-    assert_eq!(sub.planner_count(), 1, "the dead planner is still registered until cleaned up");
+    assert!(
+        !status.success(),
+        "the planner child should have been killed: {status}"
+    );
+    assert_eq!(
+        sub.planner_count(),
+        1,
+        "the dead planner is still registered until cleaned up"
+    );
 
-    assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(0), "readable after the kill");
+    assert_eq!(
+        sub.receive().unwrap().map(|s| s.seq),
+        Some(0),
+        "readable after the kill"
+    );
 
     // A restarted planner: creating its node removes the dead one's resources.
     let planner = env.node("planner-2");
     assert_eq!(sub.planner_count(), 0);
-    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap()).map(|s| s.seq).collect();
-    assert_eq!(seqs, vec![1, 2], "still readable after the dead planner was cleaned up");
+    let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap())
+        .map(|s| s.seq)
+        .collect();
+    assert_eq!(
+        seqs,
+        vec![1, 2],
+        "still readable after the dead planner was cleaned up"
+    );
 
     let publisher = open_setpoint_service(&planner, &common::ns(), LOOKAHEAD, Role::Planner)
         .unwrap()
@@ -198,7 +240,8 @@ fn setpoints_of_a_killed_planner_stay_readable_and_a_new_planner_can_publish() {
 fn setpoints_of_a_killed_planner_are_lost_if_the_controller_never_connected() {
     let env = common::env("kill_pl0");
     let controller = env.node("controller");
-    let svc = open_setpoint_service(&controller, &common::ns(), LOOKAHEAD, Role::Controller).unwrap();
+    let svc =
+        open_setpoint_service(&controller, &common::ns(), LOOKAHEAD, Role::Controller).unwrap();
     let sub = svc.subscriber().unwrap();
     let mut child = ChildGuard::spawn("dying-planner", &env.prefix());
     child.wait_for_line("READY");

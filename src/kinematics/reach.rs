@@ -453,7 +453,10 @@ mod tests {
             let (full, ratio) = solve6(axes.jacobian(), dx);
             if let Some(split) = wrist_split_step(&axes, &dx) {
                 assert!(ratio > 0.0);
-                assert!((split - full).norm() <= 1e-9 * full.norm().max(1.0), "{split} vs {full}");
+                assert!(
+                    (split - full).norm() <= 1e-9 * full.norm().max(1.0),
+                    "{split} vs {full}"
+                );
             }
         }
     }

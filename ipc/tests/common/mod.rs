@@ -49,7 +49,9 @@ impl Drop for Env {
 
 /// A fresh domain for one test.
 pub fn env(tag: &str) -> Env {
-    Env { config: build_config(None, Some(&unique_prefix(tag))).expect("config") }
+    Env {
+        config: build_config(None, Some(&unique_prefix(tag))).expect("config"),
+    }
 }
 
 /// The default namespace.
