@@ -215,7 +215,7 @@ fn solve3(
 ) -> Option<Vector3<f64>> {
     let bc = b.cross(c);
     let det = a.dot(&bc);
-    if !(det.abs() > SPLIT_MIN_RELATIVE_DET * a.norm() * b.norm() * c.norm()) {
+    if det.is_nan() || det.abs() <= SPLIT_MIN_RELATIVE_DET * a.norm() * b.norm() * c.norm() {
         return None;
     }
     let ca = c.cross(a);
