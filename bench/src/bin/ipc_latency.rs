@@ -71,6 +71,10 @@ struct Args {
     /// CPU load of the loaded condition.
     #[arg(long, value_enum, default_value = "auto")]
     load: LoadChoice,
+    /// Also write the tables into this markdown file, between `<!-- ipc:begin -->` and
+    /// `<!-- ipc:end -->` (e.g. bench/README.md).
+    #[arg(long, value_name = "FILE")]
+    readme: Option<std::path::PathBuf>,
     /// Internal: the role of a child process.
     #[arg(long, hide = true, value_enum)]
     role: Option<ChildRole>,
@@ -601,7 +605,18 @@ fn run_all(args: &Args) -> Result<(), String> {
         out.push_str("|---|---|---:|---:|---:|---:|---:|\n");
         out.push_str(&rows);
     }
-    println!("{header}\nPayload: one `deburr_ipc::Setpoint` (160 bytes), busy-polled receive, loan + write + send per message; \
-              {} warm-up round trips not counted.\niceoryx2's published figure: {PUBLISHED}.\n{out}", args.warmup);
+    let text = format!(
+        "{header}\nCommand: `{}`\n\nPayload: one `deburr_ipc::Setpoint` ({} bytes), busy-polled receive, \
+         loan + write + send per message; {} warm-up round trips not counted.\n\
+         iceoryx2's published figure: {PUBLISHED}.\n{out}",
+        load::command_line("ipc_latency"),
+        core::mem::size_of::<Setpoint>(),
+        args.warmup
+    );
+    println!("{text}");
+    if let Some(path) = &args.readme {
+        load::readme::replace_block(path, "ipc", &text)?;
+        eprintln!("ipc_latency: tables written into {}", path.display());
+    }
     Ok(())
 }

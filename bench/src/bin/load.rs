@@ -48,6 +48,10 @@ struct Args {
     /// Turns of the job.
     #[arg(long, value_name = "K", default_value_t = 4)]
     turns: u32,
+    /// Turns of the job at periods under 10 ms [default: --turns]; more ticks make the p99.9
+    /// figures steadier (10: 6400 ticks, 6.4 s a run at 1 ms, 26 s at 4 ms).
+    #[arg(long, value_name = "K")]
+    fast_turns: Option<u32>,
     /// One turn only at periods of 10 ms and more (40 ms: 16 s a run instead of 64 s).
     #[arg(long)]
     quick: bool,
@@ -76,6 +80,10 @@ struct Args {
     /// Do not run `cargo build --release --bin deburr` first.
     #[arg(long)]
     no_build: bool,
+    /// Also write the tables into this markdown file, between `<!-- load:begin -->` and
+    /// `<!-- load:end -->` (e.g. bench/README.md).
+    #[arg(long, value_name = "FILE")]
+    readme: Option<PathBuf>,
     /// Keep every run's reports and logs in this directory (default: a temporary one, removed
     /// unless a run failed).
     #[arg(long, value_name = "DIR")]
@@ -217,11 +225,7 @@ fn run(args: &Args) -> Result<bool, String> {
         for &period_ms in &args.periods {
             for &rt in rt_settings {
                 n += 1;
-                let turns = if args.quick && period_ms >= QUICK_PERIOD_MS {
-                    1
-                } else {
-                    args.turns
-                };
+                let turns = turns_at(args, period_ms);
                 let job_rows = 4 * u64::from(args.points_per_edge) * u64::from(turns);
                 let dir = work.join(format!(
                     "{}-{period_ms}ms-{}",
@@ -293,7 +297,12 @@ fn run(args: &Args) -> Result<bool, String> {
         });
     }
 
-    println!("{}", render(args, &header, &tables, use_cyclictest));
+    let text = render(args, &header, &tables, use_cyclictest);
+    println!("{text}");
+    if let Some(path) = &args.readme {
+        load::readme::replace_block(path, "load", &text)?;
+        eprintln!("load: tables written into {}", path.display());
+    }
     if temporary && !any_failed {
         let _ = std::fs::remove_dir_all(&work);
     } else {
@@ -303,6 +312,19 @@ fn run(args: &Args) -> Result<bool, String> {
         );
     }
     Ok(!any_failed)
+}
+
+/// Turns of the job at `period_ms`.
+fn turns_at(args: &Args, period_ms: f64) -> u32 {
+    if period_ms >= QUICK_PERIOD_MS {
+        if args.quick {
+            1
+        } else {
+            args.turns
+        }
+    } else {
+        args.fast_turns.unwrap_or(args.turns)
+    }
 }
 
 fn condition_name(c: Condition) -> &'static str {
@@ -558,12 +580,14 @@ fn observe_threads(pid: u32) -> String {
 fn render(args: &Args, header: &str, tables: &[Table], cyclic: bool) -> String {
     let mut s = String::new();
     s.push_str(header);
+    s.push_str(&format!("\nCommand: `{}`\n", load::command_line("load")));
     s.push_str(&format!(
-        "\nJob: {} points per edge, {} turns{}; plan dt {PLAN_DT_MS} ms (shorter periods check steps \
+        "\nJob: {} points per edge, {} turns{}{}; plan dt {PLAN_DT_MS} ms (shorter periods check steps \
          over {PLAN_DT_MS} ms: a faster-than-real-time run of the same plan). Lookahead {}. \
          cyclictest {}.\n",
         args.points_per_edge,
         args.turns,
+        args.fast_turns.map_or(String::new(), |k| format!(" ({k} turns at periods under 10 ms)")),
         if args.quick { " (1 turn at periods >= 10 ms: --quick)" } else { "" },
         args.lookahead.map_or("deburr's default".to_string(), |l| l.to_string()),
         if !cyclic {

@@ -10,6 +10,7 @@ pub mod children;
 pub mod cyclictest;
 pub mod interrupt;
 pub mod machine;
+pub mod readme;
 pub mod stats;
 pub mod stress;
 
@@ -21,6 +22,18 @@ pub fn us(ns: u64) -> String {
 /// Milliseconds with one decimal from nanoseconds, for tables.
 pub fn ms(ns: u64) -> String {
     format!("{:.1}", ns as f64 / 1e6)
+}
+
+/// The command line that produced a table, as a user would type it.
+pub fn command_line(bin: &str) -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    format!(
+        "cargo run --release -p deburr-bench --bin {bin} -- {}",
+        args.join(" ")
+    )
+    .trim_end()
+    .trim_end_matches(" --")
+    .to_owned()
 }
 
 /// Online CPUs of this machine (not `available_parallelism`, which shrinks to the calling
