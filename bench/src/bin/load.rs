@@ -469,7 +469,7 @@ fn run_job(
     };
     let text = std::fs::read_to_string(&report).map_err(|e| {
         format!(
-            "no controller report ({e}); controller exit {status}: {}",
+            "no controller report ({e}); controller {status}: {}",
             c.stderr_tail(3)
         )
     })?;
@@ -479,13 +479,13 @@ fn run_job(
     m.observed_rt = observed_rt;
     if !status.success() || !m.finished {
         return Err(format!(
-            "controller exit {status}: {}; underruns {}",
+            "controller {status}: {}; underruns {}",
             m.ending, m.underruns
         ));
     }
     match planner_status {
         Some(s) if s.success() => Ok(m),
-        Some(s) => Err(format!("planner exit {s}: {}", p.stderr_tail(3))),
+        Some(s) => Err(format!("planner {s}: {}", p.stderr_tail(3))),
         None => Err("the planner did not exit after the controller finished".into()),
     }
 }
