@@ -7,9 +7,11 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
+use deburr::report::soak::PlannerExit;
+use deburr::report::stream::{ControllerReport, ReporterTotals};
 use deburr::stream::controller::ControllerOptions;
 use std::process::{Child, Command, ExitCode};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Options of `deburr demo`.
 #[derive(Args)]
@@ -82,6 +84,52 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
     args
 }
 
+/// How long the planner may take to exit once the controller has consumed the end of the job.
+const PLANNER_EXIT_WAIT: Duration = Duration::from_secs(10);
+
+/// Starts the planner child, runs the controller in this process for the whole job, then waits
+/// (bounded) for the planner: the report, the reporter's totals and how the planner ended.
+pub fn run_both(
+    plan: &PlanArgs,
+    stream: &StreamConfig,
+    model: &RobotModel,
+    options: &ControllerOptions,
+) -> Result<(ControllerReport, ReporterTotals, PlannerExit)> {
+    let mut planner = planner_command(plan, stream)?
+        .spawn()
+        .context("cannot start the planner process")?;
+    let result = deburr::stream::run_controller(model, options, true);
+    let planner_exit = match &result {
+        Ok((report, _)) if report.finished => wait_for_planner(&mut planner),
+        _ => {
+            stop_child(&mut planner);
+            PlannerExit::Failed("was stopped: the controller did not finish the job".into())
+        }
+    };
+    let (report, totals) = result?;
+    Ok((report, totals, planner_exit))
+}
+
+/// Waits (bounded) for the planner to exit after the end of the job.
+fn wait_for_planner(planner: &mut Child) -> PlannerExit {
+    let since = Instant::now();
+    loop {
+        match planner.try_wait() {
+            Ok(Some(status)) if status.success() => return PlannerExit::Success,
+            Ok(Some(status)) => return PlannerExit::Failed(format!("ended with {status}")),
+            Ok(None) if since.elapsed() > PLANNER_EXIT_WAIT => {
+                stop_child(planner);
+                return PlannerExit::Failed(format!(
+                    "had not exited {} s after the end of the job and was killed",
+                    PLANNER_EXIT_WAIT.as_secs()
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => return PlannerExit::Failed(format!("could not be waited for: {e}")),
+        }
+    }
+}
+
 /// Kills and reaps a child that is still running.
 pub fn stop_child(child: &mut Child) {
     if let Ok(None) = child.try_wait() {
@@ -150,26 +198,14 @@ impl DemoCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let mut planner = planner_command(&self.plan, &stream)?
-            .spawn()
-            .context("cannot start the planner process")?;
-        let result = deburr::stream::run_controller(&model, &options, true);
-        let planner_status = match result {
-            Ok((ref report, _)) if report.finished => planner.wait().ok(),
-            _ => {
-                stop_child(&mut planner);
-                None
-            }
-        };
-        let (report, totals) = result?;
+        let (report, totals, planner_exit) = run_both(&self.plan, &stream, &model, &options)?;
         self.controller.write_outputs(&report, &totals)?;
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);
         }
-        match planner_status {
-            Some(s) if s.success() => Ok(ExitCode::SUCCESS),
-            Some(s) => bail!("the planner process ended with {s}"),
-            None => bail!("the planner process could not be waited for"),
+        match planner_exit {
+            PlannerExit::Success => Ok(ExitCode::SUCCESS),
+            PlannerExit::Failed(how) => bail!("the planner process {how}"),
         }
     }
 }

@@ -5,17 +5,13 @@
 //! verdict table and exits non-zero on any failure.
 
 use super::common::PlanArgs;
-use super::demo::{planner_command, stop_child, two_process_job, TwoProcessJob};
+use super::demo::{run_both, two_process_job, TwoProcessJob};
 use super::stream_args::{write_atomically, ControllerArgs, ServiceArgs};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use deburr::report::soak::{judge, PlannerExit, SoakReport};
 use std::path::Path;
-use std::process::{Child, ExitCode};
-use std::time::{Duration, Instant};
-
-/// How long the planner may take to exit once the controller consumed the end of the job.
-const PLANNER_EXIT_WAIT: Duration = Duration::from_secs(10);
+use std::process::ExitCode;
 
 /// Options of `deburr soak`.
 #[derive(Args)]
@@ -59,18 +55,7 @@ impl SoakCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let mut planner = planner_command(&self.plan, &stream)?
-            .spawn()
-            .context("cannot start the planner process")?;
-        let result = deburr::stream::run_controller(&model, &options, true);
-        let planner_exit = match &result {
-            Ok((report, _)) if report.finished => wait_for_planner(&mut planner),
-            _ => {
-                stop_child(&mut planner);
-                PlannerExit::Failed("was stopped: the controller did not finish the job".into())
-            }
-        };
-        let (report, totals) = result?;
+        let (report, totals, planner_exit) = run_both(&self.plan, &stream, &model, &options)?;
         outputs.write_outputs(&report, &totals)?;
         let verdict = judge(&model, &job, &report, &totals, &planner_exit);
         print!("{}", verdict.table());
@@ -93,24 +78,4 @@ impl SoakCmd {
 fn write_report(path: &Path, report: &SoakReport) -> Result<()> {
     let json = serde_json::to_string_pretty(report).expect("the soak report serialises");
     write_atomically(path, json.as_bytes())
-}
-
-/// Waits (bounded) for the planner to exit after the end of the job.
-fn wait_for_planner(planner: &mut Child) -> PlannerExit {
-    let since = Instant::now();
-    loop {
-        match planner.try_wait() {
-            Ok(Some(status)) if status.success() => return PlannerExit::Success,
-            Ok(Some(status)) => return PlannerExit::Failed(format!("ended with {status}")),
-            Ok(None) if since.elapsed() > PLANNER_EXIT_WAIT => {
-                stop_child(planner);
-                return PlannerExit::Failed(format!(
-                    "had not exited {} s after the end of the job and was killed",
-                    PLANNER_EXIT_WAIT.as_secs()
-                ));
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => return PlannerExit::Failed(format!("could not be waited for: {e}")),
-        }
-    }
 }

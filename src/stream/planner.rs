@@ -198,17 +198,11 @@ pub fn run_planner(
         if signals::stop_requested() {
             return Err(PlannerError::Interrupted { seq: next_seq });
         }
-        let before_feedback = thread_allocations();
-        let latest = feedback.latest()?;
-        if let (Some(a), Some(b), Some(_), None) = (
-            before_feedback,
-            thread_allocations(),
-            alloc_start,
-            alloc_end,
-        ) {
-            feedback_allocations += b - a;
+        let (latest, n) = allocations_during(|| feedback.latest());
+        if alloc_start.is_some() && alloc_end.is_none() {
+            feedback_allocations += n;
         }
-        if let Some(fb) = latest {
+        if let Some(fb) = latest? {
             check_same_job(&fb, ours, &service)?;
             if progress.observe(fb, ours) {
                 // A new controller took over before a send noticed the old one had gone: what
@@ -260,17 +254,7 @@ pub fn run_planner(
             alloc_end = Some(());
             if setpoints.controller_count() == 0 || setpoints.cleanup_dead_nodes() > 0 {
                 // A controller that finished publishes its last feedback just before it leaves.
-                let before_feedback = thread_allocations();
-                let latest = feedback.latest()?;
-                if let (Some(a), Some(b), Some(_), None) = (
-                    before_feedback,
-                    thread_allocations(),
-                    alloc_start,
-                    alloc_end,
-                ) {
-                    feedback_allocations += b - a;
-                }
-                if let Some(fb) = latest {
+                if let Some(fb) = feedback.latest()? {
                     progress.observe(fb, ours);
                     continue;
                 }
@@ -291,10 +275,9 @@ pub fn run_planner(
             continue;
         };
         sp.publish_time_ns = monotonic_ns();
-        let before_send = thread_allocations();
-        let sent = publisher.send(&sp);
-        if let (Some(a), Some(b), Some(_)) = (before_send, thread_allocations(), alloc_start) {
-            send_allocations += b - a;
+        let (sent, n) = allocations_during(|| publisher.send(&sp));
+        if alloc_start.is_some() {
+            send_allocations += n;
         }
         match &sent {
             Ok(()) => {
@@ -367,6 +350,17 @@ pub fn run_planner(
         Some(f) => Err(f),
         None => Ok(summary),
     }
+}
+
+/// The value of `f` and the heap allocations the calling thread made during it (0 if uncounted).
+fn allocations_during<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let before = thread_allocations();
+    let value = f();
+    let made = match (before, thread_allocations()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
+    (value, made)
 }
 
 /// Refuses feedback of a controller that runs another job.
