@@ -145,4 +145,13 @@ pub fn init_logging(verbose: u8) {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .try_init();
+    // iceoryx2 filters its own log before it reaches `tracing`: let it through at the same level
+    // (IOX2_LOG_LEVEL still overrides).
+    use deburr_ipc::iceoryx2::prelude::{set_log_level_from_env_or, LogLevel};
+    set_log_level_from_env_or(match verbose {
+        0 => LogLevel::Warn,
+        1 => LogLevel::Info,
+        2 => LogLevel::Debug,
+        _ => LogLevel::Trace,
+    });
 }
