@@ -98,6 +98,10 @@ pub fn run_both(
     let mut planner = planner_command(plan, stream)?
         .spawn()
         .context("cannot start the planner process")?;
+    if let Some(rt) = options.rt {
+        // The planner child keeps off the real-time tick's CPU (its threads inherit this).
+        deburr::stream::rt::keep_off_cpu(planner.id() as i32, deburr::stream::rt::tick_cpu(rt));
+    }
     let result = deburr::stream::run_controller(model, options, true);
     let planner_exit = match &result {
         Ok((report, _)) if report.finished => wait_for_planner(&mut planner),

@@ -83,16 +83,23 @@ pub struct Reporter {
 impl Reporter {
     /// Starts the reporter on `queue`; it publishes each tick's feedback on `feedback`, and
     /// `status` prints a live status line to stderr.
+    /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's).
     pub fn spawn(
         queue: Arc<ArrayQueue<TickRecord>>,
         status: bool,
         feedback: FeedbackPublisher,
+        avoid_cpu: Option<usize>,
     ) -> Reporter {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
         let handle = std::thread::Builder::new()
             .name("deburr-reporter".into())
-            .spawn(move || drain(&queue, &flag, status, &feedback))
+            .spawn(move || {
+                if let Some(cpu) = avoid_cpu {
+                    crate::stream::rt::keep_off_cpu(0, cpu);
+                }
+                drain(&queue, &flag, status, &feedback)
+            })
             .expect("spawning the reporter thread");
         Reporter { done, handle }
     }

@@ -27,7 +27,8 @@ pub fn run_controller(
 ) -> Result<(ControllerReport, ReporterTotals), deburr_ipc::IpcError> {
     let ports = controller::open_ports(options)?;
     let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, ports.feedback);
+    let tick_cpu = options.rt.map(rt::tick_cpu);
+    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, ports.feedback, tick_cpu);
     let run = controller::run_tick_loop(model, options, &ports.subscriber, &queue);
     let totals = reporter.finish();
     let ending = match &run.ending {

@@ -61,8 +61,7 @@ pub fn apply(request: RtRequest) -> RtOutcome {
                 std::io::Error::last_os_error()
             ));
         }
-        let cpus = libc::sysconf(libc::_SC_NPROCESSORS_ONLN).max(1) as usize;
-        let cpu = request.cpu.unwrap_or(cpus - 1);
+        let cpu = tick_cpu(request);
         let mut set: libc::cpu_set_t = std::mem::zeroed();
         libc::CPU_SET(cpu, &mut set);
         if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
@@ -76,4 +75,33 @@ pub fn apply(request: RtRequest) -> RtOutcome {
         }
     }
     out
+}
+
+/// Online CPUs.
+fn online_cpus() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN).max(1) as usize }
+}
+
+/// The CPU `request` pins the tick thread to.
+pub fn tick_cpu(request: RtRequest) -> usize {
+    request.cpu.unwrap_or(online_cpus() - 1)
+}
+
+/// Moves a thread or process (`pid`, 0 = the calling thread) off `cpu`, onto every other online
+/// CPU, so it does not compete with the tick; does nothing on a single-CPU machine. Returns
+/// whether it worked.
+pub fn keep_off_cpu(pid: i32, cpu: usize) -> bool {
+    let cpus = online_cpus();
+    if cpus < 2 {
+        return false;
+    }
+    // SAFETY: a zeroed cpu_set_t is the empty set; the calls touch only the calling thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for other in (0..cpus).filter(|&c| c != cpu) {
+            libc::CPU_SET(other, &mut set);
+        }
+        libc::sched_setaffinity(pid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
+    }
 }
