@@ -4,6 +4,8 @@
 //!
 //! The crate map, one line per module:
 
+#![warn(missing_docs)]
+
 /// A counting global allocator that proves the real-time loops allocate nothing.
 pub mod alloc_count;
 /// The spherical-block path and the planner that walks it with reach.

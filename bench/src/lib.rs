@@ -2,6 +2,8 @@
 //! deburr plans for them, a per-call timer with percentiles, and the peer comparison table that
 //! runs deburr's reach, the seed profile's reach, `k` and `ik-geo` on the same poses.
 
+#![warn(missing_docs)]
+
 pub mod peers;
 
 use deburr::job::{BlockPath, JobSpec, Planner};
