@@ -155,10 +155,10 @@ fn check_finished(report: &ControllerReport, planner: &PlannerExit) -> SoakCheck
     };
     check(
         "job finished",
-        report.finished && report.rejected == 0 && *planner == PlannerExit::Success,
+        report.finished && report.counts.rejected == 0 && *planner == PlannerExit::Success,
         format!(
             "{}; rejected {}; {planner_words}",
-            report.ending, report.rejected
+            report.ending, report.counts.rejected
         ),
     )
 }
@@ -197,10 +197,10 @@ fn check_in_order(total: u64, seqs: &[u64]) -> SoakCheck {
 fn check_underruns(report: &ControllerReport) -> SoakCheck {
     check(
         "no underrun",
-        report.underruns == 0,
+        report.counts.underruns == 0,
         format!(
             "{} underruns in {} ticks ({} skipped ticks)",
-            report.underruns, report.ticks, report.skipped_ticks
+            report.counts.underruns, report.counts.ticks, report.counts.skipped_ticks
         ),
     )
 }

@@ -22,36 +22,43 @@ pub struct ReporterTotals {
     pub lateness: Latencies,
     /// Consumption minus publish time of each consumed setpoint.
     pub age: Latencies,
-    /// Ticks seen.
-    pub ticks: u64,
-    /// Setpoints consumed.
-    pub consumed: u64,
-    /// First consumed sequence number.
-    pub first_seq: Option<u64>,
-    /// Last consumed sequence number.
-    pub last_seq: Option<u64>,
-    /// Ticks that held the last good setpoint.
-    pub underruns: u64,
-    /// The last sequence number consumed before the first underrun.
-    pub first_underrun_after_seq: Option<u64>,
-    /// Duplicates dropped.
-    pub duplicates: u64,
-    /// Setpoints refused.
-    pub rejected: u64,
-    /// Refusals because of a missing sequence number.
-    pub gaps: u64,
-    /// Whole periods overrun.
-    pub skipped_ticks: u64,
+    /// What the stream did, counted.
+    pub counts: StreamCounts,
     /// Every consumed setpoint's joints, in order (for `--record`).
     pub rows: Vec<Joints>,
     /// Every consumed setpoint's sequence number, in order.
     pub seqs: Vec<u64>,
+    /// Resident memory samples.
+    pub rss: RssSamples,
+}
+
+/// The stream's counters: kept by the reporter, flattened into the report's JSON.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StreamCounts {
+    /// Setpoints consumed (one per tick at most).
+    pub consumed: u64,
+    /// First consumed sequence number (None if none).
+    pub first_seq: Option<u64>,
+    /// Last consumed sequence number.
+    pub last_seq: Option<u64>,
+    /// Ticks that held the last good setpoint once the job had started.
+    pub underruns: u64,
+    /// The last sequence number consumed before the first underrun (where the stream ran dry).
+    pub first_underrun_after_seq: Option<u64>,
+    /// Duplicates dropped (they do not use up a tick).
+    pub duplicates: u64,
+    /// Setpoints refused.
+    pub rejected: u64,
+    /// Refusals because a sequence number was missing.
+    pub gaps: u64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Whole periods overrun (ticks skipped, not fired late in a burst).
+    pub skipped_ticks: u64,
     /// Rows in the job, from the setpoints.
     pub total_rows: u64,
     /// Job fingerprint, from the setpoints.
     pub job_fingerprint: u64,
-    /// Resident memory samples.
-    pub rss: RssSamples,
 }
 
 /// Resident set size of the controller process at key moments, bytes.
@@ -123,20 +130,9 @@ fn drain(
         solve: Latencies::new(),
         lateness: Latencies::new(),
         age: Latencies::new(),
-        ticks: 0,
-        consumed: 0,
-        first_seq: None,
-        last_seq: None,
-        underruns: 0,
-        first_underrun_after_seq: None,
-        duplicates: 0,
-        rejected: 0,
-        gaps: 0,
-        skipped_ticks: 0,
+        counts: StreamCounts::default(),
         rows: Vec::new(),
         seqs: Vec::new(),
-        total_rows: 0,
-        job_fingerprint: 0,
         rss: RssSamples::default(),
     };
     let terminal = std::io::stderr().is_terminal();
@@ -181,24 +177,24 @@ fn drain(
 }
 
 fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
-    t.ticks += 1;
+    t.counts.ticks += 1;
     t.lateness.record(rec.lateness_ns);
-    t.skipped_ticks += rec.skipped;
-    t.duplicates += rec.duplicates as u64;
-    t.underruns += rec.underrun as u64;
-    if rec.underrun && t.first_underrun_after_seq.is_none() {
-        t.first_underrun_after_seq = t.last_seq;
+    t.counts.skipped_ticks += rec.skipped;
+    t.counts.duplicates += rec.duplicates as u64;
+    t.counts.underruns += rec.underrun as u64;
+    if rec.underrun && t.counts.first_underrun_after_seq.is_none() {
+        t.counts.first_underrun_after_seq = t.counts.last_seq;
     }
     if let Some((_, why)) = rec.rejected {
-        t.rejected += 1;
-        t.gaps += matches!(why, crate::stream::gate::Rejection::Gap { .. }) as u64;
+        t.counts.rejected += 1;
+        t.counts.gaps += matches!(why, crate::stream::gate::Rejection::Gap { .. }) as u64;
     }
     if let Some(sp) = &rec.consumed {
-        t.consumed += 1;
-        t.first_seq.get_or_insert(sp.seq);
-        t.last_seq = Some(sp.seq);
-        t.total_rows = sp.total_rows;
-        t.job_fingerprint = sp.job_fingerprint;
+        t.counts.consumed += 1;
+        t.counts.first_seq.get_or_insert(sp.seq);
+        t.counts.last_seq = Some(sp.seq);
+        t.counts.total_rows = sp.total_rows;
+        t.counts.job_fingerprint = sp.job_fingerprint;
         t.solve.record(sp.solve_ns);
         t.age.record(rec.age_ns);
         t.rows.push(Joints::from(sp.joints));
@@ -215,13 +211,13 @@ fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
 fn print_status(t: &ReporterTotals, terminal: bool) {
     let line = format!(
         "tick {:>7}  consumed {:>6}/{:<6} seq {:>6}  underruns {}  duplicates {}  rejected {}  lateness p99 {} us  age p50 {} ms",
-        t.ticks,
-        t.consumed,
-        t.total_rows,
-        t.last_seq.map_or("-".to_string(), |s| s.to_string()),
-        t.underruns,
-        t.duplicates,
-        t.rejected,
+        t.counts.ticks,
+        t.counts.consumed,
+        t.counts.total_rows,
+        t.counts.last_seq.map_or("-".to_string(), |s| s.to_string()),
+        t.counts.underruns,
+        t.counts.duplicates,
+        t.counts.rejected,
         t.lateness.summary().p99 / 1000,
         t.age.summary().p50 / 1_000_000,
     );
@@ -248,36 +244,15 @@ pub struct ControllerHistograms {
 /// The controller's JSON report (documented in the README).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerReport {
-    /// Setpoints consumed.
-    pub consumed: u64,
-    /// First consumed sequence number (None if none).
-    pub first_seq: Option<u64>,
-    /// Last consumed sequence number.
-    pub last_seq: Option<u64>,
-    /// Ticks that held the last good setpoint once the job had started.
-    pub underruns: u64,
-    /// The last sequence number consumed before the first underrun (where the stream ran dry).
-    pub first_underrun_after_seq: Option<u64>,
-    /// Duplicates dropped (they do not use up a tick).
-    pub duplicates: u64,
-    /// Setpoints refused.
-    pub rejected: u64,
-    /// Refusals because a sequence number was missing.
-    pub gaps: u64,
+    /// What the stream did, counted (its keys sit at the top level of the JSON).
+    #[serde(flatten)]
+    pub counts: StreamCounts,
     /// Whether the end-of-job setpoint was consumed.
     pub finished: bool,
     /// How the run ended, in words.
     pub ending: String,
     /// Tick period, ns.
     pub period_ns: u64,
-    /// Ticks run.
-    pub ticks: u64,
-    /// Whole periods overrun (ticks skipped, not fired late in a burst).
-    pub skipped_ticks: u64,
-    /// Rows in the job.
-    pub total_rows: u64,
-    /// Job fingerprint.
-    pub job_fingerprint: u64,
     /// Tick records lost because the reporter fell behind (should be 0).
     pub lost_records: u64,
     /// Heap allocations in the tick loop after warm-up (should be 0; None if not counted).
@@ -318,15 +293,15 @@ impl ControllerReport {
         }
         s.push_str(&format!(
             "consumed {} (seq {} .. {}) of {}  underruns {}  duplicates {}  rejected {}  gaps {}  skipped ticks {}\n",
-            self.consumed,
-            self.first_seq.map_or("-".into(), |v| v.to_string()),
-            self.last_seq.map_or("-".into(), |v| v.to_string()),
-            self.total_rows,
-            self.underruns,
-            self.duplicates,
-            self.rejected,
-            self.gaps,
-            self.skipped_ticks
+            self.counts.consumed,
+            self.counts.first_seq.map_or("-".into(), |v| v.to_string()),
+            self.counts.last_seq.map_or("-".into(), |v| v.to_string()),
+            self.counts.total_rows,
+            self.counts.underruns,
+            self.counts.duplicates,
+            self.counts.rejected,
+            self.counts.gaps,
+            self.counts.skipped_ticks
         ));
         s.push_str(&format!(
             "period {} ms  finished {}  ending: {}  tick-loop allocations {}\n",

@@ -47,27 +47,16 @@ pub fn run_controller(
         Ending::IdleTimeout { started: true } => format!(
             "held for {} s without a setpoint after seq {}; the planner is gone",
             options.idle_timeout.as_secs_f64(),
-            totals.last_seq.map_or(-1, |s| s as i64)
+            totals.counts.last_seq.map_or(-1, |s| s as i64)
         ),
         Ending::Ipc(e) => format!("transport failure: {e}"),
         Ending::Interrupted => "stopped by a signal".to_string(),
     };
     let report = ControllerReport {
-        consumed: totals.consumed,
-        first_seq: totals.first_seq,
-        last_seq: totals.last_seq,
-        underruns: totals.underruns,
-        first_underrun_after_seq: totals.first_underrun_after_seq,
-        duplicates: totals.duplicates,
-        rejected: totals.rejected,
-        gaps: totals.gaps,
+        counts: totals.counts,
         finished: run.ending == Ending::Finished,
         ending,
         period_ns: run.period_ns,
-        ticks: totals.ticks,
-        skipped_ticks: totals.skipped_ticks,
-        total_rows: totals.total_rows,
-        job_fingerprint: totals.job_fingerprint,
         lost_records: run.lost_records,
         tick_loop_allocations: run.tick_loop_allocations,
         rt: run.rt.map(|r| r.notes).unwrap_or_default(),
