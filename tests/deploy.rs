@@ -89,13 +89,12 @@ fn analyze_verify(units: &[PathBuf]) -> Output {
 }
 
 #[test]
+#[ignore = "needs systemd-analyze (Debian package systemd); .ci/run installs it and runs this"]
 fn units_pass_systemd_analyze_verify() {
-    if !has_program("systemd-analyze") {
-        eprintln!(
-            "NOTE: systemd-analyze is not installed (Debian package: systemd); the units were not verified"
-        );
-        return;
-    }
+    assert!(
+        has_program("systemd-analyze"),
+        "systemd-analyze is not installed (Debian package: systemd), so the units cannot be verified"
+    );
     let dir = tempfile::tempdir().unwrap();
     let units = units_with_real_binary(dir.path());
     let out = analyze_verify(&units);
@@ -395,7 +394,7 @@ fn install_refuses_bad_arguments_and_a_missing_binary() {
 }
 
 #[test]
-fn install_script_is_shellcheck_clean() {
+fn install_script_is_valid_bash() {
     let script = deploy().join("install.sh");
     let syntax = Command::new("bash")
         .arg("-n")
@@ -403,10 +402,16 @@ fn install_script_is_shellcheck_clean() {
         .output()
         .unwrap();
     assert!(syntax.status.success(), "{}", shown(&syntax));
-    if !has_program("shellcheck") {
-        eprintln!("NOTE: shellcheck is not installed (Debian package: shellcheck); not run");
-        return;
-    }
+}
+
+#[test]
+#[ignore = "needs shellcheck (Debian package shellcheck); .ci/run installs it and runs this"]
+fn install_script_is_shellcheck_clean() {
+    let script = deploy().join("install.sh");
+    assert!(
+        has_program("shellcheck"),
+        "shellcheck is not installed (Debian package: shellcheck), so the script cannot be linted"
+    );
     let out = Command::new("shellcheck").arg(&script).output().unwrap();
     assert!(out.status.success(), "{}", shown(&out));
 }

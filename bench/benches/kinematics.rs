@@ -1,12 +1,14 @@
 //! Criterion benchmarks of the kinematic core: forward kinematics, the Jacobian, one reach along
 //! the path warm-started from the previous row's joints (100 and 1000 points per edge) beside the
-//! seed profile's reach and the peer solvers on the same poses, and the whole 16000-row plan.
-//! Run with `cargo bench -p deburr-bench --bench kinematics`.
+//! seed profile's reach and (feature `peers`) the peer solvers on the same poses, and the whole
+//! 16000-row plan. Run with `cargo bench -p deburr-bench --features peers --bench kinematics`
+//! (without `--features peers`: deburr's lines only, no cmake needed).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use deburr::job::Planner;
 use deburr::kinematics::seed::seed_reach;
 use deburr::kinematics::{forward, pose_and_jacobian, reach, RobotModel};
+#[cfg(feature = "peers")]
 use deburr_bench::peers::{IkGeoPeer, KPeer};
 use deburr_bench::{job, PathCase};
 use std::hint::black_box;
@@ -56,10 +58,6 @@ fn kinematics(c: &mut Criterion) {
 fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
     let case = case(points_per_edge);
     let (model, config) = (&case.model, &case.config);
-    let k = KPeer::new(model, config);
-    let geo = IkGeoPeer::new(model).unwrap_or_else(|e| panic!("ik-geo cannot model the arm: {e}"));
-    let k_targets: Vec<_> = case.targets.iter().map(|t| k.target(t)).collect();
-    let geo_targets: Vec<_> = case.targets.iter().map(|t| geo.target(t)).collect();
     let mut group = c.benchmark_group(format!("reach_{points_per_edge}"));
     let mut cycle = Cycle::new(case.len());
     group.bench_function("deburr", |b| {
@@ -84,6 +82,23 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
             )
         })
     });
+    #[cfg(feature = "peers")]
+    peers(&mut group, &case, &mut cycle);
+    group.finish();
+}
+
+/// The peer solvers' lines of a reach group, on the same poses.
+#[cfg(feature = "peers")]
+fn peers(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    case: &PathCase,
+    cycle: &mut Cycle,
+) {
+    let (model, config) = (&case.model, &case.config);
+    let k = KPeer::new(model, config);
+    let geo = IkGeoPeer::new(model).unwrap_or_else(|e| panic!("ik-geo cannot model the arm: {e}"));
+    let k_targets: Vec<_> = case.targets.iter().map(|t| k.target(t)).collect();
+    let geo_targets: Vec<_> = case.targets.iter().map(|t| geo.target(t)).collect();
     // Includes putting the arm at the start joints, which k's API needs before each solve.
     group.bench_function("k_jacobian_ik", |b| {
         b.iter(|| {
@@ -99,7 +114,6 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
             geo.solve(black_box(&geo_targets[i]), black_box(case.start(i)))
         })
     });
-    group.finish();
 }
 
 fn reach_100(c: &mut Criterion) {
