@@ -510,7 +510,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
                 err.contains(&format!("layout version mismatch on {service}"))
                     && err.contains("\"deburr.Setpoint.v2\" (64 bytes)")
                     && err.contains("\"deburr.Setpoint.v1\" (160 bytes)")
-                    && err.contains("same deburr version"),
+                    && err.contains("docs/controller-contract.md"),
                 "{who}: {err}"
             );
             eprintln!("{who} against a v2 service: {}", err.trim());

@@ -58,7 +58,7 @@ pub enum IpcError {
         lookahead: usize,
     },
     /// The setpoint service exists with another subscriber buffer than this process's lookahead.
-    #[error("the setpoint service {service} exists with a subscriber buffer of {existing}; this {role} asked for lookahead {requested}: start both with the same --lookahead")]
+    #[error("the setpoint service {service} exists with a subscriber buffer of {existing}; this {role} asked for lookahead {requested}: start both with the same --lookahead (a controller that is not deburr's: its subscriber buffer is the lookahead, see docs/controller-contract.md)")]
     LookaheadMismatch {
         /// The service.
         service: Arc<str>,
@@ -69,8 +69,19 @@ pub enum IpcError {
         /// "planner" or "controller".
         role: &'static str,
     },
+    /// A controller subscribed to the setpoint service with another buffer size than the
+    /// planner's lookahead (iceoryx2 accepts any buffer up to the service's maximum).
+    #[error("the controller subscribed to {service} has a buffer of {buffer} setpoints, but this planner's lookahead is {lookahead}: the subscriber buffer must equal the lookahead (docs/controller-contract.md); subscribe with a buffer of {lookahead}, or start the planner with --lookahead {buffer}")]
+    ControllerBufferMismatch {
+        /// The service.
+        service: Arc<str>,
+        /// The buffer size the controller's subscriber asked for.
+        buffer: usize,
+        /// The planner's lookahead.
+        lookahead: usize,
+    },
     /// The service exists with other QoS settings (not the lookahead) than this build uses.
-    #[error("the service {service} exists with {setting} = {existing}, but this build of deburr uses {expected}: it was created by another deburr version; stop all its processes and start them from the same build")]
+    #[error("the service {service} exists with {setting} = {existing}, but deburr's QoS is {expected}: whoever created it does not follow the controller contract (docs/controller-contract.md gives every QoS value), or is another deburr version; stop all its processes and start them with the contract's settings")]
     QosMismatch {
         /// The service.
         service: Arc<str>,
@@ -82,7 +93,7 @@ pub enum IpcError {
         expected: String,
     },
     /// A peer uses another payload type (another layout version) on the same service.
-    #[error("layout version mismatch on {service}: the service carries \"{existing_type}\" ({existing_size} bytes) but this process uses \"{expected_type}\" ({expected_size} bytes): run planner and controller from the same deburr version")]
+    #[error("layout version mismatch on {service}: the service carries \"{existing_type}\" ({existing_size} bytes) but this process uses \"{expected_type}\" ({expected_size} bytes): a peer must use the type name and layout of docs/controller-contract.md (for deburr's own planner and controller: the same layout version)")]
     LayoutMismatch {
         /// The service.
         service: Arc<str>,

@@ -91,7 +91,9 @@ fn lookahead_mismatch_is_refused_with_a_clear_error() {
     assert_eq!(
         err.to_string(),
         "the setpoint service deburr/m16ib/setpoints exists with a subscriber buffer of 32; \
-         this planner asked for lookahead 64: start both with the same --lookahead"
+         this planner asked for lookahead 64: start both with the same --lookahead (a controller \
+         that is not deburr's: its subscriber buffer is the lookahead, see \
+         docs/controller-contract.md)"
     );
     // Smaller: iceoryx2 would accept it, we do not.
     let err = open_setpoint_service(&planner, &common::ns(), 16, Role::Planner).unwrap_err();
@@ -411,4 +413,93 @@ fn shared_memory_is_owner_only() {
         checked >= 4,
         "only {checked} shared memory files found for prefix {prefix}"
     );
+}
+
+/// A controller that is not deburr's subscribes on the service opened with the QoS of the
+/// contract, but asks iceoryx2 for a buffer of its own (iceoryx2 accepts anything up to the
+/// service's maximum).
+fn foreign_subscriber(
+    node: &deburr_ipc::iceoryx2::prelude::Node<IpcService>,
+    buffer: usize,
+) -> deburr_ipc::iceoryx2::port::subscriber::Subscriber<IpcService, Setpoint, ()> {
+    let name = ServiceName::new("deburr/m16ib/setpoints").unwrap();
+    node.service_builder(&name)
+        .publish_subscribe::<Setpoint>()
+        .open()
+        .unwrap()
+        .subscriber_builder()
+        .buffer_size(buffer)
+        .create()
+        .unwrap()
+}
+
+#[test]
+fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
+    let env = common::env("buffer");
+    let planner = env.node("planner");
+    let foreign = env.node("foreign-controller");
+
+    // Planner first: the planner's next send refuses the newcomer before delivering anything.
+    let svc = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap();
+    let publisher = svc.publisher(Duration::from_millis(100)).unwrap();
+    let sub = foreign_subscriber(&foreign, 32);
+    let err = publisher.send(&setpoint(0)).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            IpcError::ControllerBufferMismatch {
+                buffer: 32,
+                lookahead: 64,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(!err.is_not_delivered(), "{err}");
+    let shown = err.to_string();
+    assert!(
+        shown.contains("a buffer of 32 setpoints")
+            && shown.contains("lookahead is 64")
+            && shown.contains("docs/controller-contract.md"),
+        "{shown}"
+    );
+    assert!(sub.receive().unwrap().is_none(), "a setpoint reached it");
+    // It stays refused, send after send.
+    assert!(publisher.send(&setpoint(0)).is_err());
+
+    // Replaced by a controller with the right buffer: accepted.
+    drop(sub);
+    let sub = foreign_subscriber(&foreign, 64);
+    publisher.send(&setpoint(0)).unwrap();
+    assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(0));
+
+    // Replaced by a wrong one again, with the planner looking at the count in between.
+    drop(sub);
+    assert_eq!(svc.controller_count(), 0);
+    let _sub = foreign_subscriber(&foreign, 16);
+    assert!(matches!(
+        publisher.send(&setpoint(1)),
+        Err(IpcError::ControllerBufferMismatch { buffer: 16, .. })
+    ));
+    drop(_sub);
+    drop(publisher);
+    drop(svc);
+
+    // Controller first: the planner refuses it when it opens the service.
+    let _ctl_svc = open_setpoint_service(&foreign, &common::ns(), 64, Role::Controller).unwrap();
+    let _sub = foreign_subscriber(&foreign, 32);
+    let err = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            IpcError::ControllerBufferMismatch {
+                buffer: 32,
+                lookahead: 64,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    // A controller (or observer) opening the service does not judge other subscribers.
+    assert!(open_setpoint_service(&foreign, &common::ns(), 64, Role::Controller).is_ok());
 }
