@@ -474,7 +474,7 @@ fn cases() -> Vec<Case> {
             "seed profile with free spin",
             &["--profile", "seed", "--task", "free-spin"],
             1,
-            &["--task FreeSpin", "full 6-D task only; use --task full"],
+            &["--task free-spin", "full 6-D task only; use --task full"],
         ),
         bad_plan_args(
             "unknown flag",

@@ -1,10 +1,11 @@
 //! `deburr check`: reads any trajectory file and reports limit and speed violations, and, where
 //! the rows follow the default path layout, the error against the targets.
 
-use super::common::{load_model, TaskArg};
+use super::common::{load_model, task_values};
 use anyhow::Result;
 use clap::Args;
 use deburr::job::BlockPath;
+use deburr::kinematics::TaskMode;
 use deburr::report::{trajectory_stats, Tolerances};
 use deburr::trj;
 use std::path::PathBuf;
@@ -27,8 +28,8 @@ pub struct CheckCmd {
     )]
     points_per_edge: u32,
     /// Task mode the errors are measured in.
-    #[arg(long, value_enum, default_value = "full")]
-    task: TaskArg,
+    #[arg(long, value_parser = task_values(), default_value = "full")]
+    task: TaskMode,
 }
 
 impl CheckCmd {
@@ -49,7 +50,7 @@ impl CheckCmd {
             &model,
             &t.rows,
             t.dt,
-            layout.as_ref().map(|p| (p, self.task.into())),
+            layout.as_ref().map(|p| (p, self.task)),
             Tolerances::default(),
         );
         println!(

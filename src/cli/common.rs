@@ -1,42 +1,37 @@
 //! Options shared by several subcommands (the plan options) and process set-up (logging).
 
 use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::Args;
 use deburr::job::{JobConfig, JobSpec, Profile};
 use deburr::kinematics::{RobotModel, TaskMode};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
-/// Task mode names on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TaskArg {
-    /// Full 6-D task.
-    Full,
-    /// Free spin about the tool axis, joint-limit gradient in the null space.
-    FreeSpin,
-    /// The seed's option 3: position along the tool axis free.
-    FreePlunge,
-    /// The seed's option 4: spin and plunge free.
-    FreeSpinAndPlunge,
+/// The `--task` values: [`TaskMode`]'s names, each with what it leaves free.
+pub fn task_values() -> impl TypedValueParser<Value = TaskMode> {
+    named(TaskMode::ALL.map(|t| (t.name(), t.summary())))
 }
 
-impl From<TaskArg> for TaskMode {
-    fn from(t: TaskArg) -> TaskMode {
-        match t {
-            TaskArg::Full => TaskMode::Full,
-            TaskArg::FreeSpin => TaskMode::FreeSpin,
-            TaskArg::FreePlunge => TaskMode::FreePlunge,
-            TaskArg::FreeSpinAndPlunge => TaskMode::FreeSpinAndPlunge,
-        }
-    }
+/// The `--profile` values: [`Profile`]'s names, each with what it is.
+pub fn profile_values() -> impl TypedValueParser<Value = Profile> {
+    named(Profile::ALL.map(|p| (p.name(), p.summary())))
 }
 
-/// Profile names on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ProfileArg {
-    /// The corrected algorithm (default).
-    Exact,
-    /// The 2006 MATLAB program, quirks included.
-    Seed,
+/// A value parser of the `(name, help)` pairs, parsed by the type's own `FromStr`.
+fn named<T, const N: usize>(
+    names: [(&'static str, &'static str); N],
+) -> impl TypedValueParser<Value = T>
+where
+    T: FromStr + Clone + Send + Sync + 'static,
+    T::Err: std::fmt::Debug,
+{
+    PossibleValuesParser::new(names.map(|(name, help)| PossibleValue::new(name).help(help))).map(
+        |name| {
+            name.parse::<T>()
+                .expect("clap accepts only the possible values")
+        },
+    )
 }
 
 /// The options that define a plan.
@@ -52,11 +47,11 @@ pub struct PlanArgs {
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Twist projector [default: full].
-    #[arg(long, value_enum)]
-    pub task: Option<TaskArg>,
+    #[arg(long, value_parser = task_values())]
+    pub task: Option<TaskMode>,
     /// exact, or seed to reproduce the 2006 MATLAB program [default: exact].
-    #[arg(long, value_enum)]
-    pub profile: Option<ProfileArg>,
+    #[arg(long, value_parser = profile_values())]
+    pub profile: Option<Profile>,
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
@@ -80,13 +75,10 @@ impl PlanArgs {
             cfg.dt = v;
         }
         if let Some(v) = self.task {
-            cfg.task = v.into();
+            cfg.task = v;
         }
         if let Some(v) = self.profile {
-            cfg.profile = match v {
-                ProfileArg::Seed => Profile::Seed,
-                ProfileArg::Exact => Profile::Exact,
-            };
+            cfg.profile = v;
         }
         if let Some(v) = &self.robot {
             cfg.robot = Some(v.clone());
@@ -95,13 +87,15 @@ impl PlanArgs {
             // Name the command-line flag where the setting is one and was given.
             let flag = match e.key {
                 "dt" if self.dt.is_some() => Some("--dt"),
-                "points_per_edge" if self.points_per_edge.is_some() => Some("--points-per-edge"),
-                "turns" if self.turns.is_some() => Some("--turns"),
+                "path.points_per_edge" if self.points_per_edge.is_some() => {
+                    Some("--points-per-edge")
+                }
+                "path.turns" if self.turns.is_some() => Some("--turns"),
                 "task" if self.task.is_some() || self.profile.is_some() => Some("--task"),
                 _ => None,
             };
             match flag {
-                Some(flag) => anyhow::anyhow!("{flag} {}: {}", e.value, e.problem),
+                Some(flag) => anyhow::Error::new(e.for_flag(flag)),
                 None => anyhow::Error::new(e).context("the job is not valid"),
             }
         })?;

@@ -3,7 +3,6 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use deburr::job::config::{profile_name, task_name};
 use deburr::job::JobConfig;
 use std::io::Write;
 use std::path::PathBuf;
@@ -49,8 +48,8 @@ impl ConfigCmd {
                 job.path.turns,
                 job.path.points_per_edge,
                 job.dt,
-                task_name(cfg.task),
-                profile_name(cfg.profile)
+                cfg.task,
+                cfg.profile
             );
             println!(
                 "  stream       period {} ms, lookahead {}, service {}, iceoryx2 config {}",

@@ -56,22 +56,10 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
         push("--dt", v.to_string());
     }
     if let Some(v) = plan.task {
-        push(
-            "--task",
-            clap::ValueEnum::to_possible_value(&v)
-                .expect("named")
-                .get_name()
-                .to_string(),
-        );
+        push("--task", v.to_string());
     }
     if let Some(v) = plan.profile {
-        push(
-            "--profile",
-            clap::ValueEnum::to_possible_value(&v)
-                .expect("named")
-                .get_name()
-                .to_string(),
-        );
+        push("--profile", v.to_string());
     }
     if let Some(v) = &plan.robot {
         args.push("--robot".into());

@@ -195,8 +195,8 @@ fn summarise(
     );
     PlanReport {
         robot: model.name.clone(),
-        profile: format!("{:?}", job.profile).to_lowercase(),
-        task: format!("{:?}", job.reach.task),
+        profile: job.profile.to_string(),
+        task: job.reach.task.to_string(),
         points_per_edge: job.path.points_per_edge,
         turns: job.path.turns,
         dt: job.dt,

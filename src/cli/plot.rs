@@ -1,11 +1,11 @@
 //! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors) and of
 //! controller reports (latency percentiles), as PNG or SVG by the output's extension.
 
-use super::common::{load_model, TaskArg};
+use super::common::{load_model, task_values};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use deburr::job::BlockPath;
-use deburr::kinematics::ReachConfig;
+use deburr::kinematics::{ReachConfig, TaskMode};
 use deburr::report::plot::{
     self, errors, joints, latency, robot, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
     LatencyReport, RobotPlot,
@@ -143,8 +143,8 @@ struct ErrorsArgs {
     #[command(flatten)]
     input: TrajectoryArgs,
     /// Task mode the errors are measured in.
-    #[arg(long, value_enum, default_value = "full")]
-    task: TaskArg,
+    #[arg(long, value_parser = task_values(), default_value = "full")]
+    task: TaskMode,
     #[command(flatten)]
     out: OutArgs,
 }
@@ -235,7 +235,7 @@ impl PlotCmd {
                     model: &model,
                     trajectory: &t,
                     layout,
-                    task: a.task.into(),
+                    task: a.task,
                     tolerances: Tolerances {
                         position_m: reach.position_tolerance,
                         orientation_rad: reach.orientation_tolerance,

@@ -1,6 +1,7 @@
 //! The deburring path of SPEC section 5 as data: the four edges of a square projected onto a
 //! sphere, the tool normal to the sphere, and the row layout every other tool relies on.
 
+use super::setting::InvalidValue;
 use crate::kinematics::Target;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -47,16 +48,65 @@ pub struct RowPlace {
     pub index_in_edge: u32,
 }
 
-/// Why a path is impossible; names the key and what would be accepted.
-#[derive(Debug, thiserror::Error)]
-#[error("path: {key} = {value}: {problem}")]
+/// A setting of the path (a key of the job config's `[path]` table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathKey {
+    /// `centre`.
+    Centre,
+    /// `radius`.
+    Radius,
+    /// `half_width`.
+    HalfWidth,
+    /// `spin_reference`.
+    SpinReference,
+    /// `points_per_edge`.
+    PointsPerEdge,
+    /// `turns`.
+    Turns,
+}
+
+impl PathKey {
+    /// The key in the `[path]` table.
+    pub const fn name(self) -> &'static str {
+        match self {
+            PathKey::Centre => "centre",
+            PathKey::Radius => "radius",
+            PathKey::HalfWidth => "half_width",
+            PathKey::SpinReference => "spin_reference",
+            PathKey::PointsPerEdge => "points_per_edge",
+            PathKey::Turns => "turns",
+        }
+    }
+
+    /// The job config's dotted key (`path.radius`).
+    pub const fn dotted(self) -> &'static str {
+        match self {
+            PathKey::Centre => "path.centre",
+            PathKey::Radius => "path.radius",
+            PathKey::HalfWidth => "path.half_width",
+            PathKey::SpinReference => "path.spin_reference",
+            PathKey::PointsPerEdge => "path.points_per_edge",
+            PathKey::Turns => "path.turns",
+        }
+    }
+}
+
+/// Why a path is impossible: which of its settings, the value, and what would be accepted.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}", InvalidValue::from(self.clone()))]
 pub struct PathError {
     /// The offending setting.
-    pub key: &'static str,
+    pub key: PathKey,
     /// Its value as given.
     pub value: String,
     /// What is wrong and what is accepted.
-    pub problem: String,
+    pub accepted: String,
+}
+
+impl From<PathError> for InvalidValue {
+    fn from(e: PathError) -> InvalidValue {
+        InvalidValue::new(e.key.dotted(), e.value, e.accepted)
+    }
 }
 
 /// Corner directions in xy, in the seed's order: (-,+) -> (-,-) -> (+,-) -> (+,+).
@@ -66,37 +116,37 @@ impl BlockPath {
     /// Checks that the path is well formed: finite numbers, positive sizes, the square inside the
     /// sphere, at least one row, and a spin reference not parallel to any tool axis on the path.
     pub fn validate(&self) -> Result<(), PathError> {
-        let bad = |key: &'static str, value: String, problem: &str| {
+        let bad = |key: PathKey, value: String, accepted: &str| {
             Err(PathError {
                 key,
                 value,
-                problem: problem.to_string(),
+                accepted: accepted.to_string(),
             })
         };
         if self.centre.iter().any(|v| !v.is_finite()) {
             return bad(
-                "centre",
+                PathKey::Centre,
                 format!("{:?}", self.centre),
                 "must be three finite numbers (metres)",
             );
         }
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return bad(
-                "radius",
+                PathKey::Radius,
                 self.radius.to_string(),
                 "must be a finite number above 0 (metres)",
             );
         }
         if !(self.half_width.is_finite() && self.half_width > 0.0) {
             return bad(
-                "half_width",
+                PathKey::HalfWidth,
                 self.half_width.to_string(),
                 "must be a finite number above 0 (metres)",
             );
         }
         if 2.0 * self.half_width * self.half_width >= self.radius * self.radius {
             return bad(
-                "half_width",
+                PathKey::HalfWidth,
                 self.half_width.to_string(),
                 &format!(
                     "the square's corners must lie inside the sphere: half_width must be below radius / sqrt(2) = {:.6}",
@@ -107,16 +157,16 @@ impl BlockPath {
         let x0 = Vector3::from(self.spin_reference);
         if !x0.iter().all(|v| v.is_finite()) || x0.norm() == 0.0 {
             return bad(
-                "spin_reference",
+                PathKey::SpinReference,
                 format!("{:?}", self.spin_reference),
                 "must be a finite, non-zero direction",
             );
         }
         if self.points_per_edge == 0 {
-            return bad("points_per_edge", "0".into(), "must be at least 1");
+            return bad(PathKey::PointsPerEdge, "0".into(), "must be at least 1");
         }
         if self.turns == 0 {
-            return bad("turns", "0".into(), "must be at least 1");
+            return bad(PathKey::Turns, "0".into(), "must be at least 1");
         }
         // The spin reference must not be parallel to the tool axis anywhere: the axis is at most
         // the corner's angle away from vertical, so check the tool axes at the corners and centre.
@@ -135,7 +185,7 @@ impl BlockPath {
         }
         if worst < 1e-3 {
             return bad(
-                "spin_reference",
+                PathKey::SpinReference,
                 format!("{:?}", self.spin_reference),
                 "is (nearly) parallel to the tool axis on the path; pick a direction across it",
             );
@@ -286,16 +336,17 @@ mod tests {
             },
         ];
         let keys = [
-            "radius",
-            "radius",
-            "half_width",
-            "points_per_edge",
-            "turns",
-            "spin_reference",
+            PathKey::Radius,
+            PathKey::Radius,
+            PathKey::HalfWidth,
+            PathKey::PointsPerEdge,
+            PathKey::Turns,
+            PathKey::SpinReference,
         ];
         for (case, key) in cases.iter().zip(keys) {
             let err = case.validate().unwrap_err();
             assert_eq!(err.key, key, "{err}");
+            assert!(err.to_string().starts_with(key.dotted()), "{err}");
         }
         BlockPath::default().validate().unwrap();
     }

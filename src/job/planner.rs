@@ -2,12 +2,14 @@
 //! joints, and yields one solved setpoint at a time. Both `deburr plan` and the streaming
 //! planner call this code, so a stream and a file hold the same values.
 
-use super::path::{BlockPath, PathError, RowPlace};
+use super::fingerprint::Fnv1a;
+use super::path::{BlockPath, PathKey, RowPlace};
+use super::setting::InvalidValue;
 use crate::kinematics::reach::{reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
     forward, task_errors, Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel, Target,
-    TaskMode,
+    TaskMode, UnknownName,
 };
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -15,13 +17,58 @@ use std::time::Instant;
 /// The seed's starting guess near corner 1 (SPEC section 5); refined by reach before it is used.
 pub const SEED_GUESS: [f64; 6] = [1.8639, -0.70875, -3.381, -0.73032, 1.8847, 2.0493];
 
-/// Which program the planner reproduces.
+/// Which program the planner reproduces. Its names (job config, command line, reports) and
+/// codes (the job fingerprint) are [`Profile::name`] and [`Profile::code`], parsed back by
+/// `str::parse`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Profile {
     /// The corrected algorithm: tool-point Jacobian, both tolerances, one continuous stream.
     Exact,
     /// The 2006 MATLAB program, quirks included (SPEC section 5).
     Seed,
+}
+
+impl Profile {
+    /// Every profile, in the order of their codes.
+    pub const ALL: [Profile; 2] = [Profile::Exact, Profile::Seed];
+
+    /// The name in the job config, on the command line and in reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Profile::Exact => "exact",
+            Profile::Seed => "seed",
+        }
+    }
+
+    /// What the profile is, in a few words (`--help`, the commented job config).
+    pub const fn summary(self) -> &'static str {
+        match self {
+            Profile::Exact => "the corrected algorithm",
+            Profile::Seed => "the 2006 MATLAB program, quirks included",
+        }
+    }
+
+    /// The code hashed into a job's fingerprint; stable across versions (never renumber).
+    pub const fn code(self) -> u64 {
+        match self {
+            Profile::Exact => 0,
+            Profile::Seed => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for Profile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Profile {
+    type Err = UnknownName;
+
+    fn from_str(name: &str) -> Result<Profile, UnknownName> {
+        UnknownName::find("profile", name, &Profile::ALL, |p| p.name())
+    }
 }
 
 /// Everything that determines a plan's rows (besides the robot model).
@@ -53,14 +100,10 @@ impl Default for JobSpec {
 
 impl JobSpec {
     /// Checks every value; the error names the setting and what would be accepted.
-    pub fn validate(&self) -> Result<(), PathError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         self.path.validate()?;
-        let bad = |key: &'static str, value: String, problem: &str| {
-            Err(PathError {
-                key,
-                value,
-                problem: problem.to_string(),
-            })
+        let bad = |key: &'static str, value: String, accepted: &str| {
+            Err(InvalidValue::new(key, value, accepted))
         };
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return bad(
@@ -71,28 +114,28 @@ impl JobSpec {
         }
         if self.rows_overflow() {
             return bad(
-                "points_per_edge",
+                PathKey::PointsPerEdge.dotted(),
                 self.path.points_per_edge.to_string(),
                 "times 4 times turns must be at most 2^40 rows",
             );
         }
         let r = &self.reach;
         if !(r.gain.is_finite() && r.gain > 0.0 && r.gain <= 1.0) {
-            return bad("gain", r.gain.to_string(), "must be in (0, 1]");
+            return bad("reach.gain", r.gain.to_string(), "must be in (0, 1]");
         }
         if r.max_iterations == 0 {
-            return bad("max_iterations", "0".into(), "must be at least 1");
+            return bad("reach.max_iterations", "0".into(), "must be at least 1");
         }
         if !(r.position_tolerance.is_finite() && r.position_tolerance > 0.0) {
             return bad(
-                "position_tolerance",
+                "reach.position_tolerance",
                 r.position_tolerance.to_string(),
                 "must be a finite number of metres above 0",
             );
         }
         if !(r.orientation_tolerance.is_finite() && r.orientation_tolerance > 0.0) {
             return bad(
-                "orientation_tolerance",
+                "reach.orientation_tolerance",
                 r.orientation_tolerance.to_string(),
                 "must be a finite number of radians above 0",
             );
@@ -107,7 +150,7 @@ impl JobSpec {
         if self.profile == Profile::Seed && r.task != TaskMode::Full {
             return bad(
                 "task",
-                format!("{:?}", r.task),
+                r.task.to_string(),
                 "the seed profile reproduces the 2006 program, which used the full 6-D task only; use --task full",
             );
         }
@@ -134,8 +177,8 @@ impl JobSpec {
         ]);
         h.ints(&[
             self.reach.max_iterations as u64,
-            self.reach.task as u64,
-            self.profile as u64,
+            self.reach.task.code(),
+            self.profile.code(),
         ]);
         h.floats(self.initial_guess.as_slice());
         for j in &model.joints {
@@ -144,34 +187,6 @@ impl JobSpec {
         h.floats(model.tool_rotation.as_slice());
         h.floats(model.tool_translation.as_slice());
         h.finish()
-    }
-}
-
-/// FNV-1a, chosen because it is stable across processes, builds and Rust versions.
-struct Fnv1a(u64);
-
-impl Fnv1a {
-    fn new() -> Self {
-        Fnv1a(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= *b as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn floats(&mut self, v: &[f64]) {
-        for x in v {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-    fn ints(&mut self, v: &[u64]) {
-        for x in v {
-            self.bytes(&x.to_le_bytes());
-        }
-    }
-    fn finish(&self) -> u64 {
-        self.0
     }
 }
 

@@ -11,4 +11,6 @@ pub use forward::{
     forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
 };
 pub use model::{DhJoint, Joints, ModelError, RobotModel, JOINTS};
-pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};
+pub use reach::{
+    reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode, UnknownName,
+};

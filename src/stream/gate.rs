@@ -56,13 +56,7 @@ impl std::fmt::Display for Rejection {
                 write!(f, "setpoint of another job (this controller runs job {expected:#018x})")
             }
             Rejection::FailedReach { code } => {
-                let what = ReachStatusCode::try_from(code).map_or("unknown status", |c| match c {
-                    ReachStatusCode::Converged => "converged",
-                    ReachStatusCode::BudgetExhausted => "iteration budget exhausted",
-                    ReachStatusCode::Singular => "singular",
-                    ReachStatusCode::OutsideJointLimits => "outside joint limits",
-                });
-                write!(f, "reach failed ({what})")
+                write!(f, "reach failed ({})", super::codes::status_name(code))
             }
             Rejection::Malformed => write!(f, "malformed setpoint (unknown status or flag code)"),
             Rejection::NonFinite { joint } => write!(f, "joint {} is not a finite angle", joint + 1),

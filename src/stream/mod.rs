@@ -1,6 +1,7 @@
 //! The two streaming processes: the planner's publishing loop with resume, and the controller's
 //! tick loop with validation and hold, plus their real-time set-up and signal handling.
 
+pub mod codes;
 pub mod controller;
 pub mod gate;
 pub mod planner;

@@ -5,6 +5,7 @@
 //! within tolerance of its target) and the [`SetpointSource`] that then yields its rows.
 
 use super::source::SetpointSource;
+use crate::job::fingerprint::Fnv1a;
 use crate::job::{BlockPath, PlannedRow, RowPlace};
 use crate::kinematics::{
     forward, task_errors, Joints, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, JOINTS,
@@ -58,7 +59,7 @@ pub enum ReplayError {
         count: usize,
     },
     /// A row's pose is beyond the tolerances of its target on the path layout.
-    #[error("{origin}: line {line}: the tool is {position_error:.3e} m and {orientation_error:.3e} rad ({task:?} task) from the target of row {row} of the path with {points_per_edge} points per edge, beyond the tolerances {tol_position:e} m / {tol_orientation:e} rad; {count} row(s) are out of tolerance. Replay only a checked plan, with the --points-per-edge, --task and --config it was planned with")]
+    #[error("{origin}: line {line}: the tool is {position_error:.3e} m and {orientation_error:.3e} rad ({task} task) from the target of row {row} of the path with {points_per_edge} points per edge, beyond the tolerances {tol_position:e} m / {tol_orientation:e} rad; {count} row(s) are out of tolerance. Replay only a checked plan, with the --points-per-edge, --task and --config it was planned with")]
     OffPath {
         /// The file.
         origin: String,
@@ -296,10 +297,8 @@ fn first_too_fast(
 /// fingerprint (so a restarted replay resumes where the controller is), and it never equals a
 /// planned job's fingerprint, which hashes the job's values instead. Never 0 (0 means no job).
 pub fn replay_fingerprint(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in b"deburr replay of a .trj file\0".iter().chain(bytes) {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h.max(1)
+    let mut h = Fnv1a::new();
+    h.bytes(b"deburr replay of a .trj file\0");
+    h.bytes(bytes);
+    h.finish().max(1)
 }

@@ -2,8 +2,8 @@
 //! or (for production) a pre-recorded, checked trajectory. Both can restart at any row.
 
 use crate::job::{JobSpec, PlannedRow, Planner};
-use crate::kinematics::{ReachStatus, RobotModel};
-use deburr_ipc::{ReachStatusCode, Setpoint};
+use crate::kinematics::RobotModel;
+use deburr_ipc::Setpoint;
 
 /// A restartable, deterministic sequence of planned rows.
 pub trait SetpointSource {
@@ -58,16 +58,6 @@ impl SetpointSource for PlanSource<'_> {
     }
 }
 
-/// The wire code of a reach status.
-pub fn status_code(status: ReachStatus) -> ReachStatusCode {
-    match status {
-        ReachStatus::Converged => ReachStatusCode::Converged,
-        ReachStatus::BudgetExhausted => ReachStatusCode::BudgetExhausted,
-        ReachStatus::Singular => ReachStatusCode::Singular,
-        ReachStatus::OutsideJointLimits => ReachStatusCode::OutsideJointLimits,
-    }
-}
-
 /// The setpoint that carries `row` (publish time and end-of-job flag are set by the caller).
 pub fn setpoint_of(row: &PlannedRow, total_rows: u64, fingerprint: u64) -> Setpoint {
     let mut sp = Setpoint {
@@ -93,7 +83,7 @@ pub fn setpoint_of(row: &PlannedRow, total_rows: u64, fingerprint: u64) -> Setpo
         stream_start: 0,
         reserved: 0,
     };
-    sp.set_status(status_code(row.outcome.status));
+    sp.set_status(row.outcome.status.into());
     sp.set_end_of_job(row.row + 1 == total_rows);
     sp
 }

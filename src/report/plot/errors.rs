@@ -88,7 +88,7 @@ impl Picture for ErrorsPlot<'_> {
         ))?;
         header.draw(&Text::new(
             format!(
-                "tool pose by forward kinematics of each row against the row's target on the path ({} rows, {} per edge, {:?} task): {} rows beyond tolerance; solid lines: turn starts, dashed: corners",
+                "tool pose by forward kinematics of each row against the row's target on the path ({} rows, {} per edge, {} task): {} rows beyond tolerance; solid lines: turn starts, dashed: corners",
                 rows, self.layout.points_per_edge, self.task, beyond
             ),
             (20, 50),

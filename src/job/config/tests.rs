@@ -1,0 +1,175 @@
+//! Unit tests of the job config: round trips, relative paths, errors at their key and line.
+
+use super::*;
+use crate::job::planner::{JobSpec, Profile};
+use crate::job::BlockPath;
+use crate::kinematics::TaskMode;
+use deburr_ipc::{DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE};
+use std::path::Path;
+use std::time::Duration;
+
+fn parse(text: &str) -> Result<JobConfig, ConfigError> {
+    JobConfig::from_toml_str(text, Path::new("/cell/etc/job.toml"))
+}
+
+#[test]
+fn default_is_the_default_job_and_round_trips() {
+    let cfg = JobConfig::default();
+    assert_eq!(cfg.job_spec(), JobSpec::default());
+    cfg.validate().unwrap();
+    let text = cfg.to_commented_toml();
+    assert_eq!(parse(&text).unwrap(), cfg);
+    assert_eq!(parse("").unwrap(), cfg, "an empty file is the default");
+}
+
+#[test]
+fn every_value_round_trips_through_the_commented_text() {
+    let cfg = JobConfig {
+        robot: Some("/cell/etc/robots/other.toml".into()),
+        path: BlockPath {
+            centre: [0.1, -1.0 / 3.0, 0.7],
+            radius: 0.3,
+            half_width: 0.1,
+            spin_reference: [1.0, 0.0, 0.0],
+            points_per_edge: 7,
+            turns: 2,
+        },
+        dt: 0.008,
+        task: TaskMode::FreeSpinAndPlunge,
+        profile: Profile::Exact,
+        stream: StreamConfig {
+            period_ms: 0.5,
+            lookahead: 3,
+            service: "cell/a-1".into(),
+            iox_config: Some("/cell/etc/iox.toml".into()),
+        },
+    };
+    let text = cfg.to_commented_toml();
+    assert_eq!(parse(&text).unwrap(), cfg, "{text}");
+}
+
+#[test]
+fn relative_paths_are_taken_from_the_config_folder() {
+    let cfg = parse("robot = \"robots/x.toml\"\n[stream]\niox_config = \"../iox.toml\"\n").unwrap();
+    assert_eq!(cfg.robot.unwrap(), Path::new("/cell/etc/robots/x.toml"));
+    assert_eq!(
+        cfg.stream.iox_config.unwrap(),
+        Path::new("/cell/etc/../iox.toml")
+    );
+    let abs = parse("robot = \"/opt/r.toml\"\n").unwrap();
+    assert_eq!(abs.robot.unwrap(), Path::new("/opt/r.toml"));
+}
+
+#[test]
+fn a_partial_file_keeps_the_other_defaults() {
+    let cfg = parse("[path]\nturns = 2\n[stream]\nperiod_ms = 8\n").unwrap();
+    assert_eq!(cfg.path.turns, 2);
+    assert_eq!(cfg.path.points_per_edge, 100);
+    assert_eq!(cfg.stream.period_ms, 8.0);
+    assert_eq!(cfg.stream.period(), Duration::from_millis(8));
+    assert_eq!(cfg.stream.lookahead, DEFAULT_LOOKAHEAD);
+}
+
+#[test]
+fn errors_name_the_key_and_line() {
+    let cases: &[(&str, &str, usize)] = &[
+        ("dt = 0.04\nradiuss = 1\n", "radiuss", 2),
+        ("[path]\nradiuss = 1\n", "path.radiuss", 2),
+        ("[stream]\n\nperod_ms = 1\n", "stream.perod_ms", 3),
+        ("[path]\nradius = -1\n", "path.radius", 2),
+        ("[path]\nradius = \"big\"\n", "path.radius", 2),
+        ("[path]\npoints_per_edge = 0\n", "path.points_per_edge", 2),
+        ("[path]\npoints_per_edge = -3\n", "path.points_per_edge", 2),
+        ("[path]\nturns = 1.5\n", "path.turns", 2),
+        ("[path]\ncentre = [1, 2]\n", "path.centre", 2),
+        ("[path]\nhalf_width = 0.2\n", "path.half_width", 2),
+        ("task = \"sideways\"\n", "task", 1),
+        ("profile = \"seed\"\ntask = \"free-spin\"\n", "task", 2),
+        ("dt = 0\n", "dt", 1),
+        ("[stream]\nperiod_ms = 0\n", "stream.period_ms", 2),
+        ("[stream]\nlookahead = 0\n", "stream.lookahead", 2),
+        ("[stream]\nservice = \"/bad\"\n", "stream.service", 2),
+        ("robot = 3\n", "robot", 1),
+        ("path = 3\n", "path", 1),
+    ];
+    for (text, key, line) in cases {
+        let e = parse(text).expect_err(text);
+        assert_eq!(e.key.as_deref(), Some(*key), "{text:?} -> {e}");
+        assert_eq!(e.line, Some(*line), "{text:?} -> {e}");
+        let shown = e.to_string();
+        assert!(
+            shown.starts_with(&format!("/cell/etc/job.toml:{line}:")),
+            "{shown}"
+        );
+        assert!(shown.contains(key), "{shown}");
+    }
+}
+
+#[test]
+fn a_key_invalid_only_through_another_keeps_its_name() {
+    // half_width is the default, made impossible by a smaller radius: no line for it.
+    let e = parse("[path]\nradius = 0.1\n").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("path.half_width"));
+    assert_eq!(e.line, None);
+    assert!(e
+        .to_string()
+        .starts_with("/cell/etc/job.toml: path.half_width"));
+}
+
+#[test]
+fn syntax_errors_carry_the_line() {
+    let e = parse("dt = 0.04\n[path\n").unwrap_err();
+    assert_eq!(e.line, Some(2), "{e}");
+}
+
+#[test]
+fn overrides_replace_and_are_checked_by_flag() {
+    let mut s = StreamConfig::default();
+    s.apply(&StreamOverrides {
+        period_ms: Some(2.0),
+        lookahead: Some(8),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!((s.period_ms, s.lookahead), (2.0, 8));
+    assert_eq!(s.service, DEFAULT_NAMESPACE);
+    let e = s
+        .apply(&StreamOverrides {
+            period_ms: Some(0.0),
+            ..Default::default()
+        })
+        .unwrap_err();
+    assert_eq!(e.key, "--period-ms");
+    assert!(e.to_string().contains("--period-ms 0: must be"), "{e}");
+    let e = s
+        .apply(&StreamOverrides {
+            service: Some("a//b".into()),
+            ..Default::default()
+        })
+        .unwrap_err();
+    assert_eq!(e.key, "--service", "{e}");
+}
+
+#[test]
+fn the_commented_text_lists_every_accepted_name() {
+    let text = JobConfig::default().to_commented_toml();
+    let names = TaskMode::ALL.iter().map(|t| t.name());
+    for name in names.chain(Profile::ALL.iter().map(|p| p.name())) {
+        assert!(
+            text.contains(&format!("\"{name}\"")),
+            "{name} is not explained"
+        );
+    }
+}
+
+#[test]
+fn every_task_and_profile_name_is_read_back() {
+    for task in TaskMode::ALL {
+        let cfg = parse(&format!("task = \"{task}\"\n")).unwrap();
+        assert_eq!(cfg.task, task);
+    }
+    for profile in Profile::ALL {
+        let cfg = parse(&format!("profile = \"{profile}\"\n")).unwrap();
+        assert_eq!(cfg.profile, profile);
+    }
+}

@@ -1,0 +1,131 @@
+//! Writing a job config: the commented TOML that `deburr config --print-default` prints, every
+//! key explained (what it is, its unit, the accepted values, named by the types that own them),
+//! which parses back to the same config.
+
+use super::schema::{JobConfig, MAX_PERIOD_MS, MIN_PERIOD_MS};
+use crate::job::planner::Profile;
+use crate::kinematics::TaskMode;
+use deburr_ipc::MAX_LOOKAHEAD;
+use std::path::PathBuf;
+use toml::Value;
+
+impl JobConfig {
+    /// The config as TOML, every key with a comment saying what it is, its unit and the
+    /// accepted values; parses back to the same config. Unset optional paths (`robot`,
+    /// `stream.iox_config`) are written commented out.
+    pub fn to_commented_toml(&self) -> String {
+        let f = |x: f64| Value::Float(x).to_string();
+        let s = |x: &str| Value::String(x.to_string()).to_string();
+        let v3 = |x: [f64; 3]| format!("[{}, {}, {}]", f(x[0]), f(x[1]), f(x[2]));
+        let optional_path = |key: &str, value: &Option<PathBuf>, example: &str| match value {
+            Some(p) => format!("{key} = {}", s(&p.to_string_lossy())),
+            None => format!("# {key} = {}", s(example)),
+        };
+        let p = &self.path;
+        let st = &self.stream;
+        format!(
+            r#"# deburr job config: the job the planner solves and the setpoint stream that carries it.
+# Read by `deburr plan|planner|controller|demo|soak --config FILE`; a command-line flag
+# overrides the value here, and a key left out takes the built-in default. Unknown keys
+# are errors. Relative paths are taken from this file's folder.
+# `deburr config --print-default` writes the default; `deburr config --check FILE` checks one.
+
+# Robot model TOML file: DH rows, tool, joint limits and speeds. Left out: the built-in
+# FANUC M-16iB (the same as robots/m16ib.toml).
+{robot}
+
+# Time between setpoints of the plan, seconds (above 0); written to the .trj header.
+dt = {dt}
+
+# Twist projector of the reach step, one of:
+{tasks}
+task = {task}
+
+{profiles}
+profile = {profile}
+
+# The block and the path on it: the four edges of a square of side 2 x half_width around
+# the centre, projected onto the sphere, the tool normal to the sphere.
+[path]
+# Sphere centre in the robot base frame, [x, y, z] metres.
+centre = {centre}
+# Sphere radius, metres (above 0).
+radius = {radius}
+# Half the side of the square, metres (above 0 and below radius / sqrt(2)).
+half_width = {half_width}
+# Direction x0 that fixes the tool's spin about its axis, [x, y, z] (any length above 0,
+# never along the tool axis on the path).
+spin_reference = {spin_reference}
+# Setpoints per edge N, a whole number of at least 1; a turn has 4 x N setpoints.
+points_per_edge = {points_per_edge}
+# Continuous turns around the block, a whole number of at least 1.
+turns = {turns}
+
+# The setpoint stream from `deburr planner` to `deburr controller` (iceoryx2 shared memory).
+[stream]
+# Controller period, milliseconds ({min_period} to {max_period}): one setpoint per tick.
+# Normally dt x 1000; a shorter period plays the plan faster than it was planned.
+period_ms = {period_ms}
+# Setpoints the planner may run ahead of the controller: the controller's buffer, 1 to {max_lookahead}.
+lookahead = {lookahead}
+# Service namespace: the services are <service>/setpoints and <service>/feedback;
+# '/'-separated segments of ASCII letters, digits, '_', '-' and '.'.
+service = {service}
+# iceoryx2 config file (prefix, root path), the same for both processes. Left out:
+# iceoryx2's built-in defaults (prefix iox2_, root /tmp/iceoryx2/).
+{iox_config}
+"#,
+            robot = optional_path("robot", &self.robot, "robots/m16ib.toml"),
+            dt = f(self.dt),
+            tasks = task_lines(),
+            task = s(self.task.name()),
+            profiles = profile_lines(),
+            profile = s(self.profile.name()),
+            centre = v3(p.centre),
+            radius = f(p.radius),
+            half_width = f(p.half_width),
+            spin_reference = v3(p.spin_reference),
+            points_per_edge = p.points_per_edge,
+            turns = p.turns,
+            min_period = MIN_PERIOD_MS,
+            max_period = MAX_PERIOD_MS,
+            period_ms = f(st.period_ms),
+            max_lookahead = MAX_LOOKAHEAD,
+            lookahead = st.lookahead,
+            service = s(&st.service),
+            iox_config = optional_path("iox_config", &st.iox_config, "iceoryx2.toml"),
+        )
+    }
+}
+
+/// `"name"` as TOML writes it.
+fn quoted(name: &str) -> String {
+    Value::String(name.to_string()).to_string()
+}
+
+/// One comment line per task mode: its name and what it leaves free.
+fn task_lines() -> String {
+    let last = TaskMode::ALL.len() - 1;
+    TaskMode::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let end = if i == last { '.' } else { ';' };
+            format!("#   {:<24}{}{end}", quoted(t.name()), t.summary())
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The profiles with what each is, and the seed's one constraint.
+fn profile_lines() -> String {
+    let [exact, seed] = Profile::ALL;
+    format!(
+        "# {} ({}) or {} ({};\n# it needs task = {}).",
+        quoted(exact.name()),
+        exact.summary(),
+        quoted(seed.name()),
+        seed.summary(),
+        quoted(TaskMode::Full.name())
+    )
+}
