@@ -12,6 +12,8 @@ pub mod alloc_count;
 pub mod job;
 /// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
 pub mod kinematics;
+/// The offline pipelines: a whole job planned into a `.trj` file, any `.trj` file checked.
+pub mod offline;
 /// Statistics, histograms and reports of plans and streams.
 pub mod report;
 /// The planner and controller processes: publishing, ticking, validation, real-time set-up.

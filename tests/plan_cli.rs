@@ -5,8 +5,8 @@
 //! keeps the good rows; the `.trj` writer and reader round-trip.
 
 use deburr::job::BlockPath;
+use deburr::job::{trajectory_stats, PathCheck, Tolerances};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
-use deburr::report::{trajectory_stats, Tolerances};
 use deburr::trj;
 use nalgebra::Rotation3;
 use proptest::prelude::*;
@@ -151,13 +151,13 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     assert!((number(&report, "max_orientation_error_rad") - worst_o).abs() < 1e-9);
     assert!((number(&report, "max_speed_ratio") - worst_ratio).abs() < 1e-12);
     // And the library's statistics agree.
-    let s = trajectory_stats(
+    let check = PathCheck::new(
         &model,
-        &t.rows,
-        t.dt,
-        Some((&path, deburr::kinematics::TaskMode::Full)),
+        path,
+        deburr::kinematics::TaskMode::Full,
         Tolerances::default(),
     );
+    let s = trajectory_stats(&model, &t.rows, t.dt, Some(&check));
     assert_eq!(
         (
             s.rows_out_of_tolerance,

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{json, text, trj_rows, World};
+use deburr::job::Tolerances;
 use deburr::job::{BlockPath, JobSpec};
 use deburr::kinematics::{forward, ReachStatus, RobotModel, TaskMode};
-use deburr::report::Tolerances;
 use deburr::stream::replay::{replay_fingerprint, ReplayCheck, ReplaySource};
 use deburr::stream::source::SetpointSource;
 use deburr::trj;

@@ -3,8 +3,9 @@
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use deburr::job::{JobConfig, JobSpec, Profile};
+use deburr::job::{whole_turns, BlockPath, JobConfig, JobSpec, Profile};
 use deburr::kinematics::{RobotModel, TaskMode};
+use deburr::trj::{self, Trajectory};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -107,6 +108,40 @@ impl PlanArgs {
         let cfg = self.resolve_config()?;
         let model = load_model(cfg.robot.as_deref())?;
         Ok((model, cfg.job_spec()))
+    }
+}
+
+/// A trajectory file, the robot it is read with and the path layout it is compared with.
+#[derive(Args)]
+pub struct TrajectoryArgs {
+    /// The trajectory file.
+    pub file: PathBuf,
+    /// Robot model TOML file [default: the built-in M-16iB].
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
+    /// Rows per edge of the path layout the rows are compared with (a turn is 4 x N rows).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 100,
+        value_parser = clap::value_parser!(u32).range(1..)
+    )]
+    pub points_per_edge: u32,
+}
+
+impl TrajectoryArgs {
+    /// The trajectory, read strictly.
+    pub fn read(&self) -> Result<Trajectory> {
+        Ok(trj::read_file(&self.file, None)?)
+    }
+
+    /// The default path with `points_per_edge`, if `rows` is a whole number of its turns.
+    pub fn layout(&self, rows: usize) -> Option<BlockPath> {
+        let path = BlockPath {
+            points_per_edge: self.points_per_edge,
+            ..BlockPath::default()
+        };
+        whole_turns(&path, rows)
     }
 }
 

@@ -70,10 +70,7 @@ impl PlannerCmd {
                 let check = ReplayCheck {
                     path: job.path,
                     task: job.reach.task,
-                    tolerances: Tolerances {
-                        position_m: job.reach.position_tolerance,
-                        orientation_rad: job.reach.orientation_tolerance,
-                    },
+                    tolerances: Tolerances::from(&job.reach),
                 };
                 let mut source =
                     ReplaySource::from_file(path, &model, &check).with_context(|| {

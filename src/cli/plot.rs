@@ -1,17 +1,16 @@
 //! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors) and of
 //! controller reports (latency percentiles), as PNG or SVG by the output's extension.
 
-use super::common::{load_model, task_values};
+use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use deburr::job::BlockPath;
-use deburr::kinematics::{ReachConfig, TaskMode};
+use deburr::job::{PathCheck, Tolerances};
+use deburr::kinematics::TaskMode;
 use deburr::report::plot::{
     self, errors, joints, latency, robot, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
     LatencyReport, RobotPlot,
 };
-use deburr::report::Tolerances;
-use deburr::trj::{self, Trajectory};
+use deburr::trj::Trajectory;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -62,45 +61,16 @@ impl OutArgs {
     }
 }
 
-/// A trajectory file and the layout it is read against.
-#[derive(Args)]
-struct TrajectoryArgs {
-    /// The trajectory file.
-    file: PathBuf,
-    /// Robot model TOML file [default: the built-in M-16iB].
-    #[arg(long, value_name = "FILE")]
-    robot: Option<PathBuf>,
-    /// Rows per edge of the path layout the rows follow (a turn is 4 x N rows).
-    #[arg(
-        long,
-        value_name = "N",
-        default_value_t = 100,
-        value_parser = clap::value_parser!(u32).range(1..)
-    )]
-    points_per_edge: u32,
-}
-
-impl TrajectoryArgs {
-    fn read(&self) -> Result<Trajectory> {
-        let t = trj::read_file(&self.file, None)?;
-        if t.rows.is_empty() {
-            bail!(
-                "{}: the trajectory has no rows to plot",
-                self.file.display()
-            );
-        }
-        Ok(t)
+/// Reads the trajectory to draw, which must have rows.
+fn read_to_plot(input: &TrajectoryArgs) -> Result<Trajectory> {
+    let t = input.read()?;
+    if t.rows.is_empty() {
+        bail!(
+            "{}: the trajectory has no rows to plot",
+            input.file.display()
+        );
     }
-
-    /// The default path with `points_per_edge`, if the row count is a whole number of turns.
-    fn layout(&self, rows: usize) -> Option<BlockPath> {
-        let per_turn = 4 * self.points_per_edge as usize;
-        (rows > 0 && rows.is_multiple_of(per_turn)).then(|| BlockPath {
-            points_per_edge: self.points_per_edge,
-            turns: (rows / per_turn) as u32,
-            ..BlockPath::default()
-        })
-    }
+    Ok(t)
 }
 
 #[derive(Args)]
@@ -149,6 +119,26 @@ struct ErrorsArgs {
     out: OutArgs,
 }
 
+/// Parses `--at`: comma-separated fractions of the job in `0..=1`, 1 to 9 of them.
+fn parse_fractions(text: &str) -> Result<Vec<f64>> {
+    let give = "give fractions of the job from 0 (first row) to 1 (last row), e.g. --at 0,0.25,0.5";
+    let mut out = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        let Ok(v) = part.parse::<f64>() else {
+            bail!("--at: `{part}` is not a number; {give}");
+        };
+        if !(0.0..=1.0).contains(&v) {
+            bail!("--at: {part} is outside 0..1; {give}");
+        }
+        out.push(v);
+    }
+    if out.is_empty() || out.len() > 9 {
+        bail!("--at: {} fractions given; give 1 to 9", out.len());
+    }
+    Ok(out)
+}
+
 fn title(path: &Path) -> String {
     path.display().to_string()
 }
@@ -165,7 +155,7 @@ impl PlotCmd {
             PlotWhat::Joints(a) => {
                 let size = a.out.resolve(joints::SIZE)?;
                 let model = load_model(a.input.robot.as_deref())?;
-                let t = a.input.read()?;
+                let t = read_to_plot(&a.input)?;
                 let picture = JointsPlot {
                     model: &model,
                     trajectory: &t,
@@ -177,9 +167,9 @@ impl PlotCmd {
             }
             PlotWhat::Robot(a) => {
                 let size = a.out.resolve(robot::SIZE)?;
-                let at = a.at.as_deref().map(robot::parse_fractions).transpose()?;
+                let at = a.at.as_deref().map(parse_fractions).transpose()?;
                 let model = load_model(a.input.robot.as_deref())?;
-                let t = a.input.read()?;
+                let t = read_to_plot(&a.input)?;
                 let layout = a.input.layout(t.rows.len());
                 let last = (t.rows.len() - 1).max(1) as f64;
                 let at = at.unwrap_or_else(|| match &layout {
@@ -221,7 +211,7 @@ impl PlotCmd {
             PlotWhat::Errors(a) => {
                 let size = a.out.resolve(errors::SIZE)?;
                 let model = load_model(a.input.robot.as_deref())?;
-                let t = a.input.read()?;
+                let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(t.rows.len()) else {
                     bail!(
                         "{}: {} rows is not a whole number of turns of 4 x {} rows, so the rows cannot be matched with path targets; pass the plan's --points-per-edge N",
@@ -230,16 +220,9 @@ impl PlotCmd {
                         a.input.points_per_edge
                     );
                 };
-                let reach = ReachConfig::default();
                 let picture = ErrorsPlot {
-                    model: &model,
                     trajectory: &t,
-                    layout,
-                    task: a.task,
-                    tolerances: Tolerances {
-                        position_m: reach.position_tolerance,
-                        orientation_rad: reach.orientation_tolerance,
-                    },
+                    check: PathCheck::new(&model, layout, a.task, Tolerances::default()),
                     title: title(&a.input.file),
                 };
                 plot::render(&picture, &a.out.out, size)

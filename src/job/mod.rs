@@ -1,12 +1,15 @@
 //! The job: the spherical-block path and the planner that walks it with the reach step (exact
-//! and seed profiles), yielding one solved setpoint at a time, and the job config file.
+//! and seed profiles), yielding one solved setpoint at a time, the one check of rows against
+//! the path, and the job config file.
 
+pub mod check;
 pub mod config;
 pub(crate) mod fingerprint;
 pub mod path;
 pub mod planner;
 pub mod setting;
 
+pub use check::{trajectory_stats, whole_turns, PathCheck, PoseError, Tolerances, TrajectoryStats};
 pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
 pub use path::{BlockPath, PathError, PathKey, RowPlace};
 pub use planner::{JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};

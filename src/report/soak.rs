@@ -4,9 +4,9 @@
 //! figure, and the JSON soak report.
 
 use super::stream::{ControllerReport, ReporterTotals};
-use super::summary::Tolerances;
+use crate::job::check::{PathCheck, Tolerances};
 use crate::job::JobSpec;
-use crate::kinematics::{forward, task_errors, RobotModel};
+use crate::kinematics::RobotModel;
 use serde::{Deserialize, Serialize};
 
 /// Largest growth (or shrink) of the controller's resident memory from the first setpoint of the
@@ -207,20 +207,22 @@ fn check_underruns(report: &ControllerReport) -> SoakCheck {
 
 /// Forward kinematics of every consumed row against the target of its sequence number.
 fn check_targets(model: &RobotModel, job: &JobSpec, totals: &ReporterTotals) -> SoakCheck {
-    let tol = Tolerances {
-        position_m: job.reach.position_tolerance,
-        orientation_rad: job.reach.orientation_tolerance,
-    };
+    let path_check = PathCheck::new(
+        model,
+        job.path,
+        job.reach.task,
+        Tolerances::from(&job.reach),
+    );
+    let tol = path_check.tolerances();
     let mut worst_p = (0.0f64, 0u64);
     let mut worst_o = (0.0f64, 0u64);
     let mut outside = 0u64;
     let mut first_outside = None;
     for (seq, q) in totals.seqs.iter().zip(&totals.rows) {
-        let target = job.path.target(*seq);
-        let (p, o) = task_errors(&forward(model, q), &target, job.reach.task);
-        // NaN never passes: compare so that a NaN error counts as outside.
-        let good = p <= tol.position_m && o <= tol.orientation_rad;
-        if !good {
+        let e = path_check.error(*seq, q);
+        let (p, o) = (e.position_m, e.orientation_rad);
+        // NaN never passes: the tolerances admit no NaN error.
+        if !tol.admit(&e) {
             outside += 1;
             first_outside.get_or_insert(*seq);
         }

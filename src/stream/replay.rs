@@ -5,12 +5,12 @@
 //! within tolerance of its target) and the [`SetpointSource`] that then yields its rows.
 
 use super::source::SetpointSource;
+use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
 use crate::job::fingerprint::Fnv1a;
 use crate::job::{BlockPath, PlannedRow, RowPlace};
 use crate::kinematics::{
-    forward, task_errors, Joints, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, JOINTS,
+    forward, Joints, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, JOINTS,
 };
-use crate::report::{trajectory_stats, Tolerances, TrajectoryStats};
 use crate::trj::{self, TrjError};
 use std::path::Path;
 
@@ -89,7 +89,7 @@ pub struct ReplaySource<'m> {
     model: &'m RobotModel,
     rows: Vec<Joints>,
     dt: f64,
-    layout: Option<(BlockPath, TaskMode)>,
+    layout: Option<PathCheck<'m>>,
     fingerprint: u64,
     stats: TrajectoryStats,
     next: u64,
@@ -135,21 +135,9 @@ impl<'m> ReplaySource<'m> {
                 origin: origin.to_string(),
             });
         }
-        let per_turn = 4 * check.path.points_per_edge as usize;
-        let layout = (per_turn > 0 && t.rows.len() % per_turn == 0).then(|| {
-            let path = BlockPath {
-                turns: u32::try_from(t.rows.len() / per_turn).unwrap_or(u32::MAX),
-                ..check.path
-            };
-            (path, check.task)
-        });
-        let stats = trajectory_stats(
-            model,
-            &t.rows,
-            t.dt,
-            layout.as_ref().map(|(p, task)| (p, *task)),
-            check.tolerances,
-        );
+        let layout = whole_turns(&check.path, t.rows.len())
+            .map(|path| PathCheck::new(model, path, check.task, check.tolerances));
+        let stats = trajectory_stats(model, &t.rows, t.dt, layout.as_ref());
         if stats.speed_violations > 0 {
             let (row, joint, step, limit) = first_too_fast(model, &t.rows, t.dt)
                 .expect("trajectory_stats counted a step that is too fast");
@@ -164,30 +152,16 @@ impl<'m> ReplaySource<'m> {
                 count: stats.speed_violations,
             });
         }
-        if let Some((path, task)) = &layout {
-            if stats.rows_out_of_tolerance > 0 {
-                let (row, pe, oe) = t
-                    .rows
-                    .iter()
-                    .enumerate()
-                    .map(|(i, q)| {
-                        let (pe, oe) =
-                            task_errors(&forward(model, q), &path.target(i as u64), *task);
-                        (i, pe, oe)
-                    })
-                    .find(|&(_, pe, oe)| {
-                        !(pe <= check.tolerances.position_m
-                            && oe <= check.tolerances.orientation_rad)
-                    })
-                    .expect("trajectory_stats counted a row out of tolerance");
+        if let Some(path_check) = &layout {
+            if let Some((row, e)) = path_check.first_failure(&t.rows) {
                 return Err(ReplayError::OffPath {
                     origin: origin.to_string(),
                     line: row + 2,
                     row,
-                    position_error: pe,
-                    orientation_error: oe,
-                    task: *task,
-                    points_per_edge: path.points_per_edge,
+                    position_error: e.position_m,
+                    orientation_error: e.orientation_rad,
+                    task: check.task,
+                    points_per_edge: check.path.points_per_edge,
                     tol_position: check.tolerances.position_m,
                     tol_orientation: check.tolerances.orientation_rad,
                     count: stats.rows_out_of_tolerance,
@@ -212,7 +186,7 @@ impl<'m> ReplaySource<'m> {
 
     /// The path the rows were compared with, if the row count matched its layout.
     pub fn layout(&self) -> Option<&BlockPath> {
-        self.layout.as_ref().map(|(p, _)| p)
+        self.layout.as_ref().map(|c| c.layout())
     }
 
     /// The statistics of the checked file (speeds, margins, pose errors where compared).
@@ -241,24 +215,30 @@ impl SetpointSource for ReplaySource<'_> {
         let row = self.next;
         let q = *self.rows.get(usize::try_from(row).ok()?)?;
         self.next += 1;
-        let pose = forward(self.model, &q);
         let (place, target, (position_error, orientation_error)) = match &self.layout {
-            Some((path, task)) => {
-                let target = path.target(row);
-                (path.place(row), target, task_errors(&pose, &target, *task))
+            Some(check) => {
+                let (target, e) = check.compare(row, &q);
+                (
+                    check.layout().place(row),
+                    target,
+                    (e.position_m, e.orientation_rad),
+                )
             }
-            None => (
-                RowPlace {
-                    turn: 0,
-                    edge: 0,
-                    index_in_edge: 0,
-                },
-                Target {
-                    position: pose.position,
-                    rotation: pose.rotation,
-                },
-                (0.0, 0.0),
-            ),
+            None => {
+                let pose = forward(self.model, &q);
+                (
+                    RowPlace {
+                        turn: 0,
+                        edge: 0,
+                        index_in_edge: 0,
+                    },
+                    Target {
+                        position: pose.position,
+                        rotation: pose.rotation,
+                    },
+                    (0.0, 0.0),
+                )
+            }
         };
         Some(PlannedRow {
             row,

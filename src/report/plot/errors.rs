@@ -5,9 +5,7 @@
 use super::joints::{draw_marks, draw_ribbon};
 use super::style::{self, anchored, bold, text, FORBIDDEN, INK, MUTED, TICK};
 use super::{DrawResult, Picture};
-use crate::job::BlockPath;
-use crate::kinematics::{forward, task_errors, RobotModel, TaskMode};
-use crate::report::Tolerances;
+use crate::job::check::{PathCheck, PoseError};
 use crate::trj::Trajectory;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -15,16 +13,11 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 /// The errors of a trajectory against the path it follows.
 pub struct ErrorsPlot<'a> {
-    /// The robot (forward kinematics).
-    pub model: &'a RobotModel,
     /// The trajectory; row i is compared with the layout's row i.
     pub trajectory: &'a Trajectory,
-    /// The path the rows follow.
-    pub layout: BlockPath,
-    /// The task mode the errors are measured in.
-    pub task: TaskMode,
-    /// The tolerance lines.
-    pub tolerances: Tolerances,
+    /// The check of the rows: the path they follow, the task mode the errors are measured in,
+    /// the tolerance lines.
+    pub check: PathCheck<'a>,
     /// The picture title (typically the file name).
     pub title: String,
 }
@@ -48,17 +41,9 @@ struct Series<'s> {
 impl ErrorsPlot<'_> {
     /// Position (m) and orientation (rad) error of every row against its target.
     pub fn errors(&self) -> (Vec<f64>, Vec<f64>) {
-        self.trajectory
-            .rows
-            .iter()
-            .enumerate()
-            .map(|(i, q)| {
-                task_errors(
-                    &forward(self.model, q),
-                    &self.layout.target(i as u64),
-                    self.task,
-                )
-            })
+        self.check
+            .errors(&self.trajectory.rows)
+            .map(|e| (e.position_m, e.orientation_rad))
             .unzip()
     }
 }
@@ -72,11 +57,16 @@ impl Picture for ErrorsPlot<'_> {
         let dt = self.trajectory.dt;
         let end = (rows.max(2) - 1) as f64 * dt;
         let (position, orientation) = self.errors();
+        let tolerances = self.check.tolerances();
+        let layout = self.check.layout();
         let beyond = position
             .iter()
             .zip(&orientation)
-            .filter(|(p, o)| {
-                !(**p <= self.tolerances.position_m && **o <= self.tolerances.orientation_rad)
+            .filter(|&(&position_m, &orientation_rad)| {
+                !tolerances.admit(&PoseError {
+                    position_m,
+                    orientation_rad,
+                })
             })
             .count();
 
@@ -89,27 +79,23 @@ impl Picture for ErrorsPlot<'_> {
         header.draw(&Text::new(
             format!(
                 "tool pose by forward kinematics of each row against the row's target on the path ({} rows, {} per edge, {} task): {} rows beyond tolerance; solid lines: turn starts, dashed: corners",
-                rows, self.layout.points_per_edge, self.task, beyond
+                rows,
+                layout.points_per_edge,
+                self.check.task(),
+                beyond
             ),
             (20, 50),
             text(17, &MUTED),
         ))?;
         let (ribbon, panels) = body.split_vertically(56);
-        draw_ribbon(
-            &ribbon,
-            &self.layout,
-            rows,
-            dt,
-            end,
-            (LEFT + Y_LABELS, RIGHT),
-        )?;
+        draw_ribbon(&ribbon, layout, rows, dt, end, (LEFT + Y_LABELS, RIGHT))?;
         let (_, height) = panels.dim_in_pixel();
         let (top, bottom) = panels.split_vertically((height.saturating_sub(52)) / 2);
         self.draw_panel(
             &top,
             &Series {
                 values: &position,
-                tolerance: self.tolerances.position_m,
+                tolerance: tolerances.position_m,
                 what: "position error",
                 unit: "m",
                 colour: style::series(0),
@@ -121,7 +107,7 @@ impl Picture for ErrorsPlot<'_> {
             &bottom,
             &Series {
                 values: &orientation,
-                tolerance: self.tolerances.orientation_rad,
+                tolerance: tolerances.orientation_rad,
                 what: "orientation error",
                 unit: "rad",
                 colour: style::series(3),
@@ -212,7 +198,7 @@ impl ErrorsPlot<'_> {
             [(0.0, s.tolerance), (end, y1)],
             FORBIDDEN.mix(0.10).filled(),
         )))?;
-        draw_marks(&mut chart, &self.layout, rows, dt, y0, y1)?;
+        draw_marks(&mut chart, self.check.layout(), rows, dt, y0, y1)?;
         chart.draw_series(LineSeries::new(
             s.values
                 .iter()

@@ -1,5 +1,6 @@
 //! Pictures of plans and reports, drawn with plotters into PNG or SVG files: the joint angles
-//! against time ([`joints`]), the arm over the block in 3-D ([`robot`]), the path errors against
+//! against time ([`joints`]), the arm over the block in 3-D ([`robot`], drawn by the small 3-D
+//! renderer in `scene`), the path errors against
 //! the tolerances ([`errors`]) and the latency percentile plots of controller reports
 //! ([`latency`]). The text is set in DejaVu Sans compiled into the binary, so no system font is
 //! needed.
@@ -8,6 +9,7 @@ pub mod errors;
 pub mod joints;
 pub mod latency;
 pub mod robot;
+mod scene;
 mod style;
 
 use plotters::coord::Shift;

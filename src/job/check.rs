@@ -1,0 +1,303 @@
+//! The one check of joint rows against the path and the robot: forward kinematics of each row
+//! against its target on the path layout, the whole-turns layout test (rows a whole number of
+//! turns of 4 x N), the tolerances (the reach's own, [`Tolerances::from`]), the first row beyond
+//! them, and the statistics of a whole trajectory (pose errors, speeds against the limits,
+//! margins to the joint limits). `deburr check`, the plan summary, replay, soak and the error
+//! pictures all call this; nothing else compares a row with its target.
+
+use super::path::BlockPath;
+use crate::kinematics::{
+    forward, task_errors, Joints, ReachConfig, RobotModel, Target, TaskMode, JOINTS,
+};
+use serde::Serialize;
+
+/// Tolerances a row must meet against its target.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Tolerances {
+    /// Metres.
+    pub position_m: f64,
+    /// Radians.
+    pub orientation_rad: f64,
+}
+
+impl Default for Tolerances {
+    /// The reach's default tolerances (SPEC section 4: 1e-4 m, 1e-3 rad).
+    fn default() -> Self {
+        Tolerances::from(&ReachConfig::default())
+    }
+}
+
+impl From<&ReachConfig> for Tolerances {
+    /// The tolerances the reach converged to: a row is on target when the reach would accept it.
+    fn from(reach: &ReachConfig) -> Self {
+        Tolerances {
+            position_m: reach.position_tolerance,
+            orientation_rad: reach.orientation_tolerance,
+        }
+    }
+}
+
+impl Tolerances {
+    /// Whether `e` is within both tolerances (a NaN error never is).
+    pub fn admit(&self, e: &PoseError) -> bool {
+        e.position_m <= self.position_m && e.orientation_rad <= self.orientation_rad
+    }
+}
+
+/// How far a row puts the tool from its target (by forward kinematics, in the task's measure).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PoseError {
+    /// Position error, metres.
+    pub position_m: f64,
+    /// Orientation error, radians.
+    pub orientation_rad: f64,
+}
+
+/// `path` with as many turns as `rows` holds, if `rows` is a whole (non-zero) number of turns of
+/// `4 x path.points_per_edge` rows: then row i can be compared with the path's row i.
+pub fn whole_turns(path: &BlockPath, rows: usize) -> Option<BlockPath> {
+    let per_turn = usize::try_from(path.rows_per_turn()).ok()?;
+    (per_turn > 0 && rows > 0 && rows.is_multiple_of(per_turn)).then(|| BlockPath {
+        turns: u32::try_from(rows / per_turn).unwrap_or(u32::MAX),
+        ..*path
+    })
+}
+
+/// Rows checked against a path layout: row i against the layout's target of row i.
+#[derive(Clone, Copy, Debug)]
+pub struct PathCheck<'m> {
+    model: &'m RobotModel,
+    layout: BlockPath,
+    task: TaskMode,
+    tolerances: Tolerances,
+}
+
+impl<'m> PathCheck<'m> {
+    /// Rows of `model` against `layout`, errors measured in `task`, judged by `tolerances`.
+    pub fn new(
+        model: &'m RobotModel,
+        layout: BlockPath,
+        task: TaskMode,
+        tolerances: Tolerances,
+    ) -> Self {
+        PathCheck {
+            model,
+            layout,
+            task,
+            tolerances,
+        }
+    }
+
+    /// The path layout the rows are compared with.
+    pub fn layout(&self) -> &BlockPath {
+        &self.layout
+    }
+
+    /// The task mode the errors are measured in.
+    pub fn task(&self) -> TaskMode {
+        self.task
+    }
+
+    /// The tolerances a row must meet.
+    pub fn tolerances(&self) -> Tolerances {
+        self.tolerances
+    }
+
+    /// Row `row`'s target and how far joints `q` put the tool from it. No allocation.
+    pub fn compare(&self, row: u64, q: &Joints) -> (Target, PoseError) {
+        let target = self.layout.target(row);
+        let (position_m, orientation_rad) =
+            task_errors(&forward(self.model, q), &target, self.task);
+        (
+            target,
+            PoseError {
+                position_m,
+                orientation_rad,
+            },
+        )
+    }
+
+    /// How far joints `q` put the tool from row `row`'s target.
+    pub fn error(&self, row: u64, q: &Joints) -> PoseError {
+        self.compare(row, q).1
+    }
+
+    /// Whether joints `q` are within the tolerances of row `row`'s target.
+    pub fn on_target(&self, row: u64, q: &Joints) -> bool {
+        self.tolerances.admit(&self.error(row, q))
+    }
+
+    /// The error of every row, row i against target i.
+    pub fn errors<'r>(&'r self, rows: &'r [Joints]) -> impl Iterator<Item = PoseError> + 'r {
+        rows.iter().zip(0u64..).map(|(q, row)| self.error(row, q))
+    }
+
+    /// The first row beyond the tolerances, with its error.
+    pub fn first_failure(&self, rows: &[Joints]) -> Option<(usize, PoseError)> {
+        self.errors(rows)
+            .enumerate()
+            .find(|(_, e)| !self.tolerances.admit(e))
+    }
+}
+
+/// What a trajectory does, row by row, summarised.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrajectoryStats {
+    /// Rows examined.
+    pub rows: usize,
+    /// Whether the rows were compared with the path's targets.
+    pub compared_with_targets: bool,
+    /// Largest position error by forward kinematics, metres.
+    pub max_position_error_m: f64,
+    /// Mean position error, metres.
+    pub mean_position_error_m: f64,
+    /// Row of the largest position error.
+    pub worst_position_row: usize,
+    /// Largest orientation error, radians.
+    pub max_orientation_error_rad: f64,
+    /// Mean orientation error, radians.
+    pub mean_orientation_error_rad: f64,
+    /// Row of the largest orientation error.
+    pub worst_orientation_row: usize,
+    /// Rows outside either tolerance.
+    pub rows_out_of_tolerance: usize,
+    /// Largest joint step per tick as a fraction of that joint's max speed x dt.
+    pub max_speed_ratio: f64,
+    /// The (row, joint) of the largest speed ratio, both 0-based (row = the step's later row).
+    pub max_speed_at: (usize, usize),
+    /// Steps faster than a joint's limit.
+    pub speed_violations: usize,
+    /// Smallest distance to either limit per joint, radians (negative = outside).
+    pub joint_limit_margin_rad: [f64; JOINTS],
+    /// Rows with a joint outside its limits.
+    pub limit_violations: usize,
+    /// First row with a joint outside its limits.
+    pub first_limit_violation: Option<usize>,
+}
+
+/// Computes [`TrajectoryStats`] of `rows` of `model` at time step `dt`; with `targets`, row i is
+/// also compared with the layout's row i.
+pub fn trajectory_stats(
+    model: &RobotModel,
+    rows: &[Joints],
+    dt: f64,
+    targets: Option<&PathCheck<'_>>,
+) -> TrajectoryStats {
+    let mut s = TrajectoryStats {
+        rows: rows.len(),
+        compared_with_targets: targets.is_some(),
+        max_position_error_m: 0.0,
+        mean_position_error_m: 0.0,
+        worst_position_row: 0,
+        max_orientation_error_rad: 0.0,
+        mean_orientation_error_rad: 0.0,
+        worst_orientation_row: 0,
+        rows_out_of_tolerance: 0,
+        max_speed_ratio: 0.0,
+        max_speed_at: (0, 0),
+        speed_violations: 0,
+        joint_limit_margin_rad: [f64::INFINITY; JOINTS],
+        limit_violations: 0,
+        first_limit_violation: None,
+    };
+    if let Some(check) = targets {
+        for (i, e) in check.errors(rows).enumerate() {
+            s.mean_position_error_m += e.position_m;
+            s.mean_orientation_error_rad += e.orientation_rad;
+            if e.position_m > s.max_position_error_m {
+                s.max_position_error_m = e.position_m;
+                s.worst_position_row = i;
+            }
+            if e.orientation_rad > s.max_orientation_error_rad {
+                s.max_orientation_error_rad = e.orientation_rad;
+                s.worst_orientation_row = i;
+            }
+            if !check.tolerances.admit(&e) {
+                s.rows_out_of_tolerance += 1;
+            }
+        }
+        if !rows.is_empty() {
+            s.mean_position_error_m /= rows.len() as f64;
+            s.mean_orientation_error_rad /= rows.len() as f64;
+        }
+    }
+    let speeds = model.max_speeds();
+    for (i, q) in rows.iter().enumerate() {
+        let mut outside = false;
+        for (j, joint) in model.joints.iter().enumerate() {
+            let margin = (q[j] - joint.min).min(joint.max - q[j]);
+            s.joint_limit_margin_rad[j] = s.joint_limit_margin_rad[j].min(margin);
+            outside |= margin < 0.0;
+        }
+        if outside {
+            s.limit_violations += 1;
+            s.first_limit_violation.get_or_insert(i);
+        }
+        if i > 0 {
+            let mut too_fast = false;
+            for j in 0..JOINTS {
+                let ratio = (q[j] - rows[i - 1][j]).abs() / (speeds[j] * dt);
+                if ratio > s.max_speed_ratio {
+                    s.max_speed_ratio = ratio;
+                    s.max_speed_at = (i, j);
+                }
+                too_fast |= ratio > 1.0;
+            }
+            s.speed_violations += too_fast as usize;
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::{JobSpec, Planner};
+
+    #[test]
+    fn whole_turns_needs_a_whole_non_zero_number_of_turns() {
+        let path = BlockPath {
+            points_per_edge: 10,
+            ..BlockPath::default()
+        };
+        assert_eq!(whole_turns(&path, 80).map(|p| p.turns), Some(2));
+        assert_eq!(whole_turns(&path, 40).map(|p| p.turns), Some(1));
+        assert_eq!(whole_turns(&path, 41), None);
+        assert_eq!(whole_turns(&path, 0), None);
+    }
+
+    #[test]
+    fn planned_rows_are_on_target_and_a_moved_row_is_the_first_failure() {
+        let model = RobotModel::m16ib();
+        let job = JobSpec {
+            path: BlockPath {
+                points_per_edge: 5,
+                turns: 1,
+                ..BlockPath::default()
+            },
+            ..JobSpec::default()
+        };
+        let mut rows: Vec<Joints> = Planner::new(&model, job)
+            .map(|r| r.outcome.joints)
+            .collect();
+        let check = PathCheck::new(
+            &model,
+            job.path,
+            TaskMode::Full,
+            Tolerances::from(&job.reach),
+        );
+        assert_eq!(check.first_failure(&rows), None);
+        assert!(check.on_target(7, &rows[7]));
+        rows[7][0] += 1e-3;
+        rows[12][0] = f64::NAN;
+        let (row, e) = check.first_failure(&rows).unwrap();
+        assert_eq!(row, 7);
+        assert!(e.position_m > 1e-4, "{e:?}");
+        let s = trajectory_stats(&model, &rows, job.dt, Some(&check));
+        assert_eq!(
+            s.rows_out_of_tolerance, 2,
+            "a NaN row is out of tolerance too"
+        );
+        assert!(!check.on_target(12, &rows[12]));
+    }
+}

@@ -1,0 +1,210 @@
+//! `deburr check` as a library call: any trajectory's joint limits and speeds against the robot,
+//! and, where its rows are whole turns of the path layout, every pose against its target (the
+//! one path check), with the verdict.
+
+use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
+use crate::job::BlockPath;
+use crate::kinematics::{RobotModel, TaskMode};
+use crate::trj::Trajectory;
+use std::path::Path;
+
+/// What the check of one trajectory found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckReport {
+    /// The file checked.
+    pub file: String,
+    /// The header's time step, seconds.
+    pub dt: f64,
+    /// The robot model's name.
+    pub robot: String,
+    /// Rows per edge of the layout the rows were compared with (or would have been).
+    pub points_per_edge: u32,
+    /// The layout the rows were compared with, if they are whole turns of it.
+    pub layout: Option<BlockPath>,
+    /// The tolerances a pose must meet.
+    pub tolerances: Tolerances,
+    /// Limits, speeds and (with a layout) pose errors.
+    pub stats: TrajectoryStats,
+}
+
+/// Checks `trajectory` (read from `file`) on `model`: against the default path at
+/// `points_per_edge` where its rows are whole turns of it, errors measured in `task`, judged by
+/// the reach's default tolerances.
+pub fn check_trajectory(
+    file: &Path,
+    trajectory: &Trajectory,
+    model: &RobotModel,
+    points_per_edge: u32,
+    task: TaskMode,
+) -> CheckReport {
+    let path = BlockPath {
+        points_per_edge,
+        ..BlockPath::default()
+    };
+    let tolerances = Tolerances::default();
+    let layout = whole_turns(&path, trajectory.rows.len());
+    let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
+    CheckReport {
+        file: file.display().to_string(),
+        dt: trajectory.dt,
+        robot: model.name.clone(),
+        points_per_edge,
+        layout,
+        tolerances,
+        stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
+    }
+}
+
+impl CheckReport {
+    /// The report as `deburr check` prints it (lines are file lines: row r is line r + 2).
+    pub fn text(&self) -> String {
+        let s = &self.stats;
+        let tol = &self.tolerances;
+        let mut out = format!(
+            "{}: {} rows, dt {} s, robot {}\n",
+            self.file, s.rows, self.dt, self.robot
+        );
+        let mut line = |text: String| {
+            out.push_str("  ");
+            out.push_str(&text);
+            out.push('\n');
+        };
+        let margins: Vec<String> = s
+            .joint_limit_margin_rad
+            .iter()
+            .map(|m| format!("{m:.3}"))
+            .collect();
+        line(format!("joint limit margin rad  {}", margins.join("  ")));
+        match s.first_limit_violation {
+            Some(row) => line(format!(
+                "LIMIT VIOLATION         {} rows outside the joint limits, first at line {}",
+                s.limit_violations,
+                row + 2
+            )),
+            None => line("joint limits            ok".to_string()),
+        }
+        let (row, joint) = s.max_speed_at;
+        line(format!(
+            "largest joint step      {:.3} of max speed x dt (joint {}, line {})",
+            s.max_speed_ratio,
+            joint + 1,
+            row + 2
+        ));
+        if s.speed_violations > 0 {
+            line(format!(
+                "SPEED VIOLATION         {} steps faster than a joint's max speed",
+                s.speed_violations
+            ));
+        }
+        if self.layout.is_some() {
+            line(format!(
+                "position error          max {:.3e} m (line {})  mean {:.3e} m",
+                s.max_position_error_m,
+                s.worst_position_row + 2,
+                s.mean_position_error_m
+            ));
+            line(format!(
+                "orientation error       max {:.3e} rad (line {})  mean {:.3e} rad",
+                s.max_orientation_error_rad,
+                s.worst_orientation_row + 2,
+                s.mean_orientation_error_rad
+            ));
+            if s.rows_out_of_tolerance > 0 {
+                line(format!(
+                    "TOLERANCE VIOLATION     {} rows beyond {:e} m or {:e} rad of their targets",
+                    s.rows_out_of_tolerance, tol.position_m, tol.orientation_rad
+                ));
+            }
+        } else {
+            line(format!(
+                "path errors             not compared: {} rows is not a whole number of turns of 4 x {} rows",
+                s.rows, self.points_per_edge
+            ));
+        }
+        if self.violations().is_none() {
+            line("verdict                 ok".to_string());
+        }
+        out
+    }
+
+    /// Every kind of violation found, in one sentence, or `None` when the file is good.
+    pub fn violations(&self) -> Option<String> {
+        let s = &self.stats;
+        let tol = &self.tolerances;
+        let mut kinds = Vec::new();
+        if let Some(row) = s.first_limit_violation {
+            kinds.push(format!(
+                "{} rows outside the joint limits (LIMIT VIOLATION, first at line {})",
+                s.limit_violations,
+                row + 2
+            ));
+        }
+        if s.speed_violations > 0 {
+            kinds.push(format!(
+                "{} steps faster than a joint's max speed (SPEED VIOLATION, largest {:.3} x at line {})",
+                s.speed_violations,
+                s.max_speed_ratio,
+                s.max_speed_at.0 + 2
+            ));
+        }
+        if s.rows_out_of_tolerance > 0 {
+            kinds.push(format!(
+                "{} rows beyond {:e} m or {:e} rad of their targets (TOLERANCE VIOLATION, worst at line {})",
+                s.rows_out_of_tolerance,
+                tol.position_m,
+                tol.orientation_rad,
+                s.worst_position_row + 2
+            ));
+        }
+        (!kinds.is_empty()).then(|| format!("{}: {}", self.file, kinds.join("; ")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::{JobSpec, Planner};
+    use crate::kinematics::Joints;
+
+    fn trajectory(points_per_edge: u32) -> Trajectory {
+        let job = JobSpec {
+            path: BlockPath {
+                points_per_edge,
+                turns: 1,
+                ..BlockPath::default()
+            },
+            ..JobSpec::default()
+        };
+        let rows: Vec<Joints> = Planner::new(&RobotModel::m16ib(), job)
+            .map(|r| r.outcome.joints)
+            .collect();
+        Trajectory { dt: 0.04, rows }
+    }
+
+    #[test]
+    fn a_plan_passes_and_a_moved_row_is_a_tolerance_violation_at_its_line() {
+        let model = RobotModel::m16ib();
+        let mut t = trajectory(50);
+        let file = Path::new("p.trj");
+        let r = check_trajectory(file, &t, &model, 50, TaskMode::Full);
+        assert_eq!(r.violations(), None);
+        assert!(
+            r.text().ends_with("verdict                 ok\n"),
+            "{}",
+            r.text()
+        );
+        t.rows[5][1] += 2e-3;
+        let r = check_trajectory(file, &t, &model, 50, TaskMode::Full);
+        let v = r.violations().unwrap();
+        assert!(
+            v.contains("rows beyond 1e-4 m or 1e-3 rad") && v.contains("worst at line 7"),
+            "{v}"
+        );
+        // Not whole turns of 4 x 7 rows: poses are not compared, so nothing to refuse.
+        let r = check_trajectory(file, &t, &model, 7, TaskMode::Full);
+        assert_eq!(r.layout, None);
+        assert!(r
+            .text()
+            .contains("not a whole number of turns of 4 x 7 rows"));
+    }
+}

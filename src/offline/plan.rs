@@ -1,0 +1,398 @@
+//! `deburr plan` as a library call: solve the whole job, keep every good row, write the `.trj`
+//! (a failed plan keeps the job's row count in its header, so no reader takes it for complete),
+//! summarise it by the one path check (errors of the angles as written), and judge it.
+
+use crate::job::check::{trajectory_stats, PathCheck, Tolerances, TrajectoryStats};
+use crate::job::{JobSpec, PlannedRow, Planner};
+use crate::kinematics::{Joints, RobotModel};
+use crate::report::{Latencies, LatencySummary};
+use crate::trj::{self, TrjError};
+use serde::Serialize;
+use std::path::Path;
+
+/// The most rows [`plan`] accepts (about 0.5 GB of joints in memory, 0.8 GB of file).
+pub const MAX_PLAN_ROWS: u64 = 10_000_000;
+
+/// Why a job cannot be planned offline, said before any row is solved.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanRequestError {
+    /// More rows than [`MAX_PLAN_ROWS`].
+    #[error("--points-per-edge {points_per_edge} x 4 edges x --turns {turns} = {rows} rows: deburr plan keeps every row in memory and writes one file, so it accepts at most {MAX_PLAN_ROWS} rows")]
+    TooManyRows {
+        /// Rows per edge.
+        points_per_edge: u32,
+        /// Turns.
+        turns: u32,
+        /// Rows of the job.
+        rows: u64,
+    },
+    /// A time step the `.trj` header (`%10.5f`) cannot carry exactly.
+    #[error("--dt {dt}: the .trj header keeps the time step to 5 decimals (`%10.5f`), so it must be a multiple of 0.00001 s, at least 0.00001 s")]
+    DtNotInHeader {
+        /// The time step, seconds.
+        dt: f64,
+    },
+}
+
+/// A whole job solved offline: the good rows, in order, up to the first failing one.
+pub struct Plan {
+    /// The job's row count (the header of the written file).
+    pub total_rows: u64,
+    /// The time step, seconds.
+    pub dt: f64,
+    /// The joints of every good row, as solved (not yet rounded to the file's decimals).
+    pub rows: Vec<Joints>,
+    /// Reach solve times of the solved rows (the seed's unsolved corner rows excluded).
+    pub solve: Latencies,
+    /// Sum of the reach iterations of the good rows.
+    pub iterations_sum: u64,
+    /// Most reach iterations of one good row.
+    pub iterations_max: u32,
+    /// The first row whose reach failed, if one did (planning stops there).
+    pub failure: Option<PlannedRow>,
+}
+
+/// Solves every row of `job` on `model` (which must have passed validation), calling
+/// `progress(row)` now and then (every 256 rows).
+pub fn plan(
+    model: &RobotModel,
+    job: JobSpec,
+    mut progress: impl FnMut(u64),
+) -> Result<Plan, PlanRequestError> {
+    let total = job.path.rows();
+    if total > MAX_PLAN_ROWS {
+        return Err(PlanRequestError::TooManyRows {
+            points_per_edge: job.path.points_per_edge,
+            turns: job.path.turns,
+            rows: total,
+        });
+    }
+    if format!("{:.5}", job.dt).parse::<f64>().ok() != Some(job.dt) {
+        return Err(PlanRequestError::DtNotInHeader { dt: job.dt });
+    }
+    let mut plan = Plan {
+        total_rows: total,
+        dt: job.dt,
+        rows: Vec::with_capacity(total as usize),
+        solve: Latencies::new(),
+        iterations_sum: 0,
+        iterations_max: 0,
+        failure: None,
+    };
+    for planned in Planner::new(model, job) {
+        if !planned.is_good() {
+            plan.failure = Some(planned);
+            break;
+        }
+        if planned.solve_ns > 0 {
+            plan.solve.record(planned.solve_ns);
+        }
+        plan.iterations_sum += planned.outcome.iterations as u64;
+        plan.iterations_max = plan.iterations_max.max(planned.outcome.iterations);
+        plan.rows.push(planned.outcome.joints);
+        if planned.row % 256 == 0 {
+            progress(planned.row);
+        }
+    }
+    Ok(plan)
+}
+
+/// Iteration counts of the reaches.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Iterations {
+    /// Mean over the good rows.
+    pub mean: f64,
+    /// Most of one row.
+    pub max: u32,
+}
+
+/// The plan summary, printed by `deburr plan` and written by `--report`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlanReport {
+    /// The robot model's name.
+    pub robot: String,
+    /// The profile's name.
+    pub profile: String,
+    /// The task mode's name.
+    pub task: String,
+    /// Rows per edge.
+    pub points_per_edge: u32,
+    /// Turns.
+    pub turns: u32,
+    /// Time step, seconds.
+    pub dt: f64,
+    /// The file written.
+    pub out: String,
+    /// Good rows written.
+    pub rows: usize,
+    /// 1 if a row failed, else 0.
+    pub reach_errors: usize,
+    /// The row that failed.
+    pub failed_row: Option<u64>,
+    /// Largest position error of the rows as written, metres.
+    pub max_position_error_m: f64,
+    /// Mean position error, metres.
+    pub mean_position_error_m: f64,
+    /// Largest orientation error, radians.
+    pub max_orientation_error_rad: f64,
+    /// Mean orientation error, radians.
+    pub mean_orientation_error_rad: f64,
+    /// Reach iterations.
+    pub iterations: Iterations,
+    /// Largest joint step as a fraction of max speed x dt.
+    pub max_speed_ratio: f64,
+    /// Smallest distance to either limit per joint, radians.
+    pub joint_limit_margin_rad: [f64; 6],
+    /// Reach solve times, ns.
+    pub solve_ns: LatencySummary,
+    /// Everything the path check found.
+    pub trajectory: TrajectoryStats,
+}
+
+/// Why a plan that was written must not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanFault {
+    /// A row's reach failed.
+    #[error("row {} (turn {}, edge {}, index {}) failed: {} after {} iterations, position error {:.3e} m, orientation error {:.3e} rad; {out} holds only the {good} good rows before it (its header keeps the job's {total} rows, so it does not pass for a complete plan)",
+        .row.row, .row.place.turn, .row.place.edge, .row.place.index_in_edge,
+        .row.outcome.status, .row.outcome.iterations, .row.outcome.position_error,
+        .row.outcome.orientation_error)]
+    ReachFailed {
+        /// The failed row.
+        row: PlannedRow,
+        /// The file written.
+        out: String,
+        /// Good rows in it.
+        good: usize,
+        /// The job's rows.
+        total: u64,
+    },
+    /// A step is faster than a joint's speed limit at the plan's dt.
+    #[error("the plan is too fast for its dt of {dt} s: joint {} steps {ratio:.2} x its max speed x dt into row {row} ({steps} steps in all); {out} is written but must not be streamed at this dt: use more --points-per-edge or a longer --dt", .joint + 1)]
+    TooFast {
+        /// The time step, seconds.
+        dt: f64,
+        /// 0-based joint.
+        joint: usize,
+        /// Largest step over max speed x dt.
+        ratio: f64,
+        /// The step's later row.
+        row: usize,
+        /// Steps over the limit.
+        steps: usize,
+        /// The file written.
+        out: String,
+    },
+}
+
+impl Plan {
+    /// Writes the rows to `path` (atomically when complete); a failed plan's header keeps the
+    /// job's row count.
+    pub fn write(&self, path: &Path) -> Result<(), TrjError> {
+        if self.failure.is_none() {
+            return trj::write_file(path, self.dt, &self.rows);
+        }
+        let mut text = trj::format_header(self.total_rows as usize, self.dt);
+        for q in &self.rows {
+            trj::push_row(&mut text, q);
+        }
+        std::fs::write(path, text).map_err(|source| TrjError::Write {
+            origin: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// The summary of the plan of `job` on `model` written to `out`: the path check of the
+    /// angles as written (nine decimals) against the job's path and the reach's tolerances.
+    pub fn report(&self, model: &RobotModel, job: &JobSpec, out: &Path) -> PlanReport {
+        let written: Vec<Joints> = self.rows.iter().map(trj::as_written).collect();
+        let check = PathCheck::new(
+            model,
+            job.path,
+            job.reach.task,
+            Tolerances::from(&job.reach),
+        );
+        let stats = trajectory_stats(model, &written, job.dt, Some(&check));
+        PlanReport {
+            robot: model.name.clone(),
+            profile: job.profile.to_string(),
+            task: job.reach.task.to_string(),
+            points_per_edge: job.path.points_per_edge,
+            turns: job.path.turns,
+            dt: job.dt,
+            out: out.display().to_string(),
+            rows: self.rows.len(),
+            reach_errors: self.failure.is_some() as usize,
+            failed_row: self.failure.map(|f| f.row),
+            max_position_error_m: stats.max_position_error_m,
+            mean_position_error_m: stats.mean_position_error_m,
+            max_orientation_error_rad: stats.max_orientation_error_rad,
+            mean_orientation_error_rad: stats.mean_orientation_error_rad,
+            iterations: Iterations {
+                mean: if self.rows.is_empty() {
+                    0.0
+                } else {
+                    self.iterations_sum as f64 / self.rows.len() as f64
+                },
+                max: self.iterations_max,
+            },
+            max_speed_ratio: stats.max_speed_ratio,
+            joint_limit_margin_rad: stats.joint_limit_margin_rad,
+            solve_ns: self.solve.summary(),
+            trajectory: stats,
+        }
+    }
+
+    /// Whether the written plan may be used: every row solved, every step within the speeds.
+    pub fn verdict(&self, report: &PlanReport) -> Result<(), PlanFault> {
+        if let Some(row) = self.failure {
+            return Err(PlanFault::ReachFailed {
+                row,
+                out: report.out.clone(),
+                good: self.rows.len(),
+                total: self.total_rows,
+            });
+        }
+        if report.max_speed_ratio > 1.0 {
+            let (row, joint) = report.trajectory.max_speed_at;
+            return Err(PlanFault::TooFast {
+                dt: self.dt,
+                joint,
+                ratio: report.max_speed_ratio,
+                row,
+                steps: report.trajectory.speed_violations,
+                out: report.out.clone(),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl PlanReport {
+    /// The summary as `deburr plan` prints it.
+    pub fn text(&self) -> String {
+        let margins: Vec<String> = self
+            .joint_limit_margin_rad
+            .iter()
+            .map(|m| format!("{m:.3}"))
+            .collect();
+        let s = &self.solve_ns;
+        format!(
+            "plan of {} ({} profile, {} task): {} rows written to {}\n\
+             \x20 reach errors            {}\n\
+             \x20 position error          max {:.3e} m   mean {:.3e} m (by FK of the angles as written)\n\
+             \x20 orientation error       max {:.3e} rad mean {:.3e} rad\n\
+             \x20 iterations              mean {:.2}  max {}\n\
+             \x20 largest joint step      {:.3} of max speed x dt (joint {}, row {})\n\
+             \x20 joint limit margin rad  {}\n\
+             \x20 reach solve time ns     p50 {}  p99 {}  p99.9 {}  max {}\n",
+            self.robot,
+            self.profile,
+            self.task,
+            self.rows,
+            self.out,
+            self.reach_errors,
+            self.max_position_error_m,
+            self.mean_position_error_m,
+            self.max_orientation_error_rad,
+            self.mean_orientation_error_rad,
+            self.iterations.mean,
+            self.iterations.max,
+            self.max_speed_ratio,
+            self.trajectory.max_speed_at.1 + 1,
+            self.trajectory.max_speed_at.0,
+            margins.join("  "),
+            s.p50,
+            s.p99,
+            s.p999,
+            s.max
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::BlockPath;
+
+    fn job(points_per_edge: u32, centre: [f64; 3]) -> JobSpec {
+        JobSpec {
+            path: BlockPath {
+                points_per_edge,
+                turns: 1,
+                centre,
+                ..BlockPath::default()
+            },
+            ..JobSpec::default()
+        }
+    }
+
+    #[test]
+    fn a_plan_is_written_read_back_and_judged_good() {
+        let model = RobotModel::m16ib();
+        let job = job(50, BlockPath::default().centre);
+        let mut seen = Vec::new();
+        let plan = plan(&model, job, |row| seen.push(row)).unwrap();
+        assert_eq!((plan.rows.len(), plan.failure), (200, None));
+        assert_eq!(seen, vec![0], "progress every 256 rows");
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("p.trj");
+        plan.write(&out).unwrap();
+        let back = trj::read_file(&out, Some(&model)).unwrap();
+        assert_eq!(back.rows.len(), 200);
+        let report = plan.report(&model, &job, &out);
+        assert_eq!(
+            (report.task.as_str(), report.profile.as_str()),
+            ("full", "exact")
+        );
+        assert!(report.max_position_error_m < 1e-4, "{report:?}");
+        assert_eq!(report.trajectory.rows_out_of_tolerance, 0);
+        plan.verdict(&report).unwrap();
+        assert!(report.text().starts_with("plan of FANUC M-16iB"));
+    }
+
+    #[test]
+    fn an_unreachable_row_stops_the_plan_and_the_header_keeps_the_job() {
+        let model = RobotModel::m16ib();
+        let job = job(10, [0.0, 3.0, 0.3]);
+        let plan = plan(&model, job, |_| {}).unwrap();
+        assert_eq!(plan.failure.map(|f| f.row), Some(0));
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("p.trj");
+        plan.write(&out).unwrap();
+        let header = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(header, "        40    0.04000 \n");
+        let report = plan.report(&model, &job, &out);
+        let fault = plan.verdict(&report).unwrap_err().to_string();
+        assert!(
+            fault.contains("row 0 (turn 0, edge 0, index 0) failed"),
+            "{fault}"
+        );
+    }
+
+    #[test]
+    fn requests_the_file_cannot_hold_are_refused_before_solving() {
+        let model = RobotModel::m16ib();
+        let mut fine = job(10, BlockPath::default().centre);
+        fine.dt = 0.000_001;
+        assert!(matches!(
+            plan(&model, fine, |_| {}),
+            Err(PlanRequestError::DtNotInHeader { .. })
+        ));
+        let huge = JobSpec {
+            path: BlockPath {
+                points_per_edge: 1_000_000,
+                turns: 4,
+                ..BlockPath::default()
+            },
+            ..JobSpec::default()
+        };
+        assert!(matches!(
+            plan(&model, huge, |_| {}),
+            Err(PlanRequestError::TooManyRows {
+                rows: 16_000_000,
+                ..
+            })
+        ));
+    }
+}
