@@ -159,7 +159,7 @@ pub enum PlanFault {
         .row.outcome.orientation_error)]
     ReachFailed {
         /// The failed row.
-        row: PlannedRow,
+        row: Box<PlannedRow>,
         /// The file written.
         out: String,
         /// Good rows in it.
@@ -247,7 +247,7 @@ impl Plan {
     pub fn verdict(&self, report: &PlanReport) -> Result<(), PlanFault> {
         if let Some(row) = self.failure {
             return Err(PlanFault::ReachFailed {
-                row,
+                row: Box::new(row),
                 out: report.out.clone(),
                 good: self.rows.len(),
                 total: self.total_rows,
