@@ -1,75 +1,23 @@
-//! The real-time path allocates nothing: a counting global allocator (the system allocator plus
-//! a counter that only counts while the calling thread has switched it on) shows that `reach`
-//! and the exact planner's `next()` make no heap allocation once constructed and warmed up.
-//! A control check allocates inside the same window, so the counter is seen to count.
+//! The real-time path allocates nothing: the library's counting global allocator (the system
+//! allocator plus a per-thread counter, `deburr::alloc_count`) shows that `reach` and the exact
+//! planner's `next()` make no heap allocation once constructed and warmed up. A control check
+//! allocates inside the same window, so the counter is seen to count.
 
+mod common;
+
+use common::alloc::allocations_in;
+use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner, Profile};
 use deburr::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The system allocator, counting allocations (alloc, alloc_zeroed, realloc) made by threads
-/// whose counting flag is on.
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Whether this thread's allocations are counted (const-initialised: no allocation, no
-    /// destructor, safe to read from inside the allocator).
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if COUNTING.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: every call is forwarded unchanged to `System`; the bookkeeping only reads a
-// const-initialised thread-local and bumps an atomic.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
+/// The library's counting allocator, the one the binary installs (it counts per thread, so each
+/// test counts only its own work).
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Runs `f` with counting on for this thread and returns how many allocations it made.
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
-
-/// The tests share one counter, so they take turns (each counts its own thread only, but a
-/// difference of two loads must not see another test's window).
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 #[test]
 fn the_counter_counts() {
-    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let n = allocations_in(|| {
         let v: Vec<u64> = black_box(Vec::with_capacity(1000));
         black_box(&v);
@@ -86,7 +34,6 @@ fn the_counter_counts() {
 /// one, in the full and free-spin task modes: no allocation.
 #[test]
 fn reach_does_not_allocate() {
-    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let model = RobotModel::m16ib();
     let path = BlockPath {
         points_per_edge: 1000,
@@ -127,7 +74,6 @@ fn reach_does_not_allocate() {
 /// The exact planner's `next()`: 1000 rows after construction and a warm-up row, no allocation.
 #[test]
 fn planner_next_does_not_allocate() {
-    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let model = RobotModel::m16ib();
     let mut job = JobSpec::default();
     job.path.points_per_edge = 1000;

@@ -1,7 +1,10 @@
 //! Bad input through the real binary: malformed robot models, trajectory files and arguments.
-//! Each case must exit non-zero with an error that names the place (line, key, flag) and what
-//! would be accepted, and never panic.
+//! Each case must exit non-zero with a short error that names the place (line, key, flag) and
+//! what would be accepted, and never panic or hang (the shared harness, `common::bad_input`).
 
+mod common;
+
+use common::bad_input::{assert_each_is_refused_clearly, case, Case};
 use deburr::job::SEED_GUESS;
 use deburr::kinematics::Joints;
 use deburr::trj;
@@ -9,32 +12,6 @@ use std::path::Path;
 use std::process::Command;
 
 const DEBURR: &str = env!("CARGO_BIN_EXE_deburr");
-
-/// One bad input: files to create in a fresh directory, the arguments, the expected exit code
-/// and fragments that stderr must contain.
-struct Case {
-    name: &'static str,
-    files: Vec<(&'static str, Vec<u8>)>,
-    args: Vec<&'static str>,
-    code: i32,
-    stderr: Vec<String>,
-}
-
-fn case(
-    name: &'static str,
-    files: Vec<(&'static str, Vec<u8>)>,
-    args: &[&'static str],
-    code: i32,
-    stderr: &[&str],
-) -> Case {
-    Case {
-        name,
-        files,
-        args: args.to_vec(),
-        code,
-        stderr: stderr.iter().map(|s| s.to_string()).collect(),
-    }
-}
 
 /// The shipped model file, the base of the malformed ones.
 fn m16ib() -> String {
@@ -170,7 +147,9 @@ fn cases() -> Vec<Case> {
                 "unknown field `length_m`",
                 "expected one of `a_m`",
             ],
-        ),
+        )
+        // It lists the accepted keys of the table and of the whole file.
+        .long_error(),
         bad_robot(
             "model with a string where a number belongs",
             model_with("a_m = 0.770", "a_m = \"0.770\""),
@@ -521,48 +500,5 @@ fn the_base_inputs_are_good() {
 
 #[test]
 fn bad_input_gets_a_clear_error_and_no_panic() {
-    let cases = cases();
-    assert!(cases.len() >= 15);
-    let mut failures = Vec::new();
-    for c in &cases {
-        let dir = tempfile::tempdir().unwrap();
-        for (name, bytes) in &c.files {
-            std::fs::write(dir.path().join(name), bytes).unwrap();
-        }
-        let out = Command::new(DEBURR)
-            .args(&c.args)
-            .current_dir(dir.path())
-            .env_remove("RUST_BACKTRACE")
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let mut problems = Vec::new();
-        if out.status.code() != Some(c.code) {
-            problems.push(format!("exit {:?}, expected {}", out.status.code(), c.code));
-        }
-        if stderr.contains("panicked") || stderr.contains("RUST_BACKTRACE") {
-            problems.push("it panicked".to_string());
-        }
-        for fragment in &c.stderr {
-            if !stderr.contains(fragment.as_str()) {
-                problems.push(format!("stderr lacks `{fragment}`"));
-            }
-        }
-        if !problems.is_empty() {
-            failures.push(format!(
-                "{} (deburr {}): {}\n  stderr: {}",
-                c.name,
-                c.args.join(" "),
-                problems.join("; "),
-                stderr.trim_end()
-            ));
-        }
-    }
-    assert!(
-        failures.is_empty(),
-        "{} of {} bad-input cases failed:\n{}",
-        failures.len(),
-        cases.len(),
-        failures.join("\n")
-    );
+    assert_each_is_refused_clearly(&cases(), 15);
 }

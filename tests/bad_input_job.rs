@@ -5,27 +5,16 @@
 //! non-zero with a short error naming the input, the place (line, key, flag) and the problem,
 //! never panic or hang, and leave no output file that looks complete.
 
+mod common;
+
+use common::bad_input::{assert_each_is_refused_clearly, case, Case};
 use deburr::job::SEED_GUESS;
 use deburr::kinematics::Joints;
 use deburr::trj;
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
 const DEBURR: &str = env!("CARGO_BIN_EXE_deburr");
-/// Every case fails while checking its input, long before this.
-const HANG: Duration = Duration::from_secs(30);
-
-/// One bad input: files to create in a fresh directory, the arguments, the exit code, fragments
-/// stderr must contain, and output files that must be absent or refused by the strict reader.
-struct Case {
-    name: &'static str,
-    files: Vec<(&'static str, Vec<u8>)>,
-    args: Vec<&'static str>,
-    code: i32,
-    stderr: Vec<&'static str>,
-    outputs: Vec<&'static str>,
-}
 
 /// The shipped robot model with joint 3's limits crossed (min 1, max -1).
 fn crossed_model() -> Vec<u8> {
@@ -52,14 +41,14 @@ fn trj_file(n: usize, edit: impl Fn(&mut Vec<Joints>)) -> Vec<u8> {
 
 /// `deburr plan --config job.toml --out out.trj` with the job config `toml`.
 fn bad_job(name: &'static str, toml: &str, code: i32, stderr: &[&'static str]) -> Case {
-    Case {
+    case(
         name,
-        files: vec![("job.toml", toml.as_bytes().to_vec())],
-        args: vec!["plan", "--config", "job.toml", "--out", "out.trj"],
+        vec![("job.toml", toml.as_bytes().to_vec())],
+        &["plan", "--config", "job.toml", "--out", "out.trj"],
         code,
-        stderr: stderr.to_vec(),
-        outputs: vec!["out.trj"],
-    }
+        stderr,
+    )
+    .outputs(&["out.trj"])
 }
 
 /// `deburr <sub> <args>` with no files; a controller also gets a report and a record to write.
@@ -84,20 +73,12 @@ fn bad_args(
         _ => {}
     }
     all.extend_from_slice(args);
-    Case {
-        name,
-        files: vec![],
-        args: all,
-        code,
-        stderr: stderr.to_vec(),
-        outputs,
-    }
+    case(name, vec![], &all, code, stderr).outputs(&outputs)
 }
 
 /// A case with files.
-fn with_files(mut c: Case, files: Vec<(&'static str, Vec<u8>)>) -> Case {
-    c.files = files;
-    c
+fn with_files(c: Case, files: Vec<(&'static str, Vec<u8>)>) -> Case {
+    c.files(files)
 }
 
 fn cases() -> Vec<Case> {
@@ -275,10 +256,11 @@ fn cases() -> Vec<Case> {
             args: vec!["plan", "--config", "nowhere.toml", "--out", "out.trj"],
             code: 1,
             stderr: vec![
-                "nowhere.toml: cannot read the job config",
-                "No such file or directory",
+                "nowhere.toml: cannot read the job config".into(),
+                "No such file or directory".into(),
             ],
             outputs: vec!["out.trj"],
+            long_error: false,
         },
         bad_args(
             "plan into a directory",
@@ -594,83 +576,6 @@ fn cases() -> Vec<Case> {
     ]
 }
 
-/// Runs one case in `dir` and returns what was wrong with the outcome.
-fn run(c: &Case, dir: &Path) -> Vec<String> {
-    for (name, bytes) in &c.files {
-        std::fs::write(dir.join(name), bytes).unwrap();
-    }
-    let mut child = Command::new(DEBURR)
-        .args(&c.args)
-        .current_dir(dir)
-        .env_remove("RUST_BACKTRACE")
-        .env("DEBURR_IOX_PREFIX", format!("dbbad{}_", std::process::id()))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > HANG {
-            let _ = child.kill();
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let mut problems = Vec::new();
-    if start.elapsed() > HANG {
-        problems.push(format!("it hung (killed after {HANG:?})"));
-    }
-    if out.status.code() != Some(c.code) {
-        problems.push(format!("exit {:?}, expected {}", out.status.code(), c.code));
-    }
-    if stderr.contains("panicked") || stderr.contains("RUST_BACKTRACE") {
-        problems.push("it panicked".into());
-    }
-    for fragment in &c.stderr {
-        if !stderr.contains(fragment) {
-            problems.push(format!("stderr lacks `{fragment}`"));
-        }
-    }
-    // Short: the error is one line, not a page (clap's usage text aside).
-    let error_line = stderr
-        .lines()
-        .find(|l| l.starts_with("error:"))
-        .unwrap_or("");
-    if error_line.is_empty() {
-        problems.push("no `error:` line".into());
-    } else if error_line.len() > 400 {
-        problems.push(format!("the error is {} characters long", error_line.len()));
-    }
-    for name in &c.outputs {
-        let path = dir.join(name);
-        if !path.exists() {
-            continue;
-        }
-        if name.ends_with(".trj") {
-            if let Ok(t) = trj::read_file(&path, None) {
-                problems.push(format!(
-                    "{name} passes the strict reader ({} rows)",
-                    t.rows.len()
-                ));
-            }
-        } else {
-            problems.push(format!("{name} was written"));
-        }
-    }
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let name = entry.unwrap().file_name().to_string_lossy().to_string();
-        if name.ends_with(".partial") {
-            problems.push(format!("{name} was left behind"));
-        }
-    }
-    if !problems.is_empty() {
-        problems.push(format!("stderr: {}", stderr.trim_end()));
-    }
-    problems
-}
-
 #[test]
 fn the_unreachable_block_plan_leaves_a_file_the_strict_reader_rejects() {
     let dir = tempfile::tempdir().unwrap();
@@ -696,26 +601,5 @@ fn the_unreachable_block_plan_leaves_a_file_the_strict_reader_rejects() {
 
 #[test]
 fn bad_job_values_and_arguments_get_a_clear_error_and_no_panic() {
-    let cases = cases();
-    assert!(cases.len() >= 30, "{} cases", cases.len());
-    let mut failures = Vec::new();
-    for c in &cases {
-        let dir = tempfile::tempdir().unwrap();
-        let problems = run(c, dir.path());
-        if !problems.is_empty() {
-            failures.push(format!(
-                "{} (deburr {}): {}",
-                c.name,
-                c.args.join(" "),
-                problems.join("; ")
-            ));
-        }
-    }
-    assert!(
-        failures.is_empty(),
-        "{} of {} bad-input cases failed:\n{}",
-        failures.len(),
-        cases.len(),
-        failures.join("\n")
-    );
+    assert_each_is_refused_clearly(&cases(), 30);
 }

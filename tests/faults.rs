@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{json, text, trj_rows, World};
+use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::iceoryx2::prelude::{
     CallbackProgression, NodeState, SemanticString, ServiceName, ZeroCopySend,
@@ -24,60 +24,13 @@ use deburr_ipc::{
 };
 use std::collections::BTreeSet;
 use std::path::Path;
-use std::process::{Command, Output};
-use std::sync::{Mutex, MutexGuard};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
-/// Each test runs a 2 ms controller and a planner and judges underruns and timing: run them one
-/// at a time (about 30 s in all), not side by side on the harness's threads on two cores.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
-
-/// Holds the suite's lock for the rest of a test.
-fn serial() -> MutexGuard<'static, ()> {
-    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
-}
 /// Rows of the default job (100 points per edge, four turns).
 const ROWS: u64 = 1600;
-
-/// `deburr plan` rows for the default job at `points` per edge.
-fn plan_rows(w: &World, points: u32) -> Vec<String> {
-    let out = w.path(&format!("plan{points}.trj"));
-    let run = w
-        .cmd("plan")
-        .args(["--points-per-edge", &points.to_string(), "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", text(&run));
-    trj_rows(&out)
-}
-
-/// A controller at 2 ms writing `name`.json and `name`.trj, then `extra`.
-fn controller(w: &World, name: &str, extra: &[&str]) -> Command {
-    let mut c = w.cmd("controller");
-    c.env("NO_COLOR", "1");
-    c.arg("--report").arg(w.path(&format!("{name}.json")));
-    c.arg("--record").arg(w.path(&format!("{name}.trj")));
-    c.args(["--period-ms", "2", "--speed-check-period-ms", "40"]);
-    c.args(["--idle-timeout-s", "20"]);
-    c.args(extra);
-    c
-}
-
-/// A planner (`-v`, so that it logs where it resumes) writing `name`.json, then `extra`.
-fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
-    let mut c = w.cmd("planner");
-    c.env("NO_COLOR", "1");
-    c.arg("-v");
-    c.arg("--report").arg(w.path(&format!("{name}.json")));
-    if !extra.contains(&"--controller-timeout-s") {
-        c.args(["--controller-timeout-s", "20"]);
-    }
-    c.args(extra);
-    c
-}
 
 /// stderr without ANSI colour sequences.
 fn stderr_of(out: &Output) -> String {

@@ -20,17 +20,9 @@ const MINUTE: Duration = Duration::from_secs(60);
 const POINTS: &str = "25";
 const ROWS: usize = 400;
 
-/// `deburr plan` of the 400-row job into `name`.
-fn plan(w: &World, name: &str) -> PathBuf {
-    let out = w.path(name);
-    let o = w
-        .cmd("plan")
-        .args(["--points-per-edge", POINTS, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    out
+/// `deburr plan` of the 400-row job (`POINTS` per edge, four turns).
+fn plan(w: &World) -> PathBuf {
+    common::plan_file(w, POINTS.parse().expect("a number"))
 }
 
 /// A copy of the trajectory at `from` with field `joint` (0-based) of row `row` (0-based) moved
@@ -41,30 +33,26 @@ fn with_nudge(from: &Path, to: &Path, row: usize, joint: usize, delta: f64) {
     trj::write_file(to, t.dt, &t.rows).unwrap();
 }
 
-/// A controller at 2 ms periods checking speeds over 40 ms (the plans' dt), with a report and a
-/// record.
+/// A controller (`common::controller`: steps checked over the plans' 40 ms, report
+/// `controller.json`, record `controller.trj`) at `period_ms`, giving up after `idle_timeout_s`.
 fn controller(w: &World, idle_timeout_s: &str, period_ms: &str) -> Command {
-    let mut c = w.cmd("controller");
-    c.arg("--report").arg(w.path("controller.json"));
-    c.arg("--record").arg(w.path("record.trj"));
-    c.args(["--period-ms", period_ms, "--speed-check-period-ms", "40"]);
-    c.args(["--idle-timeout-s", idle_timeout_s]);
-    c
+    common::controller(
+        w,
+        "controller",
+        &["--period-ms", period_ms, "--idle-timeout-s", idle_timeout_s],
+    )
 }
 
-/// A replaying planner.
+/// A replaying planner (`common::planner`, summary `planner.json`).
 fn replay(w: &World, file: &Path) -> Command {
-    let mut c = w.cmd("planner");
-    c.arg("--trj").arg(file);
-    c.args(["--points-per-edge", POINTS, "--controller-timeout-s", "20"]);
-    c.arg("--report").arg(w.path("planner.json"));
-    c
+    let file = file.to_str().expect("a UTF-8 temporary path");
+    common::planner(w, "planner", &["--trj", file, "--points-per-edge", POINTS])
 }
 
 #[test]
 fn a_replay_streams_the_planned_file_row_for_row() {
     let w = World::new("replayok");
-    let file = plan(&w, "plan.trj");
+    let file = plan(&w);
     let c = w.spawn(controller(&w, "20", "2"));
     std::thread::sleep(Duration::from_millis(300));
     let p = w.spawn(replay(&w, &file)).wait(MINUTE);
@@ -79,7 +67,7 @@ fn a_replay_streams_the_planned_file_row_for_row() {
         "{err}"
     );
 
-    let record = trj_rows(&w.path("record.trj"));
+    let record = trj_rows(&w.path("controller.trj"));
     assert_eq!(record.len(), ROWS);
     assert_eq!(
         record,
@@ -114,7 +102,7 @@ fn a_replay_streams_the_planned_file_row_for_row() {
 #[test]
 fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
     let w = World::new("replayfree");
-    let full = plan(&w, "plan.trj");
+    let full = plan(&w);
     let t = trj::read_file(&full, None).unwrap();
     let part = w.path("part.trj");
     trj::write_file(&part, t.dt, &t.rows[..37]).unwrap();
@@ -168,7 +156,7 @@ fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
         "{}",
         text(&p)
     );
-    assert_eq!(trj_rows(&w.path("record.trj")), trj_rows(&part));
+    assert_eq!(trj_rows(&w.path("controller.trj")), trj_rows(&part));
 }
 
 /// Starts a controller that gives up after 2 s without a setpoint, runs the replay of `file`
@@ -202,7 +190,7 @@ fn assert_refused_before_publishing(w: &World, file: &Path, expected: &[&str]) {
             .contains("no setpoint arrived"),
         "{r:#}"
     );
-    let record = w.path("record.trj");
+    let record = w.path("controller.trj");
     assert!(
         !record.exists() || trj_rows(&record).is_empty(),
         "the controller recorded setpoints"
@@ -212,7 +200,7 @@ fn assert_refused_before_publishing(w: &World, file: &Path, expected: &[&str]) {
 #[test]
 fn a_replay_with_a_limit_violation_is_refused_before_anything_is_published() {
     let w = World::new("replaylimit");
-    let good = plan(&w, "plan.trj");
+    let good = plan(&w);
     let bad = w.path("limit.trj");
     // Row 28 (line 30): joint 2 pushed from about -0.7 to beyond its limit of -2.1817.
     with_nudge(&good, &bad, 28, 1, -1.6);
@@ -226,7 +214,7 @@ fn a_replay_with_a_limit_violation_is_refused_before_anything_is_published() {
 #[test]
 fn a_replay_with_a_too_fast_step_is_refused_before_anything_is_published() {
     let w = World::new("replayfast");
-    let good = plan(&w, "plan.trj");
+    let good = plan(&w);
     let bad = w.path("fast.trj");
     // Row 98 (line 100): joint 1 jumps 0.2 rad, beyond 165 deg/s x 40 ms = 0.115 rad.
     with_nudge(&good, &bad, 98, 0, 0.2);
@@ -245,7 +233,7 @@ fn a_replay_with_a_too_fast_step_is_refused_before_anything_is_published() {
 #[test]
 fn a_replay_off_its_targets_is_refused_before_anything_is_published() {
     let w = World::new("replaypose");
-    let good = plan(&w, "plan.trj");
+    let good = plan(&w);
     let bad = w.path("pose.trj");
     // Row 200 (line 202): joint 2 off by 2 mrad (a slow step, but the tool ~2 mm off).
     with_nudge(&good, &bad, 200, 1, 0.002);
@@ -263,7 +251,7 @@ fn a_replay_off_its_targets_is_refused_before_anything_is_published() {
 #[test]
 fn a_killed_replay_resumes_where_the_controller_is() {
     let w = World::new("replayresume");
-    let file = plan(&w, "plan.trj");
+    let file = plan(&w);
     // 10 ms ticks: the 400 rows take 4 s, so the kill lands mid-file.
     let c = w.spawn(controller(&w, "20", "10"));
     std::thread::sleep(Duration::from_millis(300));
@@ -283,13 +271,13 @@ fn a_killed_replay_resumes_where_the_controller_is() {
     // Setpoints still buffered when the first planner died are re-sent: dropped as duplicates.
     assert_eq!(r["gaps"], 0, "{r:#}");
     assert_eq!(r["rejected"], 0, "{r:#}");
-    assert_eq!(trj_rows(&w.path("record.trj")), trj_rows(&file));
+    assert_eq!(trj_rows(&w.path("controller.trj")), trj_rows(&file));
 }
 
 #[test]
 fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let w = World::new("replayother");
-    let file = plan(&w, "plan.trj");
+    let file = plan(&w);
     let c = w.spawn(controller(&w, "20", "10"));
     std::thread::sleep(Duration::from_millis(300));
     let mut planned = w.cmd("planner");
@@ -317,7 +305,7 @@ fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
 #[test]
 fn replay_flags_that_contradict_the_file_are_refused() {
     let w = World::new("replayflags");
-    let file = plan(&w, "plan.trj");
+    let file = plan(&w);
     for flag in [["--dt", "0.01"], ["--turns", "2"], ["--profile", "seed"]] {
         let o = w
             .cmd("planner")

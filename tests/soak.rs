@@ -6,14 +6,9 @@
 
 mod common;
 
-use common::{json, text, trj_rows, World};
+use common::{json, plan_rows, serial, text, trj_rows, World};
 use std::process::Output;
-use std::sync::Mutex;
 use std::time::Duration;
-
-/// The soaks check "no underrun" and tick timing: run them one at a time, not side by side on
-/// the test harness's threads.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// The check names of the verdict, in the order they are printed.
 const CHECKS: [&str; 5] = [
@@ -24,22 +19,10 @@ const CHECKS: [&str; 5] = [
     "memory flat",
 ];
 
-/// `deburr plan` rows for the default job at `points` per edge.
-fn plan_rows(w: &World, points: u32) -> Vec<String> {
-    let out = w.path("plan.trj");
-    let run = w
-        .cmd("plan")
-        .args(["--points-per-edge", &points.to_string(), "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", text(&run));
-    trj_rows(&out)
-}
-
 /// Runs `deburr soak` in `w` with `args`, a report and a record, within `timeout`.
 fn soak(w: &World, args: &[&str], timeout: Duration) -> Output {
-    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    // The soaks check "no underrun" and tick timing: one at a time.
+    let _serial = serial();
     let mut c = w.cmd("soak");
     c.arg("--report").arg(w.path("soak.json"));
     c.arg("--record").arg(w.path("record.trj"));

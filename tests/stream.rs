@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{json, text, trj_rows, World};
+use common::{json, plan_rows, text, trj_rows, unless_given, World};
 use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
@@ -11,52 +11,24 @@ const MINUTE: Duration = Duration::from_secs(60);
 /// 64 at 40 ms (2.56 s), so a busy test machine does not starve the controller.
 const LOOKAHEAD: &str = "1000";
 
-/// `deburr plan` rows for the default job at `points` per edge.
-fn plan_rows(w: &World, points: u32) -> Vec<String> {
-    let out = w.path("plan.trj");
-    let status = w
-        .cmd("plan")
-        .args(["--points-per-edge", &points.to_string(), "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(status.status.success(), "{}", text(&status));
-    trj_rows(&out)
-}
-
-/// Adds `defaults` (flag, value) unless `extra` sets the flag itself, then `extra`.
-fn with_defaults(c: &mut std::process::Command, defaults: &[(&str, &str)], extra: &[&str]) {
-    for (flag, value) in defaults {
-        if !extra.contains(flag) {
-            c.args([flag, value]);
-        }
-    }
-    c.args(extra);
-}
-
+/// A controller (`common::controller`, report `controller.json`, record `controller.trj`) with
+/// the lookahead of these tests unless `extra` gives one.
 fn controller(w: &World, extra: &[&str]) -> std::process::Command {
-    let mut c = w.cmd("controller");
-    c.arg("--report").arg(w.path("controller.json"));
-    c.arg("--record").arg(w.path("record.trj"));
-    let defaults = [
-        ("--period-ms", "2"),
-        ("--speed-check-period-ms", "40"),
-        ("--idle-timeout-s", "20"),
-        ("--lookahead", LOOKAHEAD),
-    ];
-    with_defaults(&mut c, &defaults, extra);
-    c
+    common::controller(
+        w,
+        "controller",
+        &unless_given(&[("--lookahead", LOOKAHEAD)], extra),
+    )
 }
 
+/// A planner (`common::planner`, summary `planner.json`) with the lookahead of these tests
+/// unless `extra` gives one.
 fn planner(w: &World, extra: &[&str]) -> std::process::Command {
-    let mut c = w.cmd("planner");
-    c.arg("--report").arg(w.path("planner.json"));
-    with_defaults(
-        &mut c,
-        &[("--controller-timeout-s", "20"), ("--lookahead", LOOKAHEAD)],
-        extra,
-    );
-    c
+    common::planner(
+        w,
+        "planner",
+        &unless_given(&[("--lookahead", LOOKAHEAD)], extra),
+    )
 }
 
 fn assert_complete_job(w: &World, rows: usize) {
@@ -112,11 +84,11 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
     assert!(p.status.success(), "planner: {}", text(&p));
     assert_complete_job(&w, 1600);
     assert_eq!(
-        trj_rows(&w.path("record.trj")),
+        trj_rows(&w.path("controller.trj")),
         expected,
         "recorded rows differ from deburr plan"
     );
-    let header = std::fs::read_to_string(w.path("record.trj")).unwrap();
+    let header = std::fs::read_to_string(w.path("controller.trj")).unwrap();
     assert!(
         header.starts_with("      1600    0.00200 \n"),
         "record header gives the period"
@@ -135,7 +107,7 @@ fn planner_first_works_too() {
     assert!(c.status.success(), "controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
     assert_complete_job(&w, 1600);
-    assert_eq!(trj_rows(&w.path("record.trj")), expected);
+    assert_eq!(trj_rows(&w.path("controller.trj")), expected);
 }
 
 #[test]

@@ -1,11 +1,86 @@
-//! Helpers shared by the integration tests: the real binary, per-test iceoryx2 isolation, and
-//! child processes that are always reaped.
+//! Helpers shared by the integration tests: the real binary, per-test iceoryx2 isolation, child
+//! processes that are always reaped, the planner and controller command lines the process tests
+//! start, `deburr plan` rows to compare a stream with, the serial lock of the timing-sensitive
+//! suites, the one bad-input harness ([`bad_input`]) and the one way to count allocations
+//! ([`alloc`], over the library's counting allocator).
 
 #![allow(dead_code)]
 
+pub mod alloc;
+pub mod bad_input;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Holds the test binary's one lock for the rest of a test: suites that run a 2 ms controller
+/// and judge underruns and timing (or share one allocation counter) take turns instead of
+/// running side by side on the harness's threads on two cores.
+pub fn serial() -> MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// `flags` (flag, value) whose flag `extra` does not give itself, then `extra`: the command
+/// line of a test that overrides some of the defaults.
+pub fn unless_given<'a>(defaults: &[(&'a str, &'a str)], extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = Vec::new();
+    for (flag, value) in defaults {
+        if !extra.contains(flag) {
+            args.extend([*flag, *value]);
+        }
+    }
+    args.extend_from_slice(extra);
+    args
+}
+
+/// A controller at 2 ms periods with steps checked over the plans' 40 ms (a dry run 20x faster
+/// than real time) and an idle timeout of 20 s, writing `name`.json (its report) and `name`.trj
+/// (its record); `extra` follows, and replaces any of those defaults it gives.
+pub fn controller(w: &World, name: &str, extra: &[&str]) -> Command {
+    let mut c = w.cmd("controller");
+    c.env("NO_COLOR", "1");
+    c.arg("--report").arg(w.path(&format!("{name}.json")));
+    c.arg("--record").arg(w.path(&format!("{name}.trj")));
+    let defaults = [
+        ("--period-ms", "2"),
+        ("--speed-check-period-ms", "40"),
+        ("--idle-timeout-s", "20"),
+    ];
+    c.args(unless_given(&defaults, extra));
+    c
+}
+
+/// A planner (`-v`, so that it logs where it resumes) waiting up to 20 s for a controller and
+/// writing `name`.json (its summary); `extra` follows, and replaces the timeout if it gives one.
+pub fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
+    let mut c = w.cmd("planner");
+    c.env("NO_COLOR", "1");
+    c.arg("-v");
+    c.arg("--report").arg(w.path(&format!("{name}.json")));
+    c.args(unless_given(&[("--controller-timeout-s", "20")], extra));
+    c
+}
+
+/// `deburr plan` of the default job at `points` per edge, written to `plan<points>.trj`.
+pub fn plan_file(w: &World, points: u32) -> PathBuf {
+    let out = w.path(&format!("plan{points}.trj"));
+    let run = w
+        .cmd("plan")
+        .args(["--points-per-edge", &points.to_string(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    out
+}
+
+/// The rows of `deburr plan` of the default job at `points` per edge, as the file writes them.
+pub fn plan_rows(w: &World, points: u32) -> Vec<String> {
+    trj_rows(&plan_file(w, points))
+}
 
 /// The built `deburr` binary.
 pub fn deburr() -> Command {
