@@ -4,6 +4,7 @@
 
 pub mod forward;
 pub mod model;
+mod names;
 pub mod reach;
 pub mod seed;
 
@@ -11,6 +12,5 @@ pub use forward::{
     forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
 };
 pub use model::{DhJoint, Joints, ModelError, RobotModel, JOINTS};
-pub use reach::{
-    reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode, UnknownName,
-};
+pub use names::UnknownName;
+pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};
