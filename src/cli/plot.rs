@@ -171,16 +171,8 @@ impl PlotCmd {
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let layout = a.input.layout(t.rows.len());
-                let last = (t.rows.len() - 1).max(1) as f64;
-                let at = at.unwrap_or_else(|| match &layout {
-                    Some(p) => (0..4u64)
-                        .map(|e| {
-                            let n = p.points_per_edge as u64;
-                            ((e * n + n / 2) as f64 / last).min(1.0)
-                        })
-                        .collect(),
-                    None => vec![0.0, 0.25, 0.5, 0.75],
-                });
+                let at =
+                    at.unwrap_or_else(|| robot::default_moments(t.rows.len(), layout.as_ref()));
                 let picture = RobotPlot {
                     model: &model,
                     trajectory: &t,

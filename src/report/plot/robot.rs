@@ -46,6 +46,21 @@ const AXIS: RGBColor = RGBColor(200, 30, 60);
 const BLOCK: RGBColor = RGBColor(150, 150, 150);
 const SPIN: RGBColor = RGBColor(120, 60, 170);
 
+/// The moments drawn when none are chosen, as fractions of a job of `rows` rows: the middle of
+/// each edge of the first turn where the rows follow `layout`, else quarters of the job.
+pub fn default_moments(rows: usize, layout: Option<&BlockPath>) -> Vec<f64> {
+    let last = (rows.max(1) - 1).max(1) as f64;
+    match layout {
+        Some(p) => (0..4u64)
+            .map(|e| {
+                let n = p.points_per_edge as u64;
+                ((e * n + n / 2) as f64 / last).min(1.0)
+            })
+            .collect(),
+        None => vec![0.0, 0.25, 0.5, 0.75],
+    }
+}
+
 /// Everything drawn of the arm at one row, in base coordinates.
 struct ArmPoints {
     /// Joint i's origin (frame i-1), i = 1..6.
