@@ -433,17 +433,8 @@ fn foreign_subscriber(
         .unwrap()
 }
 
-#[test]
-fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
-    let env = common::env("buffer");
-    let planner = env.node("planner");
-    let foreign = env.node("foreign-controller");
-
-    // Planner first: the planner's next send refuses the newcomer before delivering anything.
-    let svc = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap();
-    let publisher = svc.publisher(Duration::from_millis(100)).unwrap();
-    let sub = foreign_subscriber(&foreign, 32);
-    let err = publisher.send(&setpoint(0)).unwrap_err();
+/// `err` refuses a controller buffer of 32 against a lookahead of 64, naming both and the contract.
+fn assert_refused_32_of_64(err: &IpcError) {
     assert!(
         matches!(
             err,
@@ -463,6 +454,20 @@ fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
             && shown.contains("docs/controller-contract.md"),
         "{shown}"
     );
+}
+
+#[test]
+fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
+    let env = common::env("buffer");
+    let planner = env.node("planner");
+    let foreign = env.node("foreign-controller");
+
+    // Planner first: the planner's next send refuses the newcomer before delivering anything.
+    let svc = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap();
+    let publisher = svc.publisher(Duration::from_millis(100)).unwrap();
+    let sub = foreign_subscriber(&foreign, 32);
+    let err = publisher.send(&setpoint(0)).unwrap_err();
+    assert_refused_32_of_64(&err);
     assert!(sub.receive().unwrap().is_none(), "a setpoint reached it");
     // It stays refused, send after send.
     assert!(publisher.send(&setpoint(0)).is_err());
@@ -489,17 +494,7 @@ fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
     let _ctl_svc = open_setpoint_service(&foreign, &common::ns(), 64, Role::Controller).unwrap();
     let _sub = foreign_subscriber(&foreign, 32);
     let err = open_setpoint_service(&planner, &common::ns(), 64, Role::Planner).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            IpcError::ControllerBufferMismatch {
-                buffer: 32,
-                lookahead: 64,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert_refused_32_of_64(&err);
     // A controller (or observer) opening the service does not judge other subscribers.
     assert!(open_setpoint_service(&foreign, &common::ns(), 64, Role::Controller).is_ok());
 }
