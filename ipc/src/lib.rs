@@ -78,6 +78,14 @@ pub use services::{
     FeedbackSubscriber, Role, SetpointPublisher, SetpointService, SetpointSubscriber,
     DEFAULT_LOOKAHEAD, DEFAULT_MAX_SEND_WAIT, MAX_LOOKAHEAD,
 };
+/// The QoS values both services are opened with (the contract a foreign peer must match).
+pub use services::{
+    FEEDBACK_BACKPRESSURE, FEEDBACK_HISTORY_SIZE, FEEDBACK_MAX_PUBLISHERS, FEEDBACK_SAFE_OVERFLOW,
+    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE, PUBLISHER_MAX_LOANED_SAMPLES,
+    SETPOINT_BACKPRESSURE, SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS,
+    SETPOINT_MAX_SUBSCRIBERS, SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+};
 pub use setup::{build_config, create_node, PREFIX_ENV_VAR};
 pub use wire::{
     ControllerFeedback, ControllerState, ReachStatusCode, Setpoint, WireError,

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{BackpressureStrategy, Node};
+use iceoryx2::prelude::Node;
 
 use super::qos::{connect, create_port, feedback_qos, open_pubsub, Factory};
 use super::{Role, MAX_FEEDBACK_SUBSCRIBERS};
@@ -49,8 +49,8 @@ impl FeedbackService {
         let publisher = create_port(&self.factory, &self.name, (Role::Controller, 1), || {
             self.factory
                 .publisher_builder()
-                .max_loaned_samples(1)
-                .backpressure_strategy(BackpressureStrategy::DiscardData)
+                .max_loaned_samples(super::PUBLISHER_MAX_LOANED_SAMPLES)
+                .backpressure_strategy(super::FEEDBACK_BACKPRESSURE)
                 .create()
         })?;
         Ok(FeedbackPublisher {
@@ -69,8 +69,8 @@ impl FeedbackService {
             || {
                 self.factory
                     .subscriber_builder()
-                    .buffer_size(1)
-                    .history_request(1)
+                    .buffer_size(super::FEEDBACK_SUBSCRIBER_BUFFER_SIZE)
+                    .history_request(super::FEEDBACK_HISTORY_SIZE)
                     .create()
             },
         )?;

@@ -24,6 +24,8 @@ pub use setpoints::{
 
 use core::time::Duration;
 
+use iceoryx2::prelude::BackpressureStrategy;
+
 /// Default lookahead: capacity of the controller's setpoint buffer.
 pub const DEFAULT_LOOKAHEAD: usize = 64;
 /// Largest accepted lookahead.
@@ -36,6 +38,35 @@ pub const LIVENESS_CHECK_INTERVAL: Duration = Duration::from_millis(50);
 pub const MAX_NODES_PER_SERVICE: usize = 8;
 /// Most subscribers of the feedback service (the planner plus observers).
 pub const MAX_FEEDBACK_SUBSCRIBERS: usize = 4;
+
+// The QoS of both services, as constants so that the generated C header and Python module
+// (`ipc/wire-gen`) carry the values this crate opens the services with.
+/// Publishers of `<ns>/setpoints`: the one planner.
+pub const SETPOINT_MAX_PUBLISHERS: usize = 1;
+/// Subscribers of `<ns>/setpoints`: the one controller.
+pub const SETPOINT_MAX_SUBSCRIBERS: usize = 1;
+/// History of `<ns>/setpoints`: none (a late subscriber gets no old setpoints).
+pub const SETPOINT_HISTORY_SIZE: usize = 0;
+/// Setpoints a controller may hold borrowed at once.
+pub const SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+/// `<ns>/setpoints` never overwrites an unread setpoint: a full buffer makes the planner wait.
+pub const SETPOINT_SAFE_OVERFLOW: bool = false;
+/// What the planner's publisher does on a full controller buffer: wait (bounded by its handler).
+pub const SETPOINT_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::RetryUntilDelivered;
+/// Publishers of `<ns>/feedback`: the one controller.
+pub const FEEDBACK_MAX_PUBLISHERS: usize = 1;
+/// Buffer of each `<ns>/feedback` subscriber: the latest feedback only.
+pub const FEEDBACK_SUBSCRIBER_BUFFER_SIZE: usize = 1;
+/// History of `<ns>/feedback`: the last feedback, delivered to a subscriber that comes later.
+pub const FEEDBACK_HISTORY_SIZE: usize = 1;
+/// Feedback samples a subscriber may hold borrowed at once.
+pub const FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+/// `<ns>/feedback` overwrites an unread feedback with the newer one.
+pub const FEEDBACK_SAFE_OVERFLOW: bool = true;
+/// What the controller's feedback publisher does on a full subscriber buffer: never wait.
+pub const FEEDBACK_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::DiscardData;
+/// Samples a publisher of either service may hold loaned at once.
+pub const PUBLISHER_MAX_LOANED_SAMPLES: usize = 1;
 
 /// Which process opens a service: words the error messages, and a planner checks the buffer of
 /// every controller connected to the setpoint service.

@@ -17,7 +17,13 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::static_config::publish_subscribe::StaticConfig as PubSubStaticConfig;
 use iceoryx2::service::Service as _;
 
-use super::{Role, MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE};
+use super::{
+    Role, FEEDBACK_HISTORY_SIZE, FEEDBACK_MAX_PUBLISHERS, FEEDBACK_SAFE_OVERFLOW,
+    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE, SETPOINT_HISTORY_SIZE,
+    SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS, SETPOINT_SAFE_OVERFLOW,
+    SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+};
 use crate::{IpcError, IpcService};
 
 /// A publish-subscribe port factory of ours (no user header).
@@ -41,12 +47,12 @@ pub(super) struct Qos {
 /// overflow (a full buffer makes the planner wait).
 pub(super) fn setpoint_qos(lookahead: usize) -> Qos {
     Qos {
-        max_publishers: 1,
-        max_subscribers: 1,
+        max_publishers: SETPOINT_MAX_PUBLISHERS,
+        max_subscribers: SETPOINT_MAX_SUBSCRIBERS,
         subscriber_buffer: lookahead,
-        history: 0,
-        subscriber_borrowed: 1,
-        safe_overflow: false,
+        history: SETPOINT_HISTORY_SIZE,
+        subscriber_borrowed: SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+        safe_overflow: SETPOINT_SAFE_OVERFLOW,
         max_nodes: MAX_NODES_PER_SERVICE,
         buffer_is_lookahead: true,
     }
@@ -55,12 +61,12 @@ pub(super) fn setpoint_qos(lookahead: usize) -> Qos {
 /// `<ns>/feedback`: one controller, a few readers of the latest value, history 1, safe overflow.
 pub(super) fn feedback_qos() -> Qos {
     Qos {
-        max_publishers: 1,
+        max_publishers: FEEDBACK_MAX_PUBLISHERS,
         max_subscribers: MAX_FEEDBACK_SUBSCRIBERS,
-        subscriber_buffer: 1,
-        history: 1,
-        subscriber_borrowed: 1,
-        safe_overflow: true,
+        subscriber_buffer: FEEDBACK_SUBSCRIBER_BUFFER_SIZE,
+        history: FEEDBACK_HISTORY_SIZE,
+        subscriber_borrowed: FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+        safe_overflow: FEEDBACK_SAFE_OVERFLOW,
         max_nodes: MAX_NODES_PER_SERVICE,
         buffer_is_lookahead: false,
     }

@@ -12,9 +12,7 @@ use iceoryx2::node::NodeView;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
-use iceoryx2::prelude::{
-    BackpressureStrategy, CallbackProgression, Node, NodeState, PortFactory as _,
-};
+use iceoryx2::prelude::{CallbackProgression, Node, NodeState, PortFactory as _};
 
 use super::qos::{connect, create_port, open_pubsub, setpoint_qos, Factory};
 use super::{Role, LIVENESS_CHECK_INTERVAL, MAX_LOOKAHEAD};
@@ -119,8 +117,8 @@ impl SetpointService {
             let handler_state = Arc::clone(&wait);
             self.factory
                 .publisher_builder()
-                .max_loaned_samples(1)
-                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                .max_loaned_samples(super::PUBLISHER_MAX_LOANED_SAMPLES)
+                .backpressure_strategy(super::SETPOINT_BACKPRESSURE)
                 .set_backpressure_handler(move |info: &BackpressureInfo| {
                     handler_state.on_backpressure(info)
                 })
