@@ -1,0 +1,37 @@
+//! Build script of `deburr`: only tells the foreign-controller tests (tests/foreign_controller.rs)
+//! whether python3 with the iceoryx2 0.10.0 bindings is here, as `cfg(deburr_python_iceoryx2)`,
+//! so that without them those tests are `#[ignore]`d with the reason rather than passed
+//! silently. Under CI (`CI` set) the cfg is always on: .ci/run installs the bindings, and a
+//! missing install then fails the tests instead of hiding them.
+
+use std::process::Command;
+
+/// Prints python's package folder, then exits 0 only if iceoryx2 0.10.0 imports.
+const PROBE: &str = "import sysconfig; print(sysconfig.get_paths()['purelib'], flush=True)\n\
+                     import importlib.metadata as m, sys, iceoryx2\n\
+                     sys.exit(m.version('iceoryx2') != '0.10.0')";
+
+fn main() {
+    println!("cargo::rustc-check-cfg=cfg(deburr_python_iceoryx2)");
+    println!("cargo::rerun-if-changed=build.rs");
+    println!("cargo::rerun-if-env-changed=PATH");
+    println!("cargo::rerun-if-env-changed=CI");
+    let probe = Command::new("python3").args(["-c", PROBE]).output();
+    let found = probe.as_ref().is_ok_and(|o| o.status.success());
+    if let Ok(out) = &probe {
+        let packages = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        if !packages.is_empty() {
+            // Probe again when the bindings are upgraded or removed, or (watching the whole
+            // package folder only where they are missing) installed.
+            let watched = if found {
+                format!("{packages}/iceoryx2")
+            } else {
+                packages
+            };
+            println!("cargo::rerun-if-changed={watched}");
+        }
+    }
+    if found || std::env::var_os("CI").is_some() {
+        println!("cargo::rustc-cfg=deburr_python_iceoryx2");
+    }
+}

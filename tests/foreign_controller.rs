@@ -1,0 +1,196 @@
+//! Foreign controllers against the real planner: the Python examples in examples/controllers/
+//! (iceoryx2's Python bindings and the generated ipc/python/deburr_wire.py, nothing of deburr's
+//! Rust code) run as real processes beside the built `deburr planner`, each test in its own
+//! iceoryx2 prefix. Without python3 and the iceoryx2 0.10.0 module these tests are ignored
+//! (build.rs probes; CI installs the module and always runs them).
+
+mod common;
+
+use common::{text, trj_rows, World};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+const MINUTE: Duration = Duration::from_secs(60);
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/controllers/python")
+        .join(name)
+}
+
+/// A Python example in `w`'s iceoryx2 prefix and service namespace.
+fn python(w: &World, script: &str, args: &[&str]) -> Command {
+    let mut c = Command::new("python3");
+    c.arg(example(script))
+        .env("DEBURR_IOX_PREFIX", &w.prefix)
+        .args(["--service", &w.service])
+        .args(args);
+    c
+}
+
+/// `deburr plan` rows of one turn of the default job.
+fn one_turn_plan(w: &World) -> Vec<String> {
+    let out = w.path("plan.trj");
+    let o = w
+        .cmd("plan")
+        .args(["--turns", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = trj_rows(&out);
+    assert_eq!(rows.len(), 400);
+    rows
+}
+
+fn planner(w: &World, extra: &[&str]) -> Command {
+    let mut c = w.cmd("planner");
+    c.args(["--turns", "1", "--controller-timeout-s", "20"]);
+    c.args(extra);
+    c
+}
+
+/// The Python controller's record: (seq, the .trj row text of its joints).
+fn record(path: &Path) -> Vec<(u64, String)> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    text.lines()
+        .map(|l| {
+            let (seq, row) = l.split_once(' ').expect("seq, then the joints");
+            (seq.parse().expect("a seq"), row.to_string())
+        })
+        .collect()
+}
+
+/// The record holds exactly `seqs`, in order, each equal to the plan's row to the printed decimals.
+fn assert_record_is_plan(rec: &[(u64, String)], seqs: std::ops::Range<u64>, plan: &[String]) {
+    let got: Vec<u64> = rec.iter().map(|(s, _)| *s).collect();
+    assert_eq!(
+        got,
+        seqs.collect::<Vec<_>>(),
+        "not every setpoint once and in order"
+    );
+    for (seq, row) in rec {
+        assert_eq!(
+            row, &plan[*seq as usize],
+            "setpoint {seq} differs from deburr plan"
+        );
+    }
+}
+
+fn python_controller_takes_one_turn(controller_first: bool) {
+    let w = World::new(if controller_first {
+        "pyctlfirst"
+    } else {
+        "pyplanfirst"
+    });
+    let plan = one_turn_plan(&w);
+    let rec = w.path("record.txt");
+    let controller = || {
+        let mut c = python(&w, "controller.py", &["--period-ms", "4", "--record"]);
+        c.arg(&rec);
+        w.spawn(c)
+    };
+    let (c, p) = if controller_first {
+        let c = controller();
+        std::thread::sleep(Duration::from_millis(500));
+        (c, w.spawn(planner(&w, &[])))
+    } else {
+        let p = w.spawn(planner(&w, &[]));
+        std::thread::sleep(Duration::from_millis(500));
+        (controller(), p)
+    };
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "python controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    assert!(
+        String::from_utf8_lossy(&c.stdout).contains("consumed 400 (seq 0 .. 399) of 400"),
+        "{}",
+        text(&c)
+    );
+    assert_record_is_plan(&record(&rec), 0..400, &plan);
+}
+
+#[test]
+#[cfg_attr(
+    not(deburr_python_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
+)]
+fn python_controller_started_first_takes_400_of_400_in_order_equal_to_the_plan() {
+    python_controller_takes_one_turn(true);
+}
+
+#[test]
+#[cfg_attr(
+    not(deburr_python_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
+)]
+fn python_controller_started_second_takes_400_of_400_in_order_equal_to_the_plan() {
+    python_controller_takes_one_turn(false);
+}
+
+/// What it checks: a controller that took setpoints 0..99 and left without one word of feedback
+/// is followed by a successor, and no seq below 100 reaches that successor unless the operator
+/// says so: the planner stops instead of replaying the job (exit 1, naming `--resume-from`), and
+/// `deburr planner --resume-from 100` continues at 100, every later setpoint once, in order and
+/// equal to the plan. (On a planner that trusts feedback alone, the successor is sent the whole
+/// job again from seq 0: the first 100 points cut twice.)
+#[test]
+#[ignore = "needs the planner accounting of branch core"]
+fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_from() {
+    let w = World::new("pynaive");
+    let plan = one_turn_plan(&w);
+    let first = w.spawn(planner(&w, &[]));
+    let naive_rec = w.path("naive.txt");
+    let mut naive = python(&w, "naive_controller.py", &["--take", "100", "--record"]);
+    naive.arg(&naive_rec);
+    let naive = w.spawn(naive).wait(MINUTE);
+    assert!(naive.status.success(), "naive controller: {}", text(&naive));
+    let taken: Vec<u64> = std::fs::read_to_string(&naive_rec)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(taken, (0..100).collect::<Vec<_>>());
+
+    let rec = w.path("successor.txt");
+    let mut successor = python(
+        &w,
+        "controller.py",
+        &["--period-ms", "4", "--idle-timeout-s", "30", "--record"],
+    );
+    successor.arg(&rec);
+    let successor = w.spawn(successor);
+    let first = first.wait(MINUTE);
+    let early: Vec<u64> = record(&rec)
+        .iter()
+        .map(|(s, _)| *s)
+        .filter(|&s| s < 100)
+        .collect();
+    assert!(
+        early.is_empty(),
+        "the successor was sent seqs the naive controller had already taken, without --resume-from: {early:?}\nplanner: {}",
+        text(&first)
+    );
+    assert!(
+        !first.status.success() && String::from_utf8_lossy(&first.stderr).contains("--resume-from"),
+        "the planner must stop and name --resume-from: {}",
+        text(&first)
+    );
+
+    let resumed = w.spawn(planner(&w, &["--resume-from", "100"]));
+    let successor = successor.wait(MINUTE);
+    let resumed = resumed.wait(MINUTE);
+    assert!(
+        successor.status.success(),
+        "successor: {}",
+        text(&successor)
+    );
+    assert!(
+        resumed.status.success(),
+        "resumed planner: {}",
+        text(&resumed)
+    );
+    assert_record_is_plan(&record(&rec), 100..400, &plan);
+}
