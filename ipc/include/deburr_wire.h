@@ -155,7 +155,7 @@ enum deburr_controller_state {
 typedef struct deburr_setpoint {
     /** Sequence number, 0 upwards across the whole job, no gaps. */
     uint64_t seq;
-    /** Planner's CLOCK_MONOTONIC in ns at publish (see `clock::monotonic_ns`). */
+    /** Planner's CLOCK_MONOTONIC in ns at publish. */
     uint64_t publish_time_ns;
     /** Number of rows (setpoints) in the whole job. */
     uint64_t total_rows;

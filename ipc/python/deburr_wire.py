@@ -157,7 +157,7 @@ class Setpoint(ctypes.Structure):
     _fields_ = [
         # Sequence number, 0 upwards across the whole job, no gaps.
         ("seq", ctypes.c_uint64),
-        # Planner's CLOCK_MONOTONIC in ns at publish (see `clock::monotonic_ns`).
+        # Planner's CLOCK_MONOTONIC in ns at publish.
         ("publish_time_ns", ctypes.c_uint64),
         # Number of rows (setpoints) in the whole job.
         ("total_rows", ctypes.c_uint64),

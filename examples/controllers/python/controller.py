@@ -79,11 +79,7 @@ def main(argv):
     args = parse_args(argv)
     config = deburr_iox.build_config(prefix=args.prefix, config_file=args.iox_config)
     node = deburr_iox.create_node(config, "python-controller")
-    setpoints = deburr_iox.open_setpoint_service(node, args.service, args.lookahead)
-    subscriber = deburr_iox.setpoint_subscriber(setpoints, args.lookahead)
     feedback = deburr_iox.feedback_publisher(deburr_iox.open_feedback_service(node, args.service))
-    record = open(args.record, "w", encoding="ascii") if args.record else None
-
     fb = wire.ControllerFeedback(
         last_consumed_seq=wire.NO_SEQ_CONSUMED,
         state=wire.ControllerState.WAITING,
@@ -93,6 +89,13 @@ def main(argv):
     has_executed = hasattr(wire.ControllerFeedback, "last_executed_seq")
     if has_executed:
         fb.last_executed_seq = wire.NO_SEQ_CONSUMED
+    fb.publish_time_ns = time.monotonic_ns()
+    # Feedback before the first setpoint can arrive: the planner then knows this controller
+    # speaks, and reads every take from the feedback published before the next one.
+    feedback.send_copy(fb)
+    setpoints = deburr_iox.open_setpoint_service(node, args.service, args.lookahead)
+    subscriber = deburr_iox.setpoint_subscriber(setpoints, args.lookahead)
+    record = open(args.record, "w", encoding="ascii") if args.record else None
     period_ns = int(args.period_ms * 1e6)
     prefill_ticks = min(math.ceil(PREFILL_S * 1e9 / period_ns), args.lookahead // 2)
     idle_ticks = max(1, int(args.idle_timeout_s * 1e9 / period_ns))

@@ -6,7 +6,8 @@
 //! This crate owns: the table of the wire types ([`STRUCTS`], [`ENUMS`], [`WIRE_CONSTS`], built by
 //! `build.rs` from `ipc/src/wire.rs` with `offset_of!`, `size_of` and the crate's own constants),
 //! the service constants a peer needs ([`sections`]: names, QoS, iceoryx2 version), the renderers
-//! ([`c_header`], [`python_module`], [`golden`]), and the check that the committed files are
+//! ([`c_header`], [`python_module`], [`golden`], and the tables spliced into
+//! `docs/controller-contract.md`: [`splice`]), and the check that the committed files are
 //! what the generator makes now ([`stale_files`]). The binary writes or checks them:
 //!
 //! ```text
@@ -26,6 +27,7 @@
 
 mod c;
 mod golden;
+mod markdown;
 mod python;
 
 use std::path::{Path, PathBuf};
@@ -35,6 +37,7 @@ use deburr_ipc::wire as w;
 
 pub use c::c_header;
 pub use golden::{golden, golden_values, parse_golden, Golden};
+pub use markdown::{splice, CONTRACT_PATH};
 pub use python::python_module;
 
 /// The scalar type of a wire field (or of each element of an array field).
@@ -396,13 +399,19 @@ pub(crate) fn plain_doc(doc: &str) -> String {
         .split("\n\n")
         .map(|para| {
             let mut text = para.split_whitespace().collect::<Vec<_>>().join(" ");
-            for (lead, keep) in [("; read it with [`", ""), (" Read it with [`", "")] {
+            for (lead, keep) in [
+                ("; read it with [`", ""),
+                (" Read it with [`", ""),
+                (" (see [`", ""),
+            ] {
                 while let Some(start) = text.find(lead) {
                     let Some(len) = text[start + lead.len()..].find("`]") else {
                         break;
                     };
                     let end = start + lead.len() + len + 2;
-                    let rest = if lead.starts_with(' ') {
+                    let rest = if lead.starts_with(" (") {
+                        text[end..].strip_prefix(')').unwrap_or(&text[end..])
+                    } else if lead.starts_with(' ') {
                         text[end..].strip_prefix('.').unwrap_or(&text[end..])
                     } else {
                         &text[end..]
@@ -449,12 +458,16 @@ pub const C_HEADER_PATH: &str = "ipc/include/deburr_wire.h";
 /// The generated Python module, relative to the repository root.
 pub const PYTHON_MODULE_PATH: &str = "ipc/python/deburr_wire.py";
 
-/// Every generated file: (path relative to the repository root, content).
-pub fn outputs() -> Result<Vec<(String, String)>, String> {
+/// Every generated file: (path relative to the repository root, content). The contract under
+/// `root` is read and its generated blocks replaced.
+pub fn outputs(root: &Path) -> Result<Vec<(String, String)>, String> {
     check_table()?;
+    let contract = std::fs::read_to_string(root.join(CONTRACT_PATH))
+        .map_err(|e| format!("{CONTRACT_PATH}: {e}"))?;
     let mut files = vec![
         (C_HEADER_PATH.to_string(), c_header()),
         (PYTHON_MODULE_PATH.to_string(), python_module()),
+        (CONTRACT_PATH.to_string(), splice(&contract)?),
     ];
     for s in STRUCTS {
         files.push((
@@ -468,7 +481,7 @@ pub fn outputs() -> Result<Vec<(String, String)>, String> {
 /// The generated files under `root` that are missing or differ from [`outputs`], and golden
 /// files no struct makes any more, each with what is wrong.
 pub fn stale_files(root: &Path) -> Result<Vec<String>, String> {
-    let files = outputs()?;
+    let files = outputs(root)?;
     let mut stale = Vec::new();
     for (path, want) in &files {
         match std::fs::read_to_string(root.join(path)) {

@@ -1,6 +1,6 @@
 //! `deburr-wire-gen --check | --write`: checks (exit 1, naming each stale file) or rewrites the
 //! generated wire files: `ipc/include/deburr_wire.h`, `ipc/python/deburr_wire.py` and
-//! `ipc/golden/*.txt`.
+//! `ipc/golden/*.txt`, and the generated tables in `docs/controller-contract.md`.
 
 use std::process::ExitCode;
 
@@ -26,7 +26,7 @@ fn main() -> ExitCode {
             }
         },
         Some("--write") => {
-            let files = match deburr_wire_gen::outputs() {
+            let files = match deburr_wire_gen::outputs(&root) {
                 Ok(files) => files,
                 Err(e) => {
                     eprintln!("error: {e}");
