@@ -33,7 +33,11 @@ fn value(name: &str) -> String {
 }
 
 fn one_line(doc: &str) -> String {
-    plain_doc(doc).split_whitespace().collect::<Vec<_>>().join(" ").replace('|', "\\|")
+    plain_doc(doc)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .replace('|', "\\|")
 }
 
 fn find_struct(name: &str) -> &'static Struct {
@@ -50,8 +54,14 @@ fn services() -> String {
     let rows: [(&str, String, String); 13] = [
         (
             "service name",
-            format!("`<namespace>/{}`", value("SETPOINTS_SUFFIX").trim_matches('`')),
-            format!("`<namespace>/{}`", value("FEEDBACK_SUFFIX").trim_matches('`')),
+            format!(
+                "`<namespace>/{}`",
+                value("SETPOINTS_SUFFIX").trim_matches('`')
+            ),
+            format!(
+                "`<namespace>/{}`",
+                value("FEEDBACK_SUFFIX").trim_matches('`')
+            ),
         ),
         (
             "payload type name",
@@ -216,7 +226,9 @@ fn constants() -> String {
     for section in sections() {
         for c in section.consts {
             let v = match c.value {
-                Value::Bool(b) => format!("{} (`{}`)", u8::from(b), if b { "True" } else { "False" }),
+                Value::Bool(b) => {
+                    format!("{} (`{}`)", u8::from(b), if b { "True" } else { "False" })
+                }
                 other => shown(other),
             };
             writeln!(t, "| `{}` | {v} | {} |", c.name, one_line(c.doc)).unwrap();
@@ -248,7 +260,9 @@ pub fn splice(doc: &str) -> Result<String, String> {
             ));
         };
         if e < b {
-            return Err(format!("{CONTRACT_PATH}: block {name} ends before it begins"));
+            return Err(format!(
+                "{CONTRACT_PATH}: block {name} ends before it begins"
+            ));
         }
         out = format!("{}{begin}{content}{}", &out[..b], &out[e..]);
     }
