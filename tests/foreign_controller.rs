@@ -44,6 +44,23 @@ fn one_turn_plan(w: &World) -> Vec<String> {
     rows
 }
 
+/// Waits until `w`'s `<ns>/setpoints` service exists (made by whichever process started first),
+/// so that a test's start order does not depend on how fast python3 starts.
+fn wait_for_setpoint_service(w: &World) {
+    use deburr_ipc::iceoryx2::prelude::{MessagingPattern, ServiceName};
+    use deburr_ipc::iceoryx2::service::Service as _;
+    let config = deburr_ipc::build_config(None, Some(&w.prefix)).unwrap();
+    let name = ServiceName::new(&format!("{}/setpoints", w.service)).unwrap();
+    let until = std::time::Instant::now() + MINUTE;
+    while !matches!(
+        deburr_ipc::IpcService::details(&name, &config, MessagingPattern::PublishSubscribe),
+        Ok(Some(_))
+    ) {
+        assert!(std::time::Instant::now() < until, "{name} never appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 fn planner(w: &World, extra: &[&str]) -> Command {
     let mut c = w.cmd("planner");
     c.args(["--turns", "1", "--controller-timeout-s", "20"]);
@@ -93,11 +110,11 @@ fn python_controller_takes_one_turn(controller_first: bool) {
     };
     let (c, p) = if controller_first {
         let c = controller();
-        std::thread::sleep(Duration::from_millis(500));
+        wait_for_setpoint_service(&w);
         (c, w.spawn(planner(&w, &[])))
     } else {
         let p = w.spawn(planner(&w, &[]));
-        std::thread::sleep(Duration::from_millis(500));
+        wait_for_setpoint_service(&w);
         (controller(), p)
     };
     let c = c.wait(MINUTE);
@@ -128,6 +145,53 @@ fn python_controller_started_first_takes_400_of_400_in_order_equal_to_the_plan()
 )]
 fn python_controller_started_second_takes_400_of_400_in_order_equal_to_the_plan() {
     python_controller_takes_one_turn(false);
+}
+
+/// A Python controller asking for a subscriber buffer of 32 against a planner's lookahead of 64
+/// is refused from either start order, the error naming both numbers: by deburr's planner when
+/// the controller made the service, by deburr_iox.py's check when the planner did.
+#[test]
+#[cfg_attr(
+    not(deburr_python_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
+)]
+fn a_python_controller_with_another_lookahead_is_refused_from_either_start_order() {
+    let names_both = |out: &std::process::Output| {
+        let err = String::from_utf8_lossy(&out.stderr);
+        !out.status.success() && err.contains("32") && err.contains("64")
+    };
+    // The controller first: the planner refuses the service it made.
+    let w = World::new("pylookctl");
+    let c = w.spawn(python(
+        &w,
+        "controller.py",
+        &[
+            "--lookahead",
+            "32",
+            "--period-ms",
+            "4",
+            "--idle-timeout-s",
+            "10",
+        ],
+    ));
+    wait_for_setpoint_service(&w);
+    let p = w.spawn(planner(&w, &["--lookahead", "64"])).wait(MINUTE);
+    assert!(names_both(&p), "planner: {}", text(&p));
+    drop(c);
+    // The planner first: the controller is refused.
+    let w = World::new("pylookplan");
+    let p = w.spawn(planner(&w, &["--lookahead", "64"]));
+    wait_for_setpoint_service(&w);
+    let c = w
+        .spawn(python(&w, "controller.py", &["--lookahead", "32"]))
+        .wait(MINUTE);
+    assert!(names_both(&c), "python controller: {}", text(&c));
+    assert!(
+        String::from_utf8_lossy(&c.stderr).contains("subscriber buffer (lookahead) of 64"),
+        "{}",
+        text(&c)
+    );
+    drop(p);
 }
 
 /// What it checks: a controller that took setpoints 0..99 and left without one word of feedback

@@ -64,10 +64,16 @@ def service_name(namespace, suffix):
     return f"{namespace}/{suffix}"
 
 
-def _check_existing(name, static, expected):
+def _check_existing(name, static, expected, lookahead=None):
     """Raises ContractError naming the first setting of ``static`` that differs from ``expected``."""
     for setting, want in expected:
         have = getattr(static, setting)
+        if have != want and setting == "subscriber_max_buffer_size" and lookahead is not None:
+            raise ContractError(
+                f"the setpoint service {name} exists with a subscriber buffer (lookahead) of {have}, "
+                f"but this controller asked for lookahead {lookahead}: the subscriber buffer must be "
+                f"the planner's --lookahead (docs/controller-contract.md); use --lookahead {have}"
+            )
         if have != want:
             raise ContractError(
                 f"the service {name} exists with {setting} = {have}, but deburr's contract says "
@@ -104,6 +110,7 @@ def open_setpoint_service(node, namespace=wire.DEFAULT_NAMESPACE, lookahead=wire
             ("has_safe_overflow", wire.SETPOINT_SAFE_OVERFLOW),
             ("max_nodes", wire.MAX_NODES_PER_SERVICE),
         ],
+        lookahead=lookahead,
     )
     return service
 

@@ -77,6 +77,14 @@ def refusal(sp, job):
 
 def main(argv):
     args = parse_args(argv)
+    try:
+        return run(args)
+    except Exception as e:  # deburr_iox.ContractError, or an iceoryx2 error: say it, exit 1
+        print(f"python controller: error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+
+
+def run(args):
     config = deburr_iox.build_config(prefix=args.prefix, config_file=args.iox_config)
     node = deburr_iox.create_node(config, "python-controller")
     feedback = deburr_iox.feedback_publisher(deburr_iox.open_feedback_service(node, args.service))
