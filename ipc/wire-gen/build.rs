@@ -5,6 +5,7 @@
 //! from the source text; an exhaustive destructuring of each struct makes the build fail if the
 //! parsed field list and the compiled struct ever disagree. Doc comments of the other public
 //! constants under `ipc/src/` are collected too, for the service constants the generator lists.
+//! It also probes for the C and C++ compilers and python3 the tests use ([`probe_tools`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,7 +13,32 @@ use std::path::{Path, PathBuf};
 use quote::ToTokens;
 use syn::{Attribute, Expr, Fields, Item, Lit, Meta, Type, Visibility};
 
+/// Tells the tests which of the foreign tools they run are here, as `cfg(deburr_has_cc)`,
+/// `cfg(deburr_has_cxx)` and `cfg(deburr_has_python3)`, so that where one is missing its tests
+/// are `#[ignore]`d with the reason (the workspace tests need only the Rust toolchain). Under CI
+/// (`CI` set) all are on: .ci/run installs them, and a missing one fails its tests.
+fn probe_tools() {
+    println!("cargo::rerun-if-env-changed=PATH");
+    println!("cargo::rerun-if-env-changed=CI");
+    let ci = std::env::var_os("CI").is_some();
+    for (tool, cfg) in [
+        ("cc", "deburr_has_cc"),
+        ("c++", "deburr_has_cxx"),
+        ("python3", "deburr_has_python3"),
+    ] {
+        println!("cargo::rustc-check-cfg=cfg({cfg})");
+        let found = std::process::Command::new(tool)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if found || ci {
+            println!("cargo::rustc-cfg={cfg}");
+        }
+    }
+}
+
 fn main() {
+    probe_tools();
     let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap());
     let ipc_src = manifest.join("../src");
     let wire = ipc_src.join("wire.rs");

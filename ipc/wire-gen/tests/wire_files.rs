@@ -252,16 +252,25 @@ fn check_c_with(compiler: &str, args: &[&str]) {
 }
 
 #[test]
+#[cfg_attr(
+    not(deburr_has_cc),
+    ignore = "needs a C compiler `cc` (.ci/run installs gcc)"
+)]
 fn c_header_compiles_as_c11_and_the_compiler_lays_it_out_as_rust_does() {
     check_c_with("cc", &["-std=c11"]);
 }
 
 #[test]
+#[cfg_attr(
+    not(deburr_has_cxx),
+    ignore = "needs a C++ compiler `c++` (.ci/run installs g++)"
+)]
 fn c_header_compiles_as_cpp17_and_the_compiler_lays_it_out_as_rust_does() {
     check_c_with("c++", &["-std=c++17", "-x", "c++"]);
 }
 
 #[test]
+#[cfg_attr(not(deburr_has_python3), ignore = "needs python3")]
 fn python_module_lays_out_as_rust_does_and_decodes_the_golden_dumps() {
     let out = run(
         Command::new("python3")
@@ -289,10 +298,14 @@ fn header_with_two_fields_swapped() -> String {
 }
 
 #[test]
-fn a_mirror_with_two_fields_swapped_is_refused() {
+#[cfg_attr(
+    not(deburr_has_cc),
+    ignore = "needs a C compiler `cc` (.ci/run installs gcc)"
+)]
+fn a_c_mirror_with_two_fields_swapped_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    // C: the header's static_asserts refuse it at compile time. (The checker is copied beside
-    // the bad header: `#include "..."` looks in the source file's own folder first.)
+    // The header's static_asserts refuse it at compile time. (The checker is copied beside the
+    // bad header: `#include "..."` looks in the source file's own folder first.)
     std::fs::write(
         dir.path().join("deburr_wire.h"),
         header_with_two_fields_swapped(),
@@ -317,18 +330,49 @@ fn a_mirror_with_two_fields_swapped_is_refused() {
         shown(&out)
     );
 
-    // Python: the module refuses to import.
-    let module = std::fs::read_to_string(root().join("ipc/python/deburr_wire.py")).unwrap();
-    let first = module
-        .find("        (\"seq\", ctypes.c_uint64),\n")
-        .unwrap();
-    let second = "        (\"publish_time_ns\", ctypes.c_uint64),\n";
-    let swapped = module.replacen(second, "", 1).replacen(
-        "        (\"seq\", ctypes.c_uint64),\n",
-        &format!("{second}        (\"seq\", ctypes.c_uint64),\n"),
-        1,
+    // A golden dump whose first two fields' bytes are swapped decodes to wrong values.
+    let exe = dir.path().join("check_wire_ok");
+    let out = compile(
+        "cc",
+        &["-std=c11"],
+        &root().join("ipc/include"),
+        &root().join("ipc/include/check_wire.c"),
+        &exe,
     );
-    assert!(first > 0 && swapped != module);
+    assert!(out.status.success(), "{}", shown(&out));
+    let bad = golden_with_two_fields_swapped(dir.path());
+    let out = run(Command::new(&exe).arg(&bad), "check_wire");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        !out.status.success()
+            && stdout.contains("decoded Setpoint seq 144680345676153346   <- MISMATCH"),
+        "{}",
+        shown(&out)
+    );
+}
+
+/// The Setpoint golden dump with the bytes of its first two fields swapped, written in `dir`.
+fn golden_with_two_fields_swapped(dir: &Path) -> PathBuf {
+    let mut g = golden(find("Setpoint"));
+    let (a, b) = g.bytes.split_at_mut(8);
+    a.swap_with_slice(&mut b[..8]);
+    let bad = dir.join("setpoint.txt");
+    std::fs::write(&bad, g.to_text()).unwrap();
+    bad
+}
+
+#[test]
+#[cfg_attr(not(deburr_has_python3), ignore = "needs python3")]
+fn a_python_mirror_with_two_fields_swapped_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // The module refuses to import.
+    let module = std::fs::read_to_string(root().join("ipc/python/deburr_wire.py")).unwrap();
+    let seq = "        (\"seq\", ctypes.c_uint64),\n";
+    let second = "        (\"publish_time_ns\", ctypes.c_uint64),\n";
+    let swapped = module
+        .replacen(second, "", 1)
+        .replacen(seq, &format!("{second}{seq}"), 1);
+    assert_ne!(swapped, module);
     std::fs::write(dir.path().join("deburr_wire.py"), swapped).unwrap();
     let out = run(
         Command::new("python3")
@@ -345,30 +389,8 @@ fn a_mirror_with_two_fields_swapped_is_refused() {
         "{}",
         shown(&out)
     );
-
     // A golden dump whose first two fields' bytes are swapped decodes to wrong values.
-    let exe = dir.path().join("check_wire_ok");
-    let out = compile(
-        "cc",
-        &["-std=c11"],
-        &root().join("ipc/include"),
-        &root().join("ipc/include/check_wire.c"),
-        &exe,
-    );
-    assert!(out.status.success(), "{}", shown(&out));
-    let mut g = golden(find("Setpoint"));
-    let (a, b) = g.bytes.split_at_mut(8);
-    a.swap_with_slice(&mut b[..8]);
-    let bad = dir.path().join("setpoint.txt");
-    std::fs::write(&bad, g.to_text()).unwrap();
-    let out = run(Command::new(&exe).arg(&bad), "check_wire");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        !out.status.success()
-            && stdout.contains("decoded Setpoint seq 144680345676153346   <- MISMATCH"),
-        "{}",
-        shown(&out)
-    );
+    let bad = golden_with_two_fields_swapped(dir.path());
     let out = run(
         Command::new("python3")
             .arg(root().join("ipc/python/check_wire.py"))
