@@ -422,9 +422,9 @@ fn a_second_planner_is_refused_and_the_running_job_is_not_disturbed() {
 /// The same service name, another setpoint layout: what a peer built from an incompatible
 /// version sees and shows. (Built here, in the test process: a real iceoryx2 peer.)
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
-#[type_name("deburr.Setpoint.v2")]
+#[type_name("deburr.Setpoint.v3")]
 #[repr(C)]
-struct SetpointV2 {
+struct SetpointV3 {
     seq: u64,
     joints: [f64; 7],
 }
@@ -437,12 +437,12 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
     let service = format!("{}/setpoints", w.service);
     let name = ServiceName::new(&service).unwrap();
 
-    // 1. The v2 peer is there first: deburr's controller and planner refuse its service.
+    // 1. The v3 peer is there first: deburr's controller and planner refuse its service.
     {
-        let peer = create_node(&config, "v2-peer").unwrap();
-        let _v2 = peer
+        let peer = create_node(&config, "v3-peer").unwrap();
+        let _v3 = peer
             .service_builder(&name)
-            .publish_subscribe::<SetpointV2>()
+            .publish_subscribe::<SetpointV3>()
             .max_publishers(1)
             .max_subscribers(1)
             .subscriber_max_buffer_size(64)
@@ -461,37 +461,37 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
             assert_eq!(out.status.code(), Some(1), "{who}: {}", text(&out));
             assert!(
                 err.contains(&format!("layout version mismatch on {service}"))
-                    && err.contains("\"deburr.Setpoint.v2\" (64 bytes)")
-                    && err.contains("\"deburr.Setpoint.v1\" (160 bytes)")
+                    && err.contains("\"deburr.Setpoint.v3\" (64 bytes)")
+                    && err.contains("\"deburr.Setpoint.v2\" (136 bytes)")
                     && err.contains("docs/controller-contract.md"),
                 "{who}: {err}"
             );
-            eprintln!("{who} against a v2 service: {}", err.trim());
+            eprintln!("{who} against a v3 service: {}", err.trim());
         }
     }
 
-    // 2. deburr is there first: the v2 peer cannot open its service, and the job goes on.
+    // 2. deburr is there first: the v3 peer cannot open its service, and the job goes on.
     let expected = plan_rows(&w, 25);
     let c = w.spawn(controller(&w, "controller", &[]));
-    let peer = create_node(&config, "v2-peer").unwrap();
+    let peer = create_node(&config, "v3-peer").unwrap();
     let since = Instant::now();
     let err = loop {
         match peer
             .service_builder(&name)
-            .publish_subscribe::<SetpointV2>()
+            .publish_subscribe::<SetpointV3>()
             .open()
         {
             Err(PublishSubscribeOpenError::DoesNotExist) if since.elapsed() < MINUTE => {
                 std::thread::sleep(Duration::from_millis(5));
             }
             Err(e) => break e,
-            Ok(_) => panic!("the v2 peer opened deburr's v1 service"),
+            Ok(_) => panic!("the v3 peer opened deburr's v2 service"),
         }
     };
     assert_eq!(err, PublishSubscribeOpenError::IncompatibleTypes);
     let err2 = peer
         .service_builder(&name)
-        .publish_subscribe::<SetpointV2>()
+        .publish_subscribe::<SetpointV3>()
         .open_or_create()
         .unwrap_err();
     assert_eq!(
@@ -500,7 +500,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
             PublishSubscribeOpenError::IncompatibleTypes
         )
     );
-    eprintln!("the v2 peer against deburr's service: {err:?} ({err})");
+    eprintln!("the v3 peer against deburr's service: {err:?} ({err})");
     let p = w.spawn(planner(&w, "planner", &["--points-per-edge", "25"]));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);

@@ -27,26 +27,34 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 
 /* ---- Layout ---- */
 /* Layout versions, iceoryx2 type names and sizes of the payloads (ipc/src/wire.rs). */
-/** Layout version of `Setpoint`; it is also the `.vN` suffix of its iceoryx2 type name. */
-#define DEBURR_SETPOINT_LAYOUT_VERSION 1u
+/**
+ * Layout version of `Setpoint`; it is also the `.vN` suffix of its iceoryx2 type name.
+ *
+ * Version 2 dropped `target_position` (nothing could check it; 160 -> 136 bytes). Version 1
+ * and version 2 peers cannot connect: their type names differ.
+ */
+#define DEBURR_SETPOINT_LAYOUT_VERSION 2u
 /** iceoryx2 type name of `Setpoint`: peers with another name (another layout) cannot connect. */
-#define DEBURR_SETPOINT_TYPE_NAME "deburr.Setpoint.v1"
+#define DEBURR_SETPOINT_TYPE_NAME "deburr.Setpoint.v2"
 /**
  * Layout version of `ControllerFeedback`; it is also the `.vN` suffix of its iceoryx2 type
  * name.
+ *
+ * Version 2 added `last_executed_seq` (56 -> 64 bytes).
  */
-#define DEBURR_FEEDBACK_LAYOUT_VERSION 1u
+#define DEBURR_FEEDBACK_LAYOUT_VERSION 2u
 /** iceoryx2 type name of `ControllerFeedback`. */
-#define DEBURR_FEEDBACK_TYPE_NAME "deburr.ControllerFeedback.v1"
+#define DEBURR_FEEDBACK_TYPE_NAME "deburr.ControllerFeedback.v2"
 /**
  * Value of `ControllerFeedback::last_consumed_seq` before the controller consumed any
- * setpoint.
+ * setpoint, and of `ControllerFeedback::last_executed_seq` before the commanded motion reached
+ * any.
  */
 #define DEBURR_NO_SEQ_CONSUMED UINT64_C(18446744073709551615)
-/** Size of `Setpoint` in bytes; part of layout version 1. */
-#define DEBURR_SETPOINT_SIZE 160u
-/** Size of `ControllerFeedback` in bytes; part of layout version 1. */
-#define DEBURR_FEEDBACK_SIZE 56u
+/** Size of `Setpoint` in bytes; part of layout version 2. */
+#define DEBURR_SETPOINT_SIZE 136u
+/** Size of `ControllerFeedback` in bytes; part of layout version 2. */
+#define DEBURR_FEEDBACK_SIZE 64u
 
 /* ---- Flags ---- */
 /* Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed. */
@@ -145,12 +153,12 @@ enum deburr_controller_state {
     DEBURR_CONTROLLER_STATE_FINISHED = 3,
 };
 
-/* ---- Setpoint (deburr.Setpoint.v1, 160 bytes) ---- */
+/* ---- Setpoint (deburr.Setpoint.v2, 136 bytes) ---- */
 /**
  * One joint setpoint of the job, published by the planner and consumed once by the controller.
  *
  * Field order: all 8-byte fields first, then the 4-byte ones, so the struct has no padding
- * (160 bytes, alignment 8; checked at compile time).
+ * (136 bytes, alignment 8; checked at compile time).
  */
 typedef struct deburr_setpoint {
     /** Sequence number, 0 upwards across the whole job, no gaps. */
@@ -165,11 +173,12 @@ typedef struct deburr_setpoint {
     uint64_t solve_ns;
     /** Joint angles in rad, J1..J6. */
     double joints[6];
-    /** Tool target position in m, base frame. */
-    double target_position[3];
-    /** Position error of the solve, in m. */
+    /**
+     * Position error of the planner's reach solve against the row's target, in m (the controller
+     * reports its largest and mean).
+     */
     double position_error_m;
-    /** Orientation error of the solve, in rad. */
+    /** Orientation error of the planner's reach solve, in rad (reported like the position error). */
     double orientation_error_rad;
     /** Turn (pass) index of the path. */
     uint32_t turn;
@@ -177,7 +186,10 @@ typedef struct deburr_setpoint {
     uint32_t edge;
     /** Index of this row within its edge. */
     uint32_t index_in_edge;
-    /** Iterations the reach solver used. */
+    /**
+     * Iterations the reach solver used (0 for a replayed file; the controller reports mean and
+     * max).
+     */
     uint32_t iterations;
     /** Reach status code, see `ReachStatusCode`. */
     uint32_t status;
@@ -193,7 +205,7 @@ typedef struct deburr_setpoint {
     uint32_t reserved;
 } deburr_setpoint_t;
 
-DEBURR_STATIC_ASSERT(sizeof(deburr_setpoint_t) == 160, "deburr_setpoint_t is 160 bytes (deburr.Setpoint.v1)");
+DEBURR_STATIC_ASSERT(sizeof(deburr_setpoint_t) == 136, "deburr_setpoint_t is 136 bytes (deburr.Setpoint.v2)");
 DEBURR_STATIC_ASSERT(DEBURR_ALIGNOF(deburr_setpoint_t) == 8, "deburr_setpoint_t is aligned to 8 bytes");
 DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, seq) == 0, "deburr_setpoint_t.seq is at offset 0");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->seq) == 8, "deburr_setpoint_t.seq is 8 bytes");
@@ -207,27 +219,25 @@ DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, solve_ns) == 32, "deburr_setpoi
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->solve_ns) == 8, "deburr_setpoint_t.solve_ns is 8 bytes");
 DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, joints) == 40, "deburr_setpoint_t.joints is at offset 40");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->joints) == 48, "deburr_setpoint_t.joints is 48 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, target_position) == 88, "deburr_setpoint_t.target_position is at offset 88");
-DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->target_position) == 24, "deburr_setpoint_t.target_position is 24 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, position_error_m) == 112, "deburr_setpoint_t.position_error_m is at offset 112");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, position_error_m) == 88, "deburr_setpoint_t.position_error_m is at offset 88");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->position_error_m) == 8, "deburr_setpoint_t.position_error_m is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, orientation_error_rad) == 120, "deburr_setpoint_t.orientation_error_rad is at offset 120");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, orientation_error_rad) == 96, "deburr_setpoint_t.orientation_error_rad is at offset 96");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->orientation_error_rad) == 8, "deburr_setpoint_t.orientation_error_rad is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, turn) == 128, "deburr_setpoint_t.turn is at offset 128");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, turn) == 104, "deburr_setpoint_t.turn is at offset 104");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->turn) == 4, "deburr_setpoint_t.turn is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, edge) == 132, "deburr_setpoint_t.edge is at offset 132");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, edge) == 108, "deburr_setpoint_t.edge is at offset 108");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->edge) == 4, "deburr_setpoint_t.edge is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, index_in_edge) == 136, "deburr_setpoint_t.index_in_edge is at offset 136");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, index_in_edge) == 112, "deburr_setpoint_t.index_in_edge is at offset 112");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->index_in_edge) == 4, "deburr_setpoint_t.index_in_edge is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, iterations) == 140, "deburr_setpoint_t.iterations is at offset 140");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, iterations) == 116, "deburr_setpoint_t.iterations is at offset 116");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->iterations) == 4, "deburr_setpoint_t.iterations is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, status) == 144, "deburr_setpoint_t.status is at offset 144");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, status) == 120, "deburr_setpoint_t.status is at offset 120");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->status) == 4, "deburr_setpoint_t.status is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, end_of_job) == 148, "deburr_setpoint_t.end_of_job is at offset 148");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, end_of_job) == 124, "deburr_setpoint_t.end_of_job is at offset 124");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->end_of_job) == 4, "deburr_setpoint_t.end_of_job is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, stream_start) == 152, "deburr_setpoint_t.stream_start is at offset 152");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, stream_start) == 128, "deburr_setpoint_t.stream_start is at offset 128");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->stream_start) == 4, "deburr_setpoint_t.stream_start is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, reserved) == 156, "deburr_setpoint_t.reserved is at offset 156");
+DEBURR_STATIC_ASSERT(offsetof(deburr_setpoint_t, reserved) == 132, "deburr_setpoint_t.reserved is at offset 132");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->reserved) == 4, "deburr_setpoint_t.reserved is 4 bytes");
 
 /* X(c_type, rust_name, field, kind U32|U64|F64, element count) for each field, in order. */
@@ -238,7 +248,6 @@ DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->reserved) == 4, "deburr_se
     X(deburr_setpoint_t, Setpoint, job_fingerprint, U64, 1) \
     X(deburr_setpoint_t, Setpoint, solve_ns, U64, 1) \
     X(deburr_setpoint_t, Setpoint, joints, F64, 6) \
-    X(deburr_setpoint_t, Setpoint, target_position, F64, 3) \
     X(deburr_setpoint_t, Setpoint, position_error_m, F64, 1) \
     X(deburr_setpoint_t, Setpoint, orientation_error_rad, F64, 1) \
     X(deburr_setpoint_t, Setpoint, turn, U32, 1) \
@@ -250,15 +259,29 @@ DEBURR_STATIC_ASSERT(sizeof(((deburr_setpoint_t *)0)->reserved) == 4, "deburr_se
     X(deburr_setpoint_t, Setpoint, stream_start, U32, 1) \
     X(deburr_setpoint_t, Setpoint, reserved, U32, 1)
 
-/* ---- ControllerFeedback (deburr.ControllerFeedback.v1, 56 bytes) ---- */
+/* ---- ControllerFeedback (deburr.ControllerFeedback.v2, 64 bytes) ---- */
 /**
  * What the controller reports every tick, read by the planner (latest value only).
  *
- * No padding: 56 bytes, alignment 8 (checked at compile time).
+ * Two positions in the stream: what the controller took from the ring (`last_consumed_seq`)
+ * and what the motion it commands has reached (`last_executed_seq`, never later than the
+ * consumed one). With a braking reserve between them they differ; a planner resuming for a
+ * successor continues after `last_executed_seq`, and the job is over when it is the last row.
+ *
+ * No padding: 64 bytes, alignment 8 (checked at compile time).
  */
 typedef struct deburr_controller_feedback {
-    /** `seq` of the last consumed setpoint, or `NO_SEQ_CONSUMED` before the first one. */
+    /**
+     * `seq` of the last setpoint taken from the ring, or `NO_SEQ_CONSUMED` before the first one.
+     * Published before the next one is taken.
+     */
     uint64_t last_consumed_seq;
+    /**
+     * `seq` of the last setpoint the commanded motion has reached, or `NO_SEQ_CONSUMED` before
+     * any: announced in feedback before the arm is commanded past it, so a successor that
+     * continues after it never repeats motion the arm has made.
+     */
+    uint64_t last_executed_seq;
     /** Number of setpoints consumed so far. */
     uint64_t consumed;
     /** Number of ticks that found no setpoint (underruns) so far. */
@@ -278,28 +301,31 @@ typedef struct deburr_controller_feedback {
     uint32_t controller_id;
 } deburr_controller_feedback_t;
 
-DEBURR_STATIC_ASSERT(sizeof(deburr_controller_feedback_t) == 56, "deburr_controller_feedback_t is 56 bytes (deburr.ControllerFeedback.v1)");
+DEBURR_STATIC_ASSERT(sizeof(deburr_controller_feedback_t) == 64, "deburr_controller_feedback_t is 64 bytes (deburr.ControllerFeedback.v2)");
 DEBURR_STATIC_ASSERT(DEBURR_ALIGNOF(deburr_controller_feedback_t) == 8, "deburr_controller_feedback_t is aligned to 8 bytes");
 DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, last_consumed_seq) == 0, "deburr_controller_feedback_t.last_consumed_seq is at offset 0");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->last_consumed_seq) == 8, "deburr_controller_feedback_t.last_consumed_seq is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, consumed) == 8, "deburr_controller_feedback_t.consumed is at offset 8");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, last_executed_seq) == 8, "deburr_controller_feedback_t.last_executed_seq is at offset 8");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->last_executed_seq) == 8, "deburr_controller_feedback_t.last_executed_seq is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, consumed) == 16, "deburr_controller_feedback_t.consumed is at offset 16");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->consumed) == 8, "deburr_controller_feedback_t.consumed is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, underruns) == 16, "deburr_controller_feedback_t.underruns is at offset 16");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, underruns) == 24, "deburr_controller_feedback_t.underruns is at offset 24");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->underruns) == 8, "deburr_controller_feedback_t.underruns is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, job_fingerprint) == 24, "deburr_controller_feedback_t.job_fingerprint is at offset 24");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, job_fingerprint) == 32, "deburr_controller_feedback_t.job_fingerprint is at offset 32");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->job_fingerprint) == 8, "deburr_controller_feedback_t.job_fingerprint is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, tick) == 32, "deburr_controller_feedback_t.tick is at offset 32");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, tick) == 40, "deburr_controller_feedback_t.tick is at offset 40");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->tick) == 8, "deburr_controller_feedback_t.tick is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, publish_time_ns) == 40, "deburr_controller_feedback_t.publish_time_ns is at offset 40");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, publish_time_ns) == 48, "deburr_controller_feedback_t.publish_time_ns is at offset 48");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->publish_time_ns) == 8, "deburr_controller_feedback_t.publish_time_ns is 8 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, state) == 48, "deburr_controller_feedback_t.state is at offset 48");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, state) == 56, "deburr_controller_feedback_t.state is at offset 56");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->state) == 4, "deburr_controller_feedback_t.state is 4 bytes");
-DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, controller_id) == 52, "deburr_controller_feedback_t.controller_id is at offset 52");
+DEBURR_STATIC_ASSERT(offsetof(deburr_controller_feedback_t, controller_id) == 60, "deburr_controller_feedback_t.controller_id is at offset 60");
 DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->controller_id) == 4, "deburr_controller_feedback_t.controller_id is 4 bytes");
 
 /* X(c_type, rust_name, field, kind U32|U64|F64, element count) for each field, in order. */
 #define DEBURR_CONTROLLER_FEEDBACK_FIELDS(X) \
     X(deburr_controller_feedback_t, ControllerFeedback, last_consumed_seq, U64, 1) \
+    X(deburr_controller_feedback_t, ControllerFeedback, last_executed_seq, U64, 1) \
     X(deburr_controller_feedback_t, ControllerFeedback, consumed, U64, 1) \
     X(deburr_controller_feedback_t, ControllerFeedback, underruns, U64, 1) \
     X(deburr_controller_feedback_t, ControllerFeedback, job_fingerprint, U64, 1) \
@@ -310,7 +336,7 @@ DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->controller_id) 
 
 /* S(c_type, rust_name, field list macro, iceoryx2 type name) for each wire struct. */
 #define DEBURR_WIRE_STRUCTS(S) \
-    S(deburr_setpoint_t, Setpoint, DEBURR_SETPOINT_FIELDS, "deburr.Setpoint.v1") \
-    S(deburr_controller_feedback_t, ControllerFeedback, DEBURR_CONTROLLER_FEEDBACK_FIELDS, "deburr.ControllerFeedback.v1")
+    S(deburr_setpoint_t, Setpoint, DEBURR_SETPOINT_FIELDS, "deburr.Setpoint.v2") \
+    S(deburr_controller_feedback_t, ControllerFeedback, DEBURR_CONTROLLER_FEEDBACK_FIELDS, "deburr.ControllerFeedback.v2")
 
 #endif /* DEBURR_WIRE_H */

@@ -16,24 +16,31 @@ import enum
 # ---- Layout ----
 # Layout versions, iceoryx2 type names and sizes of the payloads (ipc/src/wire.rs).
 
-SETPOINT_LAYOUT_VERSION = 1
-"""Layout version of `Setpoint`; it is also the `.vN` suffix of its iceoryx2 type name."""
-SETPOINT_TYPE_NAME = "deburr.Setpoint.v1"
+SETPOINT_LAYOUT_VERSION = 2
+"""Layout version of `Setpoint`; it is also the `.vN` suffix of its iceoryx2 type name.
+
+Version 2 dropped `target_position` (nothing could check it; 160 -> 136 bytes). Version 1
+and version 2 peers cannot connect: their type names differ.
+"""
+SETPOINT_TYPE_NAME = "deburr.Setpoint.v2"
 """iceoryx2 type name of `Setpoint`: peers with another name (another layout) cannot connect."""
-FEEDBACK_LAYOUT_VERSION = 1
+FEEDBACK_LAYOUT_VERSION = 2
 """Layout version of `ControllerFeedback`; it is also the `.vN` suffix of its iceoryx2 type
 name.
+
+Version 2 added `last_executed_seq` (56 -> 64 bytes).
 """
-FEEDBACK_TYPE_NAME = "deburr.ControllerFeedback.v1"
+FEEDBACK_TYPE_NAME = "deburr.ControllerFeedback.v2"
 """iceoryx2 type name of `ControllerFeedback`."""
 NO_SEQ_CONSUMED = 18446744073709551615
 """Value of `ControllerFeedback::last_consumed_seq` before the controller consumed any
-setpoint.
+setpoint, and of `ControllerFeedback::last_executed_seq` before the commanded motion reached
+any.
 """
-SETPOINT_SIZE = 160
-"""Size of `Setpoint` in bytes; part of layout version 1."""
-FEEDBACK_SIZE = 56
-"""Size of `ControllerFeedback` in bytes; part of layout version 1."""
+SETPOINT_SIZE = 136
+"""Size of `Setpoint` in bytes; part of layout version 2."""
+FEEDBACK_SIZE = 64
+"""Size of `ControllerFeedback` in bytes; part of layout version 2."""
 
 # ---- Flags ----
 # Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed.
@@ -151,7 +158,7 @@ class Setpoint(ctypes.Structure):
     """One joint setpoint of the job, published by the planner and consumed once by the controller.
 
     Field order: all 8-byte fields first, then the 4-byte ones, so the struct has no padding
-    (160 bytes, alignment 8; checked at compile time).
+    (136 bytes, alignment 8; checked at compile time).
     """
 
     _fields_ = [
@@ -167,11 +174,10 @@ class Setpoint(ctypes.Structure):
         ("solve_ns", ctypes.c_uint64),
         # Joint angles in rad, J1..J6.
         ("joints", ctypes.c_double * 6),
-        # Tool target position in m, base frame.
-        ("target_position", ctypes.c_double * 3),
-        # Position error of the solve, in m.
+        # Position error of the planner's reach solve against the row's target, in m (the controller
+        # reports its largest and mean).
         ("position_error_m", ctypes.c_double),
-        # Orientation error of the solve, in rad.
+        # Orientation error of the planner's reach solve, in rad (reported like the position error).
         ("orientation_error_rad", ctypes.c_double),
         # Turn (pass) index of the path.
         ("turn", ctypes.c_uint32),
@@ -179,7 +185,8 @@ class Setpoint(ctypes.Structure):
         ("edge", ctypes.c_uint32),
         # Index of this row within its edge.
         ("index_in_edge", ctypes.c_uint32),
-        # Iterations the reach solver used.
+        # Iterations the reach solver used (0 for a replayed file; the controller reports mean and
+        # max).
         ("iterations", ctypes.c_uint32),
         # Reach status code, see `ReachStatusCode`.
         ("status", ctypes.c_uint32),
@@ -196,18 +203,28 @@ class Setpoint(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name of this payload."""
-        return "deburr.Setpoint.v1"
+        return "deburr.Setpoint.v2"
 
 
 class ControllerFeedback(ctypes.Structure):
     """What the controller reports every tick, read by the planner (latest value only).
 
-    No padding: 56 bytes, alignment 8 (checked at compile time).
+    Two positions in the stream: what the controller took from the ring (`last_consumed_seq`)
+    and what the motion it commands has reached (`last_executed_seq`, never later than the
+    consumed one). With a braking reserve between them they differ; a planner resuming for a
+    successor continues after `last_executed_seq`, and the job is over when it is the last row.
+
+    No padding: 64 bytes, alignment 8 (checked at compile time).
     """
 
     _fields_ = [
-        # `seq` of the last consumed setpoint, or `NO_SEQ_CONSUMED` before the first one.
+        # `seq` of the last setpoint taken from the ring, or `NO_SEQ_CONSUMED` before the first one.
+        # Published before the next one is taken.
         ("last_consumed_seq", ctypes.c_uint64),
+        # `seq` of the last setpoint the commanded motion has reached, or `NO_SEQ_CONSUMED` before
+        # any: announced in feedback before the arm is commanded past it, so a successor that
+        # continues after it never repeats motion the arm has made.
+        ("last_executed_seq", ctypes.c_uint64),
         # Number of setpoints consumed so far.
         ("consumed", ctypes.c_uint64),
         # Number of ticks that found no setpoint (underruns) so far.
@@ -228,13 +245,13 @@ class ControllerFeedback(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name of this payload."""
-        return "deburr.ControllerFeedback.v1"
+        return "deburr.ControllerFeedback.v2"
 
 
 # The layout of the compiled Rust structs: name -> (size, alignment, ((field, offset, size), ...)).
 LAYOUT = {
     "Setpoint": (
-        160,
+        136,
         8,
         (
             ("seq", 0, 8),
@@ -243,31 +260,31 @@ LAYOUT = {
             ("job_fingerprint", 24, 8),
             ("solve_ns", 32, 8),
             ("joints", 40, 48),
-            ("target_position", 88, 24),
-            ("position_error_m", 112, 8),
-            ("orientation_error_rad", 120, 8),
-            ("turn", 128, 4),
-            ("edge", 132, 4),
-            ("index_in_edge", 136, 4),
-            ("iterations", 140, 4),
-            ("status", 144, 4),
-            ("end_of_job", 148, 4),
-            ("stream_start", 152, 4),
-            ("reserved", 156, 4),
+            ("position_error_m", 88, 8),
+            ("orientation_error_rad", 96, 8),
+            ("turn", 104, 4),
+            ("edge", 108, 4),
+            ("index_in_edge", 112, 4),
+            ("iterations", 116, 4),
+            ("status", 120, 4),
+            ("end_of_job", 124, 4),
+            ("stream_start", 128, 4),
+            ("reserved", 132, 4),
         ),
     ),
     "ControllerFeedback": (
-        56,
+        64,
         8,
         (
             ("last_consumed_seq", 0, 8),
-            ("consumed", 8, 8),
-            ("underruns", 16, 8),
-            ("job_fingerprint", 24, 8),
-            ("tick", 32, 8),
-            ("publish_time_ns", 40, 8),
-            ("state", 48, 4),
-            ("controller_id", 52, 4),
+            ("last_executed_seq", 8, 8),
+            ("consumed", 16, 8),
+            ("underruns", 24, 8),
+            ("job_fingerprint", 32, 8),
+            ("tick", 40, 8),
+            ("publish_time_ns", 48, 8),
+            ("state", 56, 4),
+            ("controller_id", 60, 4),
         ),
     ),
 }

@@ -50,6 +50,8 @@
 //!         Some(sp) if fb.last_consumed().is_some_and(|last| sp.seq <= last) => {}
 //!         Some(sp) => {
 //!             fb.last_consumed_seq = sp.seq;
+//!             // This controller commands each setpoint as it takes it.
+//!             fb.last_executed_seq = sp.seq;
 //!             fb.consumed += 1;
 //!             fb.set_state(ControllerState::Running);
 //!         }

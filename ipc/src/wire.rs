@@ -9,15 +9,22 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of [`Setpoint`]; it is also the `.vN` suffix of its iceoryx2 type name.
-pub const SETPOINT_LAYOUT_VERSION: u32 = 1;
+///
+/// Version 2 dropped `target_position` (nothing could check it; 160 -> 136 bytes). Version 1
+/// and version 2 peers cannot connect: their type names differ.
+pub const SETPOINT_LAYOUT_VERSION: u32 = 2;
 /// iceoryx2 type name of [`Setpoint`]: peers with another name (another layout) cannot connect.
-pub const SETPOINT_TYPE_NAME: &str = "deburr.Setpoint.v1";
+pub const SETPOINT_TYPE_NAME: &str = "deburr.Setpoint.v2";
 /// Layout version of [`ControllerFeedback`]; it is also the `.vN` suffix of its iceoryx2 type name.
-pub const FEEDBACK_LAYOUT_VERSION: u32 = 1;
+///
+/// Version 2 added `last_executed_seq` (56 -> 64 bytes).
+pub const FEEDBACK_LAYOUT_VERSION: u32 = 2;
 /// iceoryx2 type name of [`ControllerFeedback`].
-pub const FEEDBACK_TYPE_NAME: &str = "deburr.ControllerFeedback.v1";
+pub const FEEDBACK_TYPE_NAME: &str = "deburr.ControllerFeedback.v2";
 
-/// Value of [`ControllerFeedback::last_consumed_seq`] before the controller consumed any setpoint.
+/// Value of [`ControllerFeedback::last_consumed_seq`] before the controller consumed any
+/// setpoint, and of [`ControllerFeedback::last_executed_seq`] before the commanded motion reached
+/// any.
 pub const NO_SEQ_CONSUMED: u64 = u64::MAX;
 
 /// A malformed code in a received message.
@@ -122,9 +129,9 @@ impl From<ControllerState> for u32 {
 /// One joint setpoint of the job, published by the planner and consumed once by the controller.
 ///
 /// Field order: all 8-byte fields first, then the 4-byte ones, so the struct has no padding
-/// (160 bytes, alignment 8; checked at compile time).
+/// (136 bytes, alignment 8; checked at compile time).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("deburr.Setpoint.v1")]
+#[type_name("deburr.Setpoint.v2")]
 #[repr(C)]
 pub struct Setpoint {
     /// Sequence number, 0 upwards across the whole job, no gaps.
@@ -139,11 +146,10 @@ pub struct Setpoint {
     pub solve_ns: u64,
     /// Joint angles in rad, J1..J6.
     pub joints: [f64; 6],
-    /// Tool target position in m, base frame.
-    pub target_position: [f64; 3],
-    /// Position error of the solve, in m.
+    /// Position error of the planner's reach solve against the row's target, in m (the
+    /// controller reports its largest and mean).
     pub position_error_m: f64,
-    /// Orientation error of the solve, in rad.
+    /// Orientation error of the planner's reach solve, in rad (reported like the position error).
     pub orientation_error_rad: f64,
     /// Turn (pass) index of the path.
     pub turn: u32,
@@ -151,7 +157,7 @@ pub struct Setpoint {
     pub edge: u32,
     /// Index of this row within its edge.
     pub index_in_edge: u32,
-    /// Iterations the reach solver used.
+    /// Iterations the reach solver used (0 for a replayed file; the controller reports mean and max).
     pub iterations: u32,
     /// Reach status code, see [`ReachStatusCode`]; read it with [`Setpoint::status`].
     pub status: u32,
@@ -166,8 +172,8 @@ pub struct Setpoint {
     pub reserved: u32,
 }
 
-/// Size of [`Setpoint`] in bytes; part of layout version 1.
-pub const SETPOINT_SIZE: usize = 160;
+/// Size of [`Setpoint`] in bytes; part of layout version 2.
+pub const SETPOINT_SIZE: usize = 136;
 const _: () = assert!(core::mem::size_of::<Setpoint>() == SETPOINT_SIZE);
 const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);
 
@@ -205,13 +211,23 @@ impl Setpoint {
 
 /// What the controller reports every tick, read by the planner (latest value only).
 ///
-/// No padding: 56 bytes, alignment 8 (checked at compile time).
+/// Two positions in the stream: what the controller took from the ring (`last_consumed_seq`)
+/// and what the motion it commands has reached (`last_executed_seq`, never later than the
+/// consumed one). With a braking reserve between them they differ; a planner resuming for a
+/// successor continues after `last_executed_seq`, and the job is over when it is the last row.
+///
+/// No padding: 64 bytes, alignment 8 (checked at compile time).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
-#[type_name("deburr.ControllerFeedback.v1")]
+#[type_name("deburr.ControllerFeedback.v2")]
 #[repr(C)]
 pub struct ControllerFeedback {
-    /// `seq` of the last consumed setpoint, or [`NO_SEQ_CONSUMED`] before the first one.
+    /// `seq` of the last setpoint taken from the ring, or [`NO_SEQ_CONSUMED`] before the first
+    /// one. Published before the next one is taken.
     pub last_consumed_seq: u64,
+    /// `seq` of the last setpoint the commanded motion has reached, or [`NO_SEQ_CONSUMED`] before
+    /// any: announced in feedback before the arm is commanded past it, so a successor that
+    /// continues after it never repeats motion the arm has made.
+    pub last_executed_seq: u64,
     /// Number of setpoints consumed so far.
     pub consumed: u64,
     /// Number of ticks that found no setpoint (underruns) so far.
@@ -229,8 +245,8 @@ pub struct ControllerFeedback {
     pub controller_id: u32,
 }
 
-/// Size of [`ControllerFeedback`] in bytes; part of layout version 1.
-pub const FEEDBACK_SIZE: usize = 56;
+/// Size of [`ControllerFeedback`] in bytes; part of layout version 2.
+pub const FEEDBACK_SIZE: usize = 64;
 const _: () = assert!(core::mem::size_of::<ControllerFeedback>() == FEEDBACK_SIZE);
 const _: () = assert!(core::mem::align_of::<ControllerFeedback>() == 8);
 
@@ -238,6 +254,7 @@ impl Default for ControllerFeedback {
     fn default() -> Self {
         Self {
             last_consumed_seq: NO_SEQ_CONSUMED,
+            last_executed_seq: NO_SEQ_CONSUMED,
             consumed: 0,
             underruns: 0,
             job_fingerprint: 0,
@@ -265,7 +282,12 @@ impl ControllerFeedback {
         (self.last_consumed_seq != NO_SEQ_CONSUMED).then_some(self.last_consumed_seq)
     }
 
-    /// The `seq` the stream continues with: 0 before the first setpoint, else last consumed + 1.
+    /// `seq` of the last setpoint the commanded motion has reached, `None` before any.
+    pub fn last_executed(&self) -> Option<u64> {
+        (self.last_executed_seq != NO_SEQ_CONSUMED).then_some(self.last_executed_seq)
+    }
+
+    /// The `seq` this controller takes next: 0 before the first setpoint, else last consumed + 1.
     pub fn next_seq(&self) -> u64 {
         self.last_consumed().map_or(0, |s| s + 1)
     }
@@ -344,12 +366,15 @@ mod tests {
     fn feedback_none_yet() {
         let fb = ControllerFeedback::default();
         assert_eq!(fb.last_consumed(), None);
+        assert_eq!(fb.last_executed(), None);
         assert_eq!(fb.next_seq(), 0);
         assert_eq!(fb.state(), Ok(ControllerState::Waiting));
         let fb = ControllerFeedback {
             last_consumed_seq: 41,
+            last_executed_seq: 39,
             ..fb
         };
         assert_eq!(fb.next_seq(), 42);
+        assert_eq!(fb.last_executed(), Some(39));
     }
 }

@@ -18,7 +18,6 @@ fn setpoint(seq: u64) -> Setpoint {
         job_fingerprint: 0xdeb0_0001,
         solve_ns: 12_345,
         joints: [0.1, -0.2, 0.3, -0.4, 0.5, seq as f64],
-        target_position: [1.0, 2.0, 3.0],
         position_error_m: 1e-6,
         orientation_error_rad: 2e-6,
         turn: 1,
@@ -178,9 +177,9 @@ fn second_publisher_and_second_subscriber_are_refused() {
 
 /// The same service name, another layout: what a peer built from an incompatible deburr sees.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
-#[type_name("deburr.Setpoint.v2")]
+#[type_name("deburr.Setpoint.v3")]
 #[repr(C)]
-struct SetpointV2 {
+struct SetpointV3 {
     seq: u64,
     joints: [f64; 7],
 }
@@ -188,12 +187,12 @@ struct SetpointV2 {
 #[test]
 fn layout_mismatch_is_refused() {
     let env = common::env("layout");
-    let v2 = env.node("v2-peer");
-    let v1 = env.node("v1-peer");
+    let v3 = env.node("v3-peer");
+    let ours = env.node("v2-peer");
     let name = ServiceName::new("deburr/m16ib/setpoints").unwrap();
-    let _svc = v2
+    let _svc = v3
         .service_builder(&name)
-        .publish_subscribe::<SetpointV2>()
+        .publish_subscribe::<SetpointV3>()
         .max_publishers(1)
         .max_subscribers(1)
         .subscriber_max_buffer_size(64)
@@ -203,7 +202,7 @@ fn layout_mismatch_is_refused() {
         .max_nodes(8)
         .open_or_create()
         .unwrap();
-    let err = open_setpoint_service(&v1, &common::ns(), 64, Role::Controller).unwrap_err();
+    let err = open_setpoint_service(&ours, &common::ns(), 64, Role::Controller).unwrap_err();
     match &err {
         IpcError::LayoutMismatch {
             existing_type,
@@ -212,10 +211,10 @@ fn layout_mismatch_is_refused() {
             expected_size,
             ..
         } => {
-            assert_eq!(existing_type, "deburr.Setpoint.v2");
+            assert_eq!(existing_type, "deburr.Setpoint.v3");
             assert_eq!(*existing_size, 64);
-            assert_eq!(*expected_type, "deburr.Setpoint.v1");
-            assert_eq!(*expected_size, 160);
+            assert_eq!(*expected_type, "deburr.Setpoint.v2");
+            assert_eq!(*expected_size, 136);
         }
         other => panic!("expected a layout mismatch, got {other}"),
     }
@@ -227,14 +226,14 @@ fn layout_mismatch_is_refused() {
 }
 
 #[test]
-fn a_v2_peer_cannot_open_our_service() {
+fn a_v3_peer_cannot_open_our_service() {
     let env = common::env("layout2");
-    let v1 = env.node("v1-peer");
-    let v2 = env.node("v2-peer");
-    let _ours = open_setpoint_service(&v1, &common::ns(), 64, Role::Controller).unwrap();
-    let err = v2
+    let ours = env.node("v2-peer");
+    let v3 = env.node("v3-peer");
+    let _ours = open_setpoint_service(&ours, &common::ns(), 64, Role::Controller).unwrap();
+    let err = v3
         .service_builder(&ServiceName::new("deburr/m16ib/setpoints").unwrap())
-        .publish_subscribe::<SetpointV2>()
+        .publish_subscribe::<SetpointV3>()
         .open_or_create()
         .unwrap_err();
     assert_eq!(

@@ -67,11 +67,6 @@ pub fn setpoint_of(row: &PlannedRow, total_rows: u64, fingerprint: u64) -> Setpo
         job_fingerprint: fingerprint,
         solve_ns: row.solve_ns,
         joints: std::array::from_fn(|i| row.outcome.joints[i]),
-        target_position: [
-            row.target.position.x,
-            row.target.position.y,
-            row.target.position.z,
-        ],
         position_error_m: row.outcome.position_error,
         orientation_error_rad: row.outcome.orientation_error,
         turn: row.place.turn,
