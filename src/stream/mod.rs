@@ -3,6 +3,7 @@
 
 pub mod codes;
 pub mod controller;
+pub mod controller_core;
 pub mod gate;
 pub mod planner;
 pub mod replay;
