@@ -6,6 +6,7 @@ pub mod controller;
 pub mod controller_core;
 pub mod gate;
 pub mod planner;
+pub mod planner_core;
 pub mod replay;
 pub mod rt;
 pub mod signals;
