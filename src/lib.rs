@@ -8,6 +8,8 @@
 
 /// A counting global allocator that proves the real-time loops allocate nothing.
 pub mod alloc_count;
+/// The process runners that wire stream, report and I/O: controller, planner, demo/soak's run.
+pub mod app;
 /// The spherical-block path and the planner that walks it with reach.
 pub mod job;
 /// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
@@ -16,7 +18,7 @@ pub mod kinematics;
 pub mod offline;
 /// Statistics, histograms and reports of plans and streams.
 pub mod report;
-/// The planner and controller processes: publishing, ticking, validation, real-time set-up.
+/// The planner and controller protocols (sans-I/O cores) and their thin iceoryx2 loops.
 pub mod stream;
 /// The `.trj` trajectory file format, read and write.
 pub mod trj;

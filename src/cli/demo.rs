@@ -1,17 +1,18 @@
 //! `deburr demo`: the main job on its defaults. Starts the planner as a child process and runs
-//! the controller in the foreground for the whole job, then prints the report.
+//! the controller in the foreground for the whole job, then prints the report
+//! (`deburr::app::two_process` does the run).
 
 use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::app::two_process::{self, PlannerChild, TwoProcessRun};
 use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
 use deburr::report::soak::PlannerExit;
-use deburr::report::stream::{ControllerReport, ReporterTotals};
 use deburr::stream::controller::ControllerOptions;
-use std::process::{Child, Command, ExitCode};
-use std::time::{Duration, Instant};
+use std::process::ExitCode;
+use std::time::Duration;
 
 /// Options of `deburr demo`.
 #[derive(Args)]
@@ -24,19 +25,14 @@ pub struct DemoCmd {
     controller: ControllerArgs,
 }
 
-/// The planner child's command line for these plan options and `[stream]` settings.
-pub fn planner_command(plan: &PlanArgs, stream: &StreamConfig) -> Result<Command> {
+/// The planner child for these plan options: this executable, the options as given.
+pub fn planner_child(plan: &PlanArgs) -> Result<PlannerChild> {
     let exe = std::env::current_exe()
         .context("cannot find the deburr executable to start the planner")?;
-    let mut cmd = Command::new(exe);
-    cmd.arg("planner");
-    cmd.args(plan_arguments(plan));
-    cmd.arg("--service").arg(&stream.service);
-    cmd.arg("--lookahead").arg(stream.lookahead.to_string());
-    if let Some(iox) = &stream.iox_config {
-        cmd.arg("--iox-config").arg(iox);
-    }
-    Ok(cmd)
+    Ok(PlannerChild {
+        exe,
+        plan_args: plan_arguments(plan),
+    })
 }
 
 /// The plan options as command-line arguments, for a child process.
@@ -72,75 +68,18 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
     args
 }
 
-/// How long the planner may take to exit once the controller has consumed the end of the job.
-const PLANNER_EXIT_WAIT: Duration = Duration::from_secs(10);
-
-/// Starts the planner child, runs the controller in this process for the whole job, then waits
-/// (bounded) for the planner: the report, the reporter's totals and how the planner ended.
-pub fn run_both(
-    plan: &PlanArgs,
-    stream: &StreamConfig,
-    model: &RobotModel,
-    options: &ControllerOptions,
-) -> Result<(ControllerReport, ReporterTotals, PlannerExit)> {
-    let mut planner = planner_command(plan, stream)?
-        .spawn()
-        .context("cannot start the planner process")?;
-    if let Some(rt) = options.rt {
-        // The planner child keeps off the real-time tick's CPU (its threads inherit this).
-        deburr::stream::rt::keep_off_cpu(planner.id() as i32, deburr::stream::rt::tick_cpu(rt));
-    }
-    let result = deburr::stream::run_controller(model, options, true);
-    let planner_exit = match &result {
-        Ok((report, _)) if report.finished => wait_for_planner(&mut planner),
-        _ => {
-            stop_child(&mut planner);
-            PlannerExit::Failed("was stopped: the controller did not finish the job".into())
-        }
-    };
-    let (report, totals) = result?;
-    Ok((report, totals, planner_exit))
-}
-
-/// Waits (bounded) for the planner to exit after the end of the job.
-fn wait_for_planner(planner: &mut Child) -> PlannerExit {
-    let since = Instant::now();
-    loop {
-        match planner.try_wait() {
-            Ok(Some(status)) if status.success() => return PlannerExit::Success,
-            Ok(Some(status)) => return PlannerExit::Failed(format!("ended with {status}")),
-            Ok(None) if since.elapsed() > PLANNER_EXIT_WAIT => {
-                stop_child(planner);
-                return PlannerExit::Failed(format!(
-                    "had not exited {} s after the end of the job and was killed",
-                    PLANNER_EXIT_WAIT.as_secs()
-                ));
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => return PlannerExit::Failed(format!("could not be waited for: {e}")),
-        }
-    }
-}
-
-/// Kills and reaps a child that is still running.
-pub fn stop_child(child: &mut Child) {
-    if let Ok(None) = child.try_wait() {
-        let _ = child.kill();
-    }
-    let _ = child.wait();
-}
-
-/// The speed-check period of a dry run: the plan's dt when the stream runs faster than it.
-pub fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
-    let dt = Duration::from_secs_f64(dt);
-    (period < dt).then(|| {
+/// The speed-check period of a dry run (the plan's dt when the stream runs faster than it),
+/// said on stderr.
+fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
+    let check = two_process::dry_run_speed_check(period, dt);
+    if let Some(dt) = check {
         eprintln!(
             "demo: dry run {:.1}x faster than real time: steps are checked against the speed limits over the plan's dt of {} ms",
             dt.as_secs_f64() / period.as_secs_f64(),
             dt.as_secs_f64() * 1000.0
         );
-        dt
-    })
+    }
+    check
 }
 
 /// What a run of both processes needs: the model, the job, its stream settings and the
@@ -190,8 +129,12 @@ impl DemoCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let (report, totals, planner_exit) = run_both(&self.plan, &stream, &model, &options)?;
-        self.controller.write_outputs(&report, &totals)?;
+        let TwoProcessRun {
+            report,
+            totals,
+            planner: planner_exit,
+        } = two_process::run_both(&planner_child(&self.plan)?, &stream, &model, &options)?;
+        self.controller.outputs().write(&report, &totals)?;
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);
         }

@@ -2,13 +2,12 @@
 //! solving the job as it goes or (`--trj FILE`) replaying a pre-recorded, checked trajectory.
 
 use super::common::PlanArgs;
-use super::stream_args::{write_atomically, ServiceArgs};
-use anyhow::{bail, Context, Result};
+use super::stream_args::ServiceArgs;
+use anyhow::{bail, Result};
 use clap::Args;
-use deburr::report::Tolerances;
-use deburr::stream::planner::{run_planner, PlannerOptions};
-use deburr::stream::replay::{ReplayCheck, ReplaySource};
-use deburr::stream::source::PlanSource;
+use deburr::app::files::write_atomically;
+use deburr::app::planner::{run_streaming_planner, PlannerInput, PlannerRunError};
+use deburr::stream::planner::PlannerOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -40,10 +39,16 @@ pub struct PlannerCmd {
     /// every pose within the tolerances of its target (--task, --config geometry).
     #[arg(long, value_name = "FILE.trj", conflicts_with_all = ["dt", "turns", "profile"])]
     trj: Option<PathBuf>,
+    /// Start the stream at this seq, flagged as a stream start, whatever the controller's
+    /// feedback says: after the planner stopped because a controller went away with setpoints
+    /// it never confirmed, SEQ is the first setpoint the arm has not executed (the operator's
+    /// decision).
+    #[arg(long, value_name = "SEQ")]
+    resume_from: Option<u64>,
 }
 
 impl PlannerCmd {
-    /// Runs the streaming planner until the controller consumed the end of the job.
+    /// Runs the streaming planner until the controller executed the end of the job.
     pub fn run(self) -> Result<ExitCode> {
         let (model, job) = self.plan.resolve()?;
         let stream = self.service.stream(&self.plan.resolve_config()?, None)?;
@@ -63,59 +68,23 @@ impl PlannerCmd {
             max_send_wait: Duration::from_millis(self.max_send_wait_ms),
             controller_timeout: Duration::from_secs_f64(self.controller_timeout_s),
             iox_config: stream.iox_config.clone(),
+            resume_from: self.resume_from,
         };
-        let summary = match &self.trj {
-            None => run_planner(&mut PlanSource::new(&model, job), &options)?,
-            Some(path) => {
-                let check = ReplayCheck {
-                    path: job.path,
-                    task: job.reach.task,
-                    tolerances: Tolerances::from(&job.reach),
-                };
-                let mut source =
-                    ReplaySource::from_file(path, &model, &check).with_context(|| {
-                        format!(
-                            "--trj {}: not replayed (nothing was published)",
-                            path.display()
-                        )
-                    })?;
-                eprintln!("planner: {}", replay_summary(path, &source, &model.name));
-                run_planner(&mut source, &options)?
+        let input = match &self.trj {
+            None => PlannerInput::Solve,
+            Some(path) => PlannerInput::Replay(path),
+        };
+        let summary = run_streaming_planner(&model, job, input, &options).map_err(|e| {
+            match (&e, &self.trj) {
+                (PlannerRunError::Replay(_), Some(path)) => {
+                    anyhow::Error::new(e).context(format!("--trj {}", path.display()))
+                }
+                _ => e.into(),
             }
-        };
-        tracing::info!(
-            sent = summary.sent,
-            resumed_at = summary.resumed_at,
-            "the controller consumed the end of the job"
-        );
+        })?;
         if let Some(path) = &self.report {
             write_atomically(path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
         }
         Ok(ExitCode::SUCCESS)
     }
-}
-
-/// One line saying what the replayed file is and what its checks found.
-fn replay_summary(path: &std::path::Path, source: &ReplaySource, robot: &str) -> String {
-    use deburr::stream::source::SetpointSource;
-    let s = source.stats();
-    let margin = s
-        .joint_limit_margin_rad
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    let path_check = match source.layout() {
-        Some(p) => format!(
-            "poses within tolerance of the path ({} turns of 4 x {} rows; max {:.3e} m, {:.3e} rad)",
-            p.turns, p.points_per_edge, s.max_position_error_m, s.max_orientation_error_rad
-        ),
-        None => "poses not compared (the rows are not whole turns of the path layout)".to_string(),
-    };
-    format!(
-        "replaying {}: {} rows at dt {} s for {robot}; checked: joint limits (smallest margin {margin:.3} rad), speeds (largest step {:.3} of max speed x dt), {path_check}",
-        path.display(),
-        source.total_rows(),
-        source.dt(),
-        s.max_speed_ratio,
-    )
 }

@@ -5,10 +5,12 @@
 //! verdict table and exits non-zero on any failure.
 
 use super::common::PlanArgs;
-use super::demo::{run_both, two_process_job, TwoProcessJob};
-use super::stream_args::{write_atomically, ControllerArgs, ServiceArgs};
+use super::demo::{planner_child, two_process_job, TwoProcessJob};
+use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
+use deburr::app::files::write_atomically;
+use deburr::app::two_process::{run_both, TwoProcessRun};
 use deburr::report::soak::{judge, PlannerExit, SoakReport};
 use std::path::Path;
 use std::process::ExitCode;
@@ -55,8 +57,12 @@ impl SoakCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let (report, totals, planner_exit) = run_both(&self.plan, &stream, &model, &options)?;
-        outputs.write_outputs(&report, &totals)?;
+        let TwoProcessRun {
+            report,
+            totals,
+            planner: planner_exit,
+        } = run_both(&planner_child(&self.plan)?, &stream, &model, &options)?;
+        outputs.outputs().write(&report, &totals)?;
         let verdict = judge(&model, &job, &report, &totals, &planner_exit);
         print!("{}", verdict.table());
         if let Some(path) = &soak_report {
@@ -77,5 +83,5 @@ impl SoakCmd {
 
 fn write_report(path: &Path, report: &SoakReport) -> Result<()> {
     let json = serde_json::to_string_pretty(report).expect("the soak report serialises");
-    write_atomically(path, json.as_bytes())
+    Ok(write_atomically(path, json.as_bytes())?)
 }

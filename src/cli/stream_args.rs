@@ -1,15 +1,13 @@
 //! Options shared by the streaming subcommands: the service namespace, lookahead, iceoryx2
 //! config, and the controller's own options.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
+use deburr::app::controller::ControllerOutputs;
 use deburr::job::{JobConfig, StreamConfig, StreamOverrides};
-use deburr::report::hgrm::percentile_distribution;
-use deburr::report::stream::{ControllerReport, ReporterTotals};
 use deburr::stream::controller::ControllerOptions;
 use deburr::stream::rt::RtRequest;
-use deburr::trj;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 /// Where the two processes meet. Each flag overrides the job config's `[stream]` table.
@@ -112,44 +110,12 @@ impl ControllerArgs {
         })
     }
 
-    /// Prints the final table and writes the report, the record and the .hgrm files.
-    pub fn write_outputs(&self, report: &ControllerReport, totals: &ReporterTotals) -> Result<()> {
-        for line in &report.rt {
-            eprintln!("rt: {line}");
+    /// Where the run's report, record and .hgrm files go.
+    pub fn outputs(&self) -> ControllerOutputs {
+        ControllerOutputs {
+            report: self.report.clone(),
+            record: self.record.clone(),
+            hgrm_dir: self.hgrm_dir.clone(),
         }
-        print!("{}", report.table());
-        if let Some(path) = &self.report {
-            let json = serde_json::to_string_pretty(report).expect("report serialises");
-            write_atomically(path, json.as_bytes())?;
-        }
-        if let Some(path) = &self.record {
-            trj::write_file(path, report.period_ns as f64 / 1e9, &totals.rows)?;
-        }
-        if let Some(dir) = &self.hgrm_dir {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            for (name, h) in [
-                ("solve_ns", &totals.solve),
-                ("tick_lateness_ns", &totals.lateness),
-                ("age_ns", &totals.age),
-            ] {
-                let path = dir.join(format!("{name}.hgrm"));
-                write_atomically(&path, percentile_distribution(h.histogram()).as_bytes())?;
-            }
-        }
-        Ok(())
     }
-}
-
-/// Writes `bytes` to `path` through a `.partial` file, so a file that exists is complete.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let partial = trj::partial_path(path);
-    std::fs::write(&partial, bytes).with_context(|| {
-        format!(
-            "cannot write {} (through {})",
-            path.display(),
-            partial.display()
-        )
-    })?;
-    std::fs::rename(&partial, path).with_context(|| format!("cannot write {}", path.display()))
 }

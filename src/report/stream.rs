@@ -1,12 +1,17 @@
 //! The controller's reporter thread: drains the tick queue, keeps the HdrHistograms (reach solve
-//! time, tick lateness, setpoint age), counts, the consumed rows for `--record`, the resident
-//! memory, and prints a live status line. Also the controller's JSON report.
+//! time, tick lateness, setpoint age), counts, the planner's reach errors and iterations as the
+//! setpoints carry them, the consumed rows for `--record`, the resident memory, and prints a live
+//! status line. Also the controller's JSON report.
+//!
+//! It reads what `stream` produced ([`TickRecord`]s through the queue, the [`Rejection`]s and
+//! endings); `stream` never imports this module. It publishes nothing: the controller's feedback
+//! is the tick's side's business (`stream::feedback`).
 
 use super::latency::{HistogramReport, Latencies};
 use crate::kinematics::Joints;
-use crate::stream::controller::TickRecord;
+use crate::stream::controller_core::TickRecord;
+use crate::stream::gate::Rejection;
 use crossbeam::queue::ArrayQueue;
-use deburr_ipc::FeedbackPublisher;
 use serde::{Deserialize, Serialize};
 use std::io::{IsTerminal, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,8 +33,44 @@ pub struct ReporterTotals {
     pub rows: Vec<Joints>,
     /// Every consumed setpoint's sequence number, in order.
     pub seqs: Vec<u64>,
+    /// The planner's reach errors and iterations, as the consumed setpoints carry them.
+    pub reach: PlannedReach,
     /// Resident memory samples.
     pub rss: RssSamples,
+}
+
+/// The planner's reach of the consumed setpoints, from the errors and iterations each carries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlannedReach {
+    /// Setpoints summarised.
+    pub count: u64,
+    /// Largest position error of the planner's solve, m.
+    pub max_position_error_m: f64,
+    /// Mean position error, m.
+    pub mean_position_error_m: f64,
+    /// Largest orientation error, rad.
+    pub max_orientation_error_rad: f64,
+    /// Mean orientation error, rad.
+    pub mean_orientation_error_rad: f64,
+    /// Mean reach iterations (0 for a replayed file).
+    pub mean_iterations: f64,
+    /// Most reach iterations of one setpoint.
+    pub max_iterations: u32,
+}
+
+impl PlannedReach {
+    /// Takes in one consumed setpoint's figures (means are kept as running means).
+    pub fn record(&mut self, position_error_m: f64, orientation_error_rad: f64, iterations: u32) {
+        self.count += 1;
+        let n = self.count as f64;
+        self.max_position_error_m = self.max_position_error_m.max(position_error_m);
+        self.max_orientation_error_rad = self.max_orientation_error_rad.max(orientation_error_rad);
+        self.max_iterations = self.max_iterations.max(iterations);
+        self.mean_position_error_m += (position_error_m - self.mean_position_error_m) / n;
+        self.mean_orientation_error_rad +=
+            (orientation_error_rad - self.mean_orientation_error_rad) / n;
+        self.mean_iterations += (iterations as f64 - self.mean_iterations) / n;
+    }
 }
 
 /// The stream's counters: kept by the reporter, flattened into the report's JSON.
@@ -51,6 +92,9 @@ pub struct StreamCounts {
     pub rejected: u64,
     /// Refusals because a sequence number was missing.
     pub gaps: u64,
+    /// Ticks that held because the previous take was not yet announced in published feedback.
+    #[serde(default)]
+    pub feedback_holds: u64,
     /// Ticks run.
     pub ticks: u64,
     /// Whole periods overrun (ticks skipped, not fired late in a burst).
@@ -88,13 +132,11 @@ pub struct Reporter {
 }
 
 impl Reporter {
-    /// Starts the reporter on `queue`; it publishes each tick's feedback on `feedback`, and
-    /// `status` prints a live status line to stderr.
+    /// Starts the reporter on `queue`; `status` prints a live status line to stderr.
     /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's).
     pub fn spawn(
         queue: Arc<ArrayQueue<TickRecord>>,
         status: bool,
-        feedback: FeedbackPublisher,
         avoid_cpu: Option<usize>,
     ) -> Reporter {
         let done = Arc::new(AtomicBool::new(false));
@@ -105,7 +147,7 @@ impl Reporter {
                 if let Some(cpu) = avoid_cpu {
                     crate::stream::rt::keep_off_cpu(0, cpu);
                 }
-                drain(&queue, &flag, status, &feedback)
+                drain(&queue, &flag, status)
             })
             .expect("spawning the reporter thread");
         Reporter { done, handle }
@@ -120,12 +162,7 @@ impl Reporter {
     }
 }
 
-fn drain(
-    queue: &ArrayQueue<TickRecord>,
-    done: &AtomicBool,
-    status: bool,
-    feedback: &FeedbackPublisher,
-) -> ReporterTotals {
+fn drain(queue: &ArrayQueue<TickRecord>, done: &AtomicBool, status: bool) -> ReporterTotals {
     let mut t = ReporterTotals {
         solve: Latencies::new(),
         lateness: Latencies::new(),
@@ -133,6 +170,7 @@ fn drain(
         counts: StreamCounts::default(),
         rows: Vec::new(),
         seqs: Vec::new(),
+        reach: PlannedReach::default(),
         rss: RssSamples::default(),
     };
     let terminal = std::io::stderr().is_terminal();
@@ -145,15 +183,8 @@ fn drain(
     let mut last_rss = Instant::now();
     loop {
         let finishing = done.load(Ordering::Acquire);
-        let mut newest = None;
         while let Some(rec) = queue.pop() {
             absorb(&mut t, &rec);
-            newest = Some(rec.feedback);
-        }
-        if let Some(fb) = newest {
-            if let Err(e) = feedback.send(&fb) {
-                tracing::warn!(error = %e, "cannot publish controller feedback");
-            }
         }
         if last_rss.elapsed() > Duration::from_secs(1) {
             t.rss.max = t.rss.max.max(resident_bytes());
@@ -182,12 +213,13 @@ fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
     t.counts.skipped_ticks += rec.skipped;
     t.counts.duplicates += rec.duplicates as u64;
     t.counts.underruns += rec.underrun as u64;
+    t.counts.feedback_holds += rec.feedback_hold as u64;
     if rec.underrun && t.counts.first_underrun_after_seq.is_none() {
         t.counts.first_underrun_after_seq = t.counts.last_seq;
     }
     if let Some((_, why)) = rec.rejected {
         t.counts.rejected += 1;
-        t.counts.gaps += matches!(why, crate::stream::gate::Rejection::Gap { .. }) as u64;
+        t.counts.gaps += matches!(why, Rejection::Gap { .. }) as u64;
     }
     if let Some(sp) = &rec.consumed {
         t.counts.consumed += 1;
@@ -197,6 +229,8 @@ fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
         t.counts.job_fingerprint = sp.job_fingerprint;
         t.solve.record(sp.solve_ns);
         t.age.record(rec.age_ns);
+        t.reach
+            .record(sp.position_error_m, sp.orientation_error_rad, sp.iterations);
         t.rows.push(Joints::from(sp.joints));
         t.seqs.push(sp.seq);
         if sp.turn == 1 && sp.edge == 0 && sp.index_in_edge == 0 && t.rss.after_first_turn.is_none()
@@ -251,12 +285,25 @@ pub struct ControllerReport {
     pub finished: bool,
     /// How the run ended, in words.
     pub ending: String,
+    /// How the run ended, as a code: `finished`, `planner_aborted`, `refused`, `no_planner`,
+    /// `planner_gone`, `transport_failure`, `interrupted`.
+    #[serde(default)]
+    pub ending_code: String,
     /// Tick period, ns.
     pub period_ns: u64,
     /// Tick records lost because the reporter fell behind (should be 0).
     pub lost_records: u64,
     /// Heap allocations in the tick loop after warm-up (should be 0; None if not counted).
     pub tick_loop_allocations: Option<u64>,
+    /// Feedback values the feedback thread published.
+    #[serde(default)]
+    pub feedback_published: u64,
+    /// Publishes of feedback that failed (each tick then holds until one succeeds).
+    #[serde(default)]
+    pub feedback_publish_failures: u64,
+    /// The planner's reach of the consumed setpoints (errors and iterations they carry).
+    #[serde(default)]
+    pub planned_reach: PlannedReach,
     /// What `--rt` was granted, line by line.
     pub rt: Vec<String>,
     /// Resident memory.
@@ -292,7 +339,7 @@ impl ControllerReport {
             ));
         }
         s.push_str(&format!(
-            "consumed {} (seq {} .. {}) of {}  underruns {}  duplicates {}  rejected {}  gaps {}  skipped ticks {}\n",
+            "consumed {} (seq {} .. {}) of {}  underruns {}  duplicates {}  rejected {}  gaps {}  skipped ticks {}  feedback holds {}\n",
             self.counts.consumed,
             self.counts.first_seq.map_or("-".into(), |v| v.to_string()),
             self.counts.last_seq.map_or("-".into(), |v| v.to_string()),
@@ -301,7 +348,18 @@ impl ControllerReport {
             self.counts.duplicates,
             self.counts.rejected,
             self.counts.gaps,
-            self.counts.skipped_ticks
+            self.counts.skipped_ticks,
+            self.counts.feedback_holds
+        ));
+        let r = &self.planned_reach;
+        s.push_str(&format!(
+            "planner's reach       position error max {:.3e} m  mean {:.3e} m  orientation error max {:.3e} rad  mean {:.3e} rad  iterations mean {:.2}  max {}\n",
+            r.max_position_error_m,
+            r.mean_position_error_m,
+            r.max_orientation_error_rad,
+            r.mean_orientation_error_rad,
+            r.mean_iterations,
+            r.max_iterations
         ));
         s.push_str(&format!(
             "period {} ms  finished {}  ending: {}  tick-loop allocations {}\n",

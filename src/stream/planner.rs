@@ -1,17 +1,22 @@
-//! The streaming planner process: publishes each setpoint as soon as the controller's buffer has
-//! room, resumes after the last consumed setpoint, waits a bounded time for a controller that
-//! went away, and never publishes a setpoint whose reach failed.
+//! The streaming planner process's publishing loop: the thin iceoryx2 loop around the
+//! [`PlannerCore`](super::planner_core::PlannerCore). It reads the controller's feedback, carries
+//! out the core's actions (plan a row from the [`SetpointSource`], send it, wait and look for a
+//! controller) and reports their outcomes back; it counts the allocations of its own work apart
+//! from iceoryx2's.
 
+use super::planner_core::{
+    PlannerAction, PlannerConfig, PlannerCore, PlannerError, PlannerEvent, SendOutcome, Waiting,
+};
 use super::signals;
-use super::source::{setpoint_of, SetpointSource};
+use super::source::SetpointSource;
 use crate::alloc_count::thread_allocations;
 use deburr_ipc::{
     build_config, create_node, monotonic_ns, open_feedback_service, open_setpoint_service,
-    ControllerFeedback, ControllerState, FeedbackSubscriber, IpcError, Namespace, Role, Setpoint,
+    IpcError, Namespace, Role,
 };
 use serde::Serialize;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How the streaming planner runs.
 #[derive(Clone, Debug)]
@@ -26,56 +31,9 @@ pub struct PlannerOptions {
     pub controller_timeout: Duration,
     /// Optional iceoryx2 config file.
     pub iox_config: Option<PathBuf>,
-}
-
-/// Why the streaming planner stopped without finishing the job.
-#[derive(Debug, thiserror::Error)]
-pub enum PlannerError {
-    /// Service set-up or transport failure.
-    #[error(transparent)]
-    Ipc(#[from] IpcError),
-    /// No controller consumed setpoints within the timeout.
-    #[error("no controller on {service} {what} within {timeout_s} s (waiting to send seq {seq}); start `deburr controller` with the same --service, or raise --controller-timeout")]
-    NoController {
-        /// The setpoint service.
-        service: String,
-        /// What the planner waited for.
-        what: &'static str,
-        /// The timeout in seconds.
-        timeout_s: f64,
-        /// The next sequence number to send.
-        seq: u64,
-    },
-    /// The controller runs another job.
-    #[error("the controller on {service} is executing another job (fingerprint {theirs:#018x}, this planner's is {ours:#018x}); start the planner with the same job options as the running job, or restart the controller")]
-    OtherJob {
-        /// The setpoint service.
-        service: String,
-        /// The controller's job fingerprint.
-        theirs: u64,
-        /// This planner's job fingerprint.
-        ours: u64,
-    },
-    /// A row failed; the job was ended with an end-of-job marker instead.
-    #[error("row {row} (turn {turn}, edge {edge}, index {index}) failed: {status}; the job was ended with an end-of-job marker at seq {row} and the failed setpoint was not published")]
-    ReachFailed {
-        /// Failed row.
-        row: u64,
-        /// Its turn.
-        turn: u32,
-        /// Its edge.
-        edge: u32,
-        /// Its index in the edge.
-        index: u32,
-        /// Why reach failed.
-        status: &'static str,
-    },
-    /// SIGINT or SIGTERM.
-    #[error("stopped by a signal at seq {seq}")]
-    Interrupted {
-        /// The next sequence number that would have been sent.
-        seq: u64,
-    },
+    /// Start at this seq (flagged `stream_start`) whatever the feedback says: the operator's
+    /// decision after an unaccounted stop.
+    pub resume_from: Option<u64>,
 }
 
 /// What the streaming planner did, for its report and the tests.
@@ -85,7 +43,8 @@ pub struct PlannerSummary {
     pub total_rows: u64,
     /// Job fingerprint.
     pub job_fingerprint: u64,
-    /// Row the planner started at (0, or after the controller's last consumed setpoint).
+    /// Row the planner started at (0, after the controller's last consumed setpoint, or
+    /// `--resume-from`).
     pub resumed_at: u64,
     /// Setpoints delivered (including re-sends after a controller change).
     pub sent: u64,
@@ -107,40 +66,17 @@ const WARM_UP_SENDS: u64 = 8;
 /// Poll interval while waiting for a controller or for the end of the job.
 const POLL: Duration = Duration::from_millis(2);
 
-/// What the planner knows of the controllers it fed.
+/// Allocations counted once the first sends are done, until everything is sent.
 #[derive(Default)]
-struct Progress {
-    /// The newest feedback of the current controller.
-    last_feedback: Option<ControllerFeedback>,
-    /// The highest sequence number of this job any controller reported consumed.
-    consumed_up_to: Option<u64>,
-    /// The current controller's process id, once seen.
-    controller_id: Option<u32>,
+struct AllocationCounts {
+    counting: bool,
+    stopped: bool,
+    plan: u64,
+    send: u64,
+    feedback: u64,
 }
 
-impl Progress {
-    /// Takes in one feedback; returns whether it comes from another controller than before.
-    fn observe(&mut self, fb: ControllerFeedback, ours: u64) -> bool {
-        let changed = matches!(self.controller_id, Some(old) if fb.controller_id != 0 && fb.controller_id != old);
-        if fb.controller_id != 0 {
-            self.controller_id = Some(fb.controller_id);
-        }
-        if fb.job_fingerprint == ours {
-            if let Some(seq) = fb.last_consumed() {
-                self.consumed_up_to = Some(self.consumed_up_to.map_or(seq, |c| c.max(seq)));
-            }
-        }
-        self.last_feedback = Some(fb);
-        changed
-    }
-
-    /// Where the stream continues: after the last setpoint of this job any controller consumed.
-    fn resume_seq(&self) -> u64 {
-        self.consumed_up_to.map_or(0, |seq| seq + 1)
-    }
-}
-
-/// Runs the streaming planner until the controller has consumed the end of the job.
+/// Runs the streaming planner until the controller has executed the end of the job.
 pub fn run_planner(
     source: &mut dyn SetpointSource,
     options: &PlannerOptions,
@@ -153,202 +89,143 @@ pub fn run_planner(
     let publisher = setpoints.publisher(options.max_send_wait)?;
     let feedback = open_feedback_service(&node, &options.namespace, Role::Planner)?.subscriber()?;
     let service = setpoints.name().to_string();
-    let total = source.total_rows();
-    let ours = source.fingerprint();
-    let mut progress = Progress::default();
-    let mut summary = PlannerSummary {
-        total_rows: total,
-        job_fingerprint: ours,
-        ..PlannerSummary::default()
-    };
-
-    // A running controller publishes feedback every tick: give it a moment so a restarted
-    // planner resumes where the controller is rather than at row 0.
-    if setpoints.controller_count() > 0 {
-        let until = Instant::now() + Duration::from_millis(500);
-        while progress.last_feedback.is_none() && Instant::now() < until {
-            if let Some(fb) = feedback.latest()? {
-                check_same_job(&fb, ours, &service)?;
-                progress.observe(fb, ours);
-            }
-            std::thread::sleep(POLL);
-        }
-    }
-    let resume = progress.resume_seq();
-    summary.resumed_at = resume;
-    if resume > 0 {
-        tracing::info!(
-            seq = resume,
-            "the controller is mid-job: resuming after its last consumed setpoint"
-        );
-    }
-    source.seek(resume);
-
-    let mut pending: Option<Setpoint> = None;
-    let mut mark_start = true;
-    let mut failure: Option<PlannerError> = None;
-    let mut next_seq = resume;
-    let mut waiting_since: Option<Instant> = None;
-    let mut alloc_start: Option<u64> = None;
-    let mut alloc_end: Option<()> = None;
-    let mut send_allocations = 0u64;
-    let mut plan_allocations = 0u64;
-    let mut feedback_allocations = 0u64;
-    loop {
+    let timeout = options.controller_timeout;
+    let mut core = PlannerCore::new(
+        PlannerConfig {
+            service: service.clone(),
+            total_rows: source.total_rows(),
+            fingerprint: source.fingerprint(),
+            lookahead: options.lookahead as u64,
+            controller_timeout_ns: u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX),
+            resume_from: options.resume_from,
+        },
+        monotonic_ns(),
+        setpoints.controller_count() > 0,
+    )?;
+    let mut allocs = AllocationCounts::default();
+    let result = loop {
         if signals::stop_requested() {
-            return Err(PlannerError::Interrupted { seq: next_seq });
+            break Err(PlannerError::Interrupted {
+                seq: core.next_seq(),
+            });
         }
         let (latest, n) = allocations_during(|| feedback.latest());
-        if alloc_start.is_some() && alloc_end.is_none() {
-            feedback_allocations += n;
+        if allocs.counting && !allocs.stopped {
+            allocs.feedback += n;
         }
         if let Some(fb) = latest? {
-            check_same_job(&fb, ours, &service)?;
-            if progress.observe(fb, ours) {
-                // A new controller took over before a send noticed the old one had gone: what
-                // was sent since the old one's last consumption went to it, so start again
-                // there, marked, so the newcomer ignores what it was handed meanwhile.
-                pending = None;
-                failure = None;
-                next_seq = progress.resume_seq();
-                source.seek(next_seq);
-                mark_start = true;
-                summary.controller_restarts += 1;
-                eprintln!("planner: a new controller took over on {service}; continuing at seq {next_seq}");
-            }
+            core.on_feedback(&fb);
         }
-        if let Some(fb) = progress.last_feedback {
-            if fb.job_fingerprint == ours
-                && (fb.last_consumed() == Some(total - 1)
-                    || (failure.is_some() && fb.state() == Ok(ControllerState::Finished)))
-            {
-                break;
-            }
+        let (action, n) = allocations_during(|| core.next_action(monotonic_ns()));
+        if allocs.counting && !allocs.stopped {
+            allocs.plan += n;
         }
-        if pending.is_none() && failure.is_none() && next_seq < total {
-            let before_plan = thread_allocations();
-            let Some(row) = source.next_row() else { break };
-            let mut sp = setpoint_of(&row, total, ours);
-            if !row.is_good() {
-                // End the job without the failed joints: the marker carries the last good ones.
-                sp.set_end_of_job(true);
-                if let Some(prev) = previous_good(source, row.row) {
-                    sp.joints = prev;
-                }
-                failure = Some(PlannerError::ReachFailed {
-                    row: row.row,
-                    turn: row.place.turn,
-                    edge: row.place.edge,
-                    index: row.place.index_in_edge,
-                    status: row.outcome.status.as_str(),
+        match action {
+            PlannerAction::Plan { row } => {
+                // A seek is a no-op on the way; after a rewind it rebuilds the source's state,
+                // which is not the steady loop's work.
+                source.seek(row);
+                let (_, n) = allocations_during(|| {
+                    let planned = source.next_row();
+                    core.on_row(planned.as_ref());
                 });
-            }
-            sp.set_stream_start(mark_start);
-            pending = Some(sp);
-            if let (Some(a), Some(b), Some(_)) = (before_plan, thread_allocations(), alloc_start) {
-                plan_allocations += b - a;
-            }
-        }
-        let Some(mut sp) = pending else {
-            // Everything is sent: wait for the controller to consume the end of the job.
-            alloc_end = Some(());
-            if setpoints.controller_count() == 0 || setpoints.cleanup_dead_nodes() > 0 {
-                // A controller that finished publishes its last feedback just before it leaves.
-                if let Some(fb) = feedback.latest()? {
-                    progress.observe(fb, ours);
-                    continue;
-                }
-                next_seq = controller_went_away(
-                    &mut progress,
-                    &mut summary,
-                    &service,
-                    options,
-                    &setpoints,
-                    (&feedback, ours),
-                    &mut failure,
-                )?;
-                source.seek(next_seq);
-                mark_start = true;
-                continue;
-            }
-            std::thread::sleep(POLL);
-            continue;
-        };
-        sp.publish_time_ns = monotonic_ns();
-        let (sent, n) = allocations_during(|| publisher.send(&sp));
-        if alloc_start.is_some() {
-            send_allocations += n;
-        }
-        match &sent {
-            Ok(()) => {
-                pending = None;
-                mark_start = false;
-                waiting_since = None;
-                summary.sent += 1;
-                next_seq = sp.seq + 1;
-                if summary.sent == WARM_UP_SENDS {
-                    alloc_start = thread_allocations();
-                    send_allocations = 0;
-                    plan_allocations = 0;
-                    feedback_allocations = 0;
+                if allocs.counting {
+                    allocs.plan += n;
                 }
             }
-            // A controller that left cleanly (its subscriber is gone) is handled as a dead one.
-            Err(IpcError::NoController { .. } | IpcError::ControllerGone { .. })
-                if summary.sent > 0 || matches!(sent, Err(IpcError::ControllerGone { .. })) =>
-            {
-                pending = None;
-                next_seq = controller_went_away(
-                    &mut progress,
-                    &mut summary,
-                    &service,
-                    options,
-                    &setpoints,
-                    (&feedback, ours),
-                    &mut failure,
-                )?;
-                source.seek(next_seq);
-                mark_start = true;
+            PlannerAction::Send(mut sp) => {
+                sp.publish_time_ns = monotonic_ns();
+                let (sent, n) = allocations_during(|| publisher.send(&sp));
+                if allocs.counting {
+                    allocs.send += n;
+                }
+                let outcome = match sent {
+                    Ok(()) => SendOutcome::Delivered,
+                    Err(IpcError::NoController { .. }) => SendOutcome::NotConnected,
+                    Err(IpcError::ControllerGone { .. }) => SendOutcome::ControllerGone,
+                    Err(IpcError::ControllerStalled { waited, .. }) => {
+                        tracing::warn!(%service, seq = sp.seq, waited_ms = waited.as_millis() as u64, "the controller's buffer stayed full; it is alive but not consuming");
+                        SendOutcome::ControllerStalled
+                    }
+                    Err(e) => break Err(e.into()),
+                };
+                core.on_send(outcome, monotonic_ns());
+                if core.sent() == WARM_UP_SENDS && outcome == SendOutcome::Delivered {
+                    allocs = AllocationCounts {
+                        counting: thread_allocations().is_some(),
+                        ..AllocationCounts::default()
+                    };
+                }
             }
-            Err(IpcError::NoController { .. }) => {
-                let since = *waiting_since.get_or_insert_with(|| {
-                    tracing::info!(%service, seq = sp.seq, "waiting for a controller");
-                    Instant::now()
-                });
-                if since.elapsed() > options.controller_timeout {
-                    return Err(PlannerError::NoController {
-                        service,
-                        what: "connected",
-                        timeout_s: options.controller_timeout.as_secs_f64(),
-                        seq: sp.seq,
-                    });
+            PlannerAction::Wait(waiting) => {
+                if waiting == Waiting::EndOfJob {
+                    allocs.stopped = true;
                 }
                 std::thread::sleep(POLL);
-                publisher.connect()?;
-            }
-            Err(IpcError::ControllerStalled { waited, .. }) => {
-                let since = *waiting_since.get_or_insert_with(Instant::now);
-                tracing::warn!(%service, seq = sp.seq, waited_ms = waited.as_millis() as u64, "the controller's buffer stayed full; it is alive but not consuming");
-                if since.elapsed() > options.controller_timeout {
-                    return Err(PlannerError::NoController {
-                        service,
-                        what: "consuming setpoints",
-                        timeout_s: options.controller_timeout.as_secs_f64(),
-                        seq: sp.seq,
-                    });
+                match waiting {
+                    Waiting::StartFeedback => {}
+                    Waiting::Connection => publisher.connect()?,
+                    Waiting::Successor | Waiting::EndOfJob => {
+                        setpoints.cleanup_dead_nodes();
+                        let present = setpoints.controller_count() > 0;
+                        if !present {
+                            // A controller that finished published its last feedback just
+                            // before it left: read it before the core judges the departure.
+                            if let Some(fb) = feedback.latest()? {
+                                core.on_feedback(&fb);
+                            }
+                        }
+                        core.on_presence(present, monotonic_ns());
+                    }
                 }
             }
-            Err(e) => return Err(e.clone().into()),
+            PlannerAction::Finished => break Ok(()),
+            PlannerAction::GiveUp(e) => break Err(e),
         }
+        while let Some(event) = core.take_event() {
+            tell(event, &service, timeout);
+        }
+    };
+    result?;
+    let mut summary = PlannerSummary {
+        total_rows: source.total_rows(),
+        job_fingerprint: source.fingerprint(),
+        resumed_at: core.resumed_at(),
+        sent: core.sent(),
+        controller_restarts: core.controller_restarts(),
+        ..PlannerSummary::default()
+    };
+    if allocs.counting {
+        summary.publish_loop_allocations = Some(allocs.plan);
+        summary.send_allocations = Some(allocs.send);
+        summary.feedback_allocations = Some(allocs.feedback);
     }
-    if alloc_start.is_some() {
-        summary.publish_loop_allocations = Some(plan_allocations);
-        summary.send_allocations = Some(send_allocations);
-        summary.feedback_allocations = Some(feedback_allocations);
-    }
-    match failure {
-        Some(f) => Err(f),
-        None => Ok(summary),
+    Ok(summary)
+}
+
+/// Tells the operator (log and stderr) what the core reported.
+fn tell(event: PlannerEvent, service: &str, timeout: Duration) {
+    match event {
+        PlannerEvent::Resumed { seq } => tracing::info!(
+            seq,
+            "the controller is mid-job: resuming after its last consumed setpoint"
+        ),
+        PlannerEvent::WaitingForController { seq } => {
+            tracing::info!(%service, seq, "waiting for a controller")
+        }
+        PlannerEvent::ControllerStalled { .. } => {}
+        PlannerEvent::ControllerWentAway { resume } => {
+            tracing::warn!(%service, resume_seq = resume, timeout_s = timeout.as_secs_f64(),
+                "the controller went away; waiting for a controller to take over");
+            eprintln!(
+                "planner: the controller on {service} went away after consuming up to seq {}; waiting up to {:.0} s for a controller to continue at seq {resume}",
+                resume as i64 - 1,
+                timeout.as_secs_f64()
+            );
+        }
+        PlannerEvent::ControllerTookOver { resume } => eprintln!(
+            "planner: a new controller took over on {service}; continuing at seq {resume}"
+        ),
     }
 }
 
@@ -361,75 +238,4 @@ fn allocations_during<T>(f: impl FnOnce() -> T) -> (T, u64) {
         _ => 0,
     };
     (value, made)
-}
-
-/// Refuses feedback of a controller that runs another job.
-fn check_same_job(fb: &ControllerFeedback, ours: u64, service: &str) -> Result<(), PlannerError> {
-    if fb.job_fingerprint != 0 && fb.job_fingerprint != ours {
-        return Err(PlannerError::OtherJob {
-            service: service.to_string(),
-            theirs: fb.job_fingerprint,
-            ours,
-        });
-    }
-    Ok(())
-}
-
-/// The joints of the row before `row`, recomputed (used only on the failure path).
-fn previous_good(source: &mut dyn SetpointSource, row: u64) -> Option<[f64; 6]> {
-    if row == 0 {
-        return None;
-    }
-    source.seek(row - 1);
-    let prev = source.next_row()?;
-    source.seek(row + 1);
-    Some(std::array::from_fn(|i| prev.outcome.joints[i]))
-}
-
-/// The controller died: wait (bounded) for a successor and return the row to resume at, the one
-/// after the last setpoint the dead controller reported consumed.
-fn controller_went_away(
-    progress: &mut Progress,
-    summary: &mut PlannerSummary,
-    service: &str,
-    options: &PlannerOptions,
-    setpoints: &deburr_ipc::SetpointService,
-    (feedback, ours): (&FeedbackSubscriber, u64),
-    failure: &mut Option<PlannerError>,
-) -> Result<u64, PlannerError> {
-    // The feedback read before the send that noticed the death may be older than the dead
-    // controller's last: it kept consuming while that send waited. Take the newest.
-    if let Some(fb) = feedback.latest()? {
-        progress.observe(fb, ours);
-    }
-    let resume = progress.resume_seq();
-    tracing::warn!(%service, resume_seq = resume, timeout_s = options.controller_timeout.as_secs_f64(),
-        "the controller went away; waiting for a controller to take over");
-    eprintln!(
-        "planner: the controller on {service} went away after consuming up to seq {}; waiting up to {:.0} s for a controller to continue at seq {resume}",
-        resume as i64 - 1,
-        options.controller_timeout.as_secs_f64()
-    );
-    let since = Instant::now();
-    while setpoints.controller_count() == 0 {
-        if signals::stop_requested() {
-            return Err(PlannerError::Interrupted { seq: resume });
-        }
-        if since.elapsed() > options.controller_timeout {
-            return Err(PlannerError::NoController {
-                service: service.to_string(),
-                what: "taking over",
-                timeout_s: options.controller_timeout.as_secs_f64(),
-                seq: resume,
-            });
-        }
-        std::thread::sleep(POLL);
-        setpoints.cleanup_dead_nodes();
-    }
-    summary.controller_restarts += 1;
-    // The successor's feedback replaces the dead controller's; its id is not a second change.
-    progress.last_feedback = None;
-    progress.controller_id = None;
-    *failure = None;
-    Ok(resume)
 }

@@ -1,0 +1,18 @@
+//! The process runners: what wires `stream` (the protocols and their loops), `report` (the
+//! reporter, the JSON, the verdicts) and the I/O (files, child processes) together, so that the
+//! command line, the benches and the tests run the same code.
+//!
+//! - [`controller`]: a whole controller run (ports, reporter thread, tick loop with its
+//!   feedback thread, the report and its files).
+//! - [`planner`]: a whole streaming planner run, solving the job or replaying a checked file.
+//! - [`two_process`]: the planner as a child process and the controller here, as `deburr demo`
+//!   and `deburr soak` run them.
+//! - [`files`]: output files written atomically.
+//!
+//! Arrows: `app` imports `stream`, `report`, `job`, `kinematics` and `trj`; nothing in the
+//! library imports `app` (the command line does).
+
+pub mod controller;
+pub mod files;
+pub mod planner;
+pub mod two_process;

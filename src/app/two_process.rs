@@ -1,0 +1,137 @@
+//! The two-process run `deburr demo` and `deburr soak` share: the planner as a child process,
+//! the controller in this process for the whole job, then a bounded wait for the planner's exit.
+
+use super::controller::run_controller;
+use crate::job::StreamConfig;
+use crate::kinematics::RobotModel;
+use crate::report::soak::PlannerExit;
+use crate::report::stream::{ControllerReport, ReporterTotals};
+use crate::stream::controller::ControllerOptions;
+use crate::stream::rt;
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+/// How long the planner may take to exit once the controller has consumed the end of the job.
+const PLANNER_EXIT_WAIT: Duration = Duration::from_secs(10);
+
+/// The planner child: the `deburr` executable and its plan options as arguments.
+#[derive(Clone, Debug)]
+pub struct PlannerChild {
+    /// The `deburr` executable (the caller's own, for the command line).
+    pub exe: PathBuf,
+    /// The plan options (`--points-per-edge`, `--config`, ...), as given to the caller.
+    pub plan_args: Vec<OsString>,
+}
+
+impl PlannerChild {
+    /// The child's command line for the `[stream]` settings `stream`.
+    pub fn command(&self, stream: &StreamConfig) -> Command {
+        let mut cmd = Command::new(&self.exe);
+        cmd.arg("planner");
+        cmd.args(&self.plan_args);
+        cmd.arg("--service").arg(&stream.service);
+        cmd.arg("--lookahead").arg(stream.lookahead.to_string());
+        if let Some(iox) = &stream.iox_config {
+            cmd.arg("--iox-config").arg(iox);
+        }
+        cmd
+    }
+}
+
+/// What a two-process run gives back.
+pub struct TwoProcessRun {
+    /// The controller's report.
+    pub report: ControllerReport,
+    /// The reporter's totals (consumed rows, histograms).
+    pub totals: ReporterTotals,
+    /// How the planner child ended.
+    pub planner: PlannerExit,
+}
+
+/// Why a two-process run could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum TwoProcessError {
+    /// The planner child did not start.
+    #[error("cannot start the planner process {exe}: {source}", exe = .exe.display())]
+    Spawn {
+        /// The executable.
+        exe: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// The controller's services could not be opened or failed.
+    #[error(transparent)]
+    Ipc(#[from] deburr_ipc::IpcError),
+}
+
+/// Starts the planner child, runs the controller in this process for the whole job, then waits
+/// (bounded) for the planner; a controller that did not finish stops the child.
+pub fn run_both(
+    planner: &PlannerChild,
+    stream: &StreamConfig,
+    model: &RobotModel,
+    options: &ControllerOptions,
+) -> Result<TwoProcessRun, TwoProcessError> {
+    let mut child = planner
+        .command(stream)
+        .spawn()
+        .map_err(|source| TwoProcessError::Spawn {
+            exe: planner.exe.clone(),
+            source,
+        })?;
+    if let Some(request) = options.rt {
+        // The planner child keeps off the real-time tick's CPU (its threads inherit this).
+        rt::keep_off_cpu(child.id() as i32, rt::tick_cpu(request));
+    }
+    let result = run_controller(model, options, true);
+    let planner_exit = match &result {
+        Ok((report, _)) if report.finished => wait_for_planner(&mut child),
+        _ => {
+            stop_child(&mut child);
+            PlannerExit::Failed("was stopped: the controller did not finish the job".into())
+        }
+    };
+    let (report, totals) = result?;
+    Ok(TwoProcessRun {
+        report,
+        totals,
+        planner: planner_exit,
+    })
+}
+
+/// Waits (bounded) for the planner to exit after the end of the job.
+fn wait_for_planner(planner: &mut Child) -> PlannerExit {
+    let since = Instant::now();
+    loop {
+        match planner.try_wait() {
+            Ok(Some(status)) if status.success() => return PlannerExit::Success,
+            Ok(Some(status)) => return PlannerExit::Failed(format!("ended with {status}")),
+            Ok(None) if since.elapsed() > PLANNER_EXIT_WAIT => {
+                stop_child(planner);
+                return PlannerExit::Failed(format!(
+                    "had not exited {} s after the end of the job and was killed",
+                    PLANNER_EXIT_WAIT.as_secs()
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => return PlannerExit::Failed(format!("could not be waited for: {e}")),
+        }
+    }
+}
+
+/// Kills and reaps a child that is still running.
+fn stop_child(child: &mut Child) {
+    if let Ok(None) = child.try_wait() {
+        let _ = child.kill();
+    }
+    let _ = child.wait();
+}
+
+/// The speed-check period of a dry run: the plan's `dt` when the stream's period is shorter
+/// (steps are then checked over the time the plan was made for), else `None` (the period).
+pub fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
+    let dt = Duration::from_secs_f64(dt);
+    (period < dt).then_some(dt)
+}
