@@ -67,6 +67,11 @@ impl Ledger {
         self.last_delivered = Some(seq);
     }
 
+    /// Whether anything was delivered to it.
+    pub fn delivered_any(&self) -> bool {
+        self.last_delivered.is_some()
+    }
+
     /// Takes in the controller's feedback (of this job).
     pub fn feedback(&mut self, fb: &ControllerFeedback) {
         self.feedback_seen = true;

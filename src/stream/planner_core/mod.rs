@@ -281,7 +281,7 @@ impl PlannerCore {
     }
 
     /// The one rewind: the stream (re)starts at `seq` for the controller there now, flagged
-    /// `stream_start`, with a fresh account.
+    /// `stream_start` (its account was opened when the one before it was settled).
     fn rewind(&mut self, seq: u64) {
         self.phase = Phase::Streaming;
         self.next_seq = seq;
@@ -291,7 +291,6 @@ impl PlannerCore {
         self.failure = None;
         self.retry_after_wait = false;
         self.waiting_since_ns = None;
-        self.ledger = Ledger::new(self.cfg.lookahead);
     }
 
     /// Where a successor starts: after the last setpoint any controller of this job executed,
@@ -331,16 +330,27 @@ impl PlannerCore {
             return;
         }
         if self.ledger.is_other_controller(fb) {
-            // A new controller took over before a send noticed the old one had gone: what was
-            // sent since may have gone to either, so settle the old one's account and restart
-            // the stream, flagged, so the newcomer ignores what it was handed meanwhile.
-            if !self.settle_departed() {
-                return;
+            match self.phase {
+                Phase::Streaming => {
+                    // A new controller took over before a send noticed the old one had gone:
+                    // what was sent since may have gone to either, so settle the old one's
+                    // account and restart the stream, flagged, so the newcomer ignores what it
+                    // was handed meanwhile.
+                    if !self.settle_departed() {
+                        return;
+                    }
+                    self.ledger = Ledger::new(self.cfg.lookahead);
+                    let resume = self.successor_resume();
+                    self.controller_restarts += 1;
+                    self.rewind(resume);
+                    self.event(PlannerEvent::ControllerTookOver { resume });
+                }
+                // A successor announcing itself (deburr's does before it subscribes): its
+                // account starts here; the stream starts when it is there.
+                Phase::AwaitingSuccessor { .. } | Phase::Starting { .. } => {
+                    self.ledger = Ledger::new(self.cfg.lookahead)
+                }
             }
-            let resume = self.successor_resume();
-            self.controller_restarts += 1;
-            self.rewind(resume);
-            self.event(PlannerEvent::ControllerTookOver { resume });
         }
         if let Some(c) = fb.last_consumed() {
             self.consumed_up_to = Some(self.consumed_up_to.map_or(c, |old| old.max(c)));
@@ -388,6 +398,7 @@ impl PlannerCore {
         if !self.settle_departed() {
             return;
         }
+        self.ledger = Ledger::new(self.cfg.lookahead);
         let resume = self.successor_resume();
         self.phase = Phase::AwaitingSuccessor { since_ns: now_ns };
         self.event(PlannerEvent::ControllerWentAway { resume });
@@ -448,9 +459,10 @@ impl PlannerCore {
                 self.sent += 1;
                 self.next_seq = sp.seq + 1;
             }
-            // A controller that left cleanly (its subscriber is gone) is handled as a dead one.
+            // A controller that left cleanly (its subscriber is gone) is handled as a dead one;
+            // one that was never delivered anything has not connected yet.
             SendOutcome::NotConnected | SendOutcome::ControllerGone
-                if self.sent > 0 || outcome == SendOutcome::ControllerGone =>
+                if self.ledger.delivered_any() || outcome == SendOutcome::ControllerGone =>
             {
                 self.went_away(now_ns)
             }

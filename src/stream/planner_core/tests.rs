@@ -160,10 +160,11 @@ impl Sim {
                 return;
             }
             let full = self.ring.len() as u64 == L;
-            let waiting = matches!(
-                self.core.phase,
-                Phase::AwaitingSuccessor { .. } | Phase::Starting { .. }
-            );
+            let waiting = match self.core.phase {
+                Phase::Starting { .. } => true,
+                Phase::AwaitingSuccessor { .. } => self.peer != Peer::Alive,
+                Phase::Streaming => false,
+            };
             if (full && self.peer == Peer::Alive) || waiting || self.core.finished {
                 return;
             }
@@ -590,4 +591,50 @@ fn feedback_of_another_job_is_refused() {
     sim.core.on_feedback(&fb);
     let err = sim.run_out().as_ref().unwrap_err().to_string();
     assert!(err.contains("is executing another job"), "{err}");
+}
+
+#[test]
+fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
+    // The planner noticed the death first: the successor's feedback opens its account, its
+    // subscription starts the stream.
+    let mut sim = Sim::new(config(), Peer::Absent);
+    sim.peer = Peer::Alive;
+    sim.fill();
+    sim.take(30, true);
+    sim.controller_leaves(Peer::Dead);
+    sim.fill();
+    sim.successor(true);
+    sim.peer = Peer::Absent; // announced, not yet subscribed
+    for _ in 0..5 {
+        sim.step();
+    }
+    assert!(sim.sent_to(2).is_empty());
+    sim.peer = Peer::Alive;
+    sim.fill();
+    assert_eq!(sim.sent_to(2)[0], 30);
+    assert_eq!(sim.core.controller_restarts(), 1);
+
+    // The successor's feedback came first: a rewind, then sends wait for its subscription
+    // instead of counting it as gone.
+    let mut sim = Sim::new(config(), Peer::Absent);
+    sim.peer = Peer::Alive;
+    sim.fill();
+    sim.take(30, true);
+    sim.successor(true);
+    sim.peer = Peer::Absent;
+    for _ in 0..5 {
+        sim.step();
+    }
+    assert!(sim.sent_to(2).is_empty());
+    sim.peer = Peer::Alive;
+    sim.fill();
+    assert_eq!(sim.sent_to(2)[0], 30);
+    assert_eq!(sim.core.controller_restarts(), 1);
+    assert_eq!(
+        sim.events,
+        vec![
+            PlannerEvent::ControllerTookOver { resume: 30 },
+            PlannerEvent::WaitingForController { seq: 30 }
+        ]
+    );
 }
