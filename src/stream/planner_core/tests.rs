@@ -638,3 +638,33 @@ fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
         ]
     );
 }
+
+#[test]
+fn a_controller_that_never_said_a_word_stops_the_planner_even_when_nothing_is_certain() {
+    // Ten taken of a full ring of 64 and gone before the planner refilled: no delivery proves a
+    // take, but a controller that published no feedback at all may have consumed any of them.
+    let mut sim = Sim::new(config(), Peer::Absent);
+    sim.peer = Peer::Alive;
+    sim.fill();
+    sim.ring.drain(..10);
+    sim.controller_leaves(Peer::Absent);
+    sim.fill();
+    let Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) = &sim.outcome else {
+        panic!("expected an unaccounted stop, got {:?}", sim.outcome);
+    };
+    assert_eq!(
+        *unconfirmed,
+        Unconfirmed {
+            first: 0,
+            certainly_through: None,
+            possibly_through: 63,
+            confirmed: None,
+            published_feedback: false,
+        }
+    );
+    let msg = sim.outcome.as_ref().unwrap().as_ref().unwrap_err().to_string();
+    assert!(
+        msg.contains("seqs 0..=63 were delivered and may have been taken, but it published no feedback"),
+        "{msg}"
+    );
+}

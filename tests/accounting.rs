@@ -1,0 +1,160 @@
+//! The planner's accounting of the setpoints it delivered (issue 15), with real processes over
+//! real iceoryx2 services: a deliberately naive controller (in this test process, on deburr-ipc
+//! directly: it takes 100 setpoints, publishes no feedback and leaves) followed by a successor
+//! (the real `deburr controller`). No seq below 100 may reach the successor unless the operator
+//! says so with `deburr planner --resume-from`.
+
+mod common;
+
+use common::{json, text, trj_rows, World};
+use deburr_ipc::{
+    build_config, create_node, open_feedback_service, open_setpoint_service, ControllerFeedback,
+    Namespace, Role,
+};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const MINUTE: Duration = Duration::from_secs(60);
+const LOOKAHEAD: u64 = 64;
+
+/// `deburr plan` rows of the default job.
+fn plan_rows(w: &World) -> Vec<String> {
+    let out = w.path("plan.trj");
+    let run = w.cmd("plan").arg("--out").arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    trj_rows(&out)
+}
+
+fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
+    let mut c = w.cmd("planner");
+    c.arg("--report").arg(w.path(&format!("{name}.json")));
+    c.args(["--controller-timeout-s", "20"]);
+    c.args(["--lookahead", &LOOKAHEAD.to_string()]);
+    c.args(extra);
+    c
+}
+
+/// The naive controller: subscribes like a controller, takes `n` setpoints as fast as they
+/// come, waits for the planner to refill its ring, and leaves without ever publishing feedback.
+fn naive_controller_takes(w: &World, n: usize) -> Vec<u64> {
+    let config = build_config(None, Some(&w.prefix)).unwrap();
+    let node = create_node(&config, "naive-controller").unwrap();
+    let ns = Namespace::new(&w.service).unwrap();
+    let service = open_setpoint_service(&node, &ns, LOOKAHEAD as usize, Role::Controller).unwrap();
+    let subscriber = service.subscriber().unwrap();
+    let mut took = Vec::new();
+    let since = Instant::now();
+    while took.len() < n {
+        match subscriber.receive().unwrap() {
+            Some(sp) => took.push(sp.seq),
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+        assert!(since.elapsed() < MINUTE, "the planner sent only {took:?}");
+    }
+    // The planner refills the ring at once; give it time, so it has delivered 100 + 63.
+    std::thread::sleep(Duration::from_millis(500));
+    drop(subscriber);
+    drop(service);
+    drop(node);
+    took
+}
+
+/// The newest feedback on the service, read as an observer.
+fn latest_feedback(w: &World) -> Option<ControllerFeedback> {
+    let config = build_config(None, Some(&w.prefix)).unwrap();
+    let node = create_node(&config, "test-observer").unwrap();
+    let ns = Namespace::new(&w.service).unwrap();
+    let subscriber = open_feedback_service(&node, &ns, Role::Observer)
+        .unwrap()
+        .subscriber()
+        .unwrap();
+    let since = Instant::now();
+    loop {
+        if let Some(fb) = subscriber.latest().unwrap() {
+            return Some(fb);
+        }
+        if since.elapsed() > Duration::from_secs(2) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successor() {
+    let w = World::new("naive");
+    let expected = plan_rows(&w);
+    let first = w.spawn(planner(&w, "first", &[]));
+    let took = naive_controller_takes(&w, 100);
+    assert_eq!(took, (0..100).collect::<Vec<u64>>());
+
+    let mut successor = w.cmd("controller");
+    successor.arg("--report").arg(w.path("successor.json"));
+    successor.arg("--record").arg(w.path("successor.trj"));
+    successor.args(["--period-ms", "2", "--speed-check-period-ms", "40"]);
+    successor.args(["--idle-timeout-s", "30"]);
+    let successor = w.spawn(successor);
+
+    // The planner stops instead of rewinding: it names the seqs and how to go on.
+    let first = first.wait(MINUTE);
+    assert_eq!(first.status.code(), Some(1), "{}", text(&first));
+    let err = String::from_utf8_lossy(&first.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    let error = err
+        .lines()
+        .find(|l| l.starts_with("error: "))
+        .unwrap_or_else(|| panic!("no error line: {err}"));
+    for part in [
+        &format!("the controller on {}/setpoints went away without confirming setpoints", w.service)[..],
+        "seqs 0..=99 were certainly taken from its ring (seq 163 was delivered into a ring of 64)",
+        "and 100..=163 may have been",
+        "it published no feedback",
+        "they are not sent to another controller",
+        "`deburr planner --resume-from SEQ`",
+        "e.g. 100 if it executed every one it certainly took",
+    ] {
+        assert!(error.contains(part), "{part:?} not in: {error}");
+    }
+    assert!(!w.path("first.json").exists(), "no report of an unfinished job");
+    eprintln!("the planner after the naive controller left: {error}");
+
+    // The successor is there, waiting: it has consumed nothing.
+    let fb = latest_feedback(&w).expect("the successor publishes feedback");
+    assert_eq!(fb.last_consumed(), None, "{fb:?}");
+    assert_eq!(fb.consumed, 0, "{fb:?}");
+
+    // The operator decides the arm executed 0..99: the stream goes on at 100.
+    let second = w.spawn(planner(&w, "second", &["--resume-from", "100"]));
+    let successor = successor.wait(MINUTE);
+    let second = second.wait(MINUTE);
+    assert!(successor.status.success(), "successor: {}", text(&successor));
+    assert!(second.status.success(), "planner: {}", text(&second));
+    let r = json(&w.path("successor.json"));
+    assert_eq!(r["first_seq"], 100, "{r:#}");
+    assert_eq!(r["last_seq"], 1599, "{r:#}");
+    assert_eq!(r["consumed"], 1500, "{r:#}");
+    assert_eq!(r["rejected"], 0, "{r:#}");
+    assert_eq!(r["ending_code"], "finished", "{r:#}");
+    assert_eq!(
+        trj_rows(&w.path("successor.trj")),
+        expected[100..],
+        "the successor's stream differs from deburr plan's rows from seq 100"
+    );
+    let p = json(&w.path("second.json"));
+    assert_eq!(p["resumed_at"], 100, "{p:#}");
+    assert_eq!(p["controller_restarts"], 0, "{p:#}");
+}
+
+#[test]
+fn resume_from_past_the_end_of_the_job_is_refused_clearly() {
+    let w = World::new("resumeend");
+    let out = w
+        .spawn(planner(&w, "p", &["--resume-from", "1600"]))
+        .wait(MINUTE);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--resume-from 1600: the job has 1600 rows (seq 0 to 1599); accepted a seq below 1600"),
+        "{err}"
+    );
+}
