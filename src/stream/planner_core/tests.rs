@@ -544,6 +544,8 @@ fn a_controller_alive_but_not_consuming_ends_the_run_after_the_timeout() {
         "{err}"
     );
     assert!(sim.events.contains(&PlannerEvent::ControllerStalled { seq: 64 }));
+    // Four send waits of 1 s: the first starts the clock, the fourth passes 3 s.
+    assert_eq!(sim.now, 5 * SEND_WAIT_NS, "gave up at {} ms", sim.now / MS);
 }
 
 #[test]
