@@ -4,6 +4,7 @@
 use super::files::{write_atomically, OutputError};
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
+use crate::report::LatencySummary;
 use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{Ending, TickRecord};
@@ -51,6 +52,17 @@ fn controller_report(
         tick_loop_allocations: run.tick_loop_allocations,
         feedback_published: run.feedback.published,
         feedback_publish_failures: run.feedback.failed,
+        take_to_announce_ns: {
+            let d = run.feedback.take_to_announce;
+            LatencySummary {
+                count: d.count,
+                p50: d.p50,
+                p90: d.p90,
+                p99: d.p99,
+                p999: d.p999,
+                max: d.max,
+            }
+        },
         planned_reach: totals.reach,
         rt: run.rt.clone().map(|r| r.notes).unwrap_or_default(),
         rss_bytes: totals.rss,

@@ -7,7 +7,7 @@
 //! endings); `stream` never imports this module. It publishes nothing: the controller's feedback
 //! is the tick's side's business (`stream::feedback`).
 
-use super::latency::{HistogramReport, Latencies};
+use super::latency::{HistogramReport, Latencies, LatencySummary};
 use crate::kinematics::Joints;
 use crate::stream::controller_core::TickRecord;
 use crate::stream::gate::Rejection;
@@ -301,6 +301,10 @@ pub struct ControllerReport {
     /// Publishes of feedback that failed (each tick then holds until one succeeds).
     #[serde(default)]
     pub feedback_publish_failures: u64,
+    /// Time from each take to the published feedback that announced it, ns: the window in
+    /// which a killed controller leaves a take unconfirmed.
+    #[serde(default)]
+    pub take_to_announce_ns: LatencySummary,
     /// The planner's reach of the consumed setpoints (errors and iterations they carry).
     #[serde(default)]
     pub planned_reach: PlannedReach,

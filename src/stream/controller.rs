@@ -169,9 +169,13 @@ fn run_tick_loop(
                 Err(e) => core.transport_failed(e),
             }
         }
+        let mut took_at_ns = 0;
         while core.wants_setpoint() {
             match subscriber.receive() {
-                Ok(Some(sp)) => core.offer(&sp, monotonic_ns()),
+                Ok(Some(sp)) => {
+                    took_at_ns = monotonic_ns();
+                    core.offer(&sp, took_at_ns)
+                }
                 Ok(None) => core.ring_empty(),
                 Err(e) => core.transport_failed(e),
             }
@@ -180,7 +184,8 @@ fn run_tick_loop(
         // Announce first: the feedback says what the motion has reached before the arm is
         // commanded past it. There is no robot link here yet (issue 12 wires one); the command,
         // today the last accepted setpoint, is what it would be told.
-        relay.handoff(out.feedback);
+        let took = out.record.consumed.map(|_| took_at_ns);
+        relay.handoff(out.feedback, took);
         if records.push(out.record).is_err() {
             lost_records += 1;
         }

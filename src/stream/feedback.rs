@@ -11,9 +11,14 @@
 //!
 //! It is not the reporter thread: the planner's resume and accounting depend only on the tick
 //! and this thread, never on the histograms, the status line or the files.
+//!
+//! It measures the time from a take (the tick's `receive` of the setpoint) to the publish that
+//! announces it: the window in which a controller killed would leave a take unconfirmed (the
+//! planner then stops rather than resend it; see [`super::planner_core`]).
 
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::{monotonic_ns, ControllerFeedback, FeedbackPublisher};
+use hdrhistogram::Histogram;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::{JoinHandle, Thread};
@@ -24,8 +29,15 @@ const SLOTS: usize = 4;
 /// The thread also wakes this often on its own (a missed wake-up costs at most this).
 const IDLE_WAKE: Duration = Duration::from_millis(10);
 
+/// One tick's feedback and, if it announces a take, when the setpoint was taken.
+#[derive(Clone, Copy)]
+struct Handoff {
+    feedback: ControllerFeedback,
+    took_at_ns: Option<u64>,
+}
+
 struct Shared {
-    queue: ArrayQueue<ControllerFeedback>,
+    queue: ArrayQueue<Handoff>,
     announced_consumed: AtomicU64,
     published: AtomicU64,
     failed: AtomicU64,
@@ -37,15 +49,50 @@ struct Shared {
 pub struct FeedbackStats {
     /// Feedback values published.
     pub published: u64,
-    /// Publishes iceoryx2 refused (each logged).
+    /// Publishes iceoryx2 refused (the first is logged).
     pub failed: u64,
+    /// Time from a take to the publish that announced it, ns.
+    pub take_to_announce: DelaySummary,
+}
+
+/// Percentiles of a delay, ns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DelaySummary {
+    /// Values recorded.
+    pub count: u64,
+    /// Median.
+    pub p50: u64,
+    /// 90th percentile.
+    pub p90: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// 99.9th percentile.
+    pub p999: u64,
+    /// Largest.
+    pub max: u64,
+}
+
+impl DelaySummary {
+    fn of(h: &Histogram<u64>) -> Self {
+        if h.is_empty() {
+            return DelaySummary::default();
+        }
+        DelaySummary {
+            count: h.len(),
+            p50: h.value_at_quantile(0.5),
+            p90: h.value_at_quantile(0.9),
+            p99: h.value_at_quantile(0.99),
+            p999: h.value_at_quantile(0.999),
+            max: h.max(),
+        }
+    }
 }
 
 /// The tick's end of the feedback thread.
 pub struct FeedbackRelay {
     shared: Arc<Shared>,
     waker: Thread,
-    handle: JoinHandle<()>,
+    handle: JoinHandle<DelaySummary>,
 }
 
 impl FeedbackRelay {
@@ -66,7 +113,7 @@ impl FeedbackRelay {
                 if let Some(cpu) = avoid_cpu {
                     super::rt::keep_off_cpu(0, cpu);
                 }
-                publish_loop(&theirs, &publisher);
+                publish_loop(&theirs, &publisher)
             })?;
         Ok(FeedbackRelay {
             waker: handle.thread().clone(),
@@ -75,9 +122,13 @@ impl FeedbackRelay {
         })
     }
 
-    /// Tick side: hands over this tick's feedback and wakes the thread. No allocation, no lock.
-    pub fn handoff(&self, feedback: ControllerFeedback) {
-        let _ = self.shared.queue.force_push(feedback);
+    /// Tick side: hands over this tick's feedback (`took_at_ns`: when the setpoint it announces
+    /// was taken, if it announces one) and wakes the thread. No allocation, no lock.
+    pub fn handoff(&self, feedback: ControllerFeedback, took_at_ns: Option<u64>) {
+        let _ = self.shared.queue.force_push(Handoff {
+            feedback,
+            took_at_ns,
+        });
         self.waker.unpark();
     }
 
@@ -90,23 +141,32 @@ impl FeedbackRelay {
     pub fn finish(self) -> FeedbackStats {
         self.shared.done.store(true, Ordering::Release);
         self.waker.unpark();
-        if self.handle.join().is_err() {
+        let take_to_announce = self.handle.join().unwrap_or_else(|_| {
             tracing::error!("the feedback thread panicked");
-        }
+            DelaySummary::default()
+        });
         FeedbackStats {
             published: self.shared.published.load(Ordering::Relaxed),
             failed: self.shared.failed.load(Ordering::Relaxed),
+            take_to_announce,
         }
     }
 }
 
-fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) {
+fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) -> DelaySummary {
+    let mut delays = Histogram::<u64>::new_with_bounds(1, 100_000_000_000, 3)
+        .expect("static histogram bounds are valid");
+    let mut unannounced_take = None;
     loop {
         // Read `done` before draining: whatever was handed over before it was set is drained.
         let done = shared.done.load(Ordering::Acquire);
         let mut newest = None;
-        while let Some(fb) = shared.queue.pop() {
-            newest = Some(fb);
+        while let Some(h) = shared.queue.pop() {
+            if h.took_at_ns.is_some() {
+                // A later tick's feedback (a hold) may cover this take: it is announced with it.
+                unannounced_take = h.took_at_ns;
+            }
+            newest = Some(h.feedback);
         }
         if let Some(mut fb) = newest {
             fb.publish_time_ns = monotonic_ns();
@@ -116,6 +176,9 @@ fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) {
                     shared
                         .announced_consumed
                         .store(fb.consumed, Ordering::Release);
+                    if let Some(took) = unannounced_take.take() {
+                        delays.saturating_record(monotonic_ns().saturating_sub(took).max(1));
+                    }
                 }
                 Err(e) => {
                     if shared.failed.fetch_add(1, Ordering::Relaxed) == 0 {
@@ -125,8 +188,66 @@ fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) {
             }
         }
         if done {
-            return;
+            return DelaySummary::of(&delays);
         }
         std::thread::park_timeout(IDLE_WAKE);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use deburr_ipc::{build_config, create_node, open_feedback_service, Namespace, Role};
+
+    fn feedback(consumed: u64) -> ControllerFeedback {
+        ControllerFeedback {
+            last_consumed_seq: consumed.wrapping_sub(1),
+            last_executed_seq: consumed.wrapping_sub(1),
+            consumed,
+            controller_id: 77,
+            ..ControllerFeedback::default()
+        }
+    }
+
+    #[test]
+    fn the_relay_publishes_each_handoff_and_says_how_far_it_got() {
+        // A real iceoryx2 feedback service in a prefix of its own.
+        let prefix = format!("dbu{}_relay_", std::process::id());
+        let config = build_config(None, Some(&prefix)).unwrap();
+        let node = create_node(&config, "relay-test").unwrap();
+        let ns = Namespace::new("deburr/unit/relay").unwrap();
+        let service = open_feedback_service(&node, &ns, Role::Controller).unwrap();
+        let reader = service.subscriber().unwrap();
+        let relay = FeedbackRelay::spawn(service.publisher().unwrap(), None).unwrap();
+        assert_eq!(relay.announced_consumed(), 0);
+
+        let wait_for = |consumed: u64| {
+            let since = std::time::Instant::now();
+            while relay.announced_consumed() < consumed {
+                assert!(since.elapsed() < Duration::from_secs(5), "not announced");
+                std::thread::sleep(Duration::from_micros(100));
+            }
+        };
+        relay.handoff(feedback(1), Some(monotonic_ns()));
+        wait_for(1);
+        let got = reader.latest().unwrap().expect("published");
+        assert_eq!((got.consumed, got.controller_id), (1, 77));
+        assert!(got.publish_time_ns > 0, "stamped when published");
+
+        // A burst: only the newest matters, and it is published.
+        for c in 2..=9 {
+            relay.handoff(feedback(c), Some(monotonic_ns()));
+        }
+        wait_for(9);
+        assert_eq!(reader.latest().unwrap().map(|f| f.consumed), Some(9));
+
+        // The last handoff before `finish` is published before the thread stops.
+        relay.handoff(feedback(10), None);
+        let stats = relay.finish();
+        assert_eq!(reader.latest().unwrap().map(|f| f.consumed), Some(10));
+        assert!(stats.published >= 3 && stats.published <= 10, "{stats:?}");
+        assert_eq!(stats.failed, 0);
+        assert!(stats.take_to_announce.count >= 2, "{stats:?}");
+        assert!(stats.take_to_announce.max > 0);
     }
 }
