@@ -365,8 +365,10 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     assert_eq!(first_seq, told, "{perr}");
     let dead_last = dead.last_consumed().unwrap();
     // No setpoint lost: the successor starts right after the dead controller's last
-    // published consumption (a setpoint consumed in the last tick before the kill, whose
-    // feedback was not yet published, would be sent again: first_seq == dead_last + 1 still).
+    // published execution (equal to its last consumption today). A kill in the microseconds
+    // between a take and its feedback would leave that take unconfirmed: the planner would then
+    // stop and ask for --resume-from rather than resend it (the safe side; see
+    // stream::planner_core and the report's take_to_announce_ns).
     assert_eq!(first_seq, dead_last + 1, "{perr}");
     let rows = trj_rows(&w.path("second.trj"));
     assert_eq!(

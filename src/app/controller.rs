@@ -64,7 +64,12 @@ fn controller_report(
             }
         },
         planned_reach: totals.reach,
-        rt: run.rt.clone().map(|r| r.notes).unwrap_or_default(),
+        rt: run
+            .rt
+            .iter()
+            .flat_map(|r| r.notes.iter().cloned())
+            .chain(run.feedback.rt_note.clone())
+            .collect(),
         rss_bytes: totals.rss,
         histograms: ControllerHistograms {
             solve_ns: totals.solve.report(),

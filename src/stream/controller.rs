@@ -109,7 +109,7 @@ pub fn run(
         feedback,
         node,
     } = ports;
-    let relay = FeedbackRelay::spawn(feedback, options.rt.map(rt::tick_cpu)).map_err(|e| {
+    let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| {
         IpcError::Service {
             service: options.namespace.feedback(),
             reason: format!("cannot start the feedback thread: {e}"),

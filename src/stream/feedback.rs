@@ -16,6 +16,7 @@
 //! announces it: the window in which a controller killed would leave a take unconfirmed (the
 //! planner then stops rather than resend it; see [`super::planner_core`]).
 
+use super::rt::{self, RtRequest};
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::{monotonic_ns, ControllerFeedback, FeedbackPublisher};
 use hdrhistogram::Histogram;
@@ -45,7 +46,7 @@ struct Shared {
 }
 
 /// What the feedback thread did, for the report.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct FeedbackStats {
     /// Feedback values published.
     pub published: u64,
@@ -53,6 +54,8 @@ pub struct FeedbackStats {
     pub failed: u64,
     /// Time from a take to the publish that announced it, ns.
     pub take_to_announce: DelaySummary,
+    /// With `--rt`: what the OS granted the feedback thread.
+    pub rt_note: Option<String>,
 }
 
 /// Percentiles of a delay, ns.
@@ -92,13 +95,14 @@ impl DelaySummary {
 pub struct FeedbackRelay {
     shared: Arc<Shared>,
     waker: Thread,
-    handle: JoinHandle<DelaySummary>,
+    handle: JoinHandle<(DelaySummary, Option<String>)>,
 }
 
 impl FeedbackRelay {
-    /// Starts the thread publishing on `publisher`; with `avoid_cpu`, it keeps off that CPU
-    /// (the real-time tick's).
-    pub fn spawn(publisher: FeedbackPublisher, avoid_cpu: Option<usize>) -> std::io::Result<Self> {
+    /// Starts the thread publishing on `publisher`. With `rt` (the tick's real-time request) it
+    /// keeps off the tick's CPU and asks SCHED_FIFO one priority below the tick: the tick waits
+    /// for its announcements, so it is part of the real-time path.
+    pub fn spawn(publisher: FeedbackPublisher, rt: Option<RtRequest>) -> std::io::Result<Self> {
         let shared = Arc::new(Shared {
             queue: ArrayQueue::new(SLOTS),
             announced_consumed: AtomicU64::new(0),
@@ -110,10 +114,14 @@ impl FeedbackRelay {
         let handle = std::thread::Builder::new()
             .name("deburr-feedback".into())
             .spawn(move || {
-                if let Some(cpu) = avoid_cpu {
-                    super::rt::keep_off_cpu(0, cpu);
-                }
-                publish_loop(&theirs, &publisher)
+                let note = rt.map(|request| {
+                    rt::keep_off_cpu(0, rt::tick_cpu(request));
+                    format!(
+                        "feedback thread: {}",
+                        rt::fifo((request.priority - 1).max(1))
+                    )
+                });
+                (publish_loop(&theirs, &publisher), note)
             })?;
         Ok(FeedbackRelay {
             waker: handle.thread().clone(),
@@ -141,14 +149,15 @@ impl FeedbackRelay {
     pub fn finish(self) -> FeedbackStats {
         self.shared.done.store(true, Ordering::Release);
         self.waker.unpark();
-        let take_to_announce = self.handle.join().unwrap_or_else(|_| {
+        let (take_to_announce, rt_note) = self.handle.join().unwrap_or_else(|_| {
             tracing::error!("the feedback thread panicked");
-            DelaySummary::default()
+            (DelaySummary::default(), None)
         });
         FeedbackStats {
             published: self.shared.published.load(Ordering::Relaxed),
             failed: self.shared.failed.load(Ordering::Relaxed),
             take_to_announce,
+            rt_note,
         }
     }
 }

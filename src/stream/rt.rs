@@ -77,6 +77,22 @@ pub fn apply(request: RtRequest) -> RtOutcome {
     out
 }
 
+/// Asks SCHED_FIFO at `priority` for the calling thread; says what the OS answered.
+pub fn fifo(priority: i32) -> String {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: a plain syscall on the calling thread with a valid argument.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        format!("SCHED_FIFO priority {priority} granted")
+    } else {
+        format!(
+            "SCHED_FIFO priority {priority} refused ({}); running with the normal scheduler",
+            std::io::Error::last_os_error()
+        )
+    }
+}
+
 /// Online CPUs.
 fn online_cpus() -> usize {
     // SAFETY: sysconf has no preconditions.
