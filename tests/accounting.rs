@@ -105,7 +105,10 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
         .find(|l| l.starts_with("error: "))
         .unwrap_or_else(|| panic!("no error line: {err}"));
     for part in [
-        &format!("the controller on {}/setpoints went away without confirming setpoints", w.service)[..],
+        &format!(
+            "the controller on {}/setpoints went away without confirming setpoints",
+            w.service
+        )[..],
         "seqs 0..=99 were certainly taken from its ring (seq 163 was delivered into a ring of 64)",
         "and 100..=163 may have been",
         "it published no feedback",
@@ -115,7 +118,10 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
     ] {
         assert!(error.contains(part), "{part:?} not in: {error}");
     }
-    assert!(!w.path("first.json").exists(), "no report of an unfinished job");
+    assert!(
+        !w.path("first.json").exists(),
+        "no report of an unfinished job"
+    );
     eprintln!("the planner after the naive controller left: {error}");
 
     // The successor is there, waiting: it has consumed nothing.
@@ -127,7 +133,11 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
     let second = w.spawn(planner(&w, "second", &["--resume-from", "100"]));
     let successor = successor.wait(MINUTE);
     let second = second.wait(MINUTE);
-    assert!(successor.status.success(), "successor: {}", text(&successor));
+    assert!(
+        successor.status.success(),
+        "successor: {}",
+        text(&successor)
+    );
     assert!(second.status.success(), "planner: {}", text(&second));
     let r = json(&w.path("successor.json"));
     assert_eq!(r["first_seq"], 100, "{r:#}");
@@ -154,7 +164,9 @@ fn resume_from_past_the_end_of_the_job_is_refused_clearly() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("--resume-from 1600: the job has 1600 rows (seq 0 to 1599); accepted a seq below 1600"),
+        err.contains(
+            "--resume-from 1600: the job has 1600 rows (seq 0 to 1599); accepted a seq below 1600"
+        ),
         "{err}"
     );
 }

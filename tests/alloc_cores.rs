@@ -97,12 +97,18 @@ fn the_controller_core_ticks_a_whole_job_without_allocating() {
             ended = step(&mut core, &mut ring);
         }
     });
-    drop(step);
     assert!(ended && finished, "the job ran to its end");
     // 32 duplicates queued, the last after the end of the job; 5 missing deliveries.
-    assert_eq!((duplicates, underruns), (31, 5), "duplicates and underruns were exercised");
+    assert_eq!(
+        (duplicates, underruns),
+        (31, 5),
+        "duplicates and underruns were exercised"
+    );
     assert_eq!(made, 0, "the controller core allocated {made} times");
-    assert!(allocations_in(|| drop(black_box(vec![1u8; 16]))) > 0, "the counter counts");
+    assert!(
+        allocations_in(|| drop(black_box(vec![1u8; 16]))) > 0,
+        "the counter counts"
+    );
 }
 
 #[test]

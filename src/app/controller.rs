@@ -4,8 +4,8 @@
 use super::files::{write_atomically, OutputError};
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
-use crate::report::LatencySummary;
 use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
+use crate::report::LatencySummary;
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{Ending, TickRecord};
 use crate::stream::rt;

@@ -109,11 +109,9 @@ pub fn run(
         feedback,
         node,
     } = ports;
-    let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| {
-        IpcError::Service {
-            service: options.namespace.feedback(),
-            reason: format!("cannot start the feedback thread: {e}"),
-        }
+    let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| IpcError::Service {
+        service: options.namespace.feedback(),
+        reason: format!("cannot start the feedback thread: {e}"),
     })?;
     let mut run = run_tick_loop(model, options, &subscriber, &relay, records);
     run.feedback = relay.finish();

@@ -145,7 +145,9 @@ fn prefill_waits_half_a_second_then_takes_one_setpoint_per_tick() {
     // Setpoints arrived before tick 1; the first is taken 13 ticks later, then one per tick.
     assert_eq!(consumed_at.first(), Some(&(14, 0)));
     assert_eq!(consumed_at.len(), 7);
-    assert!(consumed_at.windows(2).all(|w| w[1] == (w[0].0 + 1, w[0].1 + 1)));
+    assert!(consumed_at
+        .windows(2)
+        .all(|w| w[1] == (w[0].0 + 1, w[0].1 + 1)));
 }
 
 #[test]
@@ -202,7 +204,10 @@ fn a_gap_is_a_fault_and_the_arm_holds_the_last_good_setpoint() {
             why: Rejection::Gap { expected: 2 }
         })
     );
-    assert_eq!(out.record.rejected, Some((3, Rejection::Gap { expected: 2 })));
+    assert_eq!(
+        out.record.rejected,
+        Some((3, Rejection::Gap { expected: 2 }))
+    );
     assert!(!out.record.underrun, "a refusal is not an underrun");
     assert_eq!(out.command.map(|c| c.joints), Some(sp(1).joints));
     assert_eq!(out.feedback.state(), Ok(ControllerState::Holding));
@@ -251,7 +256,10 @@ fn an_underrun_holds_counts_and_recovers_when_setpoints_return() {
         assert!(out.record.underrun);
         assert_eq!(out.feedback.underruns, i);
         assert_eq!(out.feedback.state(), Ok(ControllerState::Holding));
-        assert_eq!(out.command.map(|c| (c.at_seq, c.joints)), Some((0, sp(0).joints)));
+        assert_eq!(
+            out.command.map(|c| (c.at_seq, c.joints)),
+            Some((0, sp(0).joints))
+        );
         assert!(out.ending.is_none());
     }
     h.push([sp(1), sp(2)]);
@@ -349,7 +357,11 @@ fn a_stop_request_or_a_transport_failure_ends_the_run() {
     let mut h = Harness::started_at(0);
     h.push([sp(1)]);
     let out = h.tick_with_stop(true);
-    assert_eq!(out.record.consumed.map(|s| s.seq), Some(1), "the tick completes");
+    assert_eq!(
+        out.record.consumed.map(|s| s.seq),
+        Some(1),
+        "the tick completes"
+    );
     assert_eq!(out.ending, Some(Ending::Interrupted));
 
     let mut core = core();

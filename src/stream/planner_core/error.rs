@@ -111,4 +111,3 @@ fn unaccounted_message(service: &str, lookahead: &u64, u: &Unconfirmed) -> Strin
         "the controller on {service} went away without confirming setpoints: {took}, but {said}; they are not sent to another controller, because the arm may have executed them. Find out which setpoint the arm executed last, then continue with `deburr planner --resume-from SEQ` (SEQ = the first one it has not executed, e.g. {next} if it executed every one it certainly took)"
     )
 }
-

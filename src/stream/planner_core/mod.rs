@@ -45,6 +45,8 @@
 mod error;
 mod ledger;
 #[cfg(test)]
+mod sim;
+#[cfg(test)]
 mod tests;
 
 pub use error::PlannerError;

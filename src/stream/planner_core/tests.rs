@@ -1,270 +1,8 @@
-//! The planner core driven by a scripted ring and controllers, the way the publishing loop
-//! drives it: no processes, no clock (time advances by the poll interval and the send waits).
+//! The planner core driven by a scripted ring and controllers ([`super::sim`]), the way the
+//! publishing loop drives it.
 
+use super::sim::*;
 use super::*;
-use crate::job::RowPlace;
-use crate::kinematics::{Joints, ReachOutcome, ReachStatus, Target};
-use nalgebra::{Matrix3, Vector3};
-use std::collections::VecDeque;
-
-const TOTAL: u64 = 400;
-const L: u64 = 64;
-const JOB: u64 = 0x0b5e_55ed;
-const MS: u64 = 1_000_000;
-const POLL_NS: u64 = 2 * MS;
-const SEND_WAIT_NS: u64 = 1_000 * MS;
-
-fn config() -> PlannerConfig {
-    PlannerConfig {
-        service: "deburr/test/setpoints".into(),
-        total_rows: TOTAL,
-        fingerprint: JOB,
-        lookahead: L,
-        controller_timeout_ns: 3_000 * MS,
-        resume_from: None,
-    }
-}
-
-fn joints_of(row: u64) -> [f64; 6] {
-    [row as f64 * 1e-3, -0.7, -3.3, -0.7, 1.8, 2.0]
-}
-
-/// A deterministic source: row r has `joints_of(r)`; rows in `failing` fail their reach.
-fn planned(row: u64, failing: &[u64]) -> PlannedRow {
-    PlannedRow {
-        row,
-        place: RowPlace {
-            turn: 0,
-            edge: (row / 100) as u32,
-            index_in_edge: (row % 100) as u32,
-        },
-        target: Target {
-            position: Vector3::zeros(),
-            rotation: Matrix3::identity(),
-        },
-        outcome: ReachOutcome {
-            joints: Joints::from_column_slice(&joints_of(row)),
-            iterations: 2,
-            position_error: 1e-6,
-            orientation_error: 1e-5,
-            status: if failing.contains(&row) {
-                ReachStatus::BudgetExhausted
-            } else {
-                ReachStatus::Converged
-            },
-        },
-        solve_ns: 700,
-    }
-}
-
-/// The controller side of the script.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Peer {
-    /// No controller subscribed.
-    Absent,
-    /// Subscribed and alive.
-    Alive,
-    /// Its process died (its ring stays until the planner notices).
-    Dead,
-}
-
-/// The loop around the core, with a ring of L setpoints and one controller at a time.
-struct Sim {
-    core: PlannerCore,
-    now: u64,
-    ring: VecDeque<Setpoint>,
-    peer: Peer,
-    failing: Vec<u64>,
-    /// Every setpoint delivered, in order, with the controller generation it went to.
-    delivered: Vec<(u32, Setpoint)>,
-    generation: u32,
-    planned: Vec<u64>,
-    feedback: ControllerFeedback,
-    /// The scripted controller's next seq (None before it started).
-    expected: Option<u64>,
-    /// How far the commanded motion trails what was taken (a braking reserve), in setpoints.
-    exec_lag: u64,
-    events: Vec<PlannerEvent>,
-    outcome: Option<Result<(), PlannerError>>,
-}
-
-impl Sim {
-    fn new(cfg: PlannerConfig, peer: Peer) -> Sim {
-        let core = PlannerCore::new(cfg, 0, peer == Peer::Alive).expect("valid config");
-        Sim {
-            core,
-            now: 0,
-            ring: VecDeque::new(),
-            peer,
-            failing: Vec::new(),
-            delivered: Vec::new(),
-            generation: 1,
-            planned: Vec::new(),
-            feedback: ControllerFeedback {
-                controller_id: 1001,
-                ..ControllerFeedback::default()
-            },
-            expected: None,
-            exec_lag: 0,
-            events: Vec::new(),
-            outcome: None,
-        }
-    }
-
-    /// One action of the core, carried out.
-    fn step(&mut self) {
-        assert!(self.outcome.is_none(), "the run is over: {:?}", self.outcome);
-        match self.core.next_action(self.now) {
-            PlannerAction::Plan { row } => {
-                self.planned.push(row);
-                let r = (row < TOTAL).then(|| planned(row, &self.failing));
-                self.core.on_row(r.as_ref());
-            }
-            PlannerAction::Send(sp) => {
-                let outcome = match self.peer {
-                    Peer::Absent => SendOutcome::NotConnected,
-                    _ if (self.ring.len() as u64) < L => {
-                        self.ring.push_back(sp);
-                        self.delivered.push((self.generation, sp));
-                        SendOutcome::Delivered
-                    }
-                    Peer::Dead => {
-                        self.now += 50 * MS;
-                        SendOutcome::ControllerGone
-                    }
-                    Peer::Alive => {
-                        self.now += SEND_WAIT_NS;
-                        SendOutcome::ControllerStalled
-                    }
-                };
-                self.core.on_send(outcome, self.now);
-            }
-            PlannerAction::Wait(w) => {
-                self.now += POLL_NS;
-                if matches!(w, Waiting::Successor | Waiting::EndOfJob) {
-                    self.core.on_presence(self.peer == Peer::Alive, self.now);
-                }
-            }
-            PlannerAction::Finished => self.outcome = Some(Ok(())),
-            PlannerAction::GiveUp(e) => self.outcome = Some(Err(e)),
-        }
-        while let Some(e) = self.core.take_event() {
-            self.events.push(e);
-        }
-    }
-
-    /// Steps until the ring is full or the run needs the controller (at most `limit` steps).
-    fn fill(&mut self) {
-        for _ in 0..10_000 {
-            if self.outcome.is_some() {
-                return;
-            }
-            let full = self.ring.len() as u64 == L;
-            let waiting = match self.core.phase {
-                Phase::Starting { .. } => true,
-                Phase::AwaitingSuccessor { .. } => self.peer != Peer::Alive,
-                Phase::Streaming => false,
-            };
-            if (full && self.peer == Peer::Alive) || waiting || self.core.finished {
-                return;
-            }
-            if self.core.pending.is_none()
-                && self.core.failure.is_some()
-                && self.core.marker.is_none()
-            {
-                return;
-            }
-            if self.core.next_seq >= TOTAL && self.core.pending.is_none() {
-                return;
-            }
-            self.step();
-        }
-        panic!("the planner did not settle");
-    }
-
-    /// The controller takes `n` setpoints from the ring (starting only at a stream start, as
-    /// deburr's does), publishing feedback after each take if `confirm`.
-    fn take(&mut self, n: usize, confirm: bool) -> Vec<u64> {
-        let mut took = Vec::new();
-        while took.len() < n {
-            let Some(sp) = self.ring.pop_front() else {
-                self.fill();
-                if self.ring.is_empty() {
-                    break;
-                }
-                continue;
-            };
-            match self.expected {
-                None if sp.stream_start == 0 => continue,
-                Some(next) if sp.seq < next => continue,
-                Some(next) => assert_eq!(sp.seq, next, "a gap in the stream"),
-                None => {}
-            }
-            self.expected = Some(sp.seq + 1);
-            took.push(sp.seq);
-            if confirm {
-                self.confirm(sp.seq, sp.seq.checked_sub(self.exec_lag));
-            }
-            self.fill();
-        }
-        took
-    }
-
-    /// Publishes feedback: consumed up to `consumed`, executed up to `executed`.
-    fn confirm(&mut self, consumed: u64, executed: Option<u64>) {
-        self.feedback.last_consumed_seq = consumed;
-        self.feedback.last_executed_seq = executed.unwrap_or(deburr_ipc::NO_SEQ_CONSUMED);
-        self.feedback.consumed += 1;
-        self.feedback.job_fingerprint = JOB;
-        self.feedback.set_state(ControllerState::Running);
-        let fb = self.feedback;
-        self.core.on_feedback(&fb);
-    }
-
-    /// The controller dies (`Dead`) or leaves cleanly (`Absent`); its ring goes with it.
-    fn controller_leaves(&mut self, how: Peer) {
-        self.peer = how;
-        if how == Peer::Absent {
-            self.ring.clear();
-        }
-    }
-
-    /// A successor subscribes with an empty ring, publishing its first feedback at once if
-    /// `announce` (as deburr's controller does before subscribing).
-    fn successor(&mut self, announce: bool) {
-        self.ring.clear();
-        self.peer = Peer::Alive;
-        self.generation += 1;
-        self.expected = None;
-        self.feedback = ControllerFeedback {
-            controller_id: 1000 + self.generation,
-            ..ControllerFeedback::default()
-        };
-        if announce {
-            let fb = self.feedback;
-            self.core.on_feedback(&fb);
-        }
-    }
-
-    /// Runs until the core finishes or gives up.
-    fn run_out(&mut self) -> &Result<(), PlannerError> {
-        for _ in 0..100_000 {
-            if self.outcome.is_some() {
-                break;
-            }
-            self.step();
-        }
-        self.outcome.as_ref().expect("the run ended")
-    }
-
-    fn sent_to(&self, generation: u32) -> Vec<u64> {
-        self.delivered
-            .iter()
-            .filter(|(g, _)| *g == generation)
-            .map(|(_, sp)| sp.seq)
-            .collect()
-    }
-}
 
 #[test]
 fn a_fresh_planner_fills_the_ring_from_row_0_marked_as_a_stream_start() {
@@ -278,7 +16,10 @@ fn a_fresh_planner_fills_the_ring_from_row_0_marked_as_a_stream_start() {
         .collect();
     assert_eq!(sent.len(), L as usize);
     assert_eq!(sent[0], (0, 1));
-    assert!(sent[1..].iter().enumerate().all(|(i, s)| *s == (i as u64 + 1, 0)));
+    assert!(sent[1..]
+        .iter()
+        .enumerate()
+        .all(|(i, s)| *s == (i as u64 + 1, 0)));
     assert_eq!(sim.delivered[5].1.joints, joints_of(5));
     assert_eq!(sim.core.resumed_at(), 0);
 }
@@ -288,11 +29,16 @@ fn a_controller_that_never_comes_ends_the_run_after_the_timeout() {
     let mut sim = Sim::new(config(), Peer::Absent);
     let err = sim.run_out().as_ref().unwrap_err().to_string();
     assert!(
-        err.starts_with("no controller on deburr/test/setpoints connected within 3 s (waiting to send seq 0)"),
+        err.starts_with(
+            "no controller on deburr/test/setpoints connected within 3 s (waiting to send seq 0)"
+        ),
         "{err}"
     );
     assert!(sim.now >= 3_000 * MS && sim.now < 3_100 * MS, "{}", sim.now);
-    assert_eq!(sim.events, vec![PlannerEvent::WaitingForController { seq: 0 }]);
+    assert_eq!(
+        sim.events,
+        vec![PlannerEvent::WaitingForController { seq: 0 }]
+    );
 }
 
 #[test]
@@ -363,8 +109,19 @@ fn a_successor_continues_after_the_last_executed_seq_marked_as_a_stream_start() 
     sim.successor(true);
     sim.fill();
     let to_successor = sim.sent_to(2);
-    assert_eq!(to_successor[0], 110, "setpoints taken but not executed are sent again");
-    assert_eq!(sim.delivered.iter().find(|(g, _)| *g == 2).unwrap().1.stream_start, 1);
+    assert_eq!(
+        to_successor[0], 110,
+        "setpoints taken but not executed are sent again"
+    );
+    assert_eq!(
+        sim.delivered
+            .iter()
+            .find(|(g, _)| *g == 2)
+            .unwrap()
+            .1
+            .stream_start,
+        1
+    );
     assert_eq!(sim.core.controller_restarts(), 1);
     sim.exec_lag = 0;
     let took = sim.take(TOTAL as usize, true);
@@ -427,7 +184,13 @@ fn a_controller_that_took_setpoints_without_feedback_stops_the_planner() {
             published_feedback: false,
         }
     );
-    let msg = sim.outcome.as_ref().unwrap().as_ref().unwrap_err().to_string();
+    let msg = sim
+        .outcome
+        .as_ref()
+        .unwrap()
+        .as_ref()
+        .unwrap_err()
+        .to_string();
     for part in [
         "went away without confirming setpoints",
         "seqs 0..=99 were certainly taken",
@@ -543,7 +306,9 @@ fn a_controller_alive_but_not_consuming_ends_the_run_after_the_timeout() {
         err.starts_with("no controller on deburr/test/setpoints consuming setpoints within 3 s (waiting to send seq 64)"),
         "{err}"
     );
-    assert!(sim.events.contains(&PlannerEvent::ControllerStalled { seq: 64 }));
+    assert!(sim
+        .events
+        .contains(&PlannerEvent::ControllerStalled { seq: 64 }));
     // Four send waits of 1 s: the first starts the clock, the fourth passes 3 s.
     assert_eq!(sim.now, 5 * SEND_WAIT_NS, "gave up at {} ms", sim.now / MS);
 }
@@ -560,13 +325,19 @@ fn a_failed_reach_ends_the_job_with_a_marker_carrying_the_last_good_joints() {
     assert_eq!(last.status, 1);
     assert_eq!(last.joints, joints_of(29));
     assert_eq!(sim.delivered.len(), 31);
-    assert!(!sim.planned.contains(&31), "nothing planned after the failure");
+    assert!(
+        !sim.planned.contains(&31),
+        "nothing planned after the failure"
+    );
     sim.take(30, true);
     sim.feedback.set_state(ControllerState::Finished);
     let fb = sim.feedback;
     sim.core.on_feedback(&fb);
     let err = sim.run_out().as_ref().unwrap_err().to_string();
-    assert!(err.starts_with("row 30 (turn 0, edge 0, index 30) failed"), "{err}");
+    assert!(
+        err.starts_with("row 30 (turn 0, edge 0, index 30) failed"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -580,7 +351,10 @@ fn a_failed_first_row_after_a_resume_asks_for_the_row_before_it() {
     sim.fill();
     assert_eq!(sim.planned, vec![250, 249]);
     let marker = sim.delivered[0].1;
-    assert_eq!((marker.seq, marker.end_of_job, marker.stream_start), (250, 1, 1));
+    assert_eq!(
+        (marker.seq, marker.end_of_job, marker.stream_start),
+        (250, 1, 1)
+    );
     assert_eq!(marker.joints, joints_of(249));
 }
 
@@ -664,9 +438,17 @@ fn a_controller_that_never_said_a_word_stops_the_planner_even_when_nothing_is_ce
             published_feedback: false,
         }
     );
-    let msg = sim.outcome.as_ref().unwrap().as_ref().unwrap_err().to_string();
+    let msg = sim
+        .outcome
+        .as_ref()
+        .unwrap()
+        .as_ref()
+        .unwrap_err()
+        .to_string();
     assert!(
-        msg.contains("seqs 0..=63 were delivered and may have been taken, but it published no feedback"),
+        msg.contains(
+            "seqs 0..=63 were delivered and may have been taken, but it published no feedback"
+        ),
         "{msg}"
     );
 }
