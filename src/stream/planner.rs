@@ -149,6 +149,13 @@ pub fn run_planner(
                     }
                     Err(e) => break Err(e.into()),
                 };
+                if outcome != SendOutcome::Delivered {
+                    // The controller kept consuming (and confirming) while this send waited:
+                    // read its newest feedback before the core judges what it did.
+                    if let Some(fb) = feedback.latest()? {
+                        core.on_feedback(&fb);
+                    }
+                }
                 core.on_send(outcome, monotonic_ns());
                 if core.sent() == WARM_UP_SENDS && outcome == SendOutcome::Delivered {
                     allocs = AllocationCounts {
