@@ -363,10 +363,14 @@ impl PlannerCore {
         }
         let ours = fb.job_fingerprint == self.cfg.fingerprint;
         let last = self.cfg.total_rows.saturating_sub(1);
-        if ours
-            && ((fb.last_executed() == Some(last) && fb.last_consumed() == Some(last))
-                || (self.failure.is_some() && fb.state() == Ok(ControllerState::Finished)))
-        {
+        let executed_the_end =
+            ours && fb.last_executed() == Some(last) && fb.last_consumed() == Some(last);
+        // On a failure marker the controller finishes without consuming it; if it was the
+        // first setpoint, it has no job fingerprint yet.
+        let finished_on_the_marker = self.failure.is_some()
+            && (ours || fb.job_fingerprint == 0)
+            && fb.state() == Ok(ControllerState::Finished);
+        if executed_the_end || finished_on_the_marker {
             self.finished = true;
             return;
         }

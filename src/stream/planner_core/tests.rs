@@ -452,3 +452,20 @@ fn a_controller_that_never_said_a_word_stops_the_planner_even_when_nothing_is_ce
         "{msg}"
     );
 }
+
+#[test]
+fn a_failed_first_row_ends_the_job_when_the_controller_finishes_on_the_marker() {
+    let mut sim = Sim::new(config(), Peer::Absent);
+    sim.peer = Peer::Alive;
+    sim.failing = vec![0];
+    sim.fill();
+    assert_eq!(sim.delivered.len(), 1);
+    let marker = sim.delivered[0].1;
+    assert_eq!((marker.seq, marker.end_of_job, marker.status), (0, 1, 1));
+    // The controller refused it as the planner's abort: finished, nothing consumed.
+    sim.feedback.set_state(ControllerState::Finished);
+    let fb = sim.feedback;
+    sim.core.on_feedback(&fb);
+    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    assert!(err.starts_with("row 0 (turn 0, edge 0, index 0) failed"), "{err}");
+}
