@@ -1,5 +1,5 @@
 //! The controller process's tick loop: the thin iceoryx2 loop around the
-//! [`ControllerCore`](super::controller_core::ControllerCore). On absolute deadlines it offers the
+//! [`ControllerCore`]. On absolute deadlines it offers the
 //! core the ring's setpoints one by one while the core wants one, hands the feedback to the
 //! feedback thread ([`super::feedback`]) and each tick's record to the reporter's queue. The tick
 //! allocates nothing, takes no lock, logs nothing and does no I/O beyond the shared memory.

@@ -1,5 +1,5 @@
 //! The streaming planner process's publishing loop: the thin iceoryx2 loop around the
-//! [`PlannerCore`](super::planner_core::PlannerCore). It reads the controller's feedback, carries
+//! [`PlannerCore`]. It reads the controller's feedback, carries
 //! out the core's actions (plan a row from the [`SetpointSource`], send it, wait and look for a
 //! controller) and reports their outcomes back; it counts the allocations of its own work apart
 //! from iceoryx2's.

@@ -25,7 +25,7 @@
 //!   executed are sent again), flagged `stream_start`.
 //!
 //! **Accounting.** The planner never sends a successor a seq that a previous controller may
-//! already have consumed without saying so. What it knows ([`ledger`]): what it delivered, the
+//! already have consumed without saying so. What it knows ([`Ledger`]): what it delivered, the
 //! ring's capacity L (no safe overflow: sends wait), and what feedback confirmed. A delivery of
 //! seq S proves every seq up to S - L was taken. A controller that goes away having certainly
 //! taken seqs beyond its last confirmed one (or any, when it never confirmed one), or that was

@@ -467,5 +467,8 @@ fn a_failed_first_row_ends_the_job_when_the_controller_finishes_on_the_marker() 
     let fb = sim.feedback;
     sim.core.on_feedback(&fb);
     let err = sim.run_out().as_ref().unwrap_err().to_string();
-    assert!(err.starts_with("row 0 (turn 0, edge 0, index 0) failed"), "{err}");
+    assert!(
+        err.starts_with("row 0 (turn 0, edge 0, index 0) failed"),
+        "{err}"
+    );
 }
