@@ -36,9 +36,12 @@
 //! deburr's own controller publishes its first feedback before it subscribes to the setpoints,
 //! and announces each take in published feedback before it takes the next (its tick holds
 //! otherwise), so in normal operation it is never caught by this rule. The race: killed after a
-//! take and before that take's feedback is out (tens of microseconds each tick), it leaves one
-//! seq taken and unconfirmed; once the planner has delivered that seq + L, it knows, and stops
-//! instead of sending it to a successor. That is the safe side: the arm may have executed it.
+//! take and before that take's feedback is out (the feedback thread publishes it about 50 us
+//! later, a few milliseconds when the host starves it; the controller's report measures it as
+//! `take_to_announce_ns`), it leaves one seq taken and unconfirmed; once the planner has
+//! delivered that seq + L, it knows, and stops instead of sending it to a successor. That is the
+//! safe side: the arm may have executed it. The loop reads the newest feedback before it reports
+//! a failed send, so confirmations published while the send waited are counted.
 //! The accounting lives in the planner process: a planner restarted without `--resume-from`
 //! knows only what a connected controller's feedback tells it.
 
