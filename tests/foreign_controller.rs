@@ -201,7 +201,10 @@ fn a_python_controller_with_another_lookahead_is_refused_from_either_start_order
 /// equal to the plan. (On a planner that trusts feedback alone, the successor is sent the whole
 /// job again from seq 0: the first 100 points cut twice.)
 #[test]
-#[ignore = "needs the planner accounting of branch core"]
+#[cfg_attr(
+    not(deburr_python_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
+)]
 fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_from() {
     let w = World::new("pynaive");
     let plan = one_turn_plan(&w);
