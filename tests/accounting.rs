@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{json, text, trj_rows, World};
+use common::{controller, json, plan_rows, serial, text, trj_rows, World};
 use deburr_ipc::{
     build_config, create_node, open_feedback_service, open_setpoint_service, ControllerFeedback,
     Namespace, Role,
@@ -17,19 +17,9 @@ use std::time::{Duration, Instant};
 const MINUTE: Duration = Duration::from_secs(60);
 const LOOKAHEAD: u64 = 64;
 
-/// `deburr plan` rows of the default job.
-fn plan_rows(w: &World) -> Vec<String> {
-    let out = w.path("plan.trj");
-    let run = w.cmd("plan").arg("--out").arg(&out).output().unwrap();
-    assert!(run.status.success(), "{}", text(&run));
-    trj_rows(&out)
-}
-
+/// A planner with the ring of the naive controller below (the rest as `common::planner`).
 fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
-    let mut c = w.cmd("planner");
-    c.arg("--report").arg(w.path(&format!("{name}.json")));
-    c.args(["--controller-timeout-s", "20"]);
-    c.args(["--lookahead", &LOOKAHEAD.to_string()]);
+    let mut c = common::planner(w, name, &["--lookahead", "64"]);
     c.args(extra);
     c
 }
@@ -82,18 +72,14 @@ fn latest_feedback(w: &World) -> Option<ControllerFeedback> {
 
 #[test]
 fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successor() {
+    let _serial = serial();
     let w = World::new("naive");
-    let expected = plan_rows(&w);
+    let expected = plan_rows(&w, 100);
     let first = w.spawn(planner(&w, "first", &[]));
     let took = naive_controller_takes(&w, 100);
     assert_eq!(took, (0..100).collect::<Vec<u64>>());
 
-    let mut successor = w.cmd("controller");
-    successor.arg("--report").arg(w.path("successor.json"));
-    successor.arg("--record").arg(w.path("successor.trj"));
-    successor.args(["--period-ms", "2", "--speed-check-period-ms", "40"]);
-    successor.args(["--idle-timeout-s", "30"]);
-    let successor = w.spawn(successor);
+    let successor = w.spawn(controller(&w, "successor", &["--idle-timeout-s", "30"]));
 
     // The planner stops instead of rewinding: it names the seqs and how to go on.
     let first = first.wait(MINUTE);

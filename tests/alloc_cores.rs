@@ -4,7 +4,10 @@
 //! planner, the sends' outcomes scripted) make no heap allocation once warmed up. A control
 //! allocation inside the same window shows the counter counts.
 
-use deburr::alloc_count::{thread_allocations, CountingAllocator};
+mod common;
+
+use common::alloc::allocations_in;
+use deburr::alloc_count::CountingAllocator;
 use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
 use deburr::stream::controller_core::{ControllerConfig, ControllerCore, Ending, TickInput};
@@ -19,13 +22,6 @@ static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn job() -> JobSpec {
     JobSpec::default()
-}
-
-/// Allocations of the calling thread during `f`.
-fn allocations_in(f: impl FnOnce()) -> u64 {
-    let before = thread_allocations().expect("the counting allocator is installed");
-    f();
-    thread_allocations().unwrap() - before
 }
 
 #[test]

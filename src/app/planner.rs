@@ -5,8 +5,8 @@ use crate::job::check::Tolerances;
 use crate::job::JobSpec;
 use crate::kinematics::RobotModel;
 use crate::stream::planner::{run_planner, PlannerOptions, PlannerSummary};
-use crate::stream::replay::{ReplayCheck, ReplayError, ReplaySource};
 use crate::stream::planner_core::PlannerError;
+use crate::stream::replay::{ReplayCheck, ReplayError, ReplaySource};
 use crate::stream::source::{PlanSource, SetpointSource};
 use std::path::Path;
 
