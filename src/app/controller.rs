@@ -5,7 +5,7 @@ use super::files::{write_atomically, OutputError};
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
 use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
-use crate::report::LatencySummary;
+use crate::report::Latencies;
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{Ending, TickRecord};
 use crate::stream::rt;
@@ -52,17 +52,7 @@ fn controller_report(
         tick_loop_allocations: run.tick_loop_allocations,
         feedback_published: run.feedback.published,
         feedback_publish_failures: run.feedback.failed,
-        take_to_announce_ns: {
-            let d = run.feedback.take_to_announce;
-            LatencySummary {
-                count: d.count,
-                p50: d.p50,
-                p90: d.p90,
-                p99: d.p99,
-                p999: d.p999,
-                max: d.max,
-            }
-        },
+        take_to_announce_ns: Latencies::from(run.feedback.take_to_announce.clone()).summary(),
         planned_reach: totals.reach,
         rt: run
             .rt

@@ -54,6 +54,13 @@ impl Default for Latencies {
     }
 }
 
+impl From<Histogram<u64>> for Latencies {
+    /// Latencies recorded elsewhere (e.g. by the controller's feedback thread), in ns.
+    fn from(histogram: Histogram<u64>) -> Self {
+        Latencies { histogram }
+    }
+}
+
 impl Latencies {
     /// An empty histogram.
     pub fn new() -> Self {

@@ -5,7 +5,7 @@
 //! allocates nothing, takes no lock, logs nothing and does no I/O beyond the shared memory.
 
 use super::controller_core::{ControllerConfig, ControllerCore, Ending, TickInput, TickRecord};
-use super::feedback::{FeedbackRelay, FeedbackStats};
+use super::feedback::{delay_histogram, FeedbackRelay, FeedbackStats};
 use super::rt::{self, RtOutcome, RtRequest};
 use super::signals;
 use crate::alloc_count::thread_allocations;
@@ -207,6 +207,11 @@ fn run_tick_loop(
         lost_records,
         tick_loop_allocations,
         period_ns,
-        feedback: FeedbackStats::default(),
+        feedback: FeedbackStats {
+            published: 0,
+            failed: 0,
+            take_to_announce: delay_histogram(),
+            rt_note: None,
+        },
     }
 }

@@ -46,56 +46,23 @@ struct Shared {
 }
 
 /// What the feedback thread did, for the report.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub struct FeedbackStats {
     /// Feedback values published.
     pub published: u64,
     /// Publishes iceoryx2 refused (the first is logged).
     pub failed: u64,
-    /// Time from a take to the publish that announced it, ns.
-    pub take_to_announce: DelaySummary,
+    /// Time from a take to the publish that announced it, ns (1 ns to 100 s, 3 digits).
+    pub take_to_announce: Histogram<u64>,
     /// With `--rt`: what the OS granted the feedback thread.
     pub rt_note: Option<String>,
-}
-
-/// Percentiles of a delay, ns.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DelaySummary {
-    /// Values recorded.
-    pub count: u64,
-    /// Median.
-    pub p50: u64,
-    /// 90th percentile.
-    pub p90: u64,
-    /// 99th percentile.
-    pub p99: u64,
-    /// 99.9th percentile.
-    pub p999: u64,
-    /// Largest.
-    pub max: u64,
-}
-
-impl DelaySummary {
-    fn of(h: &Histogram<u64>) -> Self {
-        if h.is_empty() {
-            return DelaySummary::default();
-        }
-        DelaySummary {
-            count: h.len(),
-            p50: h.value_at_quantile(0.5),
-            p90: h.value_at_quantile(0.9),
-            p99: h.value_at_quantile(0.99),
-            p999: h.value_at_quantile(0.999),
-            max: h.max(),
-        }
-    }
 }
 
 /// The tick's end of the feedback thread.
 pub struct FeedbackRelay {
     shared: Arc<Shared>,
     waker: Thread,
-    handle: JoinHandle<(DelaySummary, Option<String>)>,
+    handle: JoinHandle<(Histogram<u64>, Option<String>)>,
 }
 
 impl FeedbackRelay {
@@ -151,7 +118,7 @@ impl FeedbackRelay {
         self.waker.unpark();
         let (take_to_announce, rt_note) = self.handle.join().unwrap_or_else(|_| {
             tracing::error!("the feedback thread panicked");
-            (DelaySummary::default(), None)
+            (delay_histogram(), None)
         });
         FeedbackStats {
             published: self.shared.published.load(Ordering::Relaxed),
@@ -162,9 +129,13 @@ impl FeedbackRelay {
     }
 }
 
-fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) -> DelaySummary {
-    let mut delays = Histogram::<u64>::new_with_bounds(1, 100_000_000_000, 3)
-        .expect("static histogram bounds are valid");
+/// An empty histogram of delays from 1 ns to 100 s at three significant digits.
+pub fn delay_histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("static histogram bounds are valid")
+}
+
+fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) -> Histogram<u64> {
+    let mut delays = delay_histogram();
     let mut unannounced_take = None;
     loop {
         // Read `done` before draining: whatever was handed over before it was set is drained.
@@ -197,7 +168,7 @@ fn publish_loop(shared: &Shared, publisher: &FeedbackPublisher) -> DelaySummary 
             }
         }
         if done {
-            return DelaySummary::of(&delays);
+            return delays;
         }
         std::thread::park_timeout(IDLE_WAKE);
     }
@@ -256,7 +227,7 @@ mod tests {
         assert_eq!(reader.latest().unwrap().map(|f| f.consumed), Some(10));
         assert!(stats.published >= 3 && stats.published <= 10, "{stats:?}");
         assert_eq!(stats.failed, 0);
-        assert!(stats.take_to_announce.count >= 2, "{stats:?}");
-        assert!(stats.take_to_announce.max > 0);
+        assert!(stats.take_to_announce.len() >= 2, "{stats:?}");
+        assert!(stats.take_to_announce.max() > 0);
     }
 }

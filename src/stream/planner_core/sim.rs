@@ -112,6 +112,30 @@ impl Sim {
         }
     }
 
+    /// A fresh planner (row 0) and a controller that subscribed, the ring filled.
+    pub(super) fn streaming() -> Sim {
+        let mut sim = Sim::new(config(), Peer::Absent);
+        sim.peer = Peer::Alive;
+        sim.fill();
+        sim
+    }
+
+    /// What the planner's unaccounted stop names (panics if it did not stop so).
+    pub(super) fn unaccounted(&self) -> Unconfirmed {
+        match &self.outcome {
+            Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) => *unconfirmed,
+            other => panic!("expected an unaccounted stop, got {other:?}"),
+        }
+    }
+
+    /// Runs until the core gives up and returns its message (panics if it finished).
+    pub(super) fn error(&mut self) -> String {
+        match self.run_out() {
+            Err(e) => e.to_string(),
+            Ok(()) => panic!("expected the planner to give up"),
+        }
+    }
+
     /// One action of the core, carried out.
     pub(super) fn step(&mut self) {
         assert!(

@@ -6,9 +6,7 @@ use super::*;
 
 #[test]
 fn a_fresh_planner_fills_the_ring_from_row_0_marked_as_a_stream_start() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let sim = Sim::streaming();
     let sent: Vec<(u64, u32)> = sim
         .delivered
         .iter()
@@ -27,7 +25,7 @@ fn a_fresh_planner_fills_the_ring_from_row_0_marked_as_a_stream_start() {
 #[test]
 fn a_controller_that_never_comes_ends_the_run_after_the_timeout() {
     let mut sim = Sim::new(config(), Peer::Absent);
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let err = sim.error();
     assert!(
         err.starts_with(
             "no controller on deburr/test/setpoints connected within 3 s (waiting to send seq 0)"
@@ -74,9 +72,7 @@ fn a_connected_controller_that_says_nothing_within_the_grace_gets_row_0() {
 
 #[test]
 fn the_job_ends_when_the_controller_has_executed_the_last_row() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(TOTAL as usize - 1, true);
     assert!(sim.outcome.is_none());
     // Everything is sent; the last one consumed but not yet executed is not the end.
@@ -93,9 +89,7 @@ fn the_job_ends_when_the_controller_has_executed_the_last_row() {
 
 #[test]
 fn a_successor_continues_after_the_last_executed_seq_marked_as_a_stream_start() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     // The commanded motion trails what was taken by 10 setpoints (a braking reserve).
     sim.exec_lag = 10;
     assert_eq!(sim.take(120, true), (0..120).collect::<Vec<_>>());
@@ -131,9 +125,7 @@ fn a_successor_continues_after_the_last_executed_seq_marked_as_a_stream_start() 
 
 #[test]
 fn a_successor_named_by_its_feedback_before_the_old_one_was_missed_gets_a_rewind() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(100, true);
     // The first controller dies and a second subscribes before any send noticed.
     sim.successor(true);
@@ -148,12 +140,10 @@ fn a_successor_named_by_its_feedback_before_the_old_one_was_missed_gets_a_rewind
 
 #[test]
 fn no_successor_within_the_timeout_ends_the_run_naming_the_seq() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(50, true);
     sim.controller_leaves(Peer::Absent);
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let err = sim.error();
     assert!(
         err.starts_with(
             "no controller on deburr/test/setpoints taking over within 3 s (waiting to send seq 50)"
@@ -165,17 +155,13 @@ fn no_successor_within_the_timeout_ends_the_run_naming_the_seq() {
 #[test]
 fn a_controller_that_took_setpoints_without_feedback_stops_the_planner() {
     // Issue 15: a naive controller takes 100 and leaves without ever publishing feedback.
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     assert_eq!(sim.take(100, false), (0..100).collect::<Vec<_>>());
     sim.controller_leaves(Peer::Absent);
     sim.fill();
-    let Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) = &sim.outcome else {
-        panic!("expected an unaccounted stop, got {:?}", sim.outcome);
-    };
+    let unconfirmed = sim.unaccounted();
     assert_eq!(
-        *unconfirmed,
+        unconfirmed,
         Unconfirmed {
             first: 0,
             certainly_through: Some(99),
@@ -210,16 +196,12 @@ fn a_controller_that_took_setpoints_without_feedback_stops_the_planner() {
 
 #[test]
 fn a_controller_whose_feedback_stopped_short_of_what_it_took_stops_the_planner() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(50, true);
     sim.take(50, false); // 50..99 taken, feedback still says 49
     sim.controller_leaves(Peer::Dead);
     sim.fill();
-    let Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) = &sim.outcome else {
-        panic!("expected an unaccounted stop, got {:?}", sim.outcome);
-    };
+    let unconfirmed = sim.unaccounted();
     assert_eq!(unconfirmed.first, 50);
     assert_eq!(unconfirmed.certainly_through, Some(99));
     assert_eq!(unconfirmed.confirmed, Some(49));
@@ -227,17 +209,13 @@ fn a_controller_whose_feedback_stopped_short_of_what_it_took_stops_the_planner()
 
 #[test]
 fn the_race_of_a_kill_between_a_take_and_its_feedback_fails_safe() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(80, true);
     // Seq 80 taken; the process is killed before its feedback was published.
     assert_eq!(sim.take(1, false), vec![80]);
     sim.controller_leaves(Peer::Dead);
     sim.fill();
-    let Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) = &sim.outcome else {
-        panic!("expected an unaccounted stop, got {:?}", sim.outcome);
-    };
+    let unconfirmed = sim.unaccounted();
     assert_eq!(
         (unconfirmed.first, unconfirmed.certainly_through),
         (80, Some(80))
@@ -246,9 +224,7 @@ fn the_race_of_a_kill_between_a_take_and_its_feedback_fails_safe() {
 
 #[test]
 fn a_controller_that_confirmed_every_take_is_followed_without_a_stop() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(20, true);
     // Delivered up to 83: seq 19 certainly taken, and confirmed.
     assert_eq!(sim.core.ledger().certainly_taken(), Some(19));
@@ -298,10 +274,8 @@ fn resume_from_starts_where_the_operator_says_whatever_feedback_says() {
 
 #[test]
 fn a_controller_alive_but_not_consuming_ends_the_run_after_the_timeout() {
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let mut sim = Sim::streaming();
+    let err = sim.error();
     assert!(
         err.starts_with("no controller on deburr/test/setpoints consuming setpoints within 3 s (waiting to send seq 64)"),
         "{err}"
@@ -333,7 +307,7 @@ fn a_failed_reach_ends_the_job_with_a_marker_carrying_the_last_good_joints() {
     sim.feedback.set_state(ControllerState::Finished);
     let fb = sim.feedback;
     sim.core.on_feedback(&fb);
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let err = sim.error();
     assert!(
         err.starts_with("row 30 (turn 0, edge 0, index 30) failed"),
         "{err}"
@@ -365,7 +339,7 @@ fn feedback_of_another_job_is_refused() {
     sim.feedback.last_consumed_seq = 3;
     let fb = sim.feedback;
     sim.core.on_feedback(&fb);
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let err = sim.error();
     assert!(err.contains("is executing another job"), "{err}");
 }
 
@@ -373,9 +347,7 @@ fn feedback_of_another_job_is_refused() {
 fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
     // The planner noticed the death first: the successor's feedback opens its account, its
     // subscription starts the stream.
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(30, true);
     sim.controller_leaves(Peer::Dead);
     sim.fill();
@@ -392,9 +364,7 @@ fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
 
     // The successor's feedback came first: a rewind, then sends wait for its subscription
     // instead of counting it as gone.
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.take(30, true);
     sim.successor(true);
     sim.peer = Peer::Absent;
@@ -419,17 +389,13 @@ fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
 fn a_controller_that_never_said_a_word_stops_the_planner_even_when_nothing_is_certain() {
     // Ten taken of a full ring of 64 and gone before the planner refilled: no delivery proves a
     // take, but a controller that published no feedback at all may have consumed any of them.
-    let mut sim = Sim::new(config(), Peer::Absent);
-    sim.peer = Peer::Alive;
-    sim.fill();
+    let mut sim = Sim::streaming();
     sim.ring.drain(..10);
     sim.controller_leaves(Peer::Absent);
     sim.fill();
-    let Some(Err(PlannerError::Unaccounted { unconfirmed, .. })) = &sim.outcome else {
-        panic!("expected an unaccounted stop, got {:?}", sim.outcome);
-    };
+    let unconfirmed = sim.unaccounted();
     assert_eq!(
-        *unconfirmed,
+        unconfirmed,
         Unconfirmed {
             first: 0,
             certainly_through: None,
@@ -466,7 +432,7 @@ fn a_failed_first_row_ends_the_job_when_the_controller_finishes_on_the_marker() 
     sim.feedback.set_state(ControllerState::Finished);
     let fb = sim.feedback;
     sim.core.on_feedback(&fb);
-    let err = sim.run_out().as_ref().unwrap_err().to_string();
+    let err = sim.error();
     assert!(
         err.starts_with("row 0 (turn 0, edge 0, index 0) failed"),
         "{err}"
