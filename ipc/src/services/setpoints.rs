@@ -384,7 +384,7 @@ pub struct SetpointSubscriber {
 }
 
 impl SetpointSubscriber {
-    /// Takes the oldest buffered setpoint (a 160-byte copy; the slot is freed at once), or `None`
+    /// Takes the oldest buffered setpoint (a 136-byte copy; the slot is freed at once), or `None`
     /// if the buffer is empty. Does not allocate unless a planner (re)connected since the last call.
     pub fn receive(&self) -> Result<Option<Setpoint>, IpcError> {
         match self.subscriber.receive() {
