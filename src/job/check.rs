@@ -2,14 +2,16 @@
 //! against its target on the path layout, the whole-turns layout test (rows a whole number of
 //! turns of 4 x N), the tolerances (the reach's own, [`Tolerances::from`]), the first row beyond
 //! them, and the statistics of a whole trajectory (pose errors, speeds against the limits,
-//! margins to the joint limits). `deburr check`, the plan summary, replay, soak and the error
+//! margins to the joint limits, peak joint speeds, and where the spin is free the spin about the
+//! tool axis the rows use). `deburr check`, the plan summary, replay, soak and the error
 //! pictures all call this; nothing else compares a row with its target.
 
 use super::path::BlockPath;
 use crate::kinematics::{
-    forward, task_errors, Joints, ReachConfig, RobotModel, Target, TaskMode, JOINTS,
+    forward, task_errors, Joints, Pose, ReachConfig, RobotModel, Target, TaskMode, JOINTS,
 };
 use serde::Serialize;
+use std::f64::consts::{PI, TAU};
 
 /// Tolerances a row must meet against its target.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -132,6 +134,14 @@ impl<'m> PathCheck<'m> {
         rows.iter().zip(0u64..).map(|(q, row)| self.error(row, q))
     }
 
+    /// With a free spin, the spin of joints `q` about row `row`'s tool axis (see
+    /// [`spin_about_tool_axis`]), radians; `None` when the task holds the spin.
+    pub fn spin(&self, row: u64, q: &Joints) -> Option<f64> {
+        self.task
+            .frees_spin()
+            .then(|| spin_about_tool_axis(&forward(self.model, q), &self.layout.target(row)))
+    }
+
     /// The first row beyond the tolerances, with its error.
     pub fn first_failure(&self, rows: &[Joints]) -> Option<(usize, PoseError)> {
         self.errors(rows)
@@ -173,6 +183,80 @@ pub struct TrajectoryStats {
     pub limit_violations: usize,
     /// First row with a joint outside its limits.
     pub first_limit_violation: Option<usize>,
+    /// Largest speed of each joint over one step, degrees per second.
+    pub peak_joint_speed_deg_s: [f64; JOINTS],
+    /// With a free spin compared with the path: the spin about the tool axis the rows use.
+    pub spin: Option<SpinUsed>,
+}
+
+/// The spin about the tool axis a trajectory uses where the spin is free: the angle, about the
+/// target's tool axis, from the target's tool x axis (fixed by the path's spin reference, as the
+/// full task holds it) to the row's, followed continuously from row to row.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpinUsed {
+    /// Smallest spin, degrees (the first row's spin lies in (-180, 180]).
+    pub min_deg: f64,
+    /// Largest spin, degrees.
+    pub max_deg: f64,
+    /// Largest change of the spin over one step, degrees per second.
+    pub peak_rate_deg_s: f64,
+}
+
+/// The spin of `pose` about `target`'s tool axis: the angle from the target's tool x axis to
+/// the pose's (projected onto the plane normal to the target's axis), radians in (-pi, pi].
+pub fn spin_about_tool_axis(pose: &Pose, target: &Target) -> f64 {
+    let axis = target.rotation.column(2);
+    let reference = target.rotation.column(0);
+    let x = pose.rotation.column(0);
+    reference.cross(&x).dot(&axis).atan2(reference.dot(&x))
+}
+
+/// Follows the spin from row to row (each new angle, in (-pi, pi], taken the nearest way from
+/// the last) and keeps its range and its fastest step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SpinTrack {
+    last: Option<f64>,
+    used: Option<SpinUsed>,
+}
+
+impl SpinTrack {
+    /// Records the next row's spin (radians), `dt` seconds after the last.
+    pub fn record(&mut self, spin: f64, dt: f64) {
+        let now = match self.last {
+            None => spin,
+            Some(last) => {
+                let mut step = (spin - last) % TAU;
+                if step > PI {
+                    step -= TAU;
+                } else if step <= -PI {
+                    step += TAU;
+                }
+                last + step
+            }
+        };
+        let deg = now.to_degrees();
+        let rate = self
+            .last
+            .map_or(0.0, |last| (now - last).abs().to_degrees() / dt);
+        self.used = Some(match self.used {
+            None => SpinUsed {
+                min_deg: deg,
+                max_deg: deg,
+                peak_rate_deg_s: 0.0,
+            },
+            Some(u) => SpinUsed {
+                min_deg: u.min_deg.min(deg),
+                max_deg: u.max_deg.max(deg),
+                peak_rate_deg_s: u.peak_rate_deg_s.max(rate),
+            },
+        });
+        self.last = Some(now);
+    }
+
+    /// The spin used so far, `None` before the first row.
+    pub fn used(&self) -> Option<SpinUsed> {
+        self.used
+    }
 }
 
 /// Computes [`TrajectoryStats`] of `rows` of `model` at time step `dt`; with `targets`, row i is
@@ -199,8 +283,19 @@ pub fn trajectory_stats(
         joint_limit_margin_rad: [f64::INFINITY; JOINTS],
         limit_violations: 0,
         first_limit_violation: None,
+        peak_joint_speed_deg_s: [0.0; JOINTS],
+        spin: None,
     };
     if let Some(check) = targets {
+        if check.task.frees_spin() {
+            let mut track = SpinTrack::default();
+            for (q, row) in rows.iter().zip(0u64..) {
+                if let Some(spin) = check.spin(row, q) {
+                    track.record(spin, dt);
+                }
+            }
+            s.spin = track.used();
+        }
         for (i, e) in check.errors(rows).enumerate() {
             s.mean_position_error_m += e.position_m;
             s.mean_orientation_error_rad += e.orientation_rad;
@@ -236,7 +331,12 @@ pub fn trajectory_stats(
         if i > 0 {
             let mut too_fast = false;
             for j in 0..JOINTS {
-                let ratio = (q[j] - rows[i - 1][j]).abs() / (speeds[j] * dt);
+                let step = (q[j] - rows[i - 1][j]).abs();
+                let speed = step.to_degrees() / dt;
+                if speed > s.peak_joint_speed_deg_s[j] {
+                    s.peak_joint_speed_deg_s[j] = speed;
+                }
+                let ratio = step / (speeds[j] * dt);
                 if ratio > s.max_speed_ratio {
                     s.max_speed_ratio = ratio;
                     s.max_speed_at = (i, j);
@@ -253,6 +353,34 @@ pub fn trajectory_stats(
 mod tests {
     use super::*;
     use crate::job::{JobSpec, Planner};
+
+    #[test]
+    fn spin_is_measured_about_the_target_axis_and_followed_across_pi() {
+        use nalgebra::{Matrix3, Rotation3, Vector3};
+        let target = Target {
+            position: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+        };
+        for deg in [-170.0f64, -30.0, 0.0, 45.0, 179.0] {
+            let pose = Pose {
+                rotation: Rotation3::from_axis_angle(&Vector3::z_axis(), deg.to_radians())
+                    .into_inner(),
+                position: Vector3::zeros(),
+            };
+            let got = spin_about_tool_axis(&pose, &target).to_degrees();
+            assert!((got - deg).abs() < 1e-9, "{got} for {deg}");
+        }
+        let mut track = SpinTrack::default();
+        assert_eq!(track.used(), None);
+        for deg in [170.0f64, -175.0, -160.0, 179.0] {
+            track.record(deg.to_radians(), 0.5);
+        }
+        let used = track.used().unwrap();
+        assert!((used.min_deg - 170.0).abs() < 1e-9, "{used:?}");
+        assert!((used.max_deg - 200.0).abs() < 1e-9, "{used:?}");
+        // -160 -> 179 is -21 deg the short way: 42 deg/s at 0.5 s.
+        assert!((used.peak_rate_deg_s - 42.0).abs() < 1e-9, "{used:?}");
+    }
 
     #[test]
     fn whole_turns_needs_a_whole_non_zero_number_of_turns() {

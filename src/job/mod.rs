@@ -9,8 +9,11 @@ pub mod path;
 pub mod planner;
 pub mod setting;
 
-pub use check::{trajectory_stats, whole_turns, PathCheck, PoseError, Tolerances, TrajectoryStats};
+pub use check::{
+    spin_about_tool_axis, trajectory_stats, whole_turns, PathCheck, PoseError, SpinTrack, SpinUsed,
+    Tolerances, TrajectoryStats,
+};
 pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
 pub use path::{BlockPath, PathError, PathKey, RowPlace};
-pub use planner::{JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
+pub use planner::{ClosedTurn, JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
 pub use setting::InvalidValue;

@@ -25,7 +25,8 @@ pub enum TaskMode {
 }
 
 impl TaskMode {
-    fn frees_spin(self) -> bool {
+    /// Whether the spin about the tool axis is free (no task): free spin, with or without plunge.
+    pub fn frees_spin(self) -> bool {
         matches!(self, TaskMode::FreeSpin | TaskMode::FreeSpinAndPlunge)
     }
 

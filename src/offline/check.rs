@@ -83,6 +83,12 @@ impl CheckReport {
             )),
             None => line("joint limits            ok".to_string()),
         }
+        let speeds: Vec<String> = s
+            .peak_joint_speed_deg_s
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect();
+        line(format!("peak joint speed deg/s  {}", speeds.join("  ")));
         let (row, joint) = s.max_speed_at;
         line(format!(
             "largest joint step      {:.3} of max speed x dt (joint {}, line {})",
@@ -109,6 +115,12 @@ impl CheckReport {
                 s.worst_orientation_row + 2,
                 s.mean_orientation_error_rad
             ));
+            if let Some(spin) = &s.spin {
+                line(format!(
+                    "spin used               {:.1} .. {:.1} deg about the tool axis from the path's spin reference (free: only the tool point and the tool axis are compared), at most {:.1} deg/s",
+                    spin.min_deg, spin.max_deg, spin.peak_rate_deg_s
+                ));
+            }
             if s.rows_out_of_tolerance > 0 {
                 line(format!(
                     "TOLERANCE VIOLATION     {} rows beyond {:e} m or {:e} rad of their targets",

@@ -2,9 +2,9 @@
 //! (a failed plan keeps the job's row count in its header, so no reader takes it for complete),
 //! summarise it by the one path check (errors of the angles as written), and judge it.
 
-use crate::job::check::{trajectory_stats, PathCheck, Tolerances, TrajectoryStats};
-use crate::job::{JobSpec, PlannedRow, Planner};
-use crate::kinematics::{Joints, RobotModel};
+use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
+use crate::job::{ClosedTurn, JobSpec, PlannedRow, Planner};
+use crate::kinematics::{Joints, RobotModel, TaskMode};
 use crate::report::{Latencies, LatencySummary};
 use crate::trj::{self, TrjError};
 use serde::Serialize;
@@ -50,6 +50,9 @@ pub struct Plan {
     pub iterations_max: u32,
     /// The first row whose reach failed, if one did (planning stops there).
     pub failure: Option<PlannedRow>,
+    /// The free spin's closed turn every turn repeats (`None` for other tasks, or if none was
+    /// found).
+    pub closed_turn: Option<ClosedTurn>,
 }
 
 /// Solves every row of `job` on `model` (which must have passed validation), calling
@@ -78,8 +81,11 @@ pub fn plan(
         iterations_sum: 0,
         iterations_max: 0,
         failure: None,
+        closed_turn: None,
     };
-    for planned in Planner::new(model, job) {
+    let planner = Planner::new(model, job);
+    plan.closed_turn = planner.closed_turn().copied();
+    for planned in planner {
         if !planned.is_good() {
             plan.failure = Some(planned);
             break;
@@ -143,10 +149,39 @@ pub struct PlanReport {
     pub max_speed_ratio: f64,
     /// Smallest distance to either limit per joint, radians.
     pub joint_limit_margin_rad: [f64; 6],
+    /// The same margins, under the name issue 14 gives them.
+    pub min_joint_margin_rad: [f64; 6],
+    /// Largest speed of each joint over one step, degrees per second.
+    pub peak_joint_speed_deg_s: [f64; 6],
+    /// The spin about the tool axis the rows use (free spin only).
+    pub spin: Option<SpinUsed>,
+    /// The closed turn every turn repeats (free spin only).
+    pub closed_turn: Option<ClosedTurnReport>,
     /// Reach solve times, ns.
     pub solve_ns: LatencySummary,
     /// Everything the path check found.
     pub trajectory: TrajectoryStats,
+}
+
+/// What the plan report says of the free spin's closed turn.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClosedTurnReport {
+    /// Joints every turn starts with, radians.
+    pub start_rad: [f64; 6],
+    /// Largest joint difference between that start and the one a further turn would reach, rad.
+    pub closure_rad: f64,
+    /// Turns the planner's search planned to find it.
+    pub search_turns: u32,
+}
+
+impl From<&ClosedTurn> for ClosedTurnReport {
+    fn from(c: &ClosedTurn) -> Self {
+        ClosedTurnReport {
+            start_rad: std::array::from_fn(|i| c.start[i]),
+            closure_rad: c.closure_rad,
+            search_turns: c.search_turns,
+        }
+    }
 }
 
 /// Why a plan that was written must not be used.
@@ -238,6 +273,10 @@ impl Plan {
             },
             max_speed_ratio: stats.max_speed_ratio,
             joint_limit_margin_rad: stats.joint_limit_margin_rad,
+            min_joint_margin_rad: stats.joint_limit_margin_rad,
+            peak_joint_speed_deg_s: stats.peak_joint_speed_deg_s,
+            spin: stats.spin,
+            closed_turn: self.closed_turn.as_ref().map(ClosedTurnReport::from),
             solve_ns: self.solve.summary(),
             trajectory: stats,
         }
@@ -276,6 +315,28 @@ impl PlanReport {
             .iter()
             .map(|m| format!("{m:.3}"))
             .collect();
+        let speeds: Vec<String> = self
+            .peak_joint_speed_deg_s
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect();
+        let mut free_spin = String::new();
+        if let Some(spin) = &self.spin {
+            free_spin.push_str(&format!(
+                "  spin used               {:.1} .. {:.1} deg about the tool axis from the path's spin reference, at most {:.1} deg/s\n",
+                spin.min_deg, spin.max_deg, spin.peak_rate_deg_s
+            ));
+        }
+        if let Some(c) = &self.closed_turn {
+            free_spin.push_str(&format!(
+                "  closed turn             every turn starts alike; closure {:.1e} rad (found in {} search turns)\n",
+                c.closure_rad, c.search_turns
+            ));
+        } else if self.task == TaskMode::FreeSpin.to_string() {
+            free_spin.push_str(
+                "  closed turn             none found: each turn starts where the last ended\n",
+            );
+        }
         let s = &self.solve_ns;
         format!(
             "plan of {} ({} profile, {} task): {} rows written to {}\n\
@@ -285,6 +346,8 @@ impl PlanReport {
              \x20 iterations              mean {:.2}  max {}\n\
              \x20 largest joint step      {:.3} of max speed x dt (joint {}, row {})\n\
              \x20 joint limit margin rad  {}\n\
+             \x20 peak joint speed deg/s  {}\n\
+             {free_spin}\
              \x20 reach solve time ns     p50 {}  p99 {}  p99.9 {}  max {}\n",
             self.robot,
             self.profile,
@@ -302,6 +365,7 @@ impl PlanReport {
             self.trajectory.max_speed_at.1 + 1,
             self.trajectory.max_speed_at.0,
             margins.join("  "),
+            speeds.join("  "),
             s.p50,
             s.p99,
             s.p999,

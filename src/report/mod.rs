@@ -8,4 +8,4 @@ pub mod stream;
 pub mod summary;
 
 pub use latency::{Latencies, LatencySummary};
-pub use summary::{trajectory_stats, PathCheck, PoseError, Tolerances, TrajectoryStats};
+pub use summary::{trajectory_stats, PathCheck, PoseError, SpinUsed, Tolerances, TrajectoryStats};

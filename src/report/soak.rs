@@ -4,7 +4,7 @@
 //! figure, and the JSON soak report.
 
 use super::stream::{ControllerReport, ReporterTotals};
-use crate::job::check::{PathCheck, Tolerances};
+use crate::job::check::{PathCheck, SpinTrack, Tolerances};
 use crate::job::JobSpec;
 use crate::kinematics::RobotModel;
 use serde::{Deserialize, Serialize};
@@ -218,7 +218,11 @@ fn check_targets(model: &RobotModel, job: &JobSpec, totals: &ReporterTotals) -> 
     let mut worst_o = (0.0f64, 0u64);
     let mut outside = 0u64;
     let mut first_outside = None;
+    let mut spin = SpinTrack::default();
     for (seq, q) in totals.seqs.iter().zip(&totals.rows) {
+        if let Some(angle) = path_check.spin(*seq, q) {
+            spin.record(angle, job.dt);
+        }
         let e = path_check.error(*seq, q);
         let (p, o) = (e.position_m, e.orientation_rad);
         // NaN never passes: the tolerances admit no NaN error.
@@ -239,6 +243,12 @@ fn check_targets(model: &RobotModel, job: &JobSpec, totals: &ReporterTotals) -> 
         "{n} rows: worst position error {:.3e} m (seq {}) of {:.0e} m, worst orientation error {:.3e} rad (seq {}) of {:.0e} rad",
         worst_p.0, worst_p.1, tol.position_m, worst_o.0, worst_o.1, tol.orientation_rad
     );
+    if let Some(used) = spin.used() {
+        figure.push_str(&format!(
+            " (free spin: tool point and tool axis compared; spin used {:.1} .. {:.1} deg from the path's spin reference)",
+            used.min_deg, used.max_deg
+        ));
+    }
     if let Some(seq) = first_outside {
         figure.push_str(&format!("; {outside} rows outside, the first at seq {seq}"));
     }
