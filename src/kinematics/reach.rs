@@ -500,18 +500,20 @@ fn spin_cost_gradient(model: &RobotModel, q: &Joints) -> Vector6<f64> {
 
 /// The free-spin joint step of an arm with a spherical wrist, from two wrist-split solves: the
 /// task step `J^-1 [e x e_f; dp]`, which turns the tool axis onto the target's and spins the tool
-/// not at all, plus, on the reach's first iteration, a spin about the tool axis through the tool
-/// point, `J^-1 [e; 0]` per radian: the null space of the 5-D task, so it moves neither the tool
-/// point nor the tool axis (to first order; the later iterations take out the rest). The spin is
+/// not at all, and the spin about the tool axis through the tool point, `J^-1 [e; 0]` per
+/// radian: the null space of the 5-D task, moving neither the tool point nor the tool axis (to
+/// first order; later iterations take out the rest). The step is the task step plus
 ///
 /// - the wrist damping: the spin that makes the step's motion least in the [`WRIST_DAMPING`]
-///   metric (the weighted least-norm solution of the 5-D task), so the spin spares J4 and J6;
-/// - plus the descent of the cost of [`spin_cost_gradient`] along the spin, per metre of travel,
-///   in the joint metric, times `limit_gradient_gain`;
+///   metric, so the step is the weighted least-norm solution of the 5-D task (it spares J4 and
+///   J6, and near an arm singularity lets the spin keep the step small, as the plain least-norm
+///   step of `projected_task_step` does);
+/// - on the reach's first iteration, the descent of the cost of [`spin_cost_gradient`] along
+///   the spin, per metre of travel, in the joint metric, times `limit_gradient_gain`, bounded so
+///   that no joint moves more than [`MAX_LIMIT_STEP`] for it.
 ///
-/// bounded so that no joint moves more than [`MAX_LIMIT_STEP`] for it. With a gain of 0 the
-/// step adds no spin at all. `None` near an arm or wrist singularity (the caller then solves
-/// the projected task instead).
+/// `None` with a gain of 0 (no objective: the caller's plain least-norm step), and near an arm
+/// or wrist singularity where the split cannot solve (the caller's projected step then).
 #[inline(always)]
 fn free_spin_step(
     model: &RobotModel,
@@ -521,27 +523,33 @@ fn free_spin_step(
     dx: &Vector6<f64>,
     first_iteration: bool,
 ) -> Option<Vector6<f64>> {
-    let task = wrist_split_step(axes, dx)?;
-    if !first_iteration || config.limit_gradient_gain <= 0.0 {
-        return Some(task);
+    if config.limit_gradient_gain <= 0.0 {
+        return None;
     }
+    let task = wrist_split_step(axes, dx)?;
     let e = axes.tool.rotation.column(2);
     let spin = wrist_split_step(axes, &Vector6::new(e.x, e.y, e.z, 0.0, 0.0, 0.0))?;
     let weighted = Vector6::from(WRIST_DAMPING).component_mul(&spin);
     let damping = -weighted.dot(&task) / weighted.dot(&spin);
-    let travel = Vector3::new(dx[3], dx[4], dx[5]).norm() / config.gain;
-    let slope = spin_cost_gradient(model, q).dot(&spin);
-    let descent =
-        -config.limit_gradient_gain * SPIN_DESCENT_PER_M * travel * slope / spin.norm_squared();
-    let mut null = spin * (damping + descent);
-    let largest = null.amax();
-    if !largest.is_finite() {
-        return Some(task);
+    if !damping.is_finite() {
+        return None;
     }
-    if largest > MAX_LIMIT_STEP {
-        null *= MAX_LIMIT_STEP / largest;
+    let mut step = task + spin * damping;
+    if first_iteration {
+        let travel = Vector3::new(dx[3], dx[4], dx[5]).norm() / config.gain;
+        let slope = spin_cost_gradient(model, q).dot(&spin);
+        let descent =
+            -config.limit_gradient_gain * SPIN_DESCENT_PER_M * travel * slope / spin.norm_squared();
+        let mut null = spin * descent;
+        let largest = null.amax();
+        if largest > MAX_LIMIT_STEP {
+            null *= MAX_LIMIT_STEP / largest;
+        }
+        if largest.is_finite() {
+            step += null;
+        }
     }
-    Some(task + null)
+    Some(step)
 }
 
 #[cfg(test)]
@@ -580,6 +588,117 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The free-spin cost whose gradient `spin_cost_gradient` is.
+    fn spin_cost(model: &RobotModel, q: &Joints) -> f64 {
+        let mut c = 0.0;
+        for i in 0..JOINTS {
+            let j = &model.joints[i];
+            let weight = if i < 3 {
+                ARM_LIMIT_WEIGHT
+            } else {
+                WRIST_LIMIT_WEIGHT
+            };
+            let u = (q[i] - 0.5 * (j.max + j.min)) / (0.5 * (j.max - j.min));
+            c -= weight * (1.0 - u * u).ln();
+        }
+        let (j4, j5) = (&model.joints[3], &model.joints[4]);
+        let cos_a = j4.cos_alpha * j5.cos_alpha - j4.sin_alpha * j5.sin_alpha * q[4].cos();
+        c - WRIST_SINGULARITY_WEIGHT * (1.0 - cos_a * cos_a).ln()
+    }
+
+    fn configurations(model: &RobotModel) -> impl Iterator<Item = Joints> + '_ {
+        (0..40).map(move |k| {
+            let f = k as f64 / 40.0;
+            Joints::from_fn(|i, _| {
+                let j = &model.joints[i];
+                j.min + (j.max - j.min) * ((f * (i as f64 + 1.3) * 2.9).sin() * 0.4 + 0.5)
+            })
+        })
+    }
+
+    #[test]
+    fn spin_cost_gradient_is_the_slope_of_the_cost() {
+        let model = RobotModel::m16ib();
+        for q in configurations(&model) {
+            if q[4].sin().abs() < 0.05 {
+                continue;
+            }
+            let g = spin_cost_gradient(&model, &q);
+            for i in 0..JOINTS {
+                let h = 1e-6;
+                let mut up = q;
+                up[i] += h;
+                let mut down = q;
+                down[i] -= h;
+                let slope = (spin_cost(&model, &up) - spin_cost(&model, &down)) / (2.0 * h);
+                assert!(
+                    (slope - g[i]).abs() <= 1e-5 * slope.abs().max(1.0),
+                    "joint {}: {slope} vs {} at {q:?}",
+                    i + 1,
+                    g[i]
+                );
+            }
+        }
+        // The singularity term pushes J5 away from 0 (on either side).
+        let mut q = Joints::zeros();
+        q[4] = 0.3;
+        assert!(spin_cost_gradient(&model, &q)[4] < 0.0);
+        q[4] = -0.3;
+        assert!(spin_cost_gradient(&model, &q)[4] > 0.0);
+    }
+
+    /// After the first iteration the free-spin step is the weighted least-norm solution of the
+    /// 5-D task: it meets the projected task `T J step = T dx`, and moving it along the spin
+    /// would only add weighted motion. On the first iteration it differs from that by a spin
+    /// (null-space) motion of at most `MAX_LIMIT_STEP` per joint.
+    #[test]
+    fn the_free_spin_step_is_the_weighted_least_norm_task_step() {
+        let model = RobotModel::m16ib();
+        let config = ReachConfig {
+            task: TaskMode::FreeSpin,
+            ..ReachConfig::default()
+        };
+        let mut checked = 0;
+        for q in configurations(&model) {
+            let axes = joint_axes(&model, &q);
+            let jac = axes.jacobian();
+            let e = axes.tool.rotation.column(2).into_owned();
+            let dq = e.cross(&Vector3::new(0.3, -0.2, 0.9).normalize()) * 0.01;
+            let dx = Vector6::new(dq.x, dq.y, dq.z, 0.004, -0.002, 0.001);
+            let Some(step) = free_spin_step(&model, &config, &axes, &q, &dx, false) else {
+                continue;
+            };
+            let moved = jac * step;
+            let angular = Vector3::new(moved[0], moved[1], moved[2]);
+            let off_axis = (angular - dq) - e * e.dot(&(angular - dq));
+            let linear = Vector3::new(moved[3] - dx[3], moved[4] - dx[4], moved[5] - dx[5]);
+            assert!(
+                off_axis.norm() < 1e-9 && linear.norm() < 1e-9,
+                "{moved} vs {dx}"
+            );
+            let spin = wrist_split_step(&axes, &Vector6::new(e.x, e.y, e.z, 0.0, 0.0, 0.0))
+                .expect("the split solved the step");
+            let weighted = Vector6::from(WRIST_DAMPING).component_mul(&step);
+            assert!(weighted.dot(&spin).abs() < 1e-9 * weighted.norm() * spin.norm());
+            let first = free_spin_step(&model, &config, &axes, &q, &dx, true).unwrap();
+            let extra = first - step;
+            assert!(extra.amax() <= MAX_LIMIT_STEP + 1e-12);
+            assert!(
+                (extra.normalize().dot(&spin.normalize())).abs() > 1.0 - 1e-9
+                    || extra.amax() < 1e-15
+            );
+            checked += 1;
+        }
+        assert!(checked > 30, "only {checked} configurations split");
+        let off = ReachConfig {
+            limit_gradient_gain: 0.0,
+            ..config
+        };
+        let q = configurations(&model).next().unwrap();
+        let axes = joint_axes(&model, &q);
+        assert!(free_spin_step(&model, &off, &axes, &q, &Vector6::zeros(), true).is_none());
     }
 
     #[test]
