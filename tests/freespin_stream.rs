@@ -1,0 +1,174 @@
+//! The free-spin plan streamed by the real processes over real iceoryx2 services, each test in
+//! its own iceoryx2 prefix: `deburr soak --task free-spin` at 2 ms passes every check, its
+//! on-target check compares the tool point and the tool axis and says the spin used, and what
+//! the controller consumed is `deburr plan --task free-spin`'s file; a free-spin planner killed
+//! mid-job and restarted resumes where the controller is with the same values (the consumed
+//! stream equals the uninterrupted plan), resuming from the start of its turn.
+
+mod common;
+
+use common::{json, text, trj_rows, World};
+use deburr_ipc::iceoryx2::node::Node;
+use deburr_ipc::{
+    build_config, create_node, open_feedback_service, ControllerFeedback, FeedbackSubscriber,
+    IpcService, Namespace, Role,
+};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Both tests run a 2 ms controller and judge underruns: one at a time.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+const MINUTE: Duration = Duration::from_secs(60);
+
+/// `deburr plan --task free-spin` rows of the default job.
+fn free_spin_plan(w: &World) -> Vec<String> {
+    let out = w.path("plan.trj");
+    let run = w
+        .cmd("plan")
+        .args(["--task", "free-spin", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    trj_rows(&out)
+}
+
+#[test]
+fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let w = World::new("fssoak2ms");
+    let expected = free_spin_plan(&w);
+    let mut c = w.cmd("soak");
+    c.args(["--task", "free-spin", "--period-ms", "2", "--report"]);
+    c.arg(w.path("soak.json"));
+    c.arg("--record").arg(w.path("record.trj"));
+    let out = w.spawn(c).wait(MINUTE);
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("soak verdict: PASS (5 checks)"),
+        "{}",
+        text(&out)
+    );
+    let on_target = stdout
+        .lines()
+        .find(|l| l.starts_with("on target"))
+        .unwrap_or_else(|| panic!("{}", text(&out)));
+    assert!(
+        on_target.contains(" PASS ")
+            && on_target.contains("free spin: tool point and tool axis compared; spin used"),
+        "{on_target}"
+    );
+    let r = json(&w.path("soak.json"));
+    assert_eq!(r["verdict"], "PASS", "{r:#}");
+    assert_eq!(r["controller"]["consumed"], 1600, "{r:#}");
+    assert_eq!(
+        trj_rows(&w.path("record.trj")),
+        expected,
+        "the consumed rows differ from deburr plan --task free-spin's"
+    );
+    eprintln!("{stdout}");
+}
+
+/// The test's own reader of the controller's feedback, in the world's iceoryx2 prefix.
+struct Observer {
+    subscriber: FeedbackSubscriber,
+    last: Option<ControllerFeedback>,
+    // Dropped after the subscriber (fields drop in declaration order).
+    _node: Node<IpcService>,
+}
+
+impl Observer {
+    fn new(w: &World) -> Observer {
+        let config = build_config(None, Some(&w.prefix)).unwrap();
+        let node = create_node(&config, "test-observer").unwrap();
+        let ns = Namespace::new(&w.service).unwrap();
+        let subscriber = open_feedback_service(&node, &ns, Role::Observer)
+            .unwrap()
+            .subscriber()
+            .unwrap();
+        Observer {
+            subscriber,
+            last: None,
+            _node: node,
+        }
+    }
+
+    /// Waits until the controller reports `seq` or later consumed.
+    fn wait_consumed(&mut self, seq: u64, timeout: Duration) -> u64 {
+        let since = Instant::now();
+        loop {
+            if let Some(fb) = self.subscriber.latest().unwrap() {
+                self.last = Some(fb);
+            }
+            if let Some(consumed) = self.last.and_then(|fb| fb.last_consumed()) {
+                if consumed >= seq {
+                    return consumed;
+                }
+            }
+            assert!(
+                since.elapsed() < timeout,
+                "the controller did not reach seq {seq} within {timeout:?}; last feedback {:?}",
+                self.last
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+}
+
+#[test]
+fn a_killed_free_spin_planner_resumes_with_the_same_values() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let w = World::new("fsplnkill");
+    let expected = free_spin_plan(&w);
+    let mut obs = Observer::new(&w);
+    let mut controller = w.cmd("controller");
+    controller.arg("--record").arg(w.path("controller.trj"));
+    controller.arg("--report").arg(w.path("controller.json"));
+    controller.args(["--period-ms", "2", "--speed-check-period-ms", "40"]);
+    controller.args(["--idle-timeout-s", "20"]);
+    let planner = |name: &str| {
+        let mut p = w.cmd("planner");
+        p.args(["--task", "free-spin", "--controller-timeout-s", "20"]);
+        p.arg("--report").arg(w.path(&format!("{name}.json")));
+        p
+    };
+    let c = w.spawn(controller);
+    let mut p = w.spawn(planner("planner0"));
+    let mut consumed_at_kill = Vec::new();
+    // Mid-turn of turn 2 and just after turn 3 started.
+    for (i, at) in [620u64, 1210].into_iter().enumerate() {
+        consumed_at_kill.push(obs.wait_consumed(at, MINUTE));
+        p.signal(libc::SIGKILL);
+        let out = p.wait(MINUTE);
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+        p = w.spawn(planner(&format!("planner{}", i + 1)));
+    }
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    let resumed = json(&w.path("planner2.json"))["resumed_at"]
+        .as_u64()
+        .unwrap();
+    assert!(
+        resumed > consumed_at_kill[1] && resumed < 1600,
+        "resumed at {resumed} after seq {} was consumed",
+        consumed_at_kill[1]
+    );
+    let r = json(&w.path("controller.json"));
+    assert_eq!(r["finished"], true, "{r:#}");
+    assert_eq!(r["first_seq"], 0, "{r:#}");
+    assert_eq!(r["consumed"], 1600, "{r:#}");
+    assert_eq!(r["rejected"], 0, "{r:#}");
+    assert_eq!(
+        trj_rows(&w.path("controller.trj")),
+        expected,
+        "the consumed free-spin stream differs from the uninterrupted plan"
+    );
+    eprintln!(
+        "killed after seq {consumed_at_kill:?} consumed; last planner resumed at {resumed}; underruns {}",
+        r["underruns"]
+    );
+}
