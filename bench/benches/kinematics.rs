@@ -1,13 +1,15 @@
 //! Criterion benchmarks of the kinematic core: forward kinematics, the Jacobian, one reach along
 //! the path warm-started from the previous row's joints (100 and 1000 points per edge) beside the
-//! seed profile's reach and (feature `peers`) the peer solvers on the same poses, and the whole
-//! 16000-row plan. Run with `cargo bench -p deburr-bench --features peers --bench kinematics`
-//! (without `--features peers`: deburr's lines only, no cmake needed).
+//! seed profile's reach and (feature `peers`) the peer solvers on the same poses, the whole
+//! 16000-row plan, and the free spin beside the full task: its reach along its closed turn, its
+//! plan, and what its planner's start (the closed-turn search) and a resume cost. Run with
+//! `cargo bench -p deburr-bench --features peers --bench kinematics` (without `--features
+//! peers`: deburr's lines only, no cmake needed).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use deburr::job::Planner;
 use deburr::kinematics::seed::seed_reach;
-use deburr::kinematics::{forward, pose_and_jacobian, reach, RobotModel};
+use deburr::kinematics::{forward, pose_and_jacobian, reach, RobotModel, TaskMode};
 #[cfg(feature = "peers")]
 use deburr_bench::peers::{IkGeoPeer, KPeer};
 use deburr_bench::{job, PathCase};
@@ -146,5 +148,76 @@ fn plan(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, kinematics, reach_100, reach_1000, plan);
+/// The free spin's reach along its own planned turn beside the full task's along its own, in
+/// one group so that the ratio is measured side by side (issue 14: the same speed class).
+fn free_spin_reach(c: &mut Criterion) {
+    for points_per_edge in [100, 1000] {
+        let full = case(points_per_edge);
+        let free = PathCase::with_task(points_per_edge, TaskMode::FreeSpin)
+            .unwrap_or_else(|e| panic!("the free-spin path at {points_per_edge}: {e}"));
+        let mut group = c.benchmark_group(format!("free_spin_{points_per_edge}"));
+        for (name, case) in [("full_task_reach", &full), ("free_spin_reach", &free)] {
+            let mut cycle = Cycle::new(case.len());
+            group.bench_function(name, |b| {
+                b.iter(|| {
+                    let i = cycle.step();
+                    reach(
+                        &case.model,
+                        &case.config,
+                        black_box(&case.targets[i]),
+                        black_box(case.start(i)),
+                    )
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
+/// The free-spin plan (4 turns) beside the full task's, the free-spin planner's start (it
+/// searches the closed turn), and a resume at the last row of 40 turns (the rows of one turn
+/// after the start's search).
+fn free_spin_plan(c: &mut Criterion) {
+    let model = RobotModel::m16ib();
+    let mut group = c.benchmark_group("free_spin_plan");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    for points_per_edge in [100, 1000] {
+        for task in [TaskMode::Full, TaskMode::FreeSpin] {
+            let mut job = job(points_per_edge, 4);
+            job.reach.task = task;
+            let rows = job.path.rows();
+            group.bench_function(format!("{task:?}_{rows}_rows"), |b| {
+                b.iter(|| {
+                    let good = Planner::new(&model, black_box(job))
+                        .filter(|r| r.is_good())
+                        .count();
+                    assert_eq!(good as u64, rows);
+                })
+            });
+        }
+        let mut job = job(points_per_edge, 40);
+        job.reach.task = TaskMode::FreeSpin;
+        group.bench_function(format!("planner_start_{points_per_edge}"), |b| {
+            b.iter(|| Planner::new(&model, black_box(job)).closed_turn().copied())
+        });
+        let last = job.path.rows() - 1;
+        group.bench_function(
+            format!("resume_last_row_of_40_turns_{points_per_edge}"),
+            |b| b.iter(|| Planner::resumed_at(&model, black_box(job), last).next_row()),
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    kinematics,
+    reach_100,
+    reach_1000,
+    plan,
+    free_spin_reach,
+    free_spin_plan
+);
 criterion_main!(benches);

@@ -51,8 +51,15 @@ pub struct PathCase {
 impl PathCase {
     /// Plans one turn at `points_per_edge`; fails if any row does not converge.
     pub fn new(points_per_edge: u32) -> Result<PathCase, String> {
+        PathCase::with_task(points_per_edge, TaskMode::Full)
+    }
+
+    /// [`PathCase::new`] with another task mode (for the free spin, its closed turn: the turn
+    /// every turn of the job repeats).
+    pub fn with_task(points_per_edge: u32, task: TaskMode) -> Result<PathCase, String> {
         let model = RobotModel::m16ib();
-        let job = job(points_per_edge, 1);
+        let mut job = job(points_per_edge, 1);
+        job.reach.task = task;
         job.validate().map_err(|e| e.to_string())?;
         let mut targets = Vec::new();
         let mut joints = Vec::new();
