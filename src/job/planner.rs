@@ -330,7 +330,7 @@ impl<'m> Planner<'m> {
     /// approach, so that every turn starts with the same joints.
     fn start_closed_turn(&mut self, row: u64) {
         if let Some(c) = &self.closed_turn {
-            if row % self.job.path.rows_per_turn() == 0 {
+            if row.is_multiple_of(self.job.path.rows_per_turn()) {
                 self.joints = c.approach;
             }
         }
@@ -409,7 +409,7 @@ impl<'m> Planner<'m> {
 /// Largest closure (joint change, rad) a found turn may have: the planner starts every turn from
 /// the same configuration, so this is the largest jump it may put between a turn's last row and
 /// the next turn's first, against steps of about 1e-2 rad.
-pub const CLOSURE_TOLERANCE: f64 = 1e-6;
+const CLOSURE_TOLERANCE: f64 = 1e-6;
 /// Closure at which the search stops: one more turn would change the start by less than that.
 const CLOSURE_GOAL: f64 = 1e-10;
 /// Most turns one search plans (a turn's end depends on its start by a factor of about 0.1 to
