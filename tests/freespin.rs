@@ -10,8 +10,9 @@
 
 mod common;
 
+use common::alloc::allocations_in;
 use common::{json, text};
-use deburr::alloc_count::{thread_allocations, CountingAllocator};
+use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner};
 use deburr::kinematics::{forward, reach, ReachConfig, ReachStatus, RobotModel, TaskMode};
 use nalgebra::{Matrix4, Rotation3, Vector3};
@@ -485,12 +486,12 @@ fn free_spin_rows_do_not_allocate() {
     let mut planner = Planner::new(&model, free_spin_job(100, 4));
     let first = planner.next().unwrap();
     assert!(first.is_good());
-    let before = thread_allocations().expect("the counting allocator is installed");
     let mut good = 0;
-    for _ in 0..1000 {
-        good += black_box(planner.next().unwrap()).is_good() as usize;
-    }
-    let n = thread_allocations().unwrap() - before;
+    let n = allocations_in(|| {
+        for _ in 0..1000 {
+            good += black_box(planner.next().unwrap()).is_good() as usize;
+        }
+    });
     assert_eq!((n, good), (0, 1000), "{n} allocations");
 }
 

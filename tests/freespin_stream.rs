@@ -7,17 +7,13 @@
 
 mod common;
 
-use common::{json, text, trj_rows, World};
+use common::{controller, json, planner, serial, text, trj_rows, World};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{
     build_config, create_node, open_feedback_service, ControllerFeedback, FeedbackSubscriber,
     IpcService, Namespace, Role,
 };
-use std::sync::Mutex;
 use std::time::{Duration, Instant};
-
-/// Both tests run a 2 ms controller and judge underruns: one at a time.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -36,7 +32,7 @@ fn free_spin_plan(w: &World) -> Vec<String> {
 
 #[test]
 fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
-    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _serial = serial();
     let w = World::new("fssoak2ms");
     let expected = free_spin_plan(&w);
     let mut c = w.cmd("soak");
@@ -119,23 +115,13 @@ impl Observer {
 
 #[test]
 fn a_killed_free_spin_planner_resumes_with_the_same_values() {
-    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _serial = serial();
     let w = World::new("fsplnkill");
     let expected = free_spin_plan(&w);
     let mut obs = Observer::new(&w);
-    let mut controller = w.cmd("controller");
-    controller.arg("--record").arg(w.path("controller.trj"));
-    controller.arg("--report").arg(w.path("controller.json"));
-    controller.args(["--period-ms", "2", "--speed-check-period-ms", "40"]);
-    controller.args(["--idle-timeout-s", "20"]);
-    let planner = |name: &str| {
-        let mut p = w.cmd("planner");
-        p.args(["--task", "free-spin", "--controller-timeout-s", "20"]);
-        p.arg("--report").arg(w.path(&format!("{name}.json")));
-        p
-    };
-    let c = w.spawn(controller);
-    let mut p = w.spawn(planner("planner0"));
+    let free_spin_planner = |name: &str| planner(&w, name, &["--task", "free-spin"]);
+    let c = w.spawn(controller(&w, "controller", &[]));
+    let mut p = w.spawn(free_spin_planner("planner0"));
     let mut consumed_at_kill = Vec::new();
     // Mid-turn of turn 2 and just after turn 3 started.
     for (i, at) in [620u64, 1210].into_iter().enumerate() {
@@ -143,7 +129,7 @@ fn a_killed_free_spin_planner_resumes_with_the_same_values() {
         p.signal(libc::SIGKILL);
         let out = p.wait(MINUTE);
         assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
-        p = w.spawn(planner(&format!("planner{}", i + 1)));
+        p = w.spawn(free_spin_planner(&format!("planner{}", i + 1)));
     }
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
