@@ -435,9 +435,10 @@ fn free_spin_job(points_per_edge: u32, turns: u32) -> JobSpec {
     job
 }
 
-/// A planner resumed at any row (turn starts, mid-turn, the last rows, the end) yields the rows
-/// of an uninterrupted one, bit for bit; and the turn it repeats is closed: a turn started from
-/// its last row (the ordinary warm start) reaches the turn start within `closure_rad`.
+/// A planner resumed at any row (turn starts, mid-turn, the last rows, the end), and one planner
+/// seeking back and forth (keeping its closed turn), yield the rows of an uninterrupted one, bit
+/// for bit; and the turn it repeats is closed: a turn started from its last row (the ordinary
+/// warm start) reaches the turn start within `closure_rad`.
 #[test]
 fn a_resumed_free_spin_planner_yields_the_same_rows() {
     let model = RobotModel::m16ib();
@@ -445,7 +446,9 @@ fn a_resumed_free_spin_planner_yields_the_same_rows() {
     let all: Vec<_> = Planner::new(&model, job).collect();
     assert_eq!(all.len(), 1600);
     assert!(all.iter().all(|r| r.is_good()));
-    for row in [0u64, 1, 399, 400, 401, 777, 1200, 1598, 1599, 1600] {
+    // One planner seeking back and forth keeps its closed turn and yields the same rows too.
+    let mut seeking = Planner::new(&model, job);
+    for row in [0u64, 1, 399, 400, 401, 777, 1200, 1598, 1599, 1600, 5, 1000] {
         let resumed: Vec<_> = Planner::resumed_at(&model, job, row).collect();
         assert_eq!(resumed.len() as u64, 1600 - row);
         for (a, b) in resumed.iter().zip(&all[row as usize..]) {
@@ -454,6 +457,16 @@ fn a_resumed_free_spin_planner_yields_the_same_rows() {
                 a.outcome, b.outcome,
                 "row {} after resuming at {row}",
                 a.row
+            );
+        }
+        seeking.seek(row);
+        assert_eq!(seeking.next_row(), row);
+        let sought: Vec<_> = seeking.by_ref().take(50).collect();
+        for (a, b) in sought.iter().zip(&all[row as usize..]) {
+            assert_eq!(
+                (a.row, a.outcome),
+                (b.row, b.outcome),
+                "after seeking {row}"
             );
         }
     }

@@ -278,17 +278,29 @@ impl<'m> Planner<'m> {
     /// yields are bit-identical to an uninterrupted run. Stops early at a failing row.
     pub fn resumed_at(model: &'m RobotModel, job: JobSpec, row: u64) -> Self {
         let mut planner = Planner::new(model, job);
+        planner.seek(row);
+        planner
+    }
+
+    /// Positions this planner at `row` exactly as [`Planner::resumed_at`] would, keeping the
+    /// closed turn it has found (no new search: at most one turn of rows is recomputed for the
+    /// free spin). Stops early at a failing row. No allocation.
+    pub fn seek(&mut self, row: u64) {
+        let job = self.job;
+        self.next_row = 0;
+        self.joints = job.initial_guess;
+        self.last_evaluation = None;
+        self.seed_point = Vector3::zeros();
         let row = row.min(job.path.rows());
-        if planner.closed_turn.is_some() {
-            planner.next_row = row - row % job.path.rows_per_turn();
+        if self.closed_turn.is_some() {
+            self.next_row = row - row % job.path.rows_per_turn();
         }
-        while planner.next_row < row {
-            match planner.next() {
+        while self.next_row < row {
+            match self.next() {
                 Some(r) if r.is_good() || job.profile == Profile::Seed => {}
                 _ => break,
             }
         }
-        planner
     }
 
     /// The job being planned.

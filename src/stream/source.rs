@@ -20,7 +20,6 @@ pub trait SetpointSource {
 
 /// The planner as a source: solves each row with reach as it is asked for.
 pub struct PlanSource<'m> {
-    model: &'m RobotModel,
     job: JobSpec,
     planner: Planner<'m>,
     fingerprint: u64,
@@ -30,7 +29,6 @@ impl<'m> PlanSource<'m> {
     /// A source at row 0 of `job` (which must have passed validation).
     pub fn new(model: &'m RobotModel, job: JobSpec) -> Self {
         PlanSource {
-            model,
             job,
             planner: Planner::new(model, job),
             fingerprint: job.fingerprint(model),
@@ -49,7 +47,8 @@ impl SetpointSource for PlanSource<'_> {
 
     fn seek(&mut self, row: u64) {
         if row != self.planner.next_row() {
-            self.planner = Planner::resumed_at(self.model, self.job, row);
+            // Keeps the planner's closed turn (the free spin's): no new search.
+            self.planner.seek(row);
         }
     }
 
