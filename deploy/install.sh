@@ -114,6 +114,7 @@ install_config "$here/job.toml" "$root/etc/deburr/job.toml"
 install_config "$here/iceoryx2.toml" "$root/etc/deburr/iceoryx2.toml"
 install_config "$here/deburr.env" "$root/etc/deburr/deburr.env"
 install_config "$here/robots/m16ib.toml" "$root/etc/deburr/robots/m16ib.toml"
+install_config "$here/robots/m16ib20.toml" "$root/etc/deburr/robots/m16ib20.toml"
 
 run install -d -m 0755 "$root/etc/systemd/system" "$root/etc/tmpfiles.d"
 for unit in deburr-controller.service deburr-planner.service deburr-cpu-dma-latency.service; do

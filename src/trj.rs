@@ -142,19 +142,8 @@ pub fn parse(text: &str, origin: &str, model: Option<&RobotModel>) -> Result<Tra
         let number = i + 2;
         let q = parse_row(line).map_err(|m| fail(number, m))?;
         if let Some(model) = model {
-            if let Some(j) = model.first_joint_outside_limits(&q) {
-                let lim = &model.joints[j];
-                return Err(fail(
-                    number,
-                    format!(
-                        "joint {} = {:.9} is outside the limits [{}, {}] of {}",
-                        j + 1,
-                        q[j],
-                        lim.min,
-                        lim.max,
-                        model.name
-                    ),
-                ));
+            if let Some(v) = model.limit_violation(&q) {
+                return Err(fail(number, format!("{v} of {}", model.name)));
             }
         }
         rows.push(q);

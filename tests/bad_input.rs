@@ -143,7 +143,7 @@ fn cases() -> Vec<Case> {
             "model with an unknown key",
             model_with("a_m = 0.770\n", "a_m = 0.770\nlength_m = 3\n"),
             &[
-                "line 25, column 1",
+                "line 41, column 1",
                 "unknown field `length_m`",
                 "expected one of `a_m`",
             ],
@@ -154,7 +154,7 @@ fn cases() -> Vec<Case> {
             "model with a string where a number belongs",
             model_with("a_m = 0.770", "a_m = \"0.770\""),
             &[
-                "line 24, column 7",
+                "line 40, column 7",
                 "invalid type: string \"0.770\", expected f64",
             ],
         ),
@@ -192,7 +192,7 @@ fn cases() -> Vec<Case> {
         bad_robot(
             "model that is not TOML",
             model_with("a_m = 0.770", "a_m = 0.770 0.1"),
-            &["line 24, column 7"],
+            &["line 40, column 7"],
         ),
         bad_robot(
             "empty model file",

@@ -242,11 +242,12 @@ fn files_below(dir: &Path) -> Vec<String> {
     out
 }
 
-const INSTALLED: [(&str, &str); 10] = [
+const INSTALLED: [(&str, &str); 11] = [
     ("etc/deburr/deburr.env", "deburr.env"),
     ("etc/deburr/iceoryx2.toml", "iceoryx2.toml"),
     ("etc/deburr/job.toml", "job.toml"),
     ("etc/deburr/robots/m16ib.toml", "robots/m16ib.toml"),
+    ("etc/deburr/robots/m16ib20.toml", "robots/m16ib20.toml"),
     (
         "etc/systemd/system/deburr-controller.service",
         "systemd/deburr-controller.service",

@@ -107,7 +107,12 @@ impl PlanArgs {
     pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
         let cfg = self.resolve_config()?;
         let model = load_model(cfg.robot.as_deref())?;
-        Ok((model, cfg.job_spec()))
+        let mut job = cfg.job_spec();
+        // A model file may carry a start guess of its own (another arm needs another branch).
+        if let Some(guess) = model.start_guess {
+            job.initial_guess = guess;
+        }
+        Ok((model, job))
     }
 }
 

@@ -324,6 +324,9 @@ pub fn trajectory_stats(
             s.joint_limit_margin_rad[j] = s.joint_limit_margin_rad[j].min(margin);
             outside |= margin < 0.0;
         }
+        // The controller's own stroke limits too (a FANUC J3 is measured from the ground, so
+        // its stroke is no box in DH angles).
+        outside |= model.convention.first_outside_limits(q).is_some();
         if outside {
             s.limit_violations += 1;
             s.first_limit_violation.get_or_insert(i);

@@ -1,6 +1,9 @@
-//! The robot model as data: Denavit-Hartenberg rows, the tool transform, joint limits and speeds,
-//! parsed from TOML and checked, so that another arm or tool is a file rather than code.
+//! The robot model as data: Denavit-Hartenberg rows, the tool transform, joint limits, speeds,
+//! accelerations and jerks, and the controller's joint convention (how the DH angles map to the
+//! joint angles a robot controller reads and reports), parsed from TOML and checked, so that
+//! another arm or tool is a file rather than code.
 
+use fanuc_ucl::joints::{JointFormat, JointTemplate};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::Deserialize;
 use std::f64::consts::PI;
@@ -39,6 +42,144 @@ pub struct DhJoint {
     pub max: f64,
     /// Largest allowed joint speed, in radians per second.
     pub max_speed: f64,
+    /// Largest allowed joint acceleration, in radians per second squared.
+    pub max_accel: f64,
+    /// Largest allowed joint jerk, in radians per second cubed.
+    pub max_jerk: f64,
+}
+
+/// How the model's DH angles map to the robot controller's joint angles (the `[controller]`
+/// table of a model file).
+///
+/// Per joint, `theta_i = sign_i * q_i + offset_i`, where `theta` is the DH angle (radians) and
+/// `q` the controller's joint angle measured joint by joint along the chain. When
+/// `j2_j3_coupled` is set the controller's own J3 is measured from the ground instead, as on a
+/// FANUC pendant: `j3_fanuc = q3 - q2`. That last step is `fanuc_ucl`'s `JointFormat` conversion
+/// (`AbsRad` to `FanucDeg`), so the wire format and this model agree on it by construction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointConvention {
+    /// +1 or -1 per joint: the direction of the controller's joint against the DH angle.
+    pub sign: [f64; JOINTS],
+    /// The DH angle at the controller's zero, per joint, in radians.
+    pub offset: [f64; JOINTS],
+    /// The controller's J3 is measured from the ground (`j3 = q3 - q2`), as FANUC's is.
+    pub j2_j3_coupled: bool,
+    /// The controller's own joint stroke limits in its convention (degrees, J3 from the ground
+    /// when coupled): (lowest, highest) per joint. A limit of a coupled J3 is no box in DH angles,
+    /// so the model checks it here, as the controller does.
+    pub limits_deg: Option<([f64; JOINTS], [f64; JOINTS])>,
+}
+
+impl JointConvention {
+    /// The identity: controller joints are the DH angles, J3 measured along the chain.
+    pub const IDENTITY: JointConvention = JointConvention {
+        sign: [1.0; JOINTS],
+        offset: [0.0; JOINTS],
+        j2_j3_coupled: false,
+        limits_deg: None,
+    };
+
+    /// DH angles (radians) to the controller's joint angles in degrees (FANUC's `FanucDeg` when
+    /// coupled). Allocation-free.
+    pub fn to_controller_deg(&self, theta: &Joints) -> [f64; JOINTS] {
+        let mut q = [0.0f64; 9];
+        for i in 0..JOINTS {
+            q[i] = self.sign[i] * (theta[i] - self.offset[i]);
+        }
+        let from = if self.j2_j3_coupled {
+            JointFormat::AbsRad
+        } else {
+            JointFormat::FanucRad
+        };
+        let deg = JointFormat::FanucDeg.convert_from(from, &JointTemplate::SIX, q);
+        std::array::from_fn(|i| deg[i])
+    }
+
+    /// The controller's joint angles in degrees back to DH angles (radians). Allocation-free.
+    pub fn from_controller_deg(&self, controller: &[f64; JOINTS]) -> Joints {
+        let mut deg = [0.0f64; 9];
+        deg[..JOINTS].copy_from_slice(controller);
+        let to = if self.j2_j3_coupled {
+            JointFormat::AbsRad
+        } else {
+            JointFormat::FanucRad
+        };
+        let q = to.convert_from(JointFormat::FanucDeg, &JointTemplate::SIX, deg);
+        Joints::from_fn(|i, _| self.sign[i] * q[i] + self.offset[i])
+    }
+
+    /// The first controller joint (0-based) outside the controller's stroke limits, with its
+    /// angle in degrees, if the convention has limits.
+    pub fn first_outside_limits(&self, theta: &Joints) -> Option<(usize, f64)> {
+        let (min, max) = self.limits_deg.as_ref()?;
+        let deg = self.to_controller_deg(theta);
+        (0..JOINTS)
+            .find(|&i| !(deg[i] >= min[i] && deg[i] <= max[i]))
+            .map(|i| (i, deg[i]))
+    }
+}
+
+/// Why a joint vector is outside what a model allows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LimitViolation {
+    /// A DH angle outside its `[[joint]]` limits.
+    Joint {
+        /// 0-based joint.
+        joint: usize,
+        /// The angle, radians.
+        value: f64,
+        /// The lower limit, radians.
+        min: f64,
+        /// The upper limit, radians.
+        max: f64,
+    },
+    /// A controller joint outside the `[controller]` stroke limits.
+    Controller {
+        /// 0-based controller joint.
+        joint: usize,
+        /// The controller's angle, degrees.
+        value_deg: f64,
+        /// The lower limit, degrees.
+        min_deg: f64,
+        /// The upper limit, degrees.
+        max_deg: f64,
+    },
+}
+
+impl LimitViolation {
+    /// The 0-based joint concerned.
+    pub fn joint(&self) -> usize {
+        match *self {
+            LimitViolation::Joint { joint, .. } | LimitViolation::Controller { joint, .. } => joint,
+        }
+    }
+}
+
+impl std::fmt::Display for LimitViolation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            LimitViolation::Joint {
+                joint,
+                value,
+                min,
+                max,
+            } => write!(
+                f,
+                "joint {} = {value:.9} is outside the limits [{min}, {max}]",
+                joint + 1
+            ),
+            LimitViolation::Controller {
+                joint,
+                value_deg,
+                min_deg,
+                max_deg,
+            } => write!(
+                f,
+                "controller joint J{} = {value_deg:.6} deg is outside the controller's stroke limits [{min_deg}, {max_deg}] deg",
+                joint + 1
+            ),
+        }
+    }
 }
 
 /// A six-axis serial arm: DH rows, limits, speeds and the tool transform after joint 6.
@@ -52,6 +193,11 @@ pub struct RobotModel {
     pub tool_rotation: Matrix3<f64>,
     /// Position of the tool point in the flange frame, in metres.
     pub tool_translation: Vector3<f64>,
+    /// How the DH angles map to the robot controller's joints.
+    pub convention: JointConvention,
+    /// A starting guess for the first reach of the default path with this arm, if the model
+    /// file carries one (`start_guess_rad`); otherwise the job's own guess is used.
+    pub start_guess: Option<Joints>,
 }
 
 /// Why a robot model was rejected; the message names the source and the offending key.
@@ -68,8 +214,20 @@ pub struct ModelError {
 #[serde(deny_unknown_fields)]
 struct ModelFile {
     name: String,
+    start_guess_rad: Option<[f64; JOINTS]>,
     tool: ToolFile,
+    controller: ControllerFile,
     joint: Vec<JointFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerFile {
+    sign: [i64; JOINTS],
+    offset_deg: [f64; JOINTS],
+    j2_j3_coupled: bool,
+    min_deg: Option<[f64; JOINTS]>,
+    max_deg: Option<[f64; JOINTS]>,
 }
 
 #[derive(Deserialize)]
@@ -88,6 +246,8 @@ struct JointFile {
     min_rad: f64,
     max_rad: f64,
     max_speed_deg_s: f64,
+    max_accel_deg_s2: f64,
+    max_jerk_deg_s3: f64,
 }
 
 impl RobotModel {
@@ -146,6 +306,8 @@ impl RobotModel {
             min: 0.0,
             max: 0.0,
             max_speed: 0.0,
+            max_accel: 0.0,
+            max_jerk: 0.0,
         }; JOINTS];
         for (i, j) in file.joint.iter().enumerate() {
             let key = |k: &str| format!("joint {} {k}", i + 1);
@@ -155,6 +317,8 @@ impl RobotModel {
             let min = finite(j.min_rad, key("min_rad"))?;
             let max = finite(j.max_rad, key("max_rad"))?;
             let speed = finite_deg(j.max_speed_deg_s, key("max_speed_deg_s"))?;
+            let accel = finite_deg(j.max_accel_deg_s2, key("max_accel_deg_s2"))?;
+            let jerk = finite_deg(j.max_jerk_deg_s3, key("max_jerk_deg_s3"))?;
             if min >= max {
                 return Err(err(format!(
                     "joint {}: min_rad = {min} is not below max_rad = {max}; the limits must satisfy min < max",
@@ -167,6 +331,17 @@ impl RobotModel {
                     i + 1
                 )));
             }
+            for (value, name, what) in [
+                (accel, "max_accel_deg_s2", "acceleration"),
+                (jerk, "max_jerk_deg_s3", "jerk"),
+            ] {
+                if value <= 0.0 {
+                    return Err(err(format!(
+                        "joint {}: {name} = {value}; a joint {what} limit must be above 0",
+                        i + 1
+                    )));
+                }
+            }
             joints[i] = DhJoint {
                 a,
                 d,
@@ -176,15 +351,37 @@ impl RobotModel {
                 min,
                 max,
                 max_speed: deg_to_rad(speed),
+                max_accel: deg_to_rad(accel),
+                max_jerk: deg_to_rad(jerk),
             };
         }
+        let convention = parse_convention(&file.controller, &err)?;
+        let start_guess = match file.start_guess_rad {
+            None => None,
+            Some(guess) => {
+                for (i, v) in guess.iter().enumerate() {
+                    finite(*v, format!("start_guess_rad[{i}]"))?;
+                }
+                Some(Joints::from(guess))
+            }
+        };
         let [roll, pitch, yaw] = file.tool.rpy_deg.map(deg_to_rad);
-        Ok(RobotModel {
+        let model = RobotModel {
             name: file.name,
             joints,
             tool_rotation: rpy_rotation(roll, pitch, yaw),
             tool_translation: Vector3::from(file.tool.translation_m),
-        })
+            convention,
+            start_guess,
+        };
+        if let Some(guess) = &model.start_guess {
+            if let Some(v) = model.limit_violation(guess) {
+                return Err(err(format!(
+                    "start_guess_rad: {v}; the start guess must lie inside the limits"
+                )));
+            }
+        }
+        Ok(model)
     }
 
     /// The lower joint limits as a vector.
@@ -208,10 +405,105 @@ impl RobotModel {
         self.joints[3].a == 0.0 && self.joints[4].a == 0.0 && self.joints[4].d == 0.0
     }
 
-    /// The first joint (0-based) whose angle lies outside its limits, if any.
-    pub fn first_joint_outside_limits(&self, q: &Joints) -> Option<usize> {
-        (0..JOINTS).find(|&i| !(q[i] >= self.joints[i].min && q[i] <= self.joints[i].max))
+    /// The joint accelerations limits in rad/s^2 as a vector.
+    pub fn max_accels(&self) -> Joints {
+        Joints::from_fn(|i, _| self.joints[i].max_accel)
     }
+
+    /// The joint jerk limits in rad/s^3 as a vector.
+    pub fn max_jerks(&self) -> Joints {
+        Joints::from_fn(|i, _| self.joints[i].max_jerk)
+    }
+
+    /// The first joint (0-based) whose angle lies outside the limits, if any: its DH limits,
+    /// or the controller's stroke limits of the `[controller]` table.
+    pub fn first_joint_outside_limits(&self, q: &Joints) -> Option<usize> {
+        self.limit_violation(q).map(|v| v.joint())
+    }
+
+    /// The first limit `q` breaks, DH limits first, then the controller's stroke limits.
+    pub fn limit_violation(&self, q: &Joints) -> Option<LimitViolation> {
+        if let Some(i) =
+            (0..JOINTS).find(|&i| !(q[i] >= self.joints[i].min && q[i] <= self.joints[i].max))
+        {
+            let j = &self.joints[i];
+            return Some(LimitViolation::Joint {
+                joint: i,
+                value: q[i],
+                min: j.min,
+                max: j.max,
+            });
+        }
+        let (joint, value_deg) = self.convention.first_outside_limits(q)?;
+        let (min, max) = self.convention.limits_deg.as_ref()?;
+        Some(LimitViolation::Controller {
+            joint,
+            value_deg,
+            min_deg: min[joint],
+            max_deg: max[joint],
+        })
+    }
+}
+
+/// Checks the `[controller]` table: signs of +-1, finite offsets and limits, min < max.
+fn parse_convention(
+    file: &ControllerFile,
+    err: &impl Fn(String) -> ModelError,
+) -> Result<JointConvention, ModelError> {
+    let mut sign = [1.0; JOINTS];
+    for (i, s) in file.sign.iter().enumerate() {
+        sign[i] = match s {
+            1 => 1.0,
+            -1 => -1.0,
+            other => {
+                return Err(err(format!(
+                    "controller.sign[{i}] = {other}; a joint's sign is 1 or -1"
+                )))
+            }
+        };
+    }
+    let finite = |value: f64, key: String| {
+        if value.is_finite() && value.abs() <= 1e6 {
+            Ok(value)
+        } else {
+            Err(err(format!(
+                "{key} = {value} is not a finite angle; accepted: a finite number of degrees up to 1e6 in size"
+            )))
+        }
+    };
+    let mut offset = [0.0; JOINTS];
+    for (i, v) in file.offset_deg.iter().enumerate() {
+        offset[i] = deg_to_rad(finite(*v, format!("controller.offset_deg[{i}]"))?);
+    }
+    let limits_deg = match (file.min_deg, file.max_deg) {
+        (None, None) => None,
+        (Some(min), Some(max)) => {
+            for i in 0..JOINTS {
+                finite(min[i], format!("controller.min_deg[{i}]"))?;
+                finite(max[i], format!("controller.max_deg[{i}]"))?;
+                if min[i] >= max[i] {
+                    return Err(err(format!(
+                        "controller J{}: min_deg = {} is not below max_deg = {}; the stroke limits must satisfy min < max",
+                        i + 1,
+                        min[i],
+                        max[i]
+                    )));
+                }
+            }
+            Some((min, max))
+        }
+        _ => {
+            return Err(err(
+                "the [controller] table has only one of min_deg and max_deg; give both (six degrees each) or neither".into(),
+            ))
+        }
+    };
+    Ok(JointConvention {
+        sign,
+        offset,
+        j2_j3_coupled: file.j2_j3_coupled,
+        limits_deg,
+    })
 }
 
 /// Rz(yaw) Ry(pitch) Rx(roll), with exact zeros and ones where an angle is zero.
@@ -253,9 +545,12 @@ fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 }
 
 /// What a model file holds, appended to parse errors so the user sees what would be accepted.
-const MODEL_LAYOUT: &str = "a model file has `name = \"...\"`, a [tool] table with \
-    `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, and six [[joint]] tables with \
-    the numbers `a_m`, `d_m`, `alpha_deg`, `min_rad`, `max_rad` and `max_speed_deg_s` \
+const MODEL_LAYOUT: &str = "a model file has `name = \"...\"` (and optionally \
+    `start_guess_rad = [six angles]`), a [tool] table with `translation_m = [x, y, z]` and \
+    `rpy_deg = [roll, pitch, yaw]`, a [controller] table with `sign = [six of 1 or -1]`, \
+    `offset_deg = [six angles]`, `j2_j3_coupled = true|false` (and optionally `min_deg`, \
+    `max_deg`), and six [[joint]] tables with the numbers `a_m`, `d_m`, `alpha_deg`, `min_rad`, \
+    `max_rad`, `max_speed_deg_s`, `max_accel_deg_s2` and `max_jerk_deg_s3` \
     (see deploy/robots/m16ib.toml)";
 
 /// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
@@ -311,6 +606,77 @@ mod tests {
             assert!(e.to_string().contains(key), "{e}");
             assert!(e.to_string().contains("too large"), "{e}");
         }
+    }
+
+    #[test]
+    fn bad_convention_and_motion_limits_are_refused_with_the_key() {
+        for (from, to, want) in [
+            (
+                "sign = [1, 1, 1, 1, 1, 1]",
+                "sign = [1, 1, 2, 1, 1, 1]",
+                "controller.sign[2] = 2; a joint's sign is 1 or -1",
+            ),
+            (
+                "offset_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+                "offset_deg = [0.0, nan, 0.0, 0.0, 0.0, 0.0]",
+                "controller.offset_deg[1] = NaN is not a finite angle",
+            ),
+            (
+                "j2_j3_coupled = false",
+                "j2_j3_coupled = false\nmin_deg = [-1.0, -1.0, -1.0, -1.0, -1.0, -1.0]",
+                "only one of min_deg and max_deg",
+            ),
+            (
+                "j2_j3_coupled = false",
+                "j2_j3_coupled = false\nmin_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nmax_deg = [1.0, 1.0, 0.0, 1.0, 1.0, 1.0]",
+                "controller J3: min_deg = 0 is not below max_deg = 0",
+            ),
+            (
+                "max_accel_deg_s2 = 700.0",
+                "max_accel_deg_s2 = 0.0",
+                "joint 4: max_accel_deg_s2 = 0; a joint acceleration limit must be above 0",
+            ),
+            (
+                "max_jerk_deg_s3 = 5200.0",
+                "max_jerk_deg_s3 = -1.0",
+                "joint 6: max_jerk_deg_s3 = -1; a joint jerk limit must be above 0",
+            ),
+            (
+                "max_jerk_deg_s3 = 1650.0\n",
+                "",
+                "missing field `max_jerk_deg_s3`",
+            ),
+            (
+                "j2_j3_coupled = false\n",
+                "",
+                "missing field `j2_j3_coupled`",
+            ),
+            (
+                "name = \"FANUC M-16iB (seed model)\"",
+                "name = \"x\"\nstart_guess_rad = [0.0, 0.0, 0.0, 0.0, 0.0, 9.0]",
+                "start_guess_rad: joint 6 = 9.000000000 is outside the limits",
+            ),
+        ] {
+            let text = M16IB_TOML.replacen(from, to, 1);
+            assert_ne!(text, M16IB_TOML, "{from}");
+            let e = RobotModel::from_toml_str(&text, "m.toml").unwrap_err();
+            assert!(e.to_string().contains(want), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_seed_models_convention_is_the_identity() {
+        let m = RobotModel::m16ib();
+        assert_eq!(m.convention, JointConvention::IDENTITY);
+        let q = Joints::from([1.8639, -0.70875, -3.381, -0.73032, 1.8847, 2.0493]);
+        let deg = m.convention.to_controller_deg(&q);
+        for i in 0..JOINTS {
+            assert!((deg[i] - q[i].to_degrees()).abs() < 1e-12);
+        }
+        assert!((m.convention.from_controller_deg(&deg) - q).norm() < 1e-15);
+        assert_eq!(m.start_guess, None);
+        assert!((m.joints[3].max_accel - 700f64.to_radians()).abs() < 1e-12);
+        assert!((m.joints[5].max_jerk - 5200f64.to_radians()).abs() < 1e-12);
     }
 
     #[test]
