@@ -14,6 +14,8 @@ pub mod app;
 pub mod job;
 /// Robot model, forward kinematics, Jacobian and the reach step (pure math, no I/O).
 pub mod kinematics;
+/// The robot link: FANUC Stream Motion over UDP, its client and a robot emulator.
+pub mod link;
 /// The offline pipelines: a whole job planned into a `.trj` file, any `.trj` file checked.
 pub mod offline;
 /// Statistics, histograms and reports of plans and streams.

@@ -8,6 +8,7 @@ mod demo;
 mod plan;
 mod planner;
 mod plot;
+mod robot_sim;
 mod soak;
 mod stream_args;
 
@@ -43,6 +44,8 @@ enum Command {
     Plot(plot::PlotCmd),
     /// Run the whole job with the real processes and check it: order, underruns, targets, memory.
     Soak(soak::SoakCmd),
+    /// Emulate a FANUC Stream Motion robot controller on UDP (to test a link before a robot moves).
+    RobotSim(robot_sim::RobotSimCmd),
 }
 
 /// Runs the command line and returns the process exit code (1 on any failure).
@@ -58,6 +61,7 @@ pub fn main() -> ExitCode {
         Command::Demo(cmd) => cmd.run(),
         Command::Plot(cmd) => cmd.run(),
         Command::Soak(cmd) => cmd.run(),
+        Command::RobotSim(cmd) => cmd.run(),
     };
     match result {
         Ok(code) => code,

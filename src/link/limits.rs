@@ -1,0 +1,210 @@
+//! Per-axis motion limits in the controller's joint space (degrees), and a streaming check of a
+//! sequence of positions one robot cycle apart: velocity, acceleration and jerk by finite
+//! differences against those limits. Both the emulator (what the robot enforces) and the link
+//! client (whether a job fits before it starts) use it. Allocation-free.
+
+use crate::kinematics::{RobotModel, JOINTS};
+use serde::Serialize;
+
+/// Velocity, acceleration and jerk limits per controller axis, in deg/s, deg/s^2, deg/s^3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisLimits {
+    /// deg/s per axis.
+    pub velocity: [f64; JOINTS],
+    /// deg/s^2 per axis.
+    pub acceleration: [f64; JOINTS],
+    /// deg/s^3 per axis.
+    pub jerk: [f64; JOINTS],
+}
+
+impl AxisLimits {
+    /// The model's per-joint limits taken as the controller's axis limits (joint i of the model
+    /// is axis i of the controller; a sign or offset does not change a magnitude).
+    pub fn of_model(model: &RobotModel) -> AxisLimits {
+        AxisLimits {
+            velocity: std::array::from_fn(|i| model.joints[i].max_speed.to_degrees()),
+            acceleration: std::array::from_fn(|i| model.joints[i].max_accel.to_degrees()),
+            jerk: std::array::from_fn(|i| model.joints[i].max_jerk.to_degrees()),
+        }
+    }
+
+    /// The tighter of two sets of limits, axis by axis.
+    pub fn tighter(&self, other: &AxisLimits) -> AxisLimits {
+        let min = |a: &[f64; JOINTS], b: &[f64; JOINTS]| std::array::from_fn(|i| a[i].min(b[i]));
+        AxisLimits {
+            velocity: min(&self.velocity, &other.velocity),
+            acceleration: min(&self.acceleration, &other.acceleration),
+            jerk: min(&self.jerk, &other.jerk),
+        }
+    }
+
+    /// These limits scaled by `factor` (e.g. an approach at 10 % of the limits).
+    pub fn scaled(&self, factor: f64) -> AxisLimits {
+        AxisLimits {
+            velocity: self.velocity.map(|v| v * factor),
+            acceleration: self.acceleration.map(|v| v * factor),
+            jerk: self.jerk.map(|v| v * factor),
+        }
+    }
+}
+
+/// The largest measured / limit ratio of each derivative, with where it happened.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MaxRatios {
+    /// Largest |velocity| / limit over all axes and cycles.
+    pub velocity: f64,
+    /// Largest |acceleration| / limit.
+    pub acceleration: f64,
+    /// Largest |jerk| / limit.
+    pub jerk: f64,
+}
+
+/// One cycle's ratios: per derivative, the largest over the axes and the axis (0-based).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleRatios {
+    /// (ratio, axis) of the velocity.
+    pub velocity: (f64, usize),
+    /// (ratio, axis) of the acceleration.
+    pub acceleration: (f64, usize),
+    /// (ratio, axis) of the jerk.
+    pub jerk: (f64, usize),
+    /// The largest step of the cycle as a multiple of velocity limit x cycle, and its axis.
+    pub step: (f64, usize),
+}
+
+/// Finite differences of positions one cycle apart, starting at rest: after `start(p)`, each
+/// `push(p)` gives that cycle's velocity, acceleration and jerk ratios against the limits.
+#[derive(Clone, Copy, Debug)]
+pub struct MotionCheck {
+    limits: AxisLimits,
+    dt: f64,
+    last: [f64; JOINTS],
+    velocity: [f64; JOINTS],
+    acceleration: [f64; JOINTS],
+    max: MaxRatios,
+}
+
+impl MotionCheck {
+    /// A check at cycle `dt` seconds, at rest at `position` (controller degrees).
+    pub fn new(limits: AxisLimits, dt: f64, position: [f64; JOINTS]) -> MotionCheck {
+        MotionCheck {
+            limits,
+            dt,
+            last: position,
+            velocity: [0.0; JOINTS],
+            acceleration: [0.0; JOINTS],
+            max: MaxRatios::default(),
+        }
+    }
+
+    /// The limits checked against.
+    pub fn limits(&self) -> &AxisLimits {
+        &self.limits
+    }
+
+    /// The next cycle's position; returns its ratios.
+    pub fn push(&mut self, position: [f64; JOINTS]) -> CycleRatios {
+        let mut out = CycleRatios {
+            velocity: (0.0, 0),
+            acceleration: (0.0, 0),
+            jerk: (0.0, 0),
+            step: (0.0, 0),
+        };
+        let keep = |slot: &mut (f64, usize), ratio: f64, axis: usize| {
+            // A NaN ratio (a NaN position) must win, so that it is reported.
+            if ratio > slot.0 || ratio.is_nan() && !slot.0.is_nan() {
+                *slot = (ratio, axis);
+            }
+        };
+        for i in 0..JOINTS {
+            let v = (position[i] - self.last[i]) / self.dt;
+            let a = (v - self.velocity[i]) / self.dt;
+            let j = (a - self.acceleration[i]) / self.dt;
+            keep(&mut out.velocity, v.abs() / self.limits.velocity[i], i);
+            keep(
+                &mut out.acceleration,
+                a.abs() / self.limits.acceleration[i],
+                i,
+            );
+            keep(&mut out.jerk, j.abs() / self.limits.jerk[i], i);
+            keep(&mut out.step, v.abs() / self.limits.velocity[i], i);
+            self.velocity[i] = v;
+            self.acceleration[i] = a;
+        }
+        self.last = position;
+        self.max.velocity = self.max.velocity.max(out.velocity.0);
+        self.max.acceleration = self.max.acceleration.max(out.acceleration.0);
+        self.max.jerk = self.max.jerk.max(out.jerk.0);
+        out
+    }
+
+    /// The largest ratios so far.
+    pub fn max(&self) -> MaxRatios {
+        self.max
+    }
+
+    /// The last position pushed.
+    pub fn position(&self) -> [f64; JOINTS] {
+        self.last
+    }
+
+    /// Whether the last three cycles were at rest (velocity and acceleration zero).
+    pub fn at_rest(&self) -> bool {
+        self.velocity.iter().all(|v| *v == 0.0) && self.acceleration.iter().all(|a| *a == 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> AxisLimits {
+        AxisLimits {
+            velocity: [100.0; JOINTS],
+            acceleration: [1000.0; JOINTS],
+            jerk: [10000.0; JOINTS],
+        }
+    }
+
+    #[test]
+    fn a_constant_jerk_start_is_measured_exactly() {
+        // p = j t^3 / 6 on axis 2 sampled at dt: the third difference is j exactly.
+        let dt = 0.008;
+        let jerk = 5000.0;
+        let mut c = MotionCheck::new(limits(), dt, [0.0; JOINTS]);
+        let mut last = None;
+        for k in 1..=5 {
+            let t = k as f64 * dt;
+            let mut p = [0.0; JOINTS];
+            p[2] = jerk * t * t * t / 6.0;
+            last = Some(c.push(p));
+        }
+        let r = last.unwrap();
+        assert_eq!(r.jerk.1, 2);
+        assert!((r.jerk.0 - 0.5).abs() < 1e-6, "{r:?}");
+        assert!(c.max().jerk >= 0.5 - 1e-6);
+        assert!(!c.at_rest());
+    }
+
+    #[test]
+    fn a_jump_shows_as_a_large_step() {
+        let mut c = MotionCheck::new(limits(), 0.01, [0.0; JOINTS]);
+        let mut p = [0.0; JOINTS];
+        p[4] = 3.0; // 300 deg/s for one cycle against 100
+        let r = c.push(p);
+        assert_eq!(r.step.1, 4);
+        assert!((r.step.0 - 3.0).abs() < 1e-12);
+        assert!(r.velocity.0 > 1.0 && r.acceleration.0 > 1.0 && r.jerk.0 > 1.0);
+    }
+
+    #[test]
+    fn tighter_and_scaled_take_the_smaller_axis_by_axis() {
+        let a = limits();
+        let mut b = limits().scaled(2.0);
+        b.jerk[3] = 1.0;
+        let t = a.tighter(&b);
+        assert_eq!(t.velocity, [100.0; JOINTS]);
+        assert_eq!(t.jerk[3], 1.0);
+        assert_eq!(t.jerk[0], 10000.0);
+    }
+}
