@@ -14,7 +14,9 @@
 //! - The version request and the velocity / acceleration / jerk table requests are answered
 //!   from the robot model (each table constant over its 20 speed steps).
 //! - Motion commands (joint format) queue up; the robot starts executing them, one per cycle,
-//!   once `$START_MOVE` have arrived, and stops after the one flagged last-data.
+//!   once `$START_MOVE` have arrived, and stops after the one flagged last-data. Status bits:
+//!   ready for commands (cleared once last-data has come, on a fault and on an e-stop), command
+//!   received, SYSRDY (cleared by an e-stop), in motion (while it executes the queue).
 //! - Faults, each recorded with a code, the cycle and what happened, after which the robot stops
 //!   and clears its ready bit: a cycle left unanswered longer than the queue can absorb
 //!   (`MOTN-603`, also when a command skips a sequence), a command for a sequence never
@@ -539,8 +541,10 @@ impl Emulator {
         self.check_motion(seq);
         let s = self.session.as_ref()?;
         let mut bits = 0;
-        let active = !s.faulted && !s.finished && !s.estopped;
-        if active {
+        let healthy = !s.faulted && !s.estopped;
+        // Once last-data has come the robot takes no more commands; it still moves through
+        // what it holds (in motion) until it has executed the last one.
+        if healthy && !s.last_data_received {
             bits |= READY_FOR_COMMANDS;
         }
         if s.accepted > 0 {
@@ -549,7 +553,7 @@ impl Emulator {
         if !s.estopped {
             bits |= SYSRDY;
         }
-        if s.moving && active {
+        if s.moving && healthy {
             bits |= IN_MOTION;
         }
         if self.config.drops.iter().any(|d| d.drops(seq)) {
