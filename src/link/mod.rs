@@ -3,6 +3,8 @@
 //! check in the controller's joint space. Knows the robot model, never iceoryx2.
 
 pub mod approach;
+pub mod client;
 pub mod emulator;
 pub mod limits;
 pub mod session;
+pub mod telemetry;

@@ -8,6 +8,7 @@
 
 pub mod alloc;
 pub mod bad_input;
+pub mod stmo;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};

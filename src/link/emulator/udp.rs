@@ -24,6 +24,7 @@ pub struct ServeOptions<'a> {
 /// since a real robot's cycles are evenly spaced.
 pub fn serve(socket: &UdpSocket, emulator: &mut Emulator, options: ServeOptions) -> io::Result<()> {
     set_timer_slack();
+    socket.set_nonblocking(true)?;
     let cycle = emulator.cycle();
     let mut buf = [0u8; 2048];
     let mut out = [0u8; 1024];
@@ -68,35 +69,57 @@ pub fn serve(socket: &UdpSocket, emulator: &mut Emulator, options: ServeOptions)
             }
             continue;
         }
-        let wait = (next - now).max(Duration::from_micros(1));
-        socket.set_read_timeout(Some(wait))?;
-        match socket.recv_from(&mut buf) {
-            Ok((n, from)) => {
-                if emulator.client() == Some(from) {
-                    last_from_client = Instant::now();
+        wait_readable(socket, next - now)?;
+        loop {
+            match socket.recv_from(&mut buf) {
+                Ok((n, from)) => {
+                    if let Some(reply) = emulator.on_datagram(from, &buf[..n]) {
+                        let n = reply
+                            .encode_into(super::PROTOCOL_VERSION, &mut out)
+                            .map_err(|e| io::Error::other(e.to_string()))?;
+                        let _ = socket.send_to(&out[..n], from);
+                    }
+                    if emulator.client() == Some(from) {
+                        last_from_client = Instant::now();
+                    }
                 }
-                if let Some(reply) = emulator.on_datagram(from, &buf[..n]) {
-                    let n = reply
-                        .encode_into(super::PROTOCOL_VERSION, &mut out)
-                        .map_err(|e| io::Error::other(e.to_string()))?;
-                    let _ = socket.send_to(&out[..n], from);
-                }
-                if emulator.client() == Some(from) {
-                    last_from_client = Instant::now();
-                }
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::Interrupted
+                            | io::ErrorKind::ConnectionRefused
+                            | io::ErrorKind::ConnectionReset
+                    ) => {}
+                Err(e) => return Err(e),
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::WouldBlock
-                        | io::ErrorKind::TimedOut
-                        | io::ErrorKind::Interrupted
-                        | io::ErrorKind::ConnectionRefused
-                        | io::ErrorKind::ConnectionReset
-                ) => {}
-            Err(e) => return Err(e),
         }
     }
+}
+
+/// Waits until `socket` is readable or `timeout` passed. `ppoll` takes the timeout in ns on a
+/// high-resolution timer; the socket's own receive timeout (SO_RCVTIMEO) is counted in kernel
+/// ticks, milliseconds late on a VM, which would make every cycle late.
+fn wait_readable(socket: &UdpSocket, timeout: Duration) -> io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    let mut fd = libc::pollfd {
+        fd: socket.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask.
+    let r = unsafe { libc::ppoll(&mut fd, 1, &ts, std::ptr::null()) };
+    if r < 0 {
+        let e = io::Error::last_os_error();
+        if e.kind() != io::ErrorKind::Interrupted {
+            return Err(e);
+        }
+    }
+    Ok(())
 }
 
 /// A timer slack of 1 ns for this thread, so the receive timeouts end on the deadline (Linux's

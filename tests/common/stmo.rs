@@ -1,0 +1,218 @@
+//! Helpers for the Stream Motion tests: a free loopback address for an emulator, the emulator
+//! as a real `deburr robot-sim` process, and a jerk-limited joint trajectory to stream.
+
+use deburr::kinematics::{Joints, RobotModel, JOINTS};
+use deburr::link::approach::JointMove;
+use deburr::link::limits::AxisLimits;
+use deburr::link::session::{CyclePosition, CycleSource};
+use std::io::{BufRead, BufReader};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// A loopback address (127.a.b.1) whose Stream Motion port 60015 is free: fanuc_ucl's client
+/// always sends to that port, so each emulator needs an address of its own. The second octet
+/// comes from the process id, the third from a counter, so parallel tests do not collide.
+pub fn free_robot_address() -> IpAddr {
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    let a = (std::process::id() % 200 + 20) as u8;
+    loop {
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let ip = Ipv4Addr::new(127, a, (n % 250 + 1) as u8, (n / 250 % 250 + 1) as u8);
+        if UdpSocket::bind(SocketAddr::new(ip.into(), 60015)).is_ok() {
+            return ip.into();
+        }
+        assert!(n < 10_000, "no free loopback address for an emulator");
+    }
+}
+
+/// What an emulator process left.
+pub struct SimEnd {
+    /// Exit status, stdout (as read) and stderr.
+    pub output: Output,
+    /// The JSON report (Null when none was written).
+    pub report: serde_json::Value,
+    /// The record of executed positions, when written.
+    pub record: Option<deburr::trj::Trajectory>,
+}
+
+/// A `deburr robot-sim` process on a free loopback address, its stdout read line by line.
+pub struct RobotSim {
+    /// Where it listens (port 60015).
+    pub addr: IpAddr,
+    /// Its JSON report.
+    pub report: PathBuf,
+    /// Its record of executed positions (read by [`RobotSim::finish`]).
+    record: PathBuf,
+    child: Option<Child>,
+    lines: Arc<Mutex<Vec<String>>>,
+    _dir: tempfile::TempDir,
+}
+
+impl RobotSim {
+    /// Starts `deburr robot-sim` with `args` (besides --listen, --report, --record) and waits
+    /// until it listens.
+    pub fn start(args: &[&str]) -> RobotSim {
+        let addr = free_robot_address();
+        let dir = tempfile::tempdir().expect("temp dir");
+        let report = dir.path().join("sim.json");
+        let record = dir.path().join("sim.trj");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_deburr"))
+            .arg("robot-sim")
+            .arg("--listen")
+            .arg(addr.to_string())
+            .arg("--report")
+            .arg(&report)
+            .arg("--record")
+            .arg(&record)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn deburr robot-sim");
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let stdout = child.stdout.take().expect("piped");
+        {
+            let lines = Arc::clone(&lines);
+            std::thread::spawn(move || {
+                for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                    lines.lock().unwrap().push(line);
+                }
+            });
+        }
+        let sim = RobotSim {
+            addr,
+            report,
+            record,
+            child: Some(child),
+            lines,
+            _dir: dir,
+        };
+        sim.wait_line("robot-sim: listening", Duration::from_secs(10));
+        sim
+    }
+
+    /// The first stdout line starting with `prefix`, waiting up to `timeout`.
+    pub fn wait_line(&self, prefix: &str, timeout: Duration) -> String {
+        let start = Instant::now();
+        loop {
+            if let Some(l) = self
+                .lines
+                .lock()
+                .unwrap()
+                .iter()
+                .find(|l| l.starts_with(prefix))
+            {
+                return l.clone();
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "robot-sim printed no `{prefix}` line within {timeout:?}: {:?}",
+                self.lines.lock().unwrap()
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// The client's address, once one started a session.
+    pub fn client(&self) -> SocketAddr {
+        let line = self.wait_line("robot-sim: client ", Duration::from_secs(10));
+        line["robot-sim: client ".len()..]
+            .trim()
+            .parse()
+            .expect("an address")
+    }
+
+    /// Sends a signal to the emulator.
+    pub fn signal(&self, sig: i32) {
+        let pid = self.child.as_ref().expect("running").id();
+        // SAFETY: plain kill(2) on our own child.
+        unsafe {
+            libc::kill(pid as i32, sig);
+        }
+    }
+
+    /// Waits for the emulator to end (at most `timeout`), returning its output (stdout as read),
+    /// its JSON report and its record (when written).
+    pub fn finish(mut self, timeout: Duration) -> SimEnd {
+        let mut child = self.child.take().expect("running");
+        let start = Instant::now();
+        while child.try_wait().expect("wait").is_none() {
+            if start.elapsed() > timeout {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!(
+                    "robot-sim did not end within {timeout:?}: {:?}",
+                    self.lines.lock().unwrap()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let mut out = child.wait_with_output().expect("output");
+        std::thread::sleep(Duration::from_millis(20));
+        out.stdout = self.lines.lock().unwrap().join("\n").into_bytes();
+        let report = std::fs::read_to_string(&self.report)
+            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+            .unwrap_or(serde_json::Value::Null);
+        let record = deburr::trj::read_file(&self.record, None).ok();
+        SimEnd {
+            output: out,
+            report,
+            record,
+        }
+    }
+}
+
+impl Drop for RobotSim {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// A test job: rest-to-rest jerk-limited joint moves through waypoints (each the septic of
+/// `deburr::link::approach`, in the model's joint space at `fraction` of its limits), sampled
+/// at the robot's cycle. The positions are computed up front, so the tick only indexes them.
+#[derive(Clone)]
+pub struct WaypointJob {
+    /// Every position, job cycle 0 first.
+    pub rows: Vec<Joints>,
+}
+
+impl WaypointJob {
+    /// Through `waypoints` (DH radians), at `fraction` of `model`'s limits, at cycle `dt` s.
+    pub fn new(model: &RobotModel, waypoints: &[Joints], fraction: f64, dt: f64) -> WaypointJob {
+        let limits = AxisLimits::of_model(model).scaled(fraction);
+        let deg = |q: &Joints| -> [f64; JOINTS] { std::array::from_fn(|i| q[i].to_degrees()) };
+        let mut rows = vec![waypoints[0]];
+        for pair in waypoints.windows(2) {
+            let m = JointMove::plan(deg(&pair[0]), deg(&pair[1]), &limits, dt);
+            for n in 1..=m.cycles() {
+                let d = m.at(n);
+                rows.push(Joints::from_fn(|i, _| d[i].to_radians()));
+            }
+        }
+        WaypointJob { rows }
+    }
+
+    /// Its duration in cycles.
+    pub fn cycles(&self) -> usize {
+        self.rows.len()
+    }
+}
+
+impl CycleSource for WaypointJob {
+    fn position(&mut self, k: u64) -> CyclePosition {
+        let last = self.rows.len() - 1;
+        let i = (k as usize).min(last);
+        CyclePosition {
+            joints: self.rows[i],
+            last: i == last,
+        }
+    }
+}
