@@ -99,10 +99,10 @@ fn assert_clean(outcome: &LinkOutcome, report: &serde_json::Value, job: &Waypoin
     assert!(r.commanded_max_ratio.jerk <= 1.0);
     assert_eq!(r.driver.mid_stream_fillers, 0);
     assert_eq!(r.tick_allocations, Some(0), "the tick allocated");
-    // One turnaround per answered status; the refills of lost cycles have no status.
+    // One turnaround per command whose status arrived; the refills of lost cycles have none.
     assert_eq!(
         r.turnaround_ns.count,
-        r.commands_sent - r.driver.catchup_commands,
+        r.commands_sent - r.driver.lost_statuses,
         "{r:#?}"
     );
     assert_eq!(r.commands_sent, r.commands);

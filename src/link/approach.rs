@@ -1,12 +1,13 @@
 //! A jerk-limited joint move from rest to rest, all joints together: the approach that brings
 //! the arm from where the robot says it is to the job's first position.
 //!
-//! Each joint follows `from + (to - from) s(t / T)` with the septic `s(x) = 35x^4 - 84x^5 + 70x^6
-//! - 20x^7`, whose velocity, acceleration and jerk start and end at zero. Its largest speed,
-//! acceleration and jerk are 2.1875 D/T, 7.5132 D/T^2 and 52.5 D/T^3 for a distance D, so the
-//! duration T is the smallest whole number of cycles that keeps every joint within the given
-//! limits. Sampled at the cycle, the finite differences the robot checks stay within those maxima
-//! (a backward difference is a weighted mean of the derivative over its stencil). Allocation-free.
+//! Each joint follows `from + (to - from) s(t / T)` with the septic
+//! `s(x) = 35 x^4 - 84 x^5 + 70 x^6 - 20 x^7`, whose velocity, acceleration and jerk start and
+//! end at zero. Its largest speed, acceleration and jerk are 2.1875 D/T, 7.5132 D/T^2 and
+//! 52.5 D/T^3 for a distance D, so the duration T is the smallest whole number of cycles that
+//! keeps every joint within the given limits. Sampled at the cycle, the finite differences the
+//! robot checks stay within those maxima (a backward difference is a weighted mean of the
+//! derivative over its stencil). Allocation-free.
 
 use super::limits::AxisLimits;
 use crate::kinematics::JOINTS;

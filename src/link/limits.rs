@@ -3,8 +3,10 @@
 //! differences against those limits. Both the emulator (what the robot enforces) and the link
 //! client (whether a job fits before it starts) use it. Allocation-free.
 
-use crate::kinematics::{RobotModel, JOINTS};
+use crate::kinematics::{JointConvention, Joints, RobotModel, JOINTS};
+use fanuc_ucl::stmo::JointMovementLimits;
 use serde::Serialize;
+use std::time::Duration;
 
 /// Velocity, acceleration and jerk limits per controller axis, in deg/s, deg/s^2, deg/s^3.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,6 +105,7 @@ impl MotionCheck {
     }
 
     /// The next cycle's position; returns its ratios.
+    #[allow(clippy::needless_range_loop)] // one index over five parallel arrays
     pub fn push(&mut self, position: [f64; JOINTS]) -> CycleRatios {
         let mut out = CycleRatios {
             velocity: (0.0, 0),
@@ -151,6 +154,99 @@ impl MotionCheck {
     /// Whether the last three cycles were at rest (velocity and acceleration zero).
     pub fn at_rest(&self) -> bool {
         self.velocity.iter().all(|v| *v == 0.0) && self.acceleration.iter().all(|a| *a == 0.0)
+    }
+}
+
+/// The worst of each derivative over a job at the robot's cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    /// Largest ratios against the tighter limits.
+    pub max_ratio: MaxRatios,
+    /// (axis 0-based, job cycle) of the largest velocity, acceleration, jerk ratio.
+    pub worst_at: [(usize, u64); 3],
+    /// Job cycles checked.
+    pub cycles: u64,
+}
+
+/// A motion's fit against `limits`: its positions one robot cycle apart (the model's DH radians,
+/// converted with `convention`), starting at rest, and the hold after its last position. Ok, or
+/// the report and which derivative (0 velocity, 1 acceleration, 2 jerk) is over.
+pub fn check_motion(
+    convention: &JointConvention,
+    limits: &AxisLimits,
+    cycle: Duration,
+    motion: impl IntoIterator<Item = Joints>,
+) -> Result<FitReport, (FitReport, usize)> {
+    let mut motion = motion.into_iter();
+    let Some(first) = motion.next() else {
+        return Ok(FitReport {
+            max_ratio: MaxRatios::default(),
+            worst_at: [(0, 0); 3],
+            cycles: 0,
+        });
+    };
+    let start = convention.to_controller_deg(&first);
+    let mut check = MotionCheck::new(*limits, cycle.as_secs_f64(), start);
+    let mut worst = [(0.0f64, 0usize, 0u64); 3];
+    let mut k = 0u64;
+    let mut last = start;
+    let note = |k: u64, r: CycleRatios, worst: &mut [(f64, usize, u64); 3]| {
+        for (w, (ratio, axis)) in worst.iter_mut().zip([r.velocity, r.acceleration, r.jerk]) {
+            if ratio > w.0 || ratio.is_nan() {
+                *w = (ratio, axis, k);
+            }
+        }
+    };
+    for q in motion {
+        k += 1;
+        last = convention.to_controller_deg(&q);
+        let r = check.push(last);
+        note(k, r, &mut worst);
+    }
+    // The robot holds the last position afterwards: the stop must be within the limits too.
+    for extra in 1..=3 {
+        let r = check.push(last);
+        note(k + extra, r, &mut worst);
+    }
+    let report = FitReport {
+        max_ratio: MaxRatios {
+            velocity: worst[0].0,
+            acceleration: worst[1].0,
+            jerk: worst[2].0,
+        },
+        worst_at: [
+            (worst[0].1, worst[0].2),
+            (worst[1].1, worst[1].2),
+            (worst[2].1, worst[2].2),
+        ],
+        cycles: k + 1,
+    };
+    match worst.iter().position(|w| w.0.is_nan() || w.0 > 1.0 + 1e-9) {
+        None => Ok(report),
+        Some(what) => Err((report, what)),
+    }
+}
+
+impl AxisLimits {
+    /// The robot's tables as axis limits: the smallest entry of each (every Cartesian speed, with
+    /// and without payload), the strictest the robot applies anywhere.
+    pub fn of_tables(tables: &JointMovementLimits) -> AxisLimits {
+        let pick = |i: usize, f: &dyn Fn(&fanuc_ucl::stmo::JointMovementLimit) -> f64| {
+            tables.joints[i].as_ref().map_or(f64::INFINITY, f)
+        };
+        let strictest = |t: &fanuc_ucl::stmo::AxisMotionConstraint| {
+            t.no_payload
+                .iter()
+                .chain(t.max_payload.iter())
+                .map(|v| *v as f64)
+                .filter(|v| *v > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        };
+        AxisLimits {
+            velocity: std::array::from_fn(|i| pick(i, &|j| strictest(&j.velocity))),
+            acceleration: std::array::from_fn(|i| pick(i, &|j| strictest(&j.acceleration))),
+            jerk: std::array::from_fn(|i| pick(i, &|j| strictest(&j.jerk))),
+        }
     }
 }
 
@@ -206,5 +302,40 @@ mod tests {
         assert_eq!(t.velocity, [100.0; JOINTS]);
         assert_eq!(t.jerk[3], 1.0);
         assert_eq!(t.jerk[0], 10000.0);
+    }
+
+    #[test]
+    fn a_job_over_a_limit_names_the_derivative_joint_and_cycle() {
+        let limits = AxisLimits::of_model(&RobotModel::m16ib());
+        let dt = Duration::from_millis(8);
+        // J5 at 400 deg/s for 20 cycles after a gentle start: over its 340 deg/s.
+        let mut q = Joints::zeros();
+        let mut rows = vec![q];
+        for k in 1..200u32 {
+            let v = 400f64.to_radians() * (k.min(100) as f64 / 100.0);
+            q[4] += v * 0.008;
+            rows.push(q);
+        }
+        let (report, what) =
+            check_motion(&JointConvention::IDENTITY, &limits, dt, rows).unwrap_err();
+        assert_eq!(what, 0);
+        assert_eq!(report.worst_at[0].0, 4);
+        assert!(report.max_ratio.velocity > 1.1, "{report:?}");
+        // A slow ramp fits, its stop included.
+        let rows: Vec<Joints> = (0..500)
+            .map(|k| {
+                let x = k as f64 / 499.0;
+                Joints::from([
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.2 * (0.5 - 0.5 * (std::f64::consts::PI * x).cos()),
+                    0.0,
+                ])
+            })
+            .collect();
+        let ok = check_motion(&JointConvention::IDENTITY, &limits, dt, rows).unwrap();
+        assert!(ok.max_ratio.jerk < 1.0 && ok.cycles == 500, "{ok:?}");
     }
 }

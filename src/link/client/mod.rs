@@ -8,34 +8,28 @@
 //! the robot's statuses, and ends with last-data, or stops and says why. See the parent
 //! module's docs for the threads and queues.
 
-use super::limits::{AxisLimits, MaxRatios, MotionCheck};
-use super::session::{
-    Command, CycleSource, Session, SessionCounts, SessionState, StatusView, READY_FOR_COMMANDS,
-    SYSRDY,
-};
+mod report;
+mod threads;
+
+pub use report::{DriverCounts, LinkEnd, LinkOutcome, LinkReport};
+
+use super::limits::{check_motion, AxisLimits, FitReport};
+use super::session::{CycleSource, Session, SessionState, StatusView, READY_FOR_COMMANDS, SYSRDY};
 use super::telemetry::{StatusEvent, Telemetry};
-use crate::alloc_count::thread_allocations;
 use crate::kinematics::{JointConvention, Joints, RobotModel, JOINTS};
-use crate::report::latency::{Latencies, LatencySummary};
 use crossbeam::queue::ArrayQueue;
-use fanuc_ucl::joints::{JointFormat, JointTemplate};
-use fanuc_ucl::stmo::proto::MotionCommandPacket;
-use fanuc_ucl::stmo::{JointMovementLimits, StmoStats, StreamMotionDriver, StreamMotionError};
-use serde::Serialize;
 use std::net::IpAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
-use std::thread::{self, JoinHandle, Thread};
+use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
+use threads::{link_thread, tick_loop, Control, FromLink, LinkThreadEnd, Shared};
 
 /// The only port `fanuc_ucl`'s client sends to: the robot's Stream Motion port.
 pub const STMO_PORT: u16 = 60015;
 
 /// Commands the tick may be ahead of the link thread by.
 const POSITION_QUEUE: usize = 64;
-
-/// Statuses the tick waits for before it starts counting its allocations (warm-up).
-const TICK_WARMUP_STATUSES: u64 = 20;
 
 /// Parses `stmo://ADDR` or `stmo://ADDR:60015` (an IP address) into the robot's address.
 pub fn parse_robot_link(text: &str) -> Result<IpAddr, String> {
@@ -161,174 +155,6 @@ pub enum LinkError {
     LinkThread(String),
 }
 
-/// What the link thread found that ended the stream (besides the session's own ending).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LinkEnd {
-    /// Sends failed several cycles in a row (fanuc_ucl marked the connection errored).
-    SendFailed,
-    /// The driver's I/O thread is gone.
-    DriverGone,
-    /// The driver's queue ran empty mid-stream and it held the arm dead for a cycle.
-    FellBehind {
-        /// Hold fillers sent mid-stream.
-        fillers: u64,
-    },
-}
-
-impl std::fmt::Display for LinkEnd {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            LinkEnd::SendFailed => write!(f, "commands could not be sent to the robot (several cycles in a row)"),
-            LinkEnd::DriverGone => write!(f, "the Stream Motion driver's I/O thread ended"),
-            LinkEnd::FellBehind { fillers } => write!(
-                f,
-                "the link fell behind the robot: the driver held the arm dead for {fillers} cycle(s) (its queue ran empty mid-stream)"
-            ),
-        }
-    }
-}
-
-/// The link's counters and histograms, for the report.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct LinkReport {
-    /// Stream Motion protocol version the robot reported.
-    pub protocol_version: u32,
-    /// The robot's cycle, microseconds.
-    pub cycle_us: u64,
-    /// `$START_MOVE` told to the driver.
-    pub start_move: u8,
-    /// Commands kept ahead.
-    pub lead: u32,
-    /// Robot cycles the session saw (statuses, in order).
-    pub robot_cycles: u64,
-    /// Statuses lost (gaps in the sequence).
-    pub statuses_lost: u64,
-    /// Statuses that came out of date.
-    pub statuses_stale: u64,
-    /// Positions produced (approach and job).
-    pub commands: u64,
-    /// Of those, the approach's.
-    pub approach_cycles: u64,
-    /// Motion commands on the wire (the driver's refills and fillers included).
-    pub commands_sent: u64,
-    /// The driver's counters.
-    pub driver: DriverCounts,
-    /// Largest velocity, acceleration and jerk ratios of the commanded motion (against the
-    /// tighter of robot and model limits, at the robot's cycle).
-    pub commanded_max_ratio: MaxRatios,
-    /// Status received to the command for its cycle sent, ns.
-    pub turnaround_ns: LatencySummary,
-    /// Status inter-arrival (the robot's cycle as seen here), ns.
-    pub cycle_time_ns: LatencySummary,
-    /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
-    pub tick_allocations: Option<u64>,
-    /// The job's last position was executed.
-    pub finished: bool,
-    /// How the link ended, in words.
-    pub ending: String,
-}
-
-/// `fanuc_ucl`'s driver counters that matter here.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct DriverCounts {
-    /// Statuses it never received.
-    pub lost_statuses: u64,
-    /// Cycles it did not answer one by one.
-    pub missed_status_cycles: u64,
-    /// Commands it sent to refill lost cycles.
-    pub catchup_commands: u64,
-    /// Statuses it ignored as stale.
-    pub stale_statuses: u64,
-    /// Hold fillers mid-stream (the queue ran empty: a dead stop).
-    pub mid_stream_fillers: u64,
-    /// Hold fillers outside a stream.
-    pub idle_holds: u64,
-    /// Times it believes the robot's queue ran dry.
-    pub underruns: u64,
-    /// Sends that failed.
-    pub send_failures: u64,
-    /// Cycles it left unanswered because it believed the robot's queue full.
-    pub overflow_skips: u64,
-    /// Sends it retried.
-    pub send_retries: u64,
-}
-
-impl From<StmoStats> for DriverCounts {
-    fn from(s: StmoStats) -> Self {
-        DriverCounts {
-            lost_statuses: s.lost_statuses,
-            missed_status_cycles: s.missed_status_cycles,
-            catchup_commands: s.catchup_commands,
-            stale_statuses: s.stale_statuses,
-            mid_stream_fillers: s.mid_stream_fillers,
-            idle_holds: s.idle_holds,
-            underruns: s.underruns,
-            send_failures: s.send_failures,
-            overflow_skips: s.overflow_skips,
-            send_retries: s.send_retries,
-        }
-    }
-}
-
-/// How a run ended.
-pub struct LinkOutcome {
-    /// The session's final state (Finished, or Stopped with the reason).
-    pub state: SessionState,
-    /// What the link thread found, if it ended the stream.
-    pub link_end: Option<LinkEnd>,
-    /// Counters and histograms.
-    pub report: LinkReport,
-    /// The turnaround histogram.
-    pub turnaround: Latencies,
-    /// The status inter-arrival histogram.
-    pub cycle_time: Latencies,
-}
-
-impl LinkOutcome {
-    /// The job's last position was executed.
-    pub fn finished(&self) -> bool {
-        self.state == SessionState::Finished && self.link_end.is_none()
-    }
-}
-
-/// The worst of each derivative over a job at the robot's cycle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct FitReport {
-    /// Largest ratios against the tighter limits.
-    pub max_ratio: MaxRatios,
-    /// (axis 0-based, job cycle) of the largest velocity, acceleration, jerk ratio.
-    pub worst_at: [(usize, u64); 3],
-    /// Job cycles checked.
-    pub cycles: u64,
-}
-
-enum Control {
-    Stream,
-    Close,
-}
-
-enum FromLink {
-    Started,
-    Limits(JointMovementLimits),
-    Failed(LinkError),
-}
-
-/// Shared between the tick, the link thread and the caller while streaming.
-struct Shared {
-    telemetry: Arc<Telemetry>,
-    positions: ArrayQueue<Command>,
-    outcome: ArrayQueue<SessionState>,
-    abort: AtomicBool,
-}
-
-/// What the link thread hands back.
-struct LinkThreadEnd {
-    link_end: Option<LinkEnd>,
-    stats: StmoStats,
-    turnaround: Latencies,
-    cycle_time: Latencies,
-}
-
 /// A Stream Motion link, connected and started, the robot's tables read; nothing commanded yet.
 pub struct RobotLink {
     options: LinkOptions,
@@ -418,7 +244,7 @@ impl RobotLink {
         let mut link = RobotLink {
             convention: model.convention,
             model_limits: AxisLimits::of_model(model),
-            robot_limits: robot_limits(&tables),
+            robot_limits: AxisLimits::of_tables(&tables),
             cycle: Duration::ZERO,
             version: telemetry.version(),
             shared,
@@ -519,7 +345,7 @@ impl RobotLink {
         &self,
         motion: impl IntoIterator<Item = Joints>,
     ) -> Result<FitReport, LinkError> {
-        fit(&self.convention, &self.limits(), self.cycle, motion)
+        check_motion(&self.convention, &self.limits(), self.cycle, motion)
             .map_err(|(report, what)| self.too_fast(&report, what))
     }
 
@@ -681,277 +507,6 @@ impl Drop for RobotLink {
     }
 }
 
-/// The job's fit against `limits`: Ok, or the report and which derivative (0 velocity,
-/// 1 acceleration, 2 jerk) is over.
-fn fit(
-    convention: &JointConvention,
-    limits: &AxisLimits,
-    cycle: Duration,
-    motion: impl IntoIterator<Item = Joints>,
-) -> Result<FitReport, (FitReport, usize)> {
-    let mut motion = motion.into_iter();
-    let Some(first) = motion.next() else {
-        return Ok(FitReport {
-            max_ratio: MaxRatios::default(),
-            worst_at: [(0, 0); 3],
-            cycles: 0,
-        });
-    };
-    let start = convention.to_controller_deg(&first);
-    let mut check = MotionCheck::new(*limits, cycle.as_secs_f64(), start);
-    let mut worst = [(0.0f64, 0usize, 0u64); 3];
-    let mut k = 0u64;
-    let mut last = start;
-    let note = |k: u64, r: super::limits::CycleRatios, worst: &mut [(f64, usize, u64); 3]| {
-        for (w, (ratio, axis)) in worst.iter_mut().zip([r.velocity, r.acceleration, r.jerk]) {
-            if ratio > w.0 || ratio.is_nan() {
-                *w = (ratio, axis, k);
-            }
-        }
-    };
-    for q in motion {
-        k += 1;
-        last = convention.to_controller_deg(&q);
-        let r = check.push(last);
-        note(k, r, &mut worst);
-    }
-    // The robot holds the last position afterwards: the stop must be within the limits too.
-    for extra in 1..=3 {
-        let r = check.push(last);
-        note(k + extra, r, &mut worst);
-    }
-    let report = FitReport {
-        max_ratio: MaxRatios {
-            velocity: worst[0].0,
-            acceleration: worst[1].0,
-            jerk: worst[2].0,
-        },
-        worst_at: [
-            (worst[0].1, worst[0].2),
-            (worst[1].1, worst[1].2),
-            (worst[2].1, worst[2].2),
-        ],
-        cycles: k + 1,
-    };
-    match worst.iter().position(|w| !(w.0 <= 1.0 + 1e-9)) {
-        None => Ok(report),
-        Some(what) => Err((report, what)),
-    }
-}
-
-/// The robot's tables as axis limits: the smallest entry of each (every Cartesian speed, with and
-/// without payload), the strictest the robot applies anywhere.
-fn robot_limits(tables: &JointMovementLimits) -> AxisLimits {
-    let pick = |i: usize, f: &dyn Fn(&fanuc_ucl::stmo::JointMovementLimit) -> f64| {
-        tables.joints[i].as_ref().map_or(f64::INFINITY, f)
-    };
-    let strictest = |t: &fanuc_ucl::stmo::AxisMotionConstraint| {
-        t.no_payload
-            .iter()
-            .chain(t.max_payload.iter())
-            .map(|v| *v as f64)
-            .filter(|v| *v > 0.0)
-            .fold(f64::INFINITY, f64::min)
-    };
-    AxisLimits {
-        velocity: std::array::from_fn(|i| pick(i, &|j| strictest(&j.velocity))),
-        acceleration: std::array::from_fn(|i| pick(i, &|j| strictest(&j.acceleration))),
-        jerk: std::array::from_fn(|i| pick(i, &|j| strictest(&j.jerk))),
-    }
-}
-
-/// What the tick hands back.
-struct TickEnd {
-    state: SessionState,
-    counts: SessionCounts,
-    ratios: MaxRatios,
-    allocations: Option<u64>,
-}
-
-/// The tick: woken by each robot status (the driver's thread unparks it), runs the session and
-/// hands its commands to the link thread. No allocation, lock, log or I/O in the loop.
-fn tick_loop<S: CycleSource>(
-    mut session: Session<S>,
-    shared: &Shared,
-    link: Thread,
-    silence: Duration,
-) -> TickEnd {
-    let telemetry = &shared.telemetry;
-    telemetry.set_tick(thread::current());
-    let mut push = |c: Command| shared.positions.push(c).is_ok();
-    let mut state = session.start(&mut push);
-    link.unpark();
-    let mut last_status = Instant::now();
-    let mut seen = 0u64;
-    let mut counted_from: Option<u64> = None;
-    let running = |s: SessionState| matches!(s, SessionState::Running | SessionState::Ending);
-    while running(state) {
-        let mut any = false;
-        while let Some(ev) = telemetry.next_status() {
-            any = true;
-            seen += 1;
-            last_status = Instant::now();
-            state = session.on_status(&ev.view, &mut push);
-            if !running(state) {
-                break;
-            }
-        }
-        if any {
-            link.unpark();
-            if seen >= TICK_WARMUP_STATUSES && counted_from.is_none() {
-                counted_from = thread_allocations();
-            }
-        }
-        if running(state) && last_status.elapsed() > silence {
-            state = session.on_silence(last_status.elapsed());
-        }
-        if shared.abort.load(Ordering::Acquire) {
-            break;
-        }
-        if running(state) {
-            thread::park_timeout(silence / 8);
-        }
-    }
-    let allocations = counted_from.and_then(|from| thread_allocations().map(|now| now - from));
-    let _ = shared.outcome.push(state);
-    link.unpark();
-    TickEnd {
-        state,
-        counts: session.counts(),
-        ratios: session.commanded_ratios(),
-        allocations,
-    }
-}
-
-/// The link thread: owns the driver (which allocates per batch and runs its own I/O thread),
-/// connects and reads the tables, then turns the tick's commands into batches for the driver
-/// and keeps its status channel drained, until the session ends or the link fails.
-fn link_thread(
-    options: LinkOptions,
-    shared: Arc<Shared>,
-    to_caller: mpsc::Sender<FromLink>,
-    control: mpsc::Receiver<Control>,
-) -> LinkThreadEnd {
-    let addr = options.robot;
-    let mut end = LinkThreadEnd {
-        link_end: None,
-        stats: StmoStats::default(),
-        turnaround: Latencies::new(),
-        cycle_time: Latencies::new(),
-    };
-    let mut driver = StreamMotionDriver::new_with_telemetry(
-        addr,
-        options.start_move,
-        false,
-        shared.telemetry.sink(),
-    );
-    // fanuc_ucl picks a free local port and then binds it: another process may take it between
-    // the two, so try a few times.
-    let mut connected = Err(StreamMotionError::NotConnected);
-    for _ in 0..5 {
-        connected = driver.connect(&[], &[]);
-        if connected.is_ok() {
-            break;
-        }
-        thread::sleep(Duration::from_millis(20));
-    }
-    if let Err(e) = connected {
-        let _ = to_caller.send(FromLink::Failed(LinkError::Connect {
-            addr,
-            detail: e.to_string(),
-        }));
-        return end;
-    }
-    if driver.start(options.connect_timeout.as_secs_f32()).is_err() {
-        let _ = to_caller.send(FromLink::Failed(LinkError::NoRobot {
-            addr,
-            secs: options.connect_timeout.as_secs_f64(),
-        }));
-        driver.disconnect();
-        return end;
-    }
-    let _ = to_caller.send(FromLink::Started);
-    match driver.fetch_movement_limits(0) {
-        Ok(tables) => {
-            let _ = to_caller.send(FromLink::Limits(tables));
-        }
-        Err(e) => {
-            let _ = to_caller.send(FromLink::Failed(LinkError::Connect {
-                addr,
-                detail: format!("reading the limit tables: {e}"),
-            }));
-            driver.disconnect();
-            return end;
-        }
-    }
-    // Wait for the caller's decision, keeping fanuc_ucl's status channel drained.
-    loop {
-        if shared.abort.load(Ordering::Acquire) {
-            driver.disconnect();
-            return end;
-        }
-        match control.recv_timeout(Duration::from_millis(10)) {
-            Ok(Control::Stream) => break,
-            Ok(Control::Close) | Err(mpsc::RecvTimeoutError::Disconnected) => {
-                driver.disconnect();
-                end.stats = driver.stats();
-                return end;
-            }
-            Err(mpsc::RecvTimeoutError::Timeout) => driver.refresh(),
-        }
-    }
-    let mut batch: Vec<MotionCommandPacket> = Vec::with_capacity(16);
-    let mut stream_over = false;
-    loop {
-        while let Some(c) = shared.positions.pop() {
-            let mut packet = MotionCommandPacket::try_from_joints(
-                JointFormat::FanucDeg,
-                JointTemplate::SIX,
-                c.deg,
-            )
-            .expect("six joint values make a joint command");
-            packet.set_last_command(c.last);
-            batch.push(packet);
-            stream_over |= c.last;
-        }
-        if !batch.is_empty() {
-            let commands = std::mem::replace(&mut batch, Vec::with_capacity(16));
-            if driver.command_motion_with(commands, !stream_over).is_err() {
-                end.link_end = Some(LinkEnd::DriverGone);
-            }
-        }
-        driver.refresh();
-        while let Some(ns) = shared.telemetry.next_turnaround() {
-            end.turnaround.record(ns);
-        }
-        while let Some(ns) = shared.telemetry.next_cycle_time() {
-            end.cycle_time.record(ns);
-        }
-        let stats = driver.stats();
-        if end.link_end.is_none() {
-            if driver.has_connection_errored() {
-                end.link_end = Some(LinkEnd::SendFailed);
-            } else if !driver.is_connected() {
-                end.link_end = Some(LinkEnd::DriverGone);
-            } else if stats.mid_stream_fillers > 0 {
-                end.link_end = Some(LinkEnd::FellBehind {
-                    fillers: stats.mid_stream_fillers,
-                });
-            }
-        }
-        if end.link_end.is_some() {
-            shared.abort.store(true, Ordering::Release);
-        }
-        if shared.outcome.pop().is_some() {
-            break;
-        }
-        thread::park_timeout(Duration::from_millis(2));
-    }
-    driver.disconnect();
-    end.stats = driver.stats();
-    end
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -972,39 +527,5 @@ mod tests {
         assert!(e.contains("stmo://ADDR"), "{e}");
         let e = parse_robot_link("stmo://robot.local").unwrap_err();
         assert!(e.contains("not an IP address"), "{e}");
-    }
-
-    #[test]
-    fn a_job_over_a_limit_names_the_derivative_joint_and_cycle() {
-        let limits = AxisLimits::of_model(&RobotModel::m16ib());
-        let dt = Duration::from_millis(8);
-        // J5 at 400 deg/s for 20 cycles after a gentle start: over its 340 deg/s.
-        let mut q = Joints::zeros();
-        let mut rows = vec![q];
-        for k in 1..200u32 {
-            let v = 400f64.to_radians() * (k.min(100) as f64 / 100.0);
-            q[4] += v * 0.008;
-            rows.push(q);
-        }
-        let (report, what) = fit(&JointConvention::IDENTITY, &limits, dt, rows).unwrap_err();
-        assert_eq!(what, 0);
-        assert_eq!(report.worst_at[0].0, 4);
-        assert!(report.max_ratio.velocity > 1.1, "{report:?}");
-        // A slow ramp fits, its stop included.
-        let rows: Vec<Joints> = (0..500)
-            .map(|k| {
-                let x = k as f64 / 499.0;
-                Joints::from([
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.2 * (0.5 - 0.5 * (std::f64::consts::PI * x).cos()),
-                    0.0,
-                ])
-            })
-            .collect();
-        let ok = fit(&JointConvention::IDENTITY, &limits, dt, rows).unwrap();
-        assert!(ok.max_ratio.jerk < 1.0 && ok.cycles == 500, "{ok:?}");
     }
 }

@@ -1,0 +1,239 @@
+//! The two threads of a run: the tick (real-time, driven by the robot's statuses) and the link
+//! thread (owns fanuc_ucl's driver), and what they share.
+
+use super::{LinkEnd, LinkError, LinkOptions};
+use crate::alloc_count::thread_allocations;
+use crate::link::limits::MaxRatios;
+use crate::link::session::{Command, CycleSource, Session, SessionCounts, SessionState};
+use crate::link::telemetry::Telemetry;
+use crate::report::latency::Latencies;
+use crossbeam::queue::ArrayQueue;
+use fanuc_ucl::joints::{JointFormat, JointTemplate};
+use fanuc_ucl::stmo::proto::MotionCommandPacket;
+use fanuc_ucl::stmo::{JointMovementLimits, StmoStats, StreamMotionDriver, StreamMotionError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread::{self, Thread};
+use std::time::{Duration, Instant};
+
+/// Statuses the tick waits for before it starts counting its allocations (warm-up).
+const TICK_WARMUP_STATUSES: u64 = 20;
+
+pub(super) enum Control {
+    Stream,
+    Close,
+}
+
+pub(super) enum FromLink {
+    Started,
+    Limits(Box<JointMovementLimits>),
+    Failed(LinkError),
+}
+
+/// Shared between the tick, the link thread and the caller while streaming.
+pub(super) struct Shared {
+    pub(super) telemetry: Arc<Telemetry>,
+    pub(super) positions: ArrayQueue<Command>,
+    pub(super) outcome: ArrayQueue<SessionState>,
+    pub(super) abort: AtomicBool,
+}
+
+/// What the link thread hands back.
+pub(super) struct LinkThreadEnd {
+    pub(super) link_end: Option<LinkEnd>,
+    pub(super) stats: StmoStats,
+    pub(super) turnaround: Latencies,
+    pub(super) cycle_time: Latencies,
+}
+
+/// What the tick hands back.
+pub(super) struct TickEnd {
+    pub(super) state: SessionState,
+    pub(super) counts: SessionCounts,
+    pub(super) ratios: MaxRatios,
+    pub(super) allocations: Option<u64>,
+}
+
+/// The tick: woken by each robot status (the driver's thread unparks it), runs the session and
+/// hands its commands to the link thread. No allocation, lock, log or I/O in the loop.
+pub(super) fn tick_loop<S: CycleSource>(
+    mut session: Session<S>,
+    shared: &Shared,
+    link: Thread,
+    silence: Duration,
+) -> TickEnd {
+    let telemetry = &shared.telemetry;
+    telemetry.set_tick(thread::current());
+    let mut push = |c: Command| shared.positions.push(c).is_ok();
+    let mut state = session.start(&mut push);
+    link.unpark();
+    let mut last_status = Instant::now();
+    let mut seen = 0u64;
+    let mut counted_from: Option<u64> = None;
+    let running = |s: SessionState| matches!(s, SessionState::Running | SessionState::Ending);
+    while running(state) {
+        let mut any = false;
+        while let Some(ev) = telemetry.next_status() {
+            any = true;
+            seen += 1;
+            last_status = Instant::now();
+            state = session.on_status(&ev.view, &mut push);
+            if !running(state) {
+                break;
+            }
+        }
+        if any {
+            link.unpark();
+            if seen >= TICK_WARMUP_STATUSES && counted_from.is_none() {
+                counted_from = thread_allocations();
+            }
+        }
+        if running(state) && last_status.elapsed() > silence {
+            state = session.on_silence(last_status.elapsed());
+        }
+        if shared.abort.load(Ordering::Acquire) {
+            break;
+        }
+        if running(state) {
+            thread::park_timeout(silence / 8);
+        }
+    }
+    let allocations = counted_from.and_then(|from| thread_allocations().map(|now| now - from));
+    let _ = shared.outcome.push(state);
+    link.unpark();
+    TickEnd {
+        state,
+        counts: session.counts(),
+        ratios: session.commanded_ratios(),
+        allocations,
+    }
+}
+
+/// The link thread: owns the driver (which allocates per batch and runs its own I/O thread),
+/// connects and reads the tables, then turns the tick's commands into batches for the driver
+/// and keeps its status channel drained, until the session ends or the link fails.
+pub(super) fn link_thread(
+    options: LinkOptions,
+    shared: Arc<Shared>,
+    to_caller: mpsc::Sender<FromLink>,
+    control: mpsc::Receiver<Control>,
+) -> LinkThreadEnd {
+    let addr = options.robot;
+    let mut end = LinkThreadEnd {
+        link_end: None,
+        stats: StmoStats::default(),
+        turnaround: Latencies::new(),
+        cycle_time: Latencies::new(),
+    };
+    let mut driver = StreamMotionDriver::new_with_telemetry(
+        addr,
+        options.start_move,
+        false,
+        shared.telemetry.sink(),
+    );
+    // fanuc_ucl picks a free local port and then binds it: another process may take it between
+    // the two, so try a few times.
+    let mut connected = Err(StreamMotionError::NotConnected);
+    for _ in 0..5 {
+        connected = driver.connect(&[], &[]);
+        if connected.is_ok() {
+            break;
+        }
+        thread::sleep(Duration::from_millis(20));
+    }
+    if let Err(e) = connected {
+        let _ = to_caller.send(FromLink::Failed(LinkError::Connect {
+            addr,
+            detail: e.to_string(),
+        }));
+        return end;
+    }
+    if driver.start(options.connect_timeout.as_secs_f32()).is_err() {
+        let _ = to_caller.send(FromLink::Failed(LinkError::NoRobot {
+            addr,
+            secs: options.connect_timeout.as_secs_f64(),
+        }));
+        driver.disconnect();
+        return end;
+    }
+    let _ = to_caller.send(FromLink::Started);
+    match driver.fetch_movement_limits(0) {
+        Ok(tables) => {
+            let _ = to_caller.send(FromLink::Limits(Box::new(tables)));
+        }
+        Err(e) => {
+            let _ = to_caller.send(FromLink::Failed(LinkError::Connect {
+                addr,
+                detail: format!("reading the limit tables: {e}"),
+            }));
+            driver.disconnect();
+            return end;
+        }
+    }
+    // Wait for the caller's decision, keeping fanuc_ucl's status channel drained.
+    loop {
+        if shared.abort.load(Ordering::Acquire) {
+            driver.disconnect();
+            return end;
+        }
+        match control.recv_timeout(Duration::from_millis(10)) {
+            Ok(Control::Stream) => break,
+            Ok(Control::Close) | Err(mpsc::RecvTimeoutError::Disconnected) => {
+                driver.disconnect();
+                end.stats = driver.stats();
+                return end;
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => driver.refresh(),
+        }
+    }
+    let mut batch: Vec<MotionCommandPacket> = Vec::with_capacity(16);
+    let mut stream_over = false;
+    loop {
+        while let Some(c) = shared.positions.pop() {
+            let mut packet = MotionCommandPacket::try_from_joints(
+                JointFormat::FanucDeg,
+                JointTemplate::SIX,
+                c.deg,
+            )
+            .expect("six joint values make a joint command");
+            packet.set_last_command(c.last);
+            batch.push(packet);
+            stream_over |= c.last;
+        }
+        if !batch.is_empty() {
+            let commands = std::mem::replace(&mut batch, Vec::with_capacity(16));
+            if driver.command_motion_with(commands, !stream_over).is_err() {
+                end.link_end = Some(LinkEnd::DriverGone);
+            }
+        }
+        driver.refresh();
+        while let Some(ns) = shared.telemetry.next_turnaround() {
+            end.turnaround.record(ns);
+        }
+        while let Some(ns) = shared.telemetry.next_cycle_time() {
+            end.cycle_time.record(ns);
+        }
+        let stats = driver.stats();
+        if end.link_end.is_none() {
+            if driver.has_connection_errored() {
+                end.link_end = Some(LinkEnd::SendFailed);
+            } else if !driver.is_connected() {
+                end.link_end = Some(LinkEnd::DriverGone);
+            } else if stats.mid_stream_fillers > 0 {
+                end.link_end = Some(LinkEnd::FellBehind {
+                    fillers: stats.mid_stream_fillers,
+                });
+            }
+        }
+        if end.link_end.is_some() {
+            shared.abort.store(true, Ordering::Release);
+        }
+        if shared.outcome.pop().is_some() {
+            break;
+        }
+        thread::park_timeout(Duration::from_millis(2));
+    }
+    driver.disconnect();
+    end.stats = driver.stats();
+    end
+}
