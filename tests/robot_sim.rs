@@ -44,14 +44,19 @@ impl Client {
             MotionCommandPacket::try_from_joints(JointFormat::FanucDeg, JointTemplate::SIX, deg)
                 .unwrap();
         let mut buf = [0u8; 512];
-        let n = TxPackets::MotionCommand(pkt).encode_into(2, &mut buf).unwrap();
+        let n = TxPackets::MotionCommand(pkt)
+            .encode_into(2, &mut buf)
+            .unwrap();
         buf[8..12].copy_from_slice(&seq.to_be_bytes());
         self.socket.send_to(&buf[..n], self.robot).unwrap();
     }
 
     fn receive(&self) -> RxPackets {
         let mut buf = [0u8; 2048];
-        let (n, from) = self.socket.recv_from(&mut buf).expect("a packet from the robot");
+        let (n, from) = self
+            .socket
+            .recv_from(&mut buf)
+            .expect("a packet from the robot");
         assert_eq!(from, self.robot);
         RxPackets::decode_from(&buf[..n]).expect("a Stream Motion packet")
     }
@@ -77,7 +82,9 @@ fn a_session_answers_version_and_statuses_and_faults_a_client_that_stops_answeri
     ]);
     let client = Client::new(&sim);
     client.send(TxPackets::Start(StartPacket {}));
-    client.send(TxPackets::VersionNumberRequest(VersionNumberRequestPacket {}));
+    client.send(TxPackets::VersionNumberRequest(
+        VersionNumberRequestPacket {},
+    ));
     let mut version = None;
     let mut first = None;
     while version.is_none() || first.is_none() {
@@ -100,7 +107,9 @@ fn a_session_answers_version_and_statuses_and_faults_a_client_that_stops_answeri
     // A stranger's start and command are ignored.
     let stranger = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut buf = [0u8; 512];
-    let n = TxPackets::Start(StartPacket {}).encode_into(2, &mut buf).unwrap();
+    let n = TxPackets::Start(StartPacket {})
+        .encode_into(2, &mut buf)
+        .unwrap();
     stranger.send_to(&buf[..n], client.robot).unwrap();
     // Ten cycles answered with the held position, then silence.
     for _ in 0..10 {
@@ -109,7 +118,11 @@ fn a_session_answers_version_and_statuses_and_faults_a_client_that_stops_answeri
     }
     let end = sim.finish(Duration::from_secs(10));
     let r = &end.report;
-    assert!(!end.output.status.success(), "{}", common::text(&end.output));
+    assert!(
+        !end.output.status.success(),
+        "{}",
+        common::text(&end.output)
+    );
     assert_eq!(r["commands"], 10, "{r:#}");
     assert_eq!(r["foreign_packets"], 1);
     assert_eq!(r["version_requests"], 1);
@@ -120,10 +133,19 @@ fn a_session_answers_version_and_statuses_and_faults_a_client_that_stops_answeri
     assert!(code == "QUEUE-DRY" || code == "MOTN-603", "{r:#}");
     assert!(fault["cycle"].as_u64().unwrap() > 10);
     assert!(fault["detail"].as_str().unwrap().len() > 20);
-    assert!(r["ending"].as_str().unwrap().contains("sent nothing for 0.5 s"), "{r:#}");
+    assert!(
+        r["ending"]
+            .as_str()
+            .unwrap()
+            .contains("sent nothing for 0.5 s"),
+        "{r:#}"
+    );
     assert!(r["max_ratio"]["jerk"].as_f64().unwrap() == 0.0, "{r:#}");
     let stderr = String::from_utf8_lossy(&end.output.stderr);
-    assert!(stderr.contains(&format!("fault {code} at cycle")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("fault {code} at cycle")),
+        "{stderr}"
+    );
     // The record: the held position, one row per executed cycle, dt = the cycle.
     let record = end.record.expect("a record");
     assert_eq!(record.dt, 0.008);
@@ -168,12 +190,30 @@ fn bad_arguments_get_a_clear_error() {
     let taken = taken.to_string();
     let cases: [(&[&str], &str); 9] = [
         (&["--listen", "nowhere"], "--listen nowhere: not an address"),
-        (&["--listen", "127.0.0.1", "--cycle-ms", "0"], "--cycle-ms 0"),
-        (&["--listen", "127.0.0.1", "--cycle-ms", "nan"], "--cycle-ms NaN"),
-        (&["--listen", "127.0.0.1", "--drop-status", "0"], "--drop-status `0`"),
-        (&["--listen", "127.0.0.1", "--drop-status", "5:x"], "COUNT `x`"),
-        (&["--listen", "127.0.0.1", "--start-deg", "1,2"], "six finite angles"),
-        (&["--listen", "127.0.0.1", "--start-move", "11"], "start-move 11 is outside 1..=10"),
+        (
+            &["--listen", "127.0.0.1", "--cycle-ms", "0"],
+            "--cycle-ms 0",
+        ),
+        (
+            &["--listen", "127.0.0.1", "--cycle-ms", "nan"],
+            "--cycle-ms NaN",
+        ),
+        (
+            &["--listen", "127.0.0.1", "--drop-status", "0"],
+            "--drop-status `0`",
+        ),
+        (
+            &["--listen", "127.0.0.1", "--drop-status", "5:x"],
+            "COUNT `x`",
+        ),
+        (
+            &["--listen", "127.0.0.1", "--start-deg", "1,2"],
+            "six finite angles",
+        ),
+        (
+            &["--listen", "127.0.0.1", "--start-move", "11"],
+            "start-move 11 is outside 1..=10",
+        ),
         (
             &["--listen", "127.0.0.1", "--start-deg", "0,0,0,0,180,0"],
             "the start position [0.0, 0.0, 0.0, 0.0, 180.0, 0.0] deg is outside the limits",
@@ -188,7 +228,10 @@ fn bad_arguments_get_a_clear_error() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
-        assert!(stderr.contains(want), "{args:?}: stderr lacks `{want}`: {stderr}");
+        assert!(
+            stderr.contains(want),
+            "{args:?}: stderr lacks `{want}`: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }

@@ -76,6 +76,8 @@ pub struct LinkOptions {
     pub limits_timeout: Duration,
     /// The robot's cycle, if known; otherwise measured from its statuses.
     pub cycle: Option<Duration>,
+    /// SCHED_FIFO priority (1-99) for the driver's I/O thread and the tick, if wanted.
+    pub rt_priority: Option<u8>,
 }
 
 impl LinkOptions {
@@ -92,6 +94,7 @@ impl LinkOptions {
             connect_timeout: Duration::from_secs(2),
             limits_timeout: Duration::from_secs(3),
             cycle: None,
+            rt_priority: None,
         }
     }
 }
@@ -184,6 +187,13 @@ impl RobotLink {
                 "--approach-speed {}: accepted a percentage of the limits above 0 and up to 100",
                 options.approach_pct
             )));
+        }
+        if let Some(p) = options.rt_priority {
+            if !(1..=99).contains(&p) {
+                return Err(LinkError::Options(format!(
+                    "rt priority {p}: SCHED_FIFO priorities are 1 to 99"
+                )));
+            }
         }
         if let Some(max) = options.max_approach_deg {
             if !(max.is_finite() && max >= 0.0) {
@@ -291,33 +301,37 @@ impl RobotLink {
         self.latest.map(|e| e.view)
     }
 
-    /// The robot's cycle from its statuses: the mean inter-arrival over those received so far,
-    /// rounded to 0.5 ms (or checked against the one given in the options).
+    /// The robot's cycle from its statuses: the median inter-arrival of consecutive statuses
+    /// received so far, rounded to 0.5 ms (or checked against the one given in the options).
     fn measure_cycle(&mut self) -> Result<Duration, LinkError> {
         let deadline = Instant::now() + Duration::from_millis(500);
-        let mut first: Option<StatusEvent> = None;
-        let mut last: Option<StatusEvent> = None;
-        loop {
+        let mut previous: Option<StatusEvent> = None;
+        let mut intervals: Vec<u64> = Vec::with_capacity(256);
+        while intervals.len() < 20 {
             while let Some(ev) = self.shared.telemetry.next_status() {
-                first.get_or_insert(ev);
-                last = Some(ev);
-            }
-            if let (Some(a), Some(b)) = (first, last) {
-                if b.view.seq.wrapping_sub(a.view.seq) >= 10 {
-                    break;
+                if let Some(p) = previous {
+                    if ev.view.seq == p.view.seq.wrapping_add(1) {
+                        intervals.push(ev.received_ns.saturating_sub(p.received_ns));
+                    }
                 }
+                previous = Some(ev);
+                self.latest = Some(ev);
+            }
+            if intervals.len() >= 20 {
+                break;
             }
             if Instant::now() > deadline {
-                return Err(LinkError::Cycle(
-                    "the robot sent too few statuses to measure its cycle (fewer than 10 in 0.5 s after its tables)".into(),
-                ));
+                return Err(LinkError::Cycle(format!(
+                    "the robot sent too few statuses to measure its cycle ({} intervals of consecutive statuses in 0.5 s after its tables; 20 are needed)",
+                    intervals.len()
+                )));
             }
             thread::sleep(Duration::from_millis(5));
         }
-        let (a, b) = (first.expect("measured"), last.expect("measured"));
-        self.latest = Some(b);
-        let cycles = b.view.seq.wrapping_sub(a.view.seq) as f64;
-        let measured = (b.received_ns.saturating_sub(a.received_ns)) as f64 / cycles / 1e9;
+        // The median: a host that runs late stretches some intervals and squeezes the next,
+        // and leaves most of them alone.
+        intervals.sort_unstable();
+        let measured = intervals[intervals.len() / 2] as f64 / 1e9;
         match self.options.cycle {
             Some(given) => {
                 let g = given.as_secs_f64();
@@ -445,9 +459,10 @@ impl RobotLink {
         let tick = {
             let shared = Arc::clone(&self.shared);
             let silence = self.options.silence;
+            let rt = self.options.rt_priority;
             thread::Builder::new()
                 .name("deburr-link-tick".into())
-                .spawn(move || tick_loop(session, &shared, link_thread, silence))
+                .spawn(move || tick_loop(session, &shared, link_thread, silence, rt))
                 .map_err(|e| LinkError::LinkThread(e.to_string()))?
         };
         if let Some(control) = &self.control {
@@ -488,6 +503,7 @@ impl RobotLink {
             turnaround_ns: link.turnaround.summary(),
             cycle_time_ns: link.cycle_time.summary(),
             tick_allocations: tick_end.allocations,
+            rt_refused: tick_end.rt_refused.or(link.rt_refused),
             finished,
             ending,
         };

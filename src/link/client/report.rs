@@ -67,6 +67,8 @@ pub struct LinkReport {
     pub cycle_time_ns: LatencySummary,
     /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
     pub tick_allocations: Option<u64>,
+    /// Why the tick's SCHED_FIFO was refused, if it was asked for and refused.
+    pub rt_refused: Option<String>,
     /// The job's last position was executed.
     pub finished: bool,
     /// How the link ended, in words.

@@ -40,6 +40,7 @@ pub(super) struct Shared {
 
 /// What the link thread hands back.
 pub(super) struct LinkThreadEnd {
+    pub(super) rt_refused: Option<String>,
     pub(super) link_end: Option<LinkEnd>,
     pub(super) stats: StmoStats,
     pub(super) turnaround: Latencies,
@@ -49,6 +50,7 @@ pub(super) struct LinkThreadEnd {
 /// What the tick hands back.
 pub(super) struct TickEnd {
     pub(super) state: SessionState,
+    pub(super) rt_refused: Option<String>,
     pub(super) counts: SessionCounts,
     pub(super) ratios: MaxRatios,
     pub(super) allocations: Option<u64>,
@@ -61,7 +63,9 @@ pub(super) fn tick_loop<S: CycleSource>(
     shared: &Shared,
     link: Thread,
     silence: Duration,
+    rt_priority: Option<u8>,
 ) -> TickEnd {
+    let rt_refused = rt_priority.and_then(|p| fifo(p).err());
     let telemetry = &shared.telemetry;
     telemetry.set_tick(thread::current());
     let mut push = |c: Command| shared.positions.push(c).is_ok();
@@ -103,6 +107,7 @@ pub(super) fn tick_loop<S: CycleSource>(
     link.unpark();
     TickEnd {
         state,
+        rt_refused,
         counts: session.counts(),
         ratios: session.commanded_ratios(),
         allocations,
@@ -120,6 +125,7 @@ pub(super) fn link_thread(
 ) -> LinkThreadEnd {
     let addr = options.robot;
     let mut end = LinkThreadEnd {
+        rt_refused: None,
         link_end: None,
         stats: StmoStats::default(),
         turnaround: Latencies::new(),
@@ -131,11 +137,18 @@ pub(super) fn link_thread(
         false,
         shared.telemetry.sink(),
     );
+    // The link thread is on the way of every command too: the same priority as the tick.
+    end.rt_refused = options.rt_priority.and_then(|p| fifo(p).err());
+    let runner_options: Vec<fanuc_ucl::ThreadOption> = options
+        .rt_priority
+        .map(fanuc_ucl::ThreadOption::RtPriority)
+        .into_iter()
+        .collect();
     // fanuc_ucl picks a free local port and then binds it: another process may take it between
     // the two, so try a few times.
     let mut connected = Err(StreamMotionError::NotConnected);
     for _ in 0..5 {
-        connected = driver.connect(&[], &[]);
+        connected = driver.connect(&runner_options, &[]);
         if connected.is_ok() {
             break;
         }
@@ -236,4 +249,20 @@ pub(super) fn link_thread(
     driver.disconnect();
     end.stats = driver.stats();
     end
+}
+
+/// SCHED_FIFO at `priority` for the calling thread.
+fn fifo(priority: u8) -> Result<(), String> {
+    let param = libc::sched_param {
+        sched_priority: priority as libc::c_int,
+    };
+    // SAFETY: sched_setscheduler on the calling thread (0) with a valid parameter.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "SCHED_FIFO priority {priority} refused ({}); the thread runs with the normal scheduler",
+            std::io::Error::last_os_error()
+        ))
+    }
 }
