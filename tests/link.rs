@@ -383,3 +383,138 @@ fn no_robot_at_the_address_is_a_clear_error() {
     assert!(err.to_string().contains(&format!("{addr}:60015")), "{err}");
     assert!(started.elapsed() < Duration::from_secs(10));
 }
+
+#[test]
+fn a_held_job_is_answered_every_cycle_with_the_held_position() {
+    let model = RobotModel::m16ib();
+    let waypoints = corner_waypoints(&model);
+    // Half a second at rest at each corner: the link keeps commanding the held position.
+    let job = WaypointJob::holding(&model, &waypoints, 0.5, 0.008, 60);
+    let start = start_deg(&model, &waypoints[0], [0.0; 6]);
+    let sim = RobotSim::start(&["--start-deg", &start, "--start-move", "3"]);
+    let outcome = stream(&model, options(&sim, 3), job.clone());
+    let end = finish(sim);
+    assert_clean(&outcome, &end.report, &job);
+    let rows = end.record.unwrap().rows;
+    let a = outcome.report.approach_cycles as usize;
+    let held = rows[a..]
+        .windows(2)
+        .filter(|w| (w[0] - w[1]).norm() == 0.0)
+        .count();
+    assert!(held >= 3 * 60, "{held} held cycles");
+    assert_eq!(outcome.report.driver.idle_holds, 0);
+}
+
+#[test]
+fn a_robot_fault_stops_the_link_and_says_the_robot_stopped_taking_commands() {
+    // The robot's J1 jerk limit is a tenth of the model's, and the job is not checked first.
+    let dir = tempfile::tempdir().unwrap();
+    let strict = dir.path().join("strict.toml");
+    let text = deburr::kinematics::model::M16IB_TOML.replacen(
+        "max_jerk_deg_s3 = 1650.0",
+        "max_jerk_deg_s3 = 165.0",
+        1,
+    );
+    std::fs::write(&strict, text).unwrap();
+    let model = RobotModel::m16ib();
+    let waypoints = corner_waypoints(&model);
+    let job = WaypointJob::new(&model, &waypoints, 0.5, 0.008);
+    let start = start_deg(&model, &waypoints[0], [0.0; 6]);
+    let sim = RobotSim::start(&[
+        "--start-deg",
+        &start,
+        "--start-move",
+        "3",
+        "--robot",
+        strict.to_str().unwrap(),
+    ]);
+    let link = RobotLink::connect(&model, options(&sim, 3)).unwrap();
+    let outcome = link.run(job).unwrap();
+    assert!(
+        matches!(
+            outcome.state,
+            SessionState::Stopped(StopReason::NotReady { .. })
+        ),
+        "{:?}",
+        outcome.state
+    );
+    assert!(
+        outcome.report.ending.contains("stopped taking commands"),
+        "{}",
+        outcome.report.ending
+    );
+    let end = finish(sim);
+    assert!(!end.output.status.success());
+    assert_eq!(
+        end.report["faults"][0]["code"], "MOTN-611",
+        "{:#}",
+        end.report
+    );
+    assert_eq!(end.report["ending"], "the client sent a stop packet");
+}
+
+#[test]
+fn limit_tables_that_never_come_are_a_bounded_error() {
+    // A robot that starts and reports its cycle but never answers a table request.
+    let addr = common::stmo::free_robot_address();
+    let socket = UdpSocket::bind((addr, 60015)).unwrap();
+    socket
+        .set_read_timeout(Some(Duration::from_millis(2)))
+        .unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let robot = {
+        let stop = Arc::clone(&stop);
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 2048];
+            let mut client = None;
+            let mut seq = 0u32;
+            let mut next = Instant::now();
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok((n, from)) = socket.recv_from(&mut buf) {
+                    if let Some(fanuc_ucl::stmo::proto::TxPackets::VersionNumberRequest(_)) =
+                        fanuc_ucl::stmo::proto::TxPackets::decode_from(&buf[..n])
+                    {
+                        let reply = RxPackets::VersionNumberResponse(
+                            fanuc_ucl::stmo::proto::VersionNumberResponsePacket { version: 2 },
+                        );
+                        let mut out = [0u8; 64];
+                        let n = reply.encode_into(2, &mut out).unwrap();
+                        socket.send_to(&out[..n], from).unwrap();
+                    }
+                    client = Some(from);
+                }
+                if let Some(to) = client {
+                    if Instant::now() >= next {
+                        next += Duration::from_millis(8);
+                        seq += 1;
+                        let status = RobotStatusPacket::new(seq, 0b0101, seq * 8, [0.0; 9]);
+                        let mut out = [0u8; 512];
+                        let n = RxPackets::RobotStatus(status)
+                            .encode_into(2, &mut out)
+                            .unwrap();
+                        let _ = socket.send_to(&out[..n], to);
+                    }
+                }
+            }
+        })
+    };
+    let started = Instant::now();
+    let err = RobotLink::connect(
+        &RobotModel::m16ib(),
+        LinkOptions {
+            limits_timeout: Duration::from_millis(500),
+            ..LinkOptions::new(addr)
+        },
+    )
+    .err()
+    .expect("no tables");
+    let took = started.elapsed();
+    stop.store(true, Ordering::Relaxed);
+    robot.join().unwrap();
+    println!("gave up on the tables after {took:?}");
+    assert!(
+        matches!(err, LinkError::LimitsTimeout { received: 0, .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("0 of 18 replies"), "{err}");
+}

@@ -187,10 +187,25 @@ pub struct WaypointJob {
 impl WaypointJob {
     /// Through `waypoints` (DH radians), at `fraction` of `model`'s limits, at cycle `dt` s.
     pub fn new(model: &RobotModel, waypoints: &[Joints], fraction: f64, dt: f64) -> WaypointJob {
+        WaypointJob::holding(model, waypoints, fraction, dt, 0)
+    }
+
+    /// The same, holding `hold` cycles at rest at each waypoint between two moves (a stopped
+    /// job: the held position, commanded every cycle).
+    pub fn holding(
+        model: &RobotModel,
+        waypoints: &[Joints],
+        fraction: f64,
+        dt: f64,
+        hold: usize,
+    ) -> WaypointJob {
         let limits = AxisLimits::of_model(model).scaled(fraction);
         let deg = |q: &Joints| -> [f64; JOINTS] { std::array::from_fn(|i| q[i].to_degrees()) };
         let mut rows = vec![waypoints[0]];
-        for pair in waypoints.windows(2) {
+        for (i, pair) in waypoints.windows(2).enumerate() {
+            if i > 0 {
+                rows.extend(std::iter::repeat_n(pair[0], hold));
+            }
             let m = JointMove::plan(deg(&pair[0]), deg(&pair[1]), &limits, dt);
             for n in 1..=m.cycles() {
                 let d = m.at(n);
