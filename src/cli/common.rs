@@ -107,13 +107,18 @@ impl PlanArgs {
     pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
         let cfg = self.resolve_config()?;
         let model = load_model(cfg.robot.as_deref())?;
-        let mut job = cfg.job_spec();
-        // A model file may carry a start guess of its own (another arm needs another branch).
-        if let Some(guess) = model.start_guess {
-            job.initial_guess = guess;
-        }
+        let job = job_for_model(cfg.job_spec(), &model);
         Ok((model, job))
     }
+}
+
+/// The job with the model's own start guess, if the model file carries one (another arm needs
+/// another branch of the first reach).
+pub fn job_for_model(mut job: JobSpec, model: &RobotModel) -> JobSpec {
+    if let Some(guess) = model.start_guess {
+        job.initial_guess = guess;
+    }
+    job
 }
 
 /// A trajectory file, the robot it is read with and the path layout it is compared with.

@@ -33,7 +33,7 @@ impl ConfigCmd {
         if let Some(path) = &self.check {
             let cfg = JobConfig::from_file(path)?;
             let model = cfg.robot_model()?;
-            let job = cfg.job_spec();
+            let job = super::common::job_for_model(cfg.job_spec(), &model);
             println!("{}: ok", path.display());
             println!(
                 "  robot        {} ({})",

@@ -2,9 +2,9 @@
 //! client against before a real robot moves.
 
 use super::common::load_model;
-use super::stream_args::write_atomically;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::app::files::write_atomically;
 use deburr::link::emulator::{udp, DropRule, Emulator, EmulatorConfig};
 use deburr::trj;
 use std::io::Write;

@@ -11,8 +11,6 @@ pub mod seed;
 pub use forward::{
     forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
 };
-pub use model::{
-    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS,
-};
+pub use model::{DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS};
 pub use names::UnknownName;
 pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};
