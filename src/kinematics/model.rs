@@ -545,13 +545,10 @@ fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 }
 
 /// What a model file holds, appended to parse errors so the user sees what would be accepted.
-const MODEL_LAYOUT: &str = "a model file has `name = \"...\"` (and optionally \
-    `start_guess_rad = [six angles]`), a [tool] table with `translation_m = [x, y, z]` and \
-    `rpy_deg = [roll, pitch, yaw]`, a [controller] table with `sign = [six of 1 or -1]`, \
-    `offset_deg = [six angles]`, `j2_j3_coupled = true|false` (and optionally `min_deg`, \
-    `max_deg`), and six [[joint]] tables with the numbers `a_m`, `d_m`, `alpha_deg`, `min_rad`, \
-    `max_rad`, `max_speed_deg_s`, `max_accel_deg_s2` and `max_jerk_deg_s3` \
-    (see deploy/robots/m16ib.toml)";
+const MODEL_LAYOUT: &str = "a model file has `name`, a [tool] table with \
+    `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, a [controller] table \
+    (`sign`, `offset_deg`, `j2_j3_coupled`) and six [[joint]] tables (see \
+    deploy/robots/m16ib.toml)";
 
 /// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
 fn toml_message(text: &str, e: &toml::de::Error) -> String {
