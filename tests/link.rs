@@ -54,9 +54,11 @@ fn start_deg(model: &RobotModel, q: &Joints, offset: [f64; 6]) -> String {
         .join(",")
 }
 
+/// The link's options for `sim`, SCHED_FIFO asked as for the emulator.
 fn options(sim: &RobotSim, start_move: u8) -> LinkOptions {
     LinkOptions {
         start_move,
+        rt_priority: Some(common::stmo::RT_PRIORITY.parse().unwrap()),
         ..LinkOptions::new(sim.addr)
     }
 }
@@ -109,6 +111,8 @@ fn assert_clean(outcome: &LinkOutcome, report: &serde_json::Value, job: &Waypoin
 }
 
 fn run_clean(model_file: Option<&str>, cycle_ms: &str, start_move: u8, drops: &[&str]) {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     let model = match model_file {
         Some(_) => m16ib20(),
         None => RobotModel::m16ib(),
@@ -188,6 +192,8 @@ fn lost_statuses_single_and_in_bursts_up_to_4_do_not_fault_with_start_move_5() {
 
 #[test]
 fn a_second_sender_on_loopback_is_ignored_and_counted() {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     let model = RobotModel::m16ib();
     let waypoints = corner_waypoints(&model);
     let job = WaypointJob::new(&model, &waypoints, 0.5, 0.008);
@@ -237,6 +243,8 @@ fn a_second_sender_on_loopback_is_ignored_and_counted() {
 
 #[test]
 fn an_emulator_killed_mid_stream_ends_the_link_with_a_clear_reason() {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     let model = RobotModel::m16ib();
     let waypoints = corner_waypoints(&model);
     let job = WaypointJob::new(&model, &waypoints, 0.5, 0.008);
@@ -275,6 +283,8 @@ fn an_emulator_killed_mid_stream_ends_the_link_with_a_clear_reason() {
 
 #[test]
 fn an_estop_stops_the_link_and_says_so() {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     let model = RobotModel::m16ib();
     let waypoints = corner_waypoints(&model);
     let job = WaypointJob::new(&model, &waypoints, 0.5, 0.008);
@@ -386,6 +396,8 @@ fn no_robot_at_the_address_is_a_clear_error() {
 
 #[test]
 fn a_held_job_is_answered_every_cycle_with_the_held_position() {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     let model = RobotModel::m16ib();
     let waypoints = corner_waypoints(&model);
     // Half a second at rest at each corner: the link keeps commanding the held position.
@@ -407,6 +419,8 @@ fn a_held_job_is_answered_every_cycle_with_the_held_position() {
 
 #[test]
 fn a_robot_fault_stops_the_link_and_says_the_robot_stopped_taking_commands() {
+    // Streaming at 4-8 ms is judged by the robot: one stream at a time on two cores.
+    let _serial = common::serial();
     // The robot's J1 jerk limit is a tenth of the model's, and the job is not checked first.
     let dir = tempfile::tempdir().unwrap();
     let strict = dir.path().join("strict.toml");

@@ -188,7 +188,7 @@ fn bad_arguments_get_a_clear_error() {
     let taken = free_robot_address();
     let _holder = UdpSocket::bind(SocketAddr::new(taken, 60015)).unwrap();
     let taken = taken.to_string();
-    let cases: [(&[&str], &str); 9] = [
+    let cases: [(&[&str], &str); 10] = [
         (&["--listen", "nowhere"], "--listen nowhere: not an address"),
         (
             &["--listen", "127.0.0.1", "--cycle-ms", "0"],
@@ -219,6 +219,10 @@ fn bad_arguments_get_a_clear_error() {
             "the start position [0.0, 0.0, 0.0, 0.0, 180.0, 0.0] deg is outside the limits",
         ),
         (&["--listen", &taken], "cannot listen on"),
+        (
+            &["--listen", "127.0.0.1", "--rt-priority", "0"],
+            "--rt-priority 0: accepted a SCHED_FIFO priority from 1 to 99",
+        ),
     ];
     for (args, want) in cases {
         let out = common::deburr()

@@ -56,6 +56,10 @@ pub struct RobotSimCmd {
     /// Press the e-stop at this cycle (status sequence number): SYSRDY and ready bits drop.
     #[arg(long, value_name = "CYCLE")]
     estop_at: Option<u32>,
+    /// Run the robot's cycle loop at this SCHED_FIFO priority (1-99), memory locked, as a robot
+    /// controller's is hard real-time [default: the normal scheduler].
+    #[arg(long, value_name = "P")]
+    rt_priority: Option<u8>,
     /// End the session when the client has sent nothing for this many seconds.
     #[arg(
         long,
@@ -115,6 +119,11 @@ impl RobotSimCmd {
                 self.client_timeout_s
             );
         }
+        if let Some(p) = self.rt_priority {
+            if !(1..=99).contains(&p) {
+                bail!("--rt-priority {p}: accepted a SCHED_FIFO priority from 1 to 99");
+            }
+        }
         let drops = self
             .drop_status
             .iter()
@@ -138,6 +147,9 @@ impl RobotSimCmd {
         let socket =
             UdpSocket::bind(listen).with_context(|| format!("cannot listen on {listen} (UDP)"))?;
         deburr::stream::signals::install();
+        if let Some(p) = self.rt_priority {
+            real_time(p);
+        }
         println!(
             "robot-sim: listening on {listen} ({name}, cycle {} ms, START_MOVE {})",
             self.cycle_ms, self.start_move
@@ -192,5 +204,27 @@ impl RobotSimCmd {
         } else {
             ExitCode::FAILURE
         })
+    }
+}
+
+/// SCHED_FIFO at `priority` and all memory locked, or a note of what the OS refused.
+fn real_time(priority: u8) {
+    let param = libc::sched_param {
+        sched_priority: priority as libc::c_int,
+    };
+    // SAFETY: sched_setscheduler on this thread with a valid parameter; mlockall with flags.
+    unsafe {
+        if libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) != 0 {
+            eprintln!(
+                "robot-sim: SCHED_FIFO {priority} refused ({}); running with the normal scheduler",
+                std::io::Error::last_os_error()
+            );
+        }
+        if libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) != 0 {
+            eprintln!(
+                "robot-sim: mlockall refused ({})",
+                std::io::Error::last_os_error()
+            );
+        }
     }
 }

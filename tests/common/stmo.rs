@@ -13,6 +13,10 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+/// The SCHED_FIFO priority the tests ask for the emulator and the link (refused: normal
+/// scheduler).
+pub const RT_PRIORITY: &str = "20";
+
 /// A loopback address (127.a.b.1) whose Stream Motion port 60015 is free: fanuc_ucl's client
 /// always sends to that port, so each emulator needs an address of its own. The second octet
 /// comes from the process id, the third from a counter, so parallel tests do not collide.
@@ -68,6 +72,9 @@ impl RobotSim {
             .arg(&report)
             .arg("--record")
             .arg(&record)
+            // A robot controller is hard real-time: its emulator asks SCHED_FIFO (and runs on
+            // the normal scheduler where that is refused).
+            .args(["--rt-priority", RT_PRIORITY])
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())

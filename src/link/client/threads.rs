@@ -139,18 +139,27 @@ pub(super) fn link_thread(
     );
     // The link thread is on the way of every command too: the same priority as the tick.
     end.rt_refused = options.rt_priority.and_then(|p| fifo(p).err());
-    let runner_options: Vec<fanuc_ucl::ThreadOption> = options
+    let mut runner_options: Vec<fanuc_ucl::ThreadOption> = options
         .rt_priority
         .map(fanuc_ucl::ThreadOption::RtPriority)
         .into_iter()
         .collect();
     // fanuc_ucl picks a free local port and then binds it: another process may take it between
-    // the two, so try a few times.
+    // the two, so try a few times. A refused SCHED_FIFO fails its connect: then connect without.
     let mut connected = Err(StreamMotionError::NotConnected);
     for _ in 0..5 {
         connected = driver.connect(&runner_options, &[]);
         if connected.is_ok() {
             break;
+        }
+        if !runner_options.is_empty() {
+            if let Err(e) = &connected {
+                end.rt_refused.get_or_insert(format!(
+                    "SCHED_FIFO for fanuc_ucl's I/O thread refused ({e}); it runs with the normal scheduler"
+                ));
+            }
+            runner_options.clear();
+            continue;
         }
         thread::sleep(Duration::from_millis(20));
     }
