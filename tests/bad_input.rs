@@ -140,6 +140,29 @@ fn cases() -> Vec<Case> {
             &["joint 6", "max_speed_deg_s = -520", "must be above 0"],
         ),
         bad_robot(
+            "model with a zero acceleration limit",
+            model_with("max_accel_deg_s2 = 700.0", "max_accel_deg_s2 = 0.0"),
+            &["joint 4", "max_accel_deg_s2 = 0", "must be above 0"],
+        ),
+        bad_robot(
+            "model with a negative jerk limit",
+            model_with("max_jerk_deg_s3 = 1750.0", "max_jerk_deg_s3 = -1750.0"),
+            &["joint 3", "max_jerk_deg_s3 = -1750", "must be above 0"],
+        ),
+        bad_robot(
+            "model with an infinite jerk limit",
+            model_with("max_jerk_deg_s3 = 5200.0", "max_jerk_deg_s3 = inf"),
+            &["joint 6 max_jerk_deg_s3 = inf is not a finite number"],
+        ),
+        bad_robot(
+            "model without an acceleration limit",
+            model_with("max_accel_deg_s2 = 330.0\n", ""),
+            &[
+                "joint 1: max_accel_deg_s2 is missing",
+                "a number above 0 in deg/s^2",
+            ],
+        ),
+        bad_robot(
             "model with an unknown key",
             model_with("a_m = 0.770\n", "a_m = 0.770\nlength_m = 3\n"),
             &[

@@ -1,5 +1,6 @@
 //! Fuzz target: the robot model parser on arbitrary text. It must never panic, and a model it
-//! accepts must hold what the checks promise: finite numbers, min < max, speeds above 0.
+//! accepts must hold what the checks promise: finite numbers, min < max, speed, acceleration and
+//! jerk limits above 0.
 
 #![no_main]
 
@@ -14,7 +15,16 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     for j in &model.joints {
-        for v in [j.a, j.d, j.alpha, j.min, j.max, j.max_speed] {
+        for v in [
+            j.a,
+            j.d,
+            j.alpha,
+            j.min,
+            j.max,
+            j.max_speed,
+            j.max_accel,
+            j.max_jerk,
+        ] {
             assert!(v.is_finite(), "an accepted model holds {v}");
         }
         assert!(
@@ -24,6 +34,8 @@ fuzz_target!(|data: &[u8]| {
             j.max
         );
         assert!(j.max_speed > 0.0, "accepted speed {}", j.max_speed);
+        assert!(j.max_accel > 0.0, "accepted acceleration {}", j.max_accel);
+        assert!(j.max_jerk > 0.0, "accepted jerk {}", j.max_jerk);
     }
     assert!(model.tool_rotation.iter().all(|v| v.is_finite()));
     assert!(model.tool_translation.iter().all(|v| v.is_finite()));

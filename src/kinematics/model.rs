@@ -246,8 +246,9 @@ struct JointFile {
     min_rad: f64,
     max_rad: f64,
     max_speed_deg_s: f64,
-    max_accel_deg_s2: f64,
-    max_jerk_deg_s3: f64,
+    // Optional in serde only, so that a missing limit gets a message naming its joint.
+    max_accel_deg_s2: Option<f64>,
+    max_jerk_deg_s3: Option<f64>,
 }
 
 impl RobotModel {
@@ -317,8 +318,22 @@ impl RobotModel {
             let min = finite(j.min_rad, key("min_rad"))?;
             let max = finite(j.max_rad, key("max_rad"))?;
             let speed = finite_deg(j.max_speed_deg_s, key("max_speed_deg_s"))?;
-            let accel = finite_deg(j.max_accel_deg_s2, key("max_accel_deg_s2"))?;
-            let jerk = finite_deg(j.max_jerk_deg_s3, key("max_jerk_deg_s3"))?;
+            let required = |value: Option<f64>, name: &str, unit: &str| {
+                value.ok_or_else(|| {
+                    err(format!(
+                        "joint {}: {name} is missing; every [[joint]] needs it, a number above 0 in {unit} (the built-in M-16iB assumes 2 x max speed per second for acceleration, 10 x max speed per second squared for jerk)",
+                        i + 1
+                    ))
+                })
+            };
+            let accel = finite_deg(
+                required(j.max_accel_deg_s2, "max_accel_deg_s2", "deg/s^2")?,
+                key("max_accel_deg_s2"),
+            )?;
+            let jerk = finite_deg(
+                required(j.max_jerk_deg_s3, "max_jerk_deg_s3", "deg/s^3")?,
+                key("max_jerk_deg_s3"),
+            )?;
             if min >= max {
                 return Err(err(format!(
                     "joint {}: min_rad = {min} is not below max_rad = {max}; the limits must satisfy min < max",
@@ -597,6 +612,16 @@ mod tests {
                 "rpy_deg = [0.0, 1e308, 0.0]",
                 "tool.rpy_deg[1]",
             ),
+            (
+                "max_accel_deg_s2 = 700.0",
+                "max_accel_deg_s2 = 1e308",
+                "joint 4 max_accel_deg_s2",
+            ),
+            (
+                "max_jerk_deg_s3 = 1750.0",
+                "max_jerk_deg_s3 = 1e308",
+                "joint 3 max_jerk_deg_s3",
+            ),
         ] {
             let text = M16IB_TOML.replacen(from, to, 1);
             let e = RobotModel::from_toml_str(&text, "m.toml").unwrap_err();
@@ -641,7 +666,7 @@ mod tests {
             (
                 "max_jerk_deg_s3 = 1650.0\n",
                 "",
-                "missing field `max_jerk_deg_s3`",
+                "joint 1: max_jerk_deg_s3 is missing",
             ),
             (
                 "j2_j3_coupled = false\n",
@@ -674,6 +699,61 @@ mod tests {
         assert_eq!(m.start_guess, None);
         assert!((m.joints[3].max_accel - 700f64.to_radians()).abs() < 1e-12);
         assert!((m.joints[5].max_jerk - 5200f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn built_in_accel_and_jerk_are_2x_and_10x_the_speed() {
+        let m = RobotModel::m16ib();
+        for (j, (accel, jerk)) in [
+            (330.0, 1650.0),
+            (330.0, 1650.0),
+            (350.0, 1750.0),
+            (700.0, 3500.0),
+            (680.0, 3400.0),
+            (1040.0, 5200.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let joint = &m.joints[j];
+            assert!((joint.max_accel - deg_to_rad(accel)).abs() < 1e-12, "J{}", j + 1);
+            assert!((joint.max_jerk - deg_to_rad(jerk)).abs() < 1e-12, "J{}", j + 1);
+            assert!((joint.max_accel - 2.0 * joint.max_speed).abs() < 1e-12);
+            assert!((joint.max_jerk - 10.0 * joint.max_speed).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn accel_and_jerk_limits_are_required_finite_and_positive() {
+        let cases = [
+            (
+                "max_accel_deg_s2 = 330.0\n",
+                "",
+                "joint 1: max_accel_deg_s2 is missing",
+            ),
+            (
+                "max_accel_deg_s2 = 350.0",
+                "max_accel_deg_s2 = nan",
+                "joint 3 max_accel_deg_s2 = NaN is not a finite number",
+            ),
+            (
+                "max_jerk_deg_s3 = 3500.0",
+                "max_jerk_deg_s3 = inf",
+                "joint 4 max_jerk_deg_s3 = inf is not a finite number",
+            ),
+            (
+                "max_accel_deg_s2 = 680.0",
+                "max_accel_deg_s2 = -2.0",
+                "joint 5: max_accel_deg_s2 = -2; a joint acceleration limit must be above 0",
+            ),
+        ];
+        for (from, to, expected) in cases {
+            assert!(M16IB_TOML.contains(from), "{from}");
+            let text = M16IB_TOML.replacen(from, to, 1);
+            let e = RobotModel::from_toml_str(&text, "m.toml").unwrap_err();
+            assert!(e.to_string().contains(expected), "{e}");
+            assert!(e.to_string().starts_with("robot model m.toml"), "{e}");
+        }
     }
 
     #[test]
