@@ -16,6 +16,8 @@ pub mod job;
 pub mod kinematics;
 /// The robot link: FANUC Stream Motion over UDP, its client and a robot emulator.
 pub mod link;
+/// Limit ratios, the C2 servo-rate interpolator and the jerk-limited time scale (pure, no I/O).
+pub mod motion;
 /// The offline pipelines: a whole job planned into a `.trj` file, any `.trj` file checked.
 pub mod offline;
 /// Statistics, histograms and reports of plans and streams.
