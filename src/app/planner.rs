@@ -43,6 +43,7 @@ pub fn run_streaming_planner(
         PlannerInput::Replay(path) => {
             let check = ReplayCheck {
                 path: job.path,
+                timing: job.timing,
                 task: job.reach.task,
                 tolerances: Tolerances::from(&job.reach),
             };

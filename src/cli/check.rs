@@ -1,5 +1,6 @@
-//! `deburr check`: reads any trajectory file and reports limit and speed violations, and, where
-//! the rows follow the default path layout, the error against the targets.
+//! `deburr check`: reads any trajectory file and reports limit, speed, acceleration and jerk
+//! violations (at the file's dt and after servo-rate interpolation), and, where the rows follow
+//! the default path layout, the error against the targets.
 
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::Result;
@@ -24,8 +25,14 @@ impl CheckCmd {
         let input = &self.input;
         let model = load_model(input.robot.as_deref())?;
         let t = input.read()?;
-        let report =
-            offline::check_trajectory(&input.file, &t, &model, input.points_per_edge, self.task);
+        let report = offline::check_trajectory(
+            &input.file,
+            &t,
+            &model,
+            input.points_per_edge,
+            self.task,
+            input.timing(),
+        );
         print!("{}", report.text());
         if let Some(violations) = report.violations() {
             eprintln!("error: {violations}");

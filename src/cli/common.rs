@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use deburr::job::{whole_turns, BlockPath, JobConfig, JobSpec, Profile};
+use deburr::job::{timed_layout, whole_turns, BlockPath, JobConfig, JobSpec, Profile, Timing};
 use deburr::kinematics::{RobotModel, TaskMode};
 use deburr::trj::{self, Trajectory};
 use std::path::{Path, PathBuf};
@@ -17,6 +17,11 @@ pub fn task_values() -> impl TypedValueParser<Value = TaskMode> {
 /// The `--profile` values: [`Profile`]'s names, each with what it is.
 pub fn profile_values() -> impl TypedValueParser<Value = Profile> {
     named(Profile::ALL.map(|p| (p.name(), p.summary())))
+}
+
+/// The `--timing` values: [`Timing`]'s names, each with what it is.
+pub fn timing_values() -> impl TypedValueParser<Value = Timing> {
+    named(Timing::ALL.map(|t| (t.name(), t.summary())))
 }
 
 /// A value parser of the `(name, help)` pairs, parsed by the type's own `FromStr`.
@@ -53,6 +58,9 @@ pub struct PlanArgs {
     /// exact, or seed to reproduce the 2006 MATLAB program [default: exact].
     #[arg(long, value_parser = profile_values())]
     pub profile: Option<Profile>,
+    /// How the rows are timed along each edge [default: smooth].
+    #[arg(long, value_parser = timing_values())]
+    pub timing: Option<Timing>,
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
@@ -81,6 +89,9 @@ impl PlanArgs {
         if let Some(v) = self.profile {
             cfg.profile = v;
         }
+        if let Some(v) = self.timing {
+            cfg.timing = v;
+        }
         if let Some(v) = &self.robot {
             cfg.robot = Some(v.clone());
         }
@@ -103,11 +114,13 @@ impl PlanArgs {
         Ok(cfg)
     }
 
-    /// The robot model and checked job these options describe.
+    /// The robot model and checked job these options describe, the job's path with the spacing
+    /// its timing gives the rows on this robot (so `job.path.target(row)` is row's target).
     pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
         let cfg = self.resolve_config()?;
         let model = load_model(cfg.robot.as_deref())?;
-        let job = job_for_model(cfg.job_spec(), &model);
+        let mut job = job_for_model(cfg.job_spec(), &model);
+        job.path = job.path_for(&model);
         Ok((model, job))
     }
 }
@@ -137,6 +150,10 @@ pub struct TrajectoryArgs {
         value_parser = clap::value_parser!(u32).range(1..)
     )]
     pub points_per_edge: u32,
+    /// The timing the rows were planned with (where along each edge row k lies); the 2006
+    /// program's files are uniform [default: smooth].
+    #[arg(long, value_parser = timing_values())]
+    pub timing: Option<Timing>,
 }
 
 impl TrajectoryArgs {
@@ -145,13 +162,19 @@ impl TrajectoryArgs {
         Ok(trj::read_file(&self.file, None)?)
     }
 
-    /// The default path with `points_per_edge`, if `rows` is a whole number of its turns.
-    pub fn layout(&self, rows: usize) -> Option<BlockPath> {
+    /// The timing the rows were planned with.
+    pub fn timing(&self) -> Timing {
+        self.timing.unwrap_or_default()
+    }
+
+    /// The default path with `points_per_edge`, if `t`'s rows are a whole number of its turns,
+    /// its rows spaced by the timing for `model` at `t`'s dt (the reach in `task`).
+    pub fn layout(&self, model: &RobotModel, t: &Trajectory, task: TaskMode) -> Option<BlockPath> {
         let path = BlockPath {
             points_per_edge: self.points_per_edge,
             ..BlockPath::default()
         };
-        whole_turns(&path, rows)
+        whole_turns(&path, t.rows.len()).map(|l| timed_layout(model, &l, t.dt, task, self.timing()))
     }
 }
 

@@ -43,13 +43,14 @@ impl ConfigCmd {
                     .map_or("built in".to_string(), |p| p.display().to_string())
             );
             println!(
-                "  job          {} setpoints ({} turns x 4 edges x {} per edge), dt {} s, task {}, profile {}",
+                "  job          {} setpoints ({} turns x 4 edges x {} per edge), dt {} s, task {}, profile {}, timing {}",
                 job.path.rows(),
                 job.path.turns,
                 job.path.points_per_edge,
                 job.dt,
                 cfg.task,
-                cfg.profile
+                cfg.profile,
+                cfg.timing
             );
             println!(
                 "  stream       period {} ms, lookahead {}, service {}, iceoryx2 config {}",

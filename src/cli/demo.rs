@@ -57,6 +57,9 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
     if let Some(v) = plan.profile {
         push("--profile", v.to_string());
     }
+    if let Some(v) = plan.timing {
+        push("--timing", v.to_string());
+    }
     if let Some(v) = &plan.robot {
         args.push("--robot".into());
         args.push(v.into());

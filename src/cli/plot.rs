@@ -77,6 +77,10 @@ fn read_to_plot(input: &TrajectoryArgs) -> Result<Trajectory> {
 struct JointsArgs {
     #[command(flatten)]
     input: TrajectoryArgs,
+    /// Also draw every joint's velocity and acceleration under the angles, as a percentage of
+    /// its limit.
+    #[arg(long)]
+    derivatives: bool,
     #[command(flatten)]
     out: OutArgs,
 }
@@ -153,14 +157,19 @@ impl PlotCmd {
     pub fn run(self) -> Result<ExitCode> {
         match self.what {
             PlotWhat::Joints(a) => {
-                let size = a.out.resolve(joints::SIZE)?;
+                let size = a.out.resolve(if a.derivatives {
+                    joints::SIZE_WITH_DERIVATIVES
+                } else {
+                    joints::SIZE
+                })?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let picture = JointsPlot {
                     model: &model,
                     trajectory: &t,
-                    layout: a.input.layout(t.rows.len()),
+                    layout: a.input.layout(&model, &t, TaskMode::Full),
                     title: title(&a.input.file),
+                    derivatives: a.derivatives,
                 };
                 plot::render(&picture, &a.out.out, size)?;
                 done(&a.out.out, size)
@@ -170,7 +179,7 @@ impl PlotCmd {
                 let at = a.at.as_deref().map(parse_fractions).transpose()?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
-                let layout = a.input.layout(t.rows.len());
+                let layout = a.input.layout(&model, &t, TaskMode::Full);
                 let at =
                     at.unwrap_or_else(|| robot::default_moments(t.rows.len(), layout.as_ref()));
                 let picture = RobotPlot {
@@ -204,7 +213,7 @@ impl PlotCmd {
                 let size = a.out.resolve(errors::SIZE)?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
-                let Some(layout) = a.input.layout(t.rows.len()) else {
+                let Some(layout) = a.input.layout(&model, &t, a.task) else {
                     bail!(
                         "{}: {} rows is not a whole number of turns of 4 x {} rows, so the rows cannot be matched with path targets; pass the plan's --points-per-edge N",
                         a.input.file.display(),

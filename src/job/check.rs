@@ -413,7 +413,7 @@ mod tests {
             .collect();
         let check = PathCheck::new(
             &model,
-            job.path,
+            job.path_for(&model),
             TaskMode::Full,
             Tolerances::from(&job.reach),
         );

@@ -1,5 +1,11 @@
 //! The deburring path of SPEC section 5 as data: the four edges of a square projected onto a
-//! sphere, the tool normal to the sphere, and the row layout every other tool relies on.
+//! sphere, the tool normal to the sphere, the row layout every other tool relies on, and where
+//! along its edge each row lies (the spacing: uniform steps, or the smooth timing law).
+//!
+//! Each edge keeps one x or y coordinate fixed, so it is an arc of the circle where that plane
+//! cuts the sphere: its arc length is `rho * |phi_b - phi_a|` with `rho = sqrt(r^2 - h^2)` and
+//! `phi = asin(w / rho)`, w the moving coordinate from the centre. Constant feed (arc length per
+//! second) is constant speed in `phi`, so the smooth law needs no numerical arc-length inverse.
 
 use super::setting::InvalidValue;
 use crate::kinematics::Target;
@@ -22,6 +28,86 @@ pub struct BlockPath {
     pub points_per_edge: u32,
     /// Continuous turns around the block.
     pub turns: u32,
+    /// Where along its edge row `e*N + k` lies. Derived from the job's timing and the robot
+    /// (see `JobSpec::path_for`); the default is the uniform steps of the first version.
+    #[serde(default)]
+    pub spacing: Spacing,
+}
+
+/// Where row `e*N + k` lies along edge e, given x = k / N, the fraction of the edge's time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Spacing {
+    /// At x of the straight x-y line between the corners, lifted onto the sphere: equal x-y
+    /// steps, a 3-D speed that varies along the edge and is at full feed at the corners (the
+    /// first version's rows, and the seed's targets).
+    #[default]
+    Uniform,
+    /// The smooth rest-to-rest law [`smooth_arc_fraction`]: at rest at each corner, a ramp of
+    /// `ramp_fraction` of the edge's time at each end (quintic-smoothstep speed: jerk
+    /// continuous), constant feed along the arc in between.
+    Smooth {
+        /// The share of the edge's time each ramp takes, in (0, 0.5].
+        ramp_fraction: f64,
+    },
+}
+
+/// The fraction of the edge's arc covered at fraction `x` of its time under the smooth law with
+/// ramps of `ramp` (in (0, 0.5]; taken into that range) at both ends: `[u, du/dx, d2u/dx2,
+/// d3u/dx3]`. The speed ramps as `g(y) = 10 y^3 - 15 y^4 + 6 y^5` (y = x / ramp), so speed,
+/// acceleration and jerk are continuous and zero at the corners; the cruise speed is
+/// `1 / (1 - ramp)`.
+pub fn smooth_arc_law(x: f64, ramp: f64) -> [f64; 4] {
+    let x = x.clamp(0.0, 1.0);
+    // The spacing is derived, never typed in; a ramp outside the law's range is taken into it.
+    let ramp = if ramp.is_nan() {
+        0.5
+    } else {
+        ramp.clamp(1e-6, 0.5)
+    };
+    let vc = 1.0 / (1.0 - ramp);
+    let ramp_at = |y: f64| {
+        let (y2, y3) = (y * y, y * y * y);
+        let u = vc * ramp * y2 * y2 * (y2 - 3.0 * y + 2.5);
+        let g = y3 * (10.0 - 15.0 * y + 6.0 * y2);
+        let g1 = 30.0 * y2 * (1.0 - y) * (1.0 - y);
+        let g2 = 60.0 * y * (1.0 - y) * (1.0 - 2.0 * y);
+        (u, vc * g, vc * g1 / ramp, vc * g2 / (ramp * ramp))
+    };
+    if x < ramp {
+        let (u, u1, u2, u3) = ramp_at(x / ramp);
+        [u, u1, u2, u3]
+    } else if x > 1.0 - ramp {
+        let (u, u1, u2, u3) = ramp_at((1.0 - x) / ramp);
+        [1.0 - u, u1, -u2, u3]
+    } else {
+        [vc * (x - 0.5 * ramp), vc, 0.0, 0.0]
+    }
+}
+
+/// The fraction of the edge's arc covered at fraction `x` of its time (see [`smooth_arc_law`]).
+pub fn smooth_arc_fraction(x: f64, ramp: f64) -> f64 {
+    smooth_arc_law(x, ramp)[0]
+}
+
+/// One edge as an arc of a circle on the sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeArc {
+    /// The coordinate (0 = x, 1 = y) that moves along the edge; the other stays at the corner's.
+    pub moving: usize,
+    /// Radius of the circle the edge lies on, metres.
+    pub rho: f64,
+    /// Angle of the first corner on that circle, from the top, radians.
+    pub phi_start: f64,
+    /// Angle of the second corner, radians.
+    pub phi_end: f64,
+}
+
+impl EdgeArc {
+    /// The edge's arc length, metres.
+    pub fn length(&self) -> f64 {
+        self.rho * (self.phi_end - self.phi_start).abs()
+    }
 }
 
 impl Default for BlockPath {
@@ -33,6 +119,7 @@ impl Default for BlockPath {
             spin_reference: [0.0, -1.0, 0.0],
             points_per_edge: 100,
             turns: 4,
+            spacing: Spacing::Uniform,
         }
     }
 }
@@ -240,16 +327,61 @@ impl BlockPath {
         )
     }
 
-    /// The target pose of row `row` (exact layout: `corner_e + k/N (corner_e+1 - corner_e)`).
+    /// Edge `e` (0..4, wrapping) as an arc of a circle on the sphere.
+    pub fn edge_arc(&self, e: u32) -> EdgeArc {
+        let a = self.corner_xy(e);
+        let b = self.corner_xy(e + 1);
+        let moving = if a[0] == b[0] { 1 } else { 0 };
+        let fixed = 1 - moving;
+        let offset = a[fixed] - self.centre[fixed];
+        let rho = (self.radius * self.radius - offset * offset).sqrt();
+        let angle = |w: f64| ((w - self.centre[moving]) / rho).asin();
+        EdgeArc {
+            moving,
+            rho,
+            phi_start: angle(a[moving]),
+            phi_end: angle(b[moving]),
+        }
+    }
+
+    /// The point of edge `e` at fraction `u` of its arc length (u may lie a little outside
+    /// [0, 1]: the same circle continued past the corner).
+    pub fn point_on_edge(&self, e: u32, u: f64) -> Vector3<f64> {
+        let mut xy = self.corner_xy(e);
+        if u != 0.0 {
+            let arc = self.edge_arc(e);
+            let phi = arc.phi_start + u * (arc.phi_end - arc.phi_start);
+            xy[arc.moving] = self.centre[arc.moving] + arc.rho * phi.sin();
+        }
+        self.lift(xy[0], xy[1])
+    }
+
+    /// The target pose at `point` on the sphere.
+    pub fn target_at(&self, point: Vector3<f64>) -> Target {
+        Target {
+            position: point,
+            rotation: self.orientation_at(&point),
+        }
+    }
+
+    /// The target pose of row `row`: row `e*N + k` at k/N of edge e's time, placed by the
+    /// spacing (uniform: `corner_e + k/N (corner_e+1 - corner_e)` in x-y; smooth: the smooth
+    /// law's fraction of the arc).
     pub fn target(&self, row: u64) -> Target {
         let place = self.place(row);
-        let a = self.corner_xy(place.edge);
-        let b = self.corner_xy(place.edge + 1);
         let f = place.index_in_edge as f64 / self.points_per_edge as f64;
-        let p = self.lift(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
-        Target {
-            position: p,
-            rotation: self.orientation_at(&p),
+        match self.spacing {
+            Spacing::Uniform => {
+                let a = self.corner_xy(place.edge);
+                let b = self.corner_xy(place.edge + 1);
+                let p = self.lift(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
+                Target {
+                    position: p,
+                    rotation: self.orientation_at(&p),
+                }
+            }
+            Spacing::Smooth { ramp_fraction } => self
+                .target_at(self.point_on_edge(place.edge, smooth_arc_fraction(f, ramp_fraction))),
         }
     }
 }
@@ -305,6 +437,82 @@ mod tests {
         assert!((t.rotation.transpose() * t.rotation - Matrix3::identity()).norm() < 1e-12);
         assert!((t.rotation.determinant() - 1.0).abs() < 1e-12);
         assert!(((t.position - c).norm() - path.radius).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_smooth_law_rests_at_the_corners_and_cruises_between() {
+        for ramp in [0.01, 0.1, 0.25, 0.5] {
+            assert_eq!(smooth_arc_law(0.0, ramp), [0.0, 0.0, 0.0, 0.0]);
+            let end = smooth_arc_law(1.0, ramp);
+            assert!((end[0] - 1.0).abs() < 1e-15 && end[1].abs() < 1e-15 && end[2].abs() < 1e-12);
+            // Continuous at the ramp ends, and each derivative is that of the one before.
+            for x in [ramp, 1.0 - ramp] {
+                let (a, b) = (
+                    smooth_arc_law(x - 1e-12, ramp),
+                    smooth_arc_law(x + 1e-12, ramp),
+                );
+                for d in 0..3 {
+                    assert!((a[d] - b[d]).abs() < 1e-8 / ramp, "ramp {ramp} x {x} d{d}");
+                }
+            }
+            let h = 1e-7;
+            for x in [0.3 * ramp, 0.5, 1.0 - 0.6 * ramp] {
+                let (m, c, p) = (
+                    smooth_arc_law(x - h, ramp),
+                    smooth_arc_law(x, ramp),
+                    smooth_arc_law(x + h, ramp),
+                );
+                for d in 0..3 {
+                    let fd = (p[d] - m[d]) / (2.0 * h);
+                    assert!(
+                        (fd - c[d + 1]).abs() < 1e-4 * (1.0 + c[d + 1].abs()) / (ramp * ramp),
+                        "ramp {ramp} x {x} d{d}: {fd} vs {}",
+                        c[d + 1]
+                    );
+                }
+            }
+            assert_eq!(smooth_arc_law(0.5, ramp)[1], 1.0 / (1.0 - ramp));
+        }
+    }
+
+    #[test]
+    fn edges_are_arcs_and_the_smooth_spacing_keeps_corners_and_the_surface() {
+        let path = BlockPath {
+            points_per_edge: 20,
+            turns: 1,
+            spacing: Spacing::Smooth { ramp_fraction: 0.2 },
+            ..BlockPath::default()
+        };
+        path.validate().unwrap();
+        let uniform = BlockPath {
+            spacing: Spacing::Uniform,
+            ..path
+        };
+        for e in 0..4u32 {
+            let arc = path.edge_arc(e);
+            // 0.125 from the centre in one coordinate: rho = sqrt(0.25^2 - 0.125^2).
+            assert!((arc.rho - (0.0625f64 - 0.015625).sqrt()).abs() < 1e-15);
+            assert!((arc.length() - arc.rho * 2.0 * (0.125 / arc.rho).asin()).abs() < 1e-15);
+            let row = (e * 20) as u64;
+            assert_eq!(path.target(row), uniform.target(row), "corner {e} is exact");
+            for k in 0..20u64 {
+                let p = path.target(row + k).position;
+                let c = Vector3::from(path.centre);
+                assert!(((p - c).norm() - path.radius).abs() < 1e-15);
+                let corner = path.corner_xy(e);
+                let fixed = 1 - arc.moving;
+                assert!(
+                    (p[fixed] - corner[fixed]).abs() < 1e-15,
+                    "row {} leaves its edge",
+                    row + k
+                );
+            }
+            // Equal arc steps in the cruise: the mid-edge steps have one length.
+            let step =
+                |k: u64| (path.target(row + k + 1).position - path.target(row + k).position).norm();
+            assert!((step(8) - step(11)).abs() < 1e-12);
+            assert!(step(0) < 0.05 * step(10), "at rest at the corner");
+        }
     }
 
     #[test]

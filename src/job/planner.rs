@@ -3,8 +3,9 @@
 //! planner call this code, so a stream and a file hold the same values.
 
 use super::fingerprint::Fnv1a;
-use super::path::{BlockPath, PathKey, RowPlace};
+use super::path::{BlockPath, PathKey, RowPlace, Spacing};
 use super::setting::InvalidValue;
+use super::timing::Timing;
 use crate::kinematics::reach::{reach, reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
@@ -82,6 +83,8 @@ pub struct JobSpec {
     pub reach: ReachConfig,
     /// Exact or seed.
     pub profile: Profile,
+    /// How the rows are timed along each edge (the seed profile keeps its own rows).
+    pub timing: Timing,
     /// Joints the first reach starts from.
     pub initial_guess: Joints,
 }
@@ -93,6 +96,7 @@ impl Default for JobSpec {
             dt: 0.04,
             reach: ReachConfig::default(),
             profile: Profile::Exact,
+            timing: Timing::Smooth,
             initial_guess: Joints::from(SEED_GUESS),
         }
     }
@@ -157,14 +161,28 @@ impl JobSpec {
         Ok(())
     }
 
+    /// The smooth timing's polish of each row ([`POLISH`] in the job's task mode): `None`
+    /// unless the job's path has the smooth spacing.
+    pub fn polish(&self) -> Option<ReachConfig> {
+        matches!(self.path.spacing, Spacing::Smooth { .. }).then_some(ReachConfig {
+            task: self.reach.task,
+            limit_gradient_gain: self.reach.limit_gradient_gain,
+            ..POLISH
+        })
+    }
+
     fn rows_overflow(&self) -> bool {
         (self.path.points_per_edge as u64) * 4 * (self.path.turns as u64) > 1 << 40
     }
 
     /// A stable 64-bit fingerprint of the job and the model, so two processes can tell whether
-    /// they plan the same job.
+    /// they plan the same job. It covers the timing: the law and the spacing it gives the rows.
     pub fn fingerprint(&self, model: &RobotModel) -> u64 {
         let mut h = Fnv1a::new();
+        h.ints(&[self.timing.code()]);
+        if let Spacing::Smooth { ramp_fraction } = self.spacing_for(model) {
+            h.floats(&[ramp_fraction]);
+        }
         let p = &self.path;
         h.floats(&p.centre);
         h.floats(&[p.radius, p.half_width]);
@@ -183,6 +201,7 @@ impl JobSpec {
         h.floats(self.initial_guess.as_slice());
         for j in &model.joints {
             h.floats(&[j.a, j.d, j.alpha, j.min, j.max, j.max_speed]);
+            h.floats(&[j.max_accel, j.max_jerk]);
         }
         h.floats(model.tool_rotation.as_slice());
         h.floats(model.tool_translation.as_slice());
@@ -201,8 +220,58 @@ pub struct PlannedRow {
     pub target: Target,
     /// The reach result (for the seed's unsolved rows: the carried-over joints, 0 iterations).
     pub outcome: ReachOutcome,
-    /// Wall time of the reach call in nanoseconds (0 for rows the seed does not solve).
+    /// Wall time of the reach call in nanoseconds (0 for rows the seed does not solve), the
+    /// polish included.
     pub solve_ns: u64,
+    /// Newton iterations that polished the converged reach (smooth timing only; see
+    /// [`POLISH`]), beyond `outcome.iterations`.
+    pub polish_iterations: u32,
+}
+
+/// The smooth timing's polish: after the reach has converged within the job's tolerances,
+/// full Newton steps (gain 1) from its joints to 1e-9 m and 1e-8 rad. The reach stops as soon
+/// as its errors are within tolerance, so its residual (up to the tolerance, 1e-4 m) jumps
+/// whenever the number of iterations changes from one row to the next, as it does along the
+/// smooth law's ramps; a C2 interpolator turns such jumps into jerks of several times the limit
+/// at a 4 ms servo cycle. Polished, the residual is far below anything a servo cycle sees;
+/// Newton converges quadratically from within the tolerance, so it costs one or two iterations.
+pub const POLISH: ReachConfig = ReachConfig {
+    gain: 1.0,
+    max_iterations: 8,
+    position_tolerance: 1e-9,
+    orientation_tolerance: 1e-8,
+    task: TaskMode::Full,
+    limit_gradient_gain: 1.0,
+};
+
+/// The reach of one row from `start`, then, with `polish`, polished from where it converged:
+/// the outcome (its `iterations` the reach's own) and the polish's iterations. A polish that
+/// does not converge (never seen on the path) leaves the reach's result, which meets the job's
+/// tolerances. No allocation.
+fn reach_row(
+    model: &RobotModel,
+    reach: &ReachConfig,
+    polish: Option<&ReachConfig>,
+    target: &Target,
+    start: &Joints,
+    last: &mut LastEvaluation,
+) -> (ReachOutcome, u32) {
+    let outcome = reach_warm(model, reach, target, start, last);
+    let Some(polish) = polish.filter(|_| outcome.status == ReachStatus::Converged) else {
+        return (outcome, 0);
+    };
+    let polished = reach_warm(model, polish, target, &outcome.joints, last);
+    if polished.status != ReachStatus::Converged {
+        *last = None;
+        return (outcome, polished.iterations);
+    }
+    (
+        ReachOutcome {
+            iterations: outcome.iterations,
+            ..polished
+        },
+        polished.iterations,
+    )
 }
 
 impl PlannedRow {
@@ -221,6 +290,8 @@ pub struct Planner<'m> {
     last_evaluation: LastEvaluation,
     seed_point: Vector3<f64>,
     closed_turn: Option<ClosedTurn>,
+    /// The polish of the smooth timing ([`JobSpec::polish`]); `None` otherwise.
+    polish: Option<ReachConfig>,
 }
 
 /// The free spin's cyclic turn: a turn that ends where it began, found when the planner starts
@@ -245,8 +316,11 @@ pub struct ClosedTurn {
 }
 
 impl<'m> Planner<'m> {
-    /// A planner at row 0. The job must have passed [`JobSpec::validate`].
-    pub fn new(model: &'m RobotModel, job: JobSpec) -> Self {
+    /// A planner at row 0. The job must have passed [`JobSpec::validate`]. Its path gets the
+    /// spacing of the job's timing for this robot ([`JobSpec::path_for`]), whatever spacing it
+    /// came with.
+    pub fn new(model: &'m RobotModel, mut job: JobSpec) -> Self {
+        job.path = job.path_for(model);
         Planner {
             model,
             job,
@@ -255,6 +329,7 @@ impl<'m> Planner<'m> {
             last_evaluation: None,
             seed_point: Vector3::zeros(),
             closed_turn: None,
+            polish: job.polish(),
         }
         .with_closed_turn()
     }
@@ -321,9 +396,10 @@ impl<'m> Planner<'m> {
     fn exact_row(&mut self, row: u64) -> PlannedRow {
         let target = self.job.path.target(row);
         let started = Instant::now();
-        let outcome = reach_warm(
+        let (outcome, polish_iterations) = reach_row(
             self.model,
             &self.job.reach,
+            self.polish.as_ref(),
             &target,
             &self.joints,
             &mut self.last_evaluation,
@@ -335,6 +411,7 @@ impl<'m> Planner<'m> {
             target,
             outcome,
             solve_ns,
+            polish_iterations,
         }
     }
 
@@ -403,6 +480,7 @@ impl<'m> Planner<'m> {
                     status: ReachStatus::Converged,
                 },
                 solve_ns: 0,
+                polish_iterations: 0,
             };
         }
         let started = Instant::now();
@@ -414,6 +492,7 @@ impl<'m> Planner<'m> {
             target,
             outcome,
             solve_ns,
+            polish_iterations: 0,
         }
     }
 }
@@ -444,14 +523,19 @@ const SPIN_STEP_DEG: f64 = 5.0;
 fn plan_turn(model: &RobotModel, job: &JobSpec, start: &Joints) -> Option<(Joints, ReachOutcome)> {
     let mut q = *start;
     let mut last = None;
+    // Polished as the planner's rows are (smooth timing), so the turn found is the planner's.
+    let polish = job.polish();
+    let solve = |target: &Target, q: &Joints, last: &mut LastEvaluation| {
+        reach_row(model, &job.reach, polish.as_ref(), target, q, last).0
+    };
     for row in 1..job.path.rows_per_turn() {
-        let out = reach_warm(model, &job.reach, &job.path.target(row), &q, &mut last);
+        let out = solve(&job.path.target(row), &q, &mut last);
         if out.status != ReachStatus::Converged {
             return None;
         }
         q = out.joints;
     }
-    let out = reach_warm(model, &job.reach, &job.path.target(0), &q, &mut last);
+    let out = solve(&job.path.target(0), &q, &mut last);
     (out.status == ReachStatus::Converged).then_some((q, out))
 }
 
@@ -477,7 +561,8 @@ fn spun_start(model: &RobotModel, job: &JobSpec, from: &Joints, spin: f64) -> Op
         }
         q = out.joints;
     }
-    let out = reach(model, &job.reach, &target, &q);
+    let polish = job.polish();
+    let (out, _) = reach_row(model, &job.reach, polish.as_ref(), &target, &q, &mut None);
     (out.status == ReachStatus::Converged).then_some(out.joints)
 }
 

@@ -716,8 +716,16 @@ mod tests {
         .enumerate()
         {
             let joint = &m.joints[j];
-            assert!((joint.max_accel - deg_to_rad(accel)).abs() < 1e-12, "J{}", j + 1);
-            assert!((joint.max_jerk - deg_to_rad(jerk)).abs() < 1e-12, "J{}", j + 1);
+            assert!(
+                (joint.max_accel - deg_to_rad(accel)).abs() < 1e-12,
+                "J{}",
+                j + 1
+            );
+            assert!(
+                (joint.max_jerk - deg_to_rad(jerk)).abs() < 1e-12,
+                "J{}",
+                j + 1
+            );
             assert!((joint.max_accel - 2.0 * joint.max_speed).abs() < 1e-12);
             assert!((joint.max_jerk - 10.0 * joint.max_speed).abs() < 1e-12);
         }

@@ -225,7 +225,7 @@ fn evaluate(c: &Coefficients, x: f64, period: f64) -> Sample {
 /// The largest |velocity|, |acceleration| and |jerk| per joint of an interpolated stretch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Peaks {
-    /// Largest |velocity| per joint, rad/s (sampled at 33 points per segment).
+    /// Largest |velocity| per joint, rad/s (sampled at 17 points per segment).
     pub velocity: Joints,
     /// Largest |acceleration| per joint, rad/s^2 (exact: ends and turning points).
     pub acceleration: Joints,
@@ -290,8 +290,8 @@ pub fn interpolant_peaks(rows: &[Joints], period: f64, from: usize, to: usize) -
                 }
             }
             let mut vmax = 0.0f64;
-            for i in 0..=32 {
-                let x = i as f64 / 32.0;
+            for i in 0..=16 {
+                let x = i as f64 / 16.0;
                 let v = c1 + x * (2.0 * c2 + x * (3.0 * c3 + x * (4.0 * c4 + x * 5.0 * c5)));
                 vmax = vmax.max(v.abs());
             }

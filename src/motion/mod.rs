@@ -3,14 +3,18 @@
 //! interpolator that turns the setpoint stream into positions at a robot's cycle, and the
 //! jerk-limited time scale that the controlled stop and the feed override run the plan with.
 //!
+//! It also owns the motion check of a whole trajectory as the reports show it ([`check`]).
+//!
 //! Pure: it imports nothing of the project but the kinematics' joint types and model, does no
 //! I/O or logging, and allocates nothing per step (the interpolator's window and the meters are
 //! fixed-size arrays).
 
+pub mod check;
 pub mod interpolate;
 pub mod ratios;
 pub mod time_scale;
 
+pub use check::{motion_check, MotionCheck, RatioPeak, RatioSet};
 pub use interpolate::{
     for_each_servo_sample, interpolant_peaks, Peaks, Sample, ServoInterpolator, WindowError, LEAD,
     WINDOW,

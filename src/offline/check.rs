@@ -1,10 +1,12 @@
-//! `deburr check` as a library call: any trajectory's joint limits and speeds against the robot,
-//! and, where its rows are whole turns of the path layout, every pose against its target (the
-//! one path check), with the verdict.
+//! `deburr check` as a library call: any trajectory's joint limits, speeds, accelerations and
+//! jerks against the robot (at its dt and after servo-rate interpolation), and, where its rows
+//! are whole turns of the path layout, every pose against its target (the one path check), with
+//! the verdict.
 
 use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
-use crate::job::BlockPath;
+use crate::job::{timed_layout, BlockPath, Spacing, Timing};
 use crate::kinematics::{RobotModel, TaskMode};
+use crate::motion::{motion_check, MotionCheck};
 use crate::trj::Trajectory;
 use std::path::Path;
 
@@ -25,24 +27,29 @@ pub struct CheckReport {
     pub tolerances: Tolerances,
     /// Limits, speeds and (with a layout) pose errors.
     pub stats: TrajectoryStats,
+    /// Velocity, acceleration and jerk against the limits, at dt and at the servo cycles.
+    pub motion: MotionCheck,
 }
 
 /// Checks `trajectory` (read from `file`) on `model`: against the default path at
-/// `points_per_edge` where its rows are whole turns of it, errors measured in `task`, judged by
-/// the reach's default tolerances.
+/// `points_per_edge` where its rows are whole turns of it (the targets of `timing` at the file's
+/// dt), errors measured in `task`, judged by the reach's default tolerances; and its motion
+/// against the joints' speed, acceleration and jerk limits.
 pub fn check_trajectory(
     file: &Path,
     trajectory: &Trajectory,
     model: &RobotModel,
     points_per_edge: u32,
     task: TaskMode,
+    timing: Timing,
 ) -> CheckReport {
     let path = BlockPath {
         points_per_edge,
         ..BlockPath::default()
     };
     let tolerances = Tolerances::default();
-    let layout = whole_turns(&path, trajectory.rows.len());
+    let layout = whole_turns(&path, trajectory.rows.len())
+        .map(|l| timed_layout(model, &l, trajectory.dt, task, timing));
     let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
     CheckReport {
         file: file.display().to_string(),
@@ -52,6 +59,7 @@ pub fn check_trajectory(
         layout,
         tolerances,
         stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
+        motion: motion_check(model, &trajectory.rows, trajectory.dt),
     }
 }
 
@@ -102,7 +110,37 @@ impl CheckReport {
                 s.speed_violations
             ));
         }
-        if self.layout.is_some() {
+        let m = &self.motion;
+        line(format!(
+            "motion at dt {:<4} ms    {}",
+            m.at_dt.cycle_ms,
+            m.at_dt.line()
+        ));
+        for servo in &m.servo {
+            line(format!(
+                "motion at {:<4} ms       {}",
+                servo.cycle_ms,
+                servo.line()
+            ));
+        }
+        if !m.within_limits {
+            line(format!(
+                "MOTION VIOLATION        {}",
+                m.violations().join("; ")
+            ));
+        }
+        if let Some(path) = &self.layout {
+            let timing = match path.spacing {
+                Spacing::Smooth { ramp_fraction } => format!(
+                    "smooth timing, ramps of {:.3} s",
+                    ramp_fraction * path.points_per_edge as f64 * self.dt
+                ),
+                Spacing::Uniform => "uniform timing".to_string(),
+            };
+            line(format!(
+                "targets                 {} turns of 4 x {} rows, {timing} (--timing)",
+                path.turns, path.points_per_edge
+            ));
             line(format!(
                 "position error          max {:.3e} m (line {})  mean {:.3e} m",
                 s.max_position_error_m,
@@ -168,6 +206,12 @@ impl CheckReport {
                 s.worst_position_row + 2
             ));
         }
+        if !self.motion.within_limits {
+            kinds.push(format!(
+                "more than the joints' limits (MOTION VIOLATION: {})",
+                self.motion.violations().join("; ")
+            ));
+        }
         (!kinds.is_empty()).then(|| format!("{}: {}", self.file, kinds.join("; ")))
     }
 }
@@ -196,9 +240,11 @@ mod tests {
     #[test]
     fn a_plan_passes_and_a_moved_row_is_a_tolerance_violation_at_its_line() {
         let model = RobotModel::m16ib();
-        let mut t = trajectory(50);
+        // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
+        // its limit, and the motion check would refuse it.
+        let mut t = trajectory(100);
         let file = Path::new("p.trj");
-        let r = check_trajectory(file, &t, &model, 50, TaskMode::Full);
+        let r = check_trajectory(file, &t, &model, 100, TaskMode::Full, Timing::Smooth);
         assert_eq!(r.violations(), None);
         assert!(
             r.text().ends_with("verdict                 ok\n"),
@@ -206,14 +252,14 @@ mod tests {
             r.text()
         );
         t.rows[5][1] += 2e-3;
-        let r = check_trajectory(file, &t, &model, 50, TaskMode::Full);
+        let r = check_trajectory(file, &t, &model, 100, TaskMode::Full, Timing::Smooth);
         let v = r.violations().unwrap();
         assert!(
             v.contains("rows beyond 1e-4 m or 1e-3 rad") && v.contains("worst at line 7"),
             "{v}"
         );
         // Not whole turns of 4 x 7 rows: poses are not compared, so nothing to refuse.
-        let r = check_trajectory(file, &t, &model, 7, TaskMode::Full);
+        let r = check_trajectory(file, &t, &model, 7, TaskMode::Full, Timing::Smooth);
         assert_eq!(r.layout, None);
         assert!(r
             .text()

@@ -3,8 +3,10 @@
 //! summarise it by the one path check (errors of the angles as written), and judge it.
 
 use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
-use crate::job::{ClosedTurn, JobSpec, PlannedRow, Planner};
+use crate::job::{ClosedTurn, JobSpec, PlannedRow, Planner, TimingSummary};
 use crate::kinematics::{Joints, RobotModel, TaskMode};
+use crate::motion::check::violations as motion_violations;
+use crate::motion::{motion_check, RatioSet};
 use crate::report::{Latencies, LatencySummary};
 use crate::trj::{self, TrjError};
 use serde::Serialize;
@@ -48,6 +50,10 @@ pub struct Plan {
     pub iterations_sum: u64,
     /// Most reach iterations of one good row.
     pub iterations_max: u32,
+    /// Sum of the smooth timing's polish iterations of the good rows.
+    pub polish_sum: u64,
+    /// Most polish iterations of one good row.
+    pub polish_max: u32,
     /// The first row whose reach failed, if one did (planning stops there).
     pub failure: Option<PlannedRow>,
     /// The free spin's closed turn every turn repeats (`None` for other tasks, or if none was
@@ -80,6 +86,8 @@ pub fn plan(
         solve: Latencies::new(),
         iterations_sum: 0,
         iterations_max: 0,
+        polish_sum: 0,
+        polish_max: 0,
         failure: None,
         closed_turn: None,
     };
@@ -95,6 +103,8 @@ pub fn plan(
         }
         plan.iterations_sum += planned.outcome.iterations as u64;
         plan.iterations_max = plan.iterations_max.max(planned.outcome.iterations);
+        plan.polish_sum += planned.polish_iterations as u64;
+        plan.polish_max = plan.polish_max.max(planned.polish_iterations);
         plan.rows.push(planned.outcome.joints);
         if planned.row % 256 == 0 {
             progress(planned.row);
@@ -110,6 +120,10 @@ pub struct Iterations {
     pub mean: f64,
     /// Most of one row.
     pub max: u32,
+    /// Mean of the smooth timing's polish after each converged reach (0 otherwise).
+    pub polish_mean: f64,
+    /// Most polish iterations of one row.
+    pub polish_max: u32,
 }
 
 /// The plan summary, printed by `deburr plan` and written by `--report`.
@@ -147,6 +161,16 @@ pub struct PlanReport {
     pub iterations: Iterations,
     /// Largest joint step as a fraction of max speed x dt.
     pub max_speed_ratio: f64,
+    /// Largest acceleration / limit at the plan's dt (second differences).
+    pub max_accel_ratio: f64,
+    /// Largest jerk / limit at the plan's dt (third differences).
+    pub max_jerk_ratio: f64,
+    /// Velocity, acceleration and jerk ratios at the plan's dt, per joint, with the rows.
+    pub ratios: RatioSet,
+    /// The same after C2 interpolation at the servo cycles (8 and 4 ms).
+    pub servo: Vec<RatioSet>,
+    /// The timing law of the rows.
+    pub timing: TimingSummary,
     /// Smallest distance to either limit per joint, radians.
     pub joint_limit_margin_rad: [f64; 6],
     /// The same margins, under the name issue 14 gives them.
@@ -202,6 +226,15 @@ pub enum PlanFault {
         /// The job's rows.
         total: u64,
     },
+    /// The rows ask a joint for more acceleration or jerk than its limit, at the plan's dt or
+    /// interpolated at a servo cycle.
+    #[error("the plan asks more of the joints than their limits: {violations}; {out} is written but must not be streamed: use --timing smooth, more --points-per-edge or a longer --dt")]
+    OverLimits {
+        /// Every ratio above 1, in words.
+        violations: String,
+        /// The file written.
+        out: String,
+    },
     /// A step is faster than a joint's speed limit at the plan's dt.
     #[error("the plan is too fast for its dt of {dt} s: joint {} steps {ratio:.2} x its max speed x dt into row {row} ({steps} steps in all); {out} is written but must not be streamed at this dt: use more --points-per-edge or a longer --dt", .joint + 1)]
     TooFast {
@@ -243,11 +276,19 @@ impl Plan {
         let written: Vec<Joints> = self.rows.iter().map(trj::as_written).collect();
         let check = PathCheck::new(
             model,
-            job.path,
+            job.path_for(model),
             job.reach.task,
             Tolerances::from(&job.reach),
         );
         let stats = trajectory_stats(model, &written, job.dt, Some(&check));
+        let motion = motion_check(model, &written, job.dt);
+        let mean = |sum: u64| {
+            if self.rows.is_empty() {
+                0.0
+            } else {
+                sum as f64 / self.rows.len() as f64
+            }
+        };
         PlanReport {
             robot: model.name.clone(),
             profile: job.profile.to_string(),
@@ -264,14 +305,17 @@ impl Plan {
             max_orientation_error_rad: stats.max_orientation_error_rad,
             mean_orientation_error_rad: stats.mean_orientation_error_rad,
             iterations: Iterations {
-                mean: if self.rows.is_empty() {
-                    0.0
-                } else {
-                    self.iterations_sum as f64 / self.rows.len() as f64
-                },
+                mean: mean(self.iterations_sum),
                 max: self.iterations_max,
+                polish_mean: mean(self.polish_sum),
+                polish_max: self.polish_max,
             },
             max_speed_ratio: stats.max_speed_ratio,
+            max_accel_ratio: motion.at_dt.max_accel_ratio,
+            max_jerk_ratio: motion.at_dt.max_jerk_ratio,
+            ratios: motion.at_dt,
+            servo: motion.servo,
+            timing: job.timing_summary(model),
             joint_limit_margin_rad: stats.joint_limit_margin_rad,
             min_joint_margin_rad: stats.joint_limit_margin_rad,
             peak_joint_speed_deg_s: stats.peak_joint_speed_deg_s,
@@ -282,7 +326,8 @@ impl Plan {
         }
     }
 
-    /// Whether the written plan may be used: every row solved, every step within the speeds.
+    /// Whether the written plan may be used: every row solved, every step within the speeds,
+    /// every acceleration and jerk within the limits (at dt and interpolated).
     pub fn verdict(&self, report: &PlanReport) -> Result<(), PlanFault> {
         if let Some(row) = self.failure {
             return Err(PlanFault::ReachFailed {
@@ -300,6 +345,13 @@ impl Plan {
                 ratio: report.max_speed_ratio,
                 row,
                 steps: report.trajectory.speed_violations,
+                out: report.out.clone(),
+            });
+        }
+        let violations = motion_violations(&report.ratios, &report.servo);
+        if !violations.is_empty() {
+            return Err(PlanFault::OverLimits {
+                violations: violations.join("; "),
                 out: report.out.clone(),
             });
         }
@@ -337,14 +389,46 @@ impl PlanReport {
                 "  closed turn             none found: each turn starts where the last ended\n",
             );
         }
+        let polish = if self.iterations.polish_max > 0 {
+            format!(
+                "  (+ polish mean {:.2}  max {})",
+                self.iterations.polish_mean, self.iterations.polish_max
+            )
+        } else {
+            String::new()
+        };
+        let t = &self.timing;
+        let mut motion = match (t.ramp_s, t.cruise_feed_m_s) {
+            (Some(ramp), Some(feed)) => format!(
+                "  timing                  smooth: at rest at each corner, ramps of {ramp:.3} s ({:.1} rows), cruise feed {feed:.4} m/s\n",
+                ramp / self.dt
+            ),
+            _ => format!(
+                "  timing                  {}: equal x-y steps, mean feed {:.4} m/s (full feed at the corners)\n",
+                t.law, t.mean_feed_m_s
+            ),
+        };
+        motion.push_str(&format!(
+            "  motion at dt {:<4} ms    {}\n",
+            self.ratios.cycle_ms,
+            self.ratios.line()
+        ));
+        for servo in &self.servo {
+            motion.push_str(&format!(
+                "  motion at {:<4} ms       {}\n",
+                servo.cycle_ms,
+                servo.line()
+            ));
+        }
         let s = &self.solve_ns;
         format!(
             "plan of {} ({} profile, {} task): {} rows written to {}\n\
              \x20 reach errors            {}\n\
              \x20 position error          max {:.3e} m   mean {:.3e} m (by FK of the angles as written)\n\
              \x20 orientation error       max {:.3e} rad mean {:.3e} rad\n\
-             \x20 iterations              mean {:.2}  max {}\n\
+             \x20 iterations              mean {:.2}  max {}{polish}\n\
              \x20 largest joint step      {:.3} of max speed x dt (joint {}, row {})\n\
+             {motion}\
              \x20 joint limit margin rad  {}\n\
              \x20 peak joint speed deg/s  {}\n\
              {free_spin}\

@@ -209,7 +209,7 @@ fn check_underruns(report: &ControllerReport) -> SoakCheck {
 fn check_targets(model: &RobotModel, job: &JobSpec, totals: &ReporterTotals) -> SoakCheck {
     let path_check = PathCheck::new(
         model,
-        job.path,
+        job.path_for(model),
         job.reach.task,
         Tolerances::from(&job.reach),
     );

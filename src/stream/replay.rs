@@ -1,24 +1,30 @@
 //! Replay of a pre-recorded trajectory (the original write-up's advice for production: stream
 //! paths that were planned and tested beforehand). Owns the checks a `.trj` file must pass before
 //! its first setpoint may leave (the strict reader with the model's limits, every step within the
-//! joint speeds over the file's time step, and, where the rows follow the path layout, every pose
-//! within tolerance of its target) and the [`SetpointSource`] that then yields its rows.
+//! joint speeds over the file's time step, where the rows follow the path layout every pose
+//! within tolerance of its target, and every joint's acceleration and jerk within its limits at
+//! that time step and after servo-rate interpolation) and the [`SetpointSource`] that then
+//! yields its rows.
 
 use super::source::SetpointSource;
 use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
 use crate::job::fingerprint::Fnv1a;
-use crate::job::{BlockPath, PlannedRow, RowPlace};
+use crate::job::{timed_layout, BlockPath, PlannedRow, RowPlace, Timing};
 use crate::kinematics::{
     forward, Joints, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, JOINTS,
 };
+use crate::motion::motion_check;
 use crate::trj::{self, TrjError};
 use std::path::Path;
 
 /// How a replayed file is checked against the job's path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReplayCheck {
-    /// The path geometry and rows per edge; `turns` is ignored (it follows from the row count).
+    /// The path geometry and rows per edge; `turns` is ignored (it follows from the row count)
+    /// and so is `spacing` (it follows from `timing`, the model and the file's time step).
     pub path: BlockPath,
+    /// The timing the file was planned with: where along each edge its rows lie.
+    pub timing: Timing,
     /// Task mode the pose errors are measured in.
     pub task: TaskMode,
     /// Largest pose errors a row may have against its target.
@@ -57,6 +63,17 @@ pub enum ReplayError {
         limit: f64,
         /// Steps in the file that are too fast.
         count: usize,
+    },
+    /// The rows ask a joint for more acceleration or jerk than its limit, at the file's time
+    /// step or after interpolation at a servo cycle.
+    #[error("{origin}: line {line}: {detail}; a robot controller would fault or leave the path, so it cannot be replayed (plan it with --timing smooth)")]
+    OverLimits {
+        /// The file.
+        origin: String,
+        /// Line of the first violation named.
+        line: usize,
+        /// Every ratio above 1, in words.
+        detail: String,
     },
     /// A row's pose is beyond the tolerances of its target on the path layout.
     #[error("{origin}: line {line}: the tool is {position_error:.3e} m and {orientation_error:.3e} rad ({task} task) from the target of row {row} of the path with {points_per_edge} points per edge, beyond the tolerances {tol_position:e} m / {tol_orientation:e} rad; {count} row(s) are out of tolerance. Replay only a checked plan, with the --points-per-edge, --task and --config it was planned with")]
@@ -112,8 +129,10 @@ impl<'m> ReplaySource<'m> {
 
     /// Checks the bytes of a trajectory file and makes a source of them. Refused: anything the
     /// strict reader refuses (with the model's limits), an empty file, a step faster than a joint's
-    /// max speed over the header's time step, and, when the row count is a whole number of turns
-    /// of `check.path.points_per_edge` x 4 rows, a pose beyond the tolerances of its target.
+    /// max speed over the header's time step, when the row count is a whole number of turns of
+    /// `check.path.points_per_edge` x 4 rows a pose beyond the tolerances of its target (the
+    /// targets of `check.timing` at the file's time step), and an acceleration or jerk above a
+    /// joint's limit at the file's time step or after servo-rate interpolation (8 and 4 ms).
     pub fn from_bytes(
         bytes: &[u8],
         origin: &str,
@@ -135,8 +154,11 @@ impl<'m> ReplaySource<'m> {
                 origin: origin.to_string(),
             });
         }
-        let layout = whole_turns(&check.path, t.rows.len())
-            .map(|path| PathCheck::new(model, path, check.task, check.tolerances));
+        let layout = whole_turns(&check.path, t.rows.len()).map(|path| {
+            // The targets of the file as planned with `timing`, at the file's time step.
+            let path = timed_layout(model, &path, t.dt, check.task, check.timing);
+            PathCheck::new(model, path, check.task, check.tolerances)
+        });
         let stats = trajectory_stats(model, &t.rows, t.dt, layout.as_ref());
         if stats.speed_violations > 0 {
             let (row, joint, step, limit) = first_too_fast(model, &t.rows, t.dt)
@@ -167,6 +189,19 @@ impl<'m> ReplaySource<'m> {
                     count: stats.rows_out_of_tolerance,
                 });
             }
+        }
+        let motion = motion_check(model, &t.rows, t.dt);
+        if !motion.within_limits {
+            let first = std::iter::once(&motion.at_dt)
+                .chain(&motion.servo)
+                .flat_map(|s| [&s.speed, &s.accel, &s.jerk])
+                .find(|p| p.ratio.is_nan() || p.ratio > 1.0)
+                .map_or(1, |p| p.row + 2);
+            return Err(ReplayError::OverLimits {
+                origin: origin.to_string(),
+                line: first,
+                detail: motion.violations().join("; "),
+            });
         }
         Ok(ReplaySource {
             model,
@@ -252,6 +287,7 @@ impl SetpointSource for ReplaySource<'_> {
                 status: ReachStatus::Converged,
             },
             solve_ns: 0,
+            polish_iterations: 0,
         })
     }
 }

@@ -6,6 +6,7 @@
 use super::schema::{ConfigError, JobConfig, PATH_KEYS, STREAM_KEYS, TOP_KEYS};
 use crate::job::planner::Profile;
 use crate::job::setting::InvalidValue;
+use crate::job::timing::Timing;
 use crate::kinematics::{RobotModel, TaskMode};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -102,6 +103,7 @@ struct RawConfig {
     dt: Leaf,
     task: Leaf,
     profile: Leaf,
+    timing: Leaf,
     path: Option<RawPath>,
     stream: Option<RawStream>,
 }
@@ -148,6 +150,9 @@ impl Parser<'_> {
         }
         if let Some(v) = &raw.profile {
             cfg.profile = self.name::<Profile>("profile", v)?;
+        }
+        if let Some(v) = &raw.timing {
+            cfg.timing = self.name::<Timing>("timing", v)?;
         }
         if let Some(p) = &raw.path {
             let path = &mut cfg.path;

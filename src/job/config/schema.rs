@@ -4,6 +4,7 @@
 use crate::job::path::BlockPath;
 use crate::job::planner::{JobSpec, Profile};
 use crate::job::setting::InvalidValue;
+use crate::job::timing::Timing;
 use crate::kinematics::{ReachConfig, TaskMode};
 use deburr_ipc::{Namespace, DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE, MAX_LOOKAHEAD};
 use std::fmt;
@@ -18,7 +19,8 @@ pub const MIN_PERIOD_MS: f64 = 0.1;
 pub const MAX_PERIOD_MS: f64 = 10_000.0;
 
 /// The keys of the top level, in the order they are written.
-pub(super) const TOP_KEYS: [&str; 6] = ["robot", "dt", "task", "profile", "path", "stream"];
+pub(super) const TOP_KEYS: [&str; 7] =
+    ["robot", "dt", "task", "profile", "timing", "path", "stream"];
 /// The keys of the `[path]` table.
 pub(super) const PATH_KEYS: [&str; 6] = [
     "centre",
@@ -45,6 +47,8 @@ pub struct JobConfig {
     pub task: TaskMode,
     /// Exact, or the 2006 program's seed profile.
     pub profile: Profile,
+    /// How the rows are timed along each edge (smooth or uniform).
+    pub timing: Timing,
     /// How the setpoint stream runs.
     pub stream: StreamConfig,
 }
@@ -145,6 +149,7 @@ impl Default for JobConfig {
             dt: job.dt,
             task: job.reach.task,
             profile: job.profile,
+            timing: job.timing,
             stream: StreamConfig::default(),
         }
     }
@@ -257,6 +262,7 @@ impl JobConfig {
                 ..defaults.reach
             },
             profile: self.profile,
+            timing: self.timing,
             ..defaults
         }
     }

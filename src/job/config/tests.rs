@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::job::planner::{JobSpec, Profile};
-use crate::job::BlockPath;
+use crate::job::{BlockPath, Timing};
 use crate::kinematics::TaskMode;
 use deburr_ipc::{DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE};
 use std::path::Path;
@@ -33,10 +33,12 @@ fn every_value_round_trips_through_the_commented_text() {
             spin_reference: [1.0, 0.0, 0.0],
             points_per_edge: 7,
             turns: 2,
+            ..BlockPath::default()
         },
         dt: 0.008,
         task: TaskMode::FreeSpinAndPlunge,
         profile: Profile::Exact,
+        timing: Timing::Uniform,
         stream: StreamConfig {
             period_ms: 0.5,
             lookahead: 3,
@@ -85,6 +87,8 @@ fn errors_name_the_key_and_line() {
         ("[path]\nhalf_width = 0.2\n", "path.half_width", 2),
         ("task = \"sideways\"\n", "task", 1),
         ("profile = \"seed\"\ntask = \"free-spin\"\n", "task", 2),
+        ("dt = 0.04\ntiming = \"fast\"\n", "timing", 2),
+        ("timing = 1\n", "timing", 1),
         ("dt = 0\n", "dt", 1),
         ("[stream]\nperiod_ms = 0\n", "stream.period_ms", 2),
         ("[stream]\nlookahead = 0\n", "stream.lookahead", 2),
@@ -154,7 +158,8 @@ fn overrides_replace_and_are_checked_by_flag() {
 fn the_commented_text_lists_every_accepted_name() {
     let text = JobConfig::default().to_commented_toml();
     let names = TaskMode::ALL.iter().map(|t| t.name());
-    for name in names.chain(Profile::ALL.iter().map(|p| p.name())) {
+    let names = names.chain(Profile::ALL.iter().map(|p| p.name()));
+    for name in names.chain(Timing::ALL.iter().map(|t| t.name())) {
         assert!(
             text.contains(&format!("\"{name}\"")),
             "{name} is not explained"
@@ -171,5 +176,9 @@ fn every_task_and_profile_name_is_read_back() {
     for profile in Profile::ALL {
         let cfg = parse(&format!("profile = \"{profile}\"\n")).unwrap();
         assert_eq!(cfg.profile, profile);
+    }
+    for timing in Timing::ALL {
+        let cfg = parse(&format!("timing = \"{timing}\"\n")).unwrap();
+        assert_eq!(cfg.timing, timing);
     }
 }

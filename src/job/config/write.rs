@@ -4,6 +4,7 @@
 
 use super::schema::{JobConfig, MAX_PERIOD_MS, MIN_PERIOD_MS};
 use crate::job::planner::Profile;
+use crate::job::timing::Timing;
 use crate::kinematics::TaskMode;
 use deburr_ipc::MAX_LOOKAHEAD;
 use std::path::PathBuf;
@@ -44,6 +45,11 @@ task = {task}
 {profiles}
 profile = {profile}
 
+# How the rows are timed along each edge, one of:
+{timings}
+# The seed profile keeps its own rows.
+timing = {timing}
+
 # The block and the path on it: the four edges of a square of side 2 x half_width around
 # the centre, projected onto the sphere, the tool normal to the sphere.
 [path]
@@ -81,6 +87,8 @@ service = {service}
             task = s(self.task.name()),
             profiles = profile_lines(),
             profile = s(self.profile.name()),
+            timings = timing_lines(),
+            timing = s(self.timing.name()),
             centre = v3(p.centre),
             radius = f(p.radius),
             half_width = f(p.half_width),
@@ -112,6 +120,20 @@ fn task_lines() -> String {
         .map(|(i, t)| {
             let end = if i == last { '.' } else { ';' };
             format!("#   {:<24}{}{end}", quoted(t.name()), t.summary())
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// One comment line per timing: its name and what it is.
+fn timing_lines() -> String {
+    let last = Timing::ALL.len() - 1;
+    Timing::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let end = if i == last { '.' } else { ';' };
+            format!("#   {:<10}{}{end}", quoted(t.name()), t.summary())
         })
         .collect::<Vec<_>>()
         .join("\n")

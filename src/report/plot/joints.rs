@@ -1,6 +1,8 @@
 //! The joint-angle picture (the write-up's figures 2 and 3): one strip per joint, angle in degrees
 //! against time, turns and corners marked, and beside each strip a gauge of the joint's whole
-//! range with the forbidden zones beyond its limits shaded and the range the job uses.
+//! range with the forbidden zones beyond its limits shaded and the range the job uses. With
+//! `derivatives`, two strips under the angles: every joint's velocity and acceleration (finite
+//! differences at the file's dt) as a percentage of its limit, the limits drawn at +-100 %.
 
 use super::style::{self, anchored, bold, text, FAINT, FORBIDDEN, INK, MUTED, TICK};
 use super::{DrawResult, Picture};
@@ -22,10 +24,14 @@ pub struct JointsPlot<'a> {
     pub layout: Option<BlockPath>,
     /// The picture title (typically the file name).
     pub title: String,
+    /// Also draw the joints' velocity and acceleration under the angles.
+    pub derivatives: bool,
 }
 
 /// Default picture size in pixels.
 pub const SIZE: (u32, u32) = (1600, 1300);
+/// Default picture size with the derivative strips.
+pub const SIZE_WITH_DERIVATIVES: (u32, u32) = (1600, 1700);
 
 const Y_LABELS: u32 = 86;
 const GAUGE: u32 = 170;
@@ -78,18 +84,152 @@ impl Picture for JointsPlot<'_> {
         }
 
         // Equal strips; the last one also holds the time axis.
+        let count = JOINTS + if self.derivatives { 2 } else { 0 };
         let (_, height) = strips.dim_in_pixel();
-        let strip_h = (height.saturating_sub(52) / JOINTS as u32) as i32;
-        let breaks: Vec<i32> = (1..JOINTS as i32).map(|k| k * strip_h).collect();
+        let strip_h = (height.saturating_sub(52) / count as u32) as i32;
+        let breaks: Vec<i32> = (1..count as i32).map(|k| k * strip_h).collect();
         let parts = strips.split_by_breakpoints(Vec::<i32>::new(), breaks);
-        for (j, strip) in parts.iter().enumerate() {
-            self.draw_strip(strip, j, j + 1 == JOINTS, end)?;
+        for (i, strip) in parts.iter().enumerate() {
+            let last = i + 1 == count;
+            match i.checked_sub(JOINTS) {
+                None => self.draw_strip(strip, i, last, end)?,
+                Some(order) => self.draw_derivative(strip, order + 1, last, end)?,
+            }
         }
         Ok(())
     }
 }
 
+/// Each joint's `order`-th backward difference at `dt` as a percentage of its limit, against
+/// time (the later row of the difference).
+fn derivative_percent(
+    rows: &[crate::kinematics::Joints],
+    dt: f64,
+    order: usize,
+    limits: &crate::kinematics::Joints,
+    j: usize,
+) -> Vec<(f64, f64)> {
+    (order..rows.len())
+        .map(|i| {
+            let d = match order {
+                1 => (rows[i][j] - rows[i - 1][j]) / dt,
+                _ => (rows[i][j] - 2.0 * rows[i - 1][j] + rows[i - 2][j]) / (dt * dt),
+            };
+            (i as f64 * dt, 100.0 * d / limits[j])
+        })
+        .collect()
+}
+
 impl JointsPlot<'_> {
+    /// The velocity (`order` 1) or acceleration (2) strip: all joints, percent of their limits.
+    fn draw_derivative<DB: DrawingBackend>(
+        &self,
+        strip: &DrawingArea<DB, Shift>,
+        order: usize,
+        last: bool,
+        end: f64,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let rows = &self.trajectory.rows;
+        let dt = self.trajectory.dt;
+        let (limits, what) = match order {
+            1 => (self.model.max_speeds(), "velocity"),
+            _ => (self.model.max_accels(), "acceleration"),
+        };
+        let series: Vec<Vec<(f64, f64)>> = (0..JOINTS)
+            .map(|j| derivative_percent(rows, dt, order, &limits, j))
+            .collect();
+        let peak = series
+            .iter()
+            .flatten()
+            .map(|(_, v)| v.abs())
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max);
+        // Symmetric, with room above for the legend; the limits shown once they are near.
+        let reach = if peak > 60.0 {
+            peak.max(100.0) * 1.15
+        } else {
+            (peak * 1.15).max(1.0)
+        };
+        let (y0, y1) = (-reach, reach * 1.6);
+        let x_area = if last { 58 } else { 6 };
+        let (width, _) = strip.dim_in_pixel();
+        let (main, side) = strip.split_horizontally(width - GAUGE);
+        let mut chart = ChartBuilder::on(&main)
+            .margin_top(6)
+            .margin_left(LEFT)
+            .margin_right(RIGHT)
+            .y_label_area_size(Y_LABELS)
+            .x_label_area_size(x_area)
+            .build_cartesian_2d(0f64..end, y0..y1)?;
+        let no_label = |_: &f64| String::new();
+        let percent = |v: &f64| format!("{v:.0}%");
+        let mut mesh = chart.configure_mesh();
+        mesh.light_line_style(WHITE)
+            .disable_x_mesh()
+            .bold_line_style(RGBColor(235, 235, 235))
+            .y_labels(5)
+            .y_label_formatter(&percent)
+            .y_desc(format!("{what} (% of limit)"))
+            .axis_desc_style(text(style::LABEL, &INK))
+            .label_style(text(TICK, &INK))
+            .x_labels(17);
+        if last {
+            mesh.x_desc("time (s)");
+        } else {
+            mesh.x_label_formatter(&no_label);
+        }
+        mesh.draw()?;
+        for limit in [-100.0, 100.0] {
+            if (y0..=y1).contains(&limit) {
+                chart.draw_series(LineSeries::new(
+                    [(0.0, limit), (end, limit)],
+                    FORBIDDEN.stroke_width(2),
+                ))?;
+            }
+        }
+        if let Some(layout) = &self.layout {
+            draw_marks(&mut chart, layout, rows.len(), dt, y0, y1)?;
+        }
+        for (j, points) in series.into_iter().enumerate() {
+            let colour = style::series(j);
+            let largest = points.iter().map(|(_, v)| v.abs()).fold(0.0f64, f64::max);
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(1)))?
+                .label(format!("J{} {largest:.0}%", j + 1))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .margin(6)
+            .legend_area_size(26)
+            .label_font(text(style::LABEL, &INK))
+            .background_style(WHITE.mix(0.85))
+            .border_style(FAINT)
+            .draw()?;
+        for (i, line) in [
+            format!("{what}:"),
+            format!("largest {peak:.0}%"),
+            "of a limit; red:".to_string(),
+            "the limits".to_string(),
+        ]
+        .iter()
+        .enumerate()
+        {
+            side.draw(&Text::new(
+                line.clone(),
+                (12, 14 + 20 * i as i32),
+                text(TICK, &MUTED),
+            ))?;
+        }
+        Ok(())
+    }
+
     fn draw_strip<DB: DrawingBackend>(
         &self,
         strip: &DrawingArea<DB, Shift>,

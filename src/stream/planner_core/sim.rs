@@ -55,6 +55,7 @@ pub(super) fn planned(row: u64, failing: &[u64]) -> PlannedRow {
             },
         },
         solve_ns: 700,
+        polish_iterations: 0,
     }
 }
 

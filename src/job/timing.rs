@@ -1,0 +1,578 @@
+//! The timing law along the edges: which spacing the rows get ([`Timing`]: the smooth
+//! rest-to-rest law, or the first version's uniform steps) and, for the smooth law, how long its
+//! ramps are, chosen from the robot's joint limits.
+//!
+//! The joints follow the tool through the inverse kinematics: on edge e, `q(t) = Q_e(u(t))`,
+//! with u the fraction of the edge's arc and `Q_e` the joint path. So
+//!
+//! ```text
+//!   q'   = Q' u'
+//!   q''  = Q'' u'^2 + Q' u''
+//!   q''' = Q''' u'^3 + 3 Q'' u' u'' + Q' u'''
+//! ```
+//!
+//! [`smooth_ramp`] solves `Q_e` precisely (reach to 1e-10) at [`GRID`] + 1 points of each edge
+//! of the first turn, takes Q', Q'', Q''' by central differences, and evaluates those sums
+//! for candidate ramps (in and between the ramps) against the joint speed, acceleration and jerk
+//! limits. It keeps the shortest ramp whose largest ratio is at most [`TARGET_RATIO`] (the rest
+//! is headroom for the reach's residual error and the servo-rate interpolation), and no shorter
+//! than [`MIN_RAMP_ROWS`] rows, so that the interpolator sees each ramp over several setpoints.
+//! Finite differences of samples of a smooth motion never exceed its derivatives' extremes, so
+//! the rows' differences at any dt stay under these figures (up to the reach's residual).
+//!
+//! The result depends only on the model and the job: the same on every run and every resume
+//! (a few hundred reach calls and a few dozen candidate ramps: about 2 ms in a release build),
+//! and it is remembered per process ([`smooth_ramp_cached`]).
+
+use super::path::{smooth_arc_law, BlockPath, Spacing};
+use super::planner::{JobSpec, Profile};
+use crate::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, UnknownName, JOINTS};
+use crate::motion::{interpolant_peaks, limit_ratios, JointLimits};
+use std::sync::Mutex;
+
+/// How the rows are timed along each edge. Its names (job config, command line, reports) and
+/// codes (the job fingerprint) are [`Timing::name`] and [`Timing::code`], parsed back by
+/// `str::parse`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Timing {
+    /// At rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed
+    /// (arc length per second) between (the default).
+    #[default]
+    Smooth,
+    /// Row k of N at k/N of the x-y line between the corners: the first version's plans, byte
+    /// for byte, kept for comparison (full feed at the corners).
+    Uniform,
+}
+
+impl Timing {
+    /// Every timing, in the order of their codes.
+    pub const ALL: [Timing; 2] = [Timing::Smooth, Timing::Uniform];
+
+    /// The name in the job config, on the command line and in reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Timing::Smooth => "smooth",
+            Timing::Uniform => "uniform",
+        }
+    }
+
+    /// What the timing is, in a few words (`--help`, the commented job config).
+    pub const fn summary(self) -> &'static str {
+        match self {
+            Timing::Smooth => {
+                "at rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed between"
+            }
+            Timing::Uniform => {
+                "equal x-y steps, full feed at the corners: the first version's plans"
+            }
+        }
+    }
+
+    /// The code hashed into a job's fingerprint; stable across versions (never renumber).
+    pub const fn code(self) -> u64 {
+        match self {
+            Timing::Smooth => 0,
+            Timing::Uniform => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for Timing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Timing {
+    type Err = UnknownName;
+
+    fn from_str(name: &str) -> Result<Timing, UnknownName> {
+        UnknownName::find("timing", name, &Timing::ALL, |t| t.name())
+    }
+}
+
+/// Points per edge at which the joint path is solved for the ramp choice.
+pub const GRID: usize = 64;
+/// The largest acceleration and jerk ratio (measured / limit) the chosen ramps may ask of any
+/// joint: half, so that the controller's stops and feed override (a time scale whose changes add
+/// `q' s'` to the acceleration and `3 q'' s s' + q' s''` to the jerk) have the other half.
+pub const TARGET_RATIO: f64 = 0.5;
+/// The largest speed ratio the chosen ramps may ask (a time scale never adds speed).
+pub const TARGET_SPEED_RATIO: f64 = 0.95;
+/// The largest ratio the fallback choice (when no ramp meets [`TARGET_RATIO`]) may ask: the
+/// limits, less 2 % for what the prediction leaves out (the joint path between grid points).
+pub const WITHIN_LIMITS_RATIO: f64 = 0.98;
+/// The shortest ramp, in rows of the plan.
+pub const MIN_RAMP_ROWS: f64 = 4.0;
+/// The ramp taken when the joint path cannot be solved at the grid points (the plan itself will
+/// then stop at a failing row, with its own error).
+pub const FALLBACK_RAMP: f64 = 0.15;
+
+/// The ramps of the smooth law and what they are expected to ask of the joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RampChoice {
+    /// Share of each edge's time each ramp takes, in (0, 0.5].
+    pub ramp_fraction: f64,
+    /// Largest predicted speed, acceleration and jerk ratio over all joints and edges, at the
+    /// plan's dt and after interpolation at the servo cycles.
+    pub predicted: [f64; 3],
+    /// Whether the joint path was solved at every grid point (false: [`FALLBACK_RAMP`]).
+    pub analysed: bool,
+}
+
+/// The joint path of one edge: q at the grid points and its first three derivatives there
+/// (with respect to the arc fraction u).
+struct EdgePath {
+    /// `q[i + 2]` is the joint path at u = i / GRID, i = -2 ..= GRID + 2.
+    q: [Joints; GRID + 5],
+    d1: [Joints; GRID + 1],
+    d2: [Joints; GRID + 1],
+    d3: [Joints; GRID + 1],
+}
+
+impl EdgePath {
+    /// Linear interpolation of the derivatives at u in [0, 1].
+    fn derivatives_at(&self, u: f64) -> (Joints, Joints, Joints) {
+        let x = (u.clamp(0.0, 1.0) * GRID as f64).min(GRID as f64 - 1e-9);
+        let i = x.floor() as usize;
+        let f = x - i as f64;
+        let lerp = |g: &[Joints; GRID + 1]| g[i] * (1.0 - f) + g[i + 1] * f;
+        (lerp(&self.d1), lerp(&self.d2), lerp(&self.d3))
+    }
+
+    /// The joint path at u in [0, 1], by Taylor expansion from the nearest grid point (error
+    /// about `Q'''' (1 / 2 GRID)^4 / 24`, far below the reach's tolerance).
+    fn position_at(&self, u: f64) -> Joints {
+        let i = (u.clamp(0.0, 1.0) * GRID as f64).round() as usize;
+        let d = u - i as f64 / GRID as f64;
+        self.q[i + 2] + self.d1[i] * d + self.d2[i] * (d * d / 2.0) + self.d3[i] * (d * d * d / 6.0)
+    }
+}
+
+/// The joint path of the first turn's four edges, solved precisely at the grid points (and two
+/// beyond each end, for central differences); `None` if a reach fails.
+fn edge_paths(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgePath>> {
+    let path = BlockPath {
+        spacing: Spacing::Uniform,
+        ..job.path
+    };
+    let precise = ReachConfig {
+        gain: 1.0,
+        position_tolerance: 1e-10,
+        orientation_tolerance: 1e-10,
+        max_iterations: 100,
+        ..job.reach
+    };
+    // The joint path's shape is what counts here: a point beyond a joint limit is the plan's
+    // to refuse, with the row, so the analysis takes it as it comes.
+    let solve = |point, start: &Joints| {
+        let outcome = reach(model, &precise, &path.target_at(point), start);
+        matches!(
+            outcome.status,
+            ReachStatus::Converged | ReachStatus::OutsideJointLimits
+        )
+        .then_some(outcome.joints)
+    };
+    let h = 1.0 / GRID as f64;
+    let mut joints = job.initial_guess;
+    let mut edges = Vec::with_capacity(4);
+    for e in 0..4u32 {
+        let mut q = [Joints::zeros(); GRID + 5];
+        q[2] = solve(path.point_on_edge(e, 0.0), &joints)?;
+        for i in 1..=GRID + 2 {
+            q[i + 2] = solve(path.point_on_edge(e, i as f64 * h), &q[i + 1])?;
+        }
+        for i in [1usize, 0] {
+            q[i] = solve(path.point_on_edge(e, (i as f64 - 2.0) * h), &q[i + 1])?;
+        }
+        joints = q[GRID + 2];
+        let mut edge = EdgePath {
+            q,
+            d1: [Joints::zeros(); GRID + 1],
+            d2: [Joints::zeros(); GRID + 1],
+            d3: [Joints::zeros(); GRID + 1],
+        };
+        for i in 0..=GRID {
+            let (m2, m1, c, p1, p2) = (q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]);
+            edge.d1[i] = (p1 - m1) / (2.0 * h);
+            edge.d2[i] = (p1 - c * 2.0 + m1) / (h * h);
+            edge.d3[i] = (p2 - p1 * 2.0 + m1 * 2.0 - m2) / (2.0 * h * h * h);
+        }
+        edges.push(edge);
+    }
+    Some(edges)
+}
+
+/// The largest speed, acceleration and jerk ratio of the smooth law with `ramp`, continuous:
+/// the chain rule of the module doc, in and between the ramps of every edge.
+fn continuous_ratios(
+    edges: &[EdgePath],
+    limits: &JointLimits,
+    ramp: f64,
+    duration: f64,
+) -> [f64; 3] {
+    let (t1, t2) = (1.0 / duration, 1.0 / (duration * duration));
+    let t3 = t1 * t2;
+    let mut worst = [0.0f64; 3];
+    // Dense in the ramps, where everything happens; the cruise only needs its geometry.
+    let xs = (0..=48)
+        .map(|i| ramp * i as f64 / 48.0)
+        .chain((1..32).map(|i| ramp + (1.0 - 2.0 * ramp) * i as f64 / 32.0))
+        .chain((0..=48).map(|i| 1.0 - ramp + ramp * i as f64 / 48.0));
+    for x in xs {
+        let [u, u1, u2, u3] = smooth_arc_law(x, ramp);
+        for edge in edges {
+            let (d1, d2, d3) = edge.derivatives_at(u);
+            for j in 0..JOINTS {
+                let v = d1[j] * u1 * t1;
+                let a = (d2[j] * u1 * u1 + d1[j] * u2) * t2;
+                let k = (d3[j] * u1 * u1 * u1 + 3.0 * d2[j] * u1 * u2 + d1[j] * u3) * t3;
+                worst[0] = worst[0].max(v.abs() / limits.speed[j]);
+                worst[1] = worst[1].max(a.abs() / limits.accel[j]);
+                worst[2] = worst[2].max(k.abs() / limits.jerk[j]);
+            }
+        }
+    }
+    worst
+}
+
+/// The largest speed, acceleration and jerk ratio of the rows of the first turn (and the start
+/// of the next, so that every corner is inside), as the checks measure them: by finite
+/// differences at dt, and after interpolation at any servo cycle (by the interpolant's own
+/// peaks, which bound its finite differences at every cycle).
+fn sampled_ratios(
+    edges: &[EdgePath],
+    limits: &JointLimits,
+    ramp: f64,
+    n: usize,
+    dt: f64,
+) -> [f64; 3] {
+    let m = ((ramp * n as f64).ceil() as usize + 8).min(n);
+    let row = |e: usize, k: usize| {
+        let u = smooth_arc_law(k as f64 / n as f64, ramp)[0];
+        edges[e % 4].position_at(u)
+    };
+    let rows: Vec<Joints> = (0..4)
+        .flat_map(|e| (0..n).map(move |k| (e, k)))
+        .chain((0..=m).map(|k| (4, k)))
+        .map(|(e, k)| row(e, k))
+        .collect();
+    let r = limit_ratios(&rows, dt, limits);
+    let mut worst = [r.speed.ratio, r.accel.ratio, r.jerk.ratio];
+    // The segments the window's own rows determine (the last three would see its end).
+    let p = interpolant_peaks(&rows, dt, 0, rows.len().saturating_sub(3));
+    for j in 0..JOINTS {
+        worst[0] = worst[0].max(p.velocity[j] / limits.speed[j]);
+        worst[1] = worst[1].max(p.acceleration[j] / limits.accel[j]);
+        worst[2] = worst[2].max(p.jerk[j] / limits.jerk[j]);
+    }
+    worst
+}
+
+/// The smooth law's ramp for this robot and job (see the module doc): the shortest ramp, from
+/// [`MIN_RAMP_ROWS`] rows to half the edge, whose predicted ratios are within
+/// [`TARGET_SPEED_RATIO`] and [`TARGET_RATIO`]; failing that, the shortest within
+/// [`WITHIN_LIMITS_RATIO`] of the limits; failing that, the one that asks least.
+pub fn smooth_ramp(model: &RobotModel, job: &JobSpec) -> RampChoice {
+    let n = job.path.points_per_edge as usize;
+    let duration = n as f64 * job.dt;
+    let limits = JointLimits::of(model);
+    let Some(edges) = edge_paths(model, job) else {
+        return RampChoice {
+            ramp_fraction: FALLBACK_RAMP,
+            predicted: [f64::NAN; 3],
+            analysed: false,
+        };
+    };
+    let predict = |ramp: f64| {
+        let c = continuous_ratios(&edges, &limits, ramp, duration);
+        let s = sampled_ratios(&edges, &limits, ramp, n, job.dt);
+        [c[0].max(s[0]), c[1].max(s[1]), c[2].max(s[2])]
+    };
+    let meets_target =
+        |p: &[f64; 3]| p[0] <= TARGET_SPEED_RATIO && p[1] <= TARGET_RATIO && p[2] <= TARGET_RATIO;
+    let within_limits = |p: &[f64; 3]| p.iter().all(|&r| r <= WITHIN_LIMITS_RATIO);
+    // Candidates: from the shortest ramp to half the edge in steps of 25 %, then bisection
+    // between the last that fails and the first that meets the test.
+    let shortest = (MIN_RAMP_ROWS / n as f64).min(0.5);
+    let mut candidates = vec![shortest];
+    while let Some(&last) = candidates.last() {
+        if last >= 0.5 {
+            break;
+        }
+        candidates.push((last * 1.25).min(0.5));
+    }
+    // The first candidate that passes `test`, refined by bisection toward the one before it.
+    let refine = |test: &dyn Fn(&[f64; 3]) -> bool, good: (f64, [f64; 3]), mut bad: f64| {
+        let (mut good, mut good_prediction) = good;
+        for _ in 0..8 {
+            let mid = 0.5 * (bad + good);
+            let p = predict(mid);
+            if test(&p) {
+                (good, good_prediction) = (mid, p);
+            } else {
+                bad = mid;
+            }
+        }
+        RampChoice {
+            ramp_fraction: good,
+            predicted: good_prediction,
+            analysed: true,
+        }
+    };
+    let mut predictions: Vec<(f64, [f64; 3])> = Vec::with_capacity(candidates.len());
+    for &ramp in &candidates {
+        let p = predict(ramp);
+        if meets_target(&p) {
+            return match predictions.last() {
+                Some(&(bad, _)) => refine(&meets_target, (ramp, p), bad),
+                None => RampChoice {
+                    ramp_fraction: ramp,
+                    predicted: p,
+                    analysed: true,
+                },
+            };
+        }
+        predictions.push((ramp, p));
+    }
+    if let Some(first) = predictions.iter().position(|(_, p)| within_limits(p)) {
+        return match first {
+            0 => RampChoice {
+                ramp_fraction: predictions[0].0,
+                predicted: predictions[0].1,
+                analysed: true,
+            },
+            _ => refine(&within_limits, predictions[first], predictions[first - 1].0),
+        };
+    }
+    let worst = |p: &[f64; 3]| p.iter().fold(0.0f64, |a, &b| a.max(b));
+    let &(ramp_fraction, predicted) = predictions
+        .iter()
+        .min_by(|a, b| worst(&a.1).total_cmp(&worst(&b.1)))
+        .expect("at least one candidate");
+    RampChoice {
+        ramp_fraction,
+        predicted,
+        analysed: true,
+    }
+}
+
+/// `path` with the spacing `timing` gives its rows on `model` at time step `dt`, the reach in
+/// `task`, the model's start guess if it has one, and everything else the job's defaults: the targets of a file planned so (for the
+/// checks of `deburr check`, replay and the pictures, which know only the file and the flags).
+pub fn timed_layout(
+    model: &RobotModel,
+    path: &BlockPath,
+    dt: f64,
+    task: crate::kinematics::TaskMode,
+    timing: Timing,
+) -> BlockPath {
+    let defaults = JobSpec::default();
+    JobSpec {
+        path: *path,
+        dt,
+        reach: ReachConfig {
+            task,
+            ..ReachConfig::default()
+        },
+        timing,
+        // The model's own start guess, as the plan took it (another arm, another branch).
+        initial_guess: model.start_guess.unwrap_or(defaults.initial_guess),
+        ..defaults
+    }
+    .path_for(model)
+}
+
+/// What a job's timing law is, for reports.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TimingSummary {
+    /// `smooth`, `uniform`, or `seed` (the seed profile's own rows).
+    pub law: &'static str,
+    /// Arc length of one edge, metres.
+    pub edge_length_m: f64,
+    /// Smooth law: the share of each edge's time each ramp takes.
+    pub ramp_fraction: Option<f64>,
+    /// Smooth law: each ramp's duration, seconds.
+    pub ramp_s: Option<f64>,
+    /// Smooth law: the feed (arc length per second) between the ramps, m/s.
+    pub cruise_feed_m_s: Option<f64>,
+    /// The mean feed over an edge, m/s (edge length / edge time).
+    pub mean_feed_m_s: f64,
+}
+
+/// Ramp choices already made in this process, newest last: the planner is made again on every
+/// resume, and reports ask too, so the analysis runs once per job and robot.
+static CHOICES: Mutex<Vec<(RobotModel, JobSpec, RampChoice)>> = Mutex::new(Vec::new());
+/// How many choices [`CHOICES`] keeps.
+const CHOICES_KEPT: usize = 8;
+
+/// [`smooth_ramp`], remembered: the same model and job (whatever their path's spacing and their
+/// timing) give the same choice without a second analysis.
+pub fn smooth_ramp_cached(model: &RobotModel, job: &JobSpec) -> RampChoice {
+    let key = JobSpec {
+        path: BlockPath {
+            spacing: Spacing::Uniform,
+            ..job.path
+        },
+        timing: Timing::Smooth,
+        ..*job
+    };
+    let remembered = |choices: &Vec<(RobotModel, JobSpec, RampChoice)>| {
+        choices
+            .iter()
+            .find(|(m, j, _)| m == model && *j == key)
+            .map(|(_, _, c)| *c)
+    };
+    // A poisoned lock only means another thread panicked while holding it: the list is intact.
+    if let Some(c) = remembered(&CHOICES.lock().unwrap_or_else(|e| e.into_inner())) {
+        return c;
+    }
+    let choice = smooth_ramp(model, &key);
+    let mut choices = CHOICES.lock().unwrap_or_else(|e| e.into_inner());
+    if remembered(&choices).is_none() {
+        if choices.len() == CHOICES_KEPT {
+            choices.remove(0);
+        }
+        choices.push((model.clone(), key, choice));
+    }
+    choice
+}
+
+impl JobSpec {
+    /// What the rows' timing is for this robot, for reports.
+    pub fn timing_summary(&self, model: &RobotModel) -> TimingSummary {
+        let length = self.path.edge_arc(0).length();
+        let duration = self.path.points_per_edge as f64 * self.dt;
+        let law = match (self.profile, self.timing) {
+            (Profile::Seed, _) => "seed",
+            (_, t) => t.name(),
+        };
+        let ramp = match self.spacing_for(model) {
+            Spacing::Smooth { ramp_fraction } => Some(ramp_fraction),
+            Spacing::Uniform => None,
+        };
+        TimingSummary {
+            law,
+            edge_length_m: length,
+            ramp_fraction: ramp,
+            ramp_s: ramp.map(|r| r * duration),
+            cruise_feed_m_s: ramp.map(|r| length / ((1.0 - r) * duration)),
+            mean_feed_m_s: length / duration,
+        }
+    }
+
+    /// The spacing the rows of this job get with this robot: the smooth law's ramps for
+    /// `Timing::Smooth`, uniform steps for `Timing::Uniform` and for the seed profile (which
+    /// keeps the 2006 program's own rows).
+    pub fn spacing_for(&self, model: &RobotModel) -> Spacing {
+        match (self.profile, self.timing) {
+            (Profile::Exact, Timing::Smooth) => Spacing::Smooth {
+                ramp_fraction: smooth_ramp_cached(model, self).ramp_fraction,
+            },
+            _ => Spacing::Uniform,
+        }
+    }
+
+    /// The job's path with the spacing of [`JobSpec::spacing_for`]: the targets its rows aim at.
+    pub fn path_for(&self, model: &RobotModel) -> BlockPath {
+        BlockPath {
+            spacing: self.spacing_for(model),
+            ..self.path
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_their_inverses() {
+        for t in Timing::ALL {
+            assert_eq!(t.name().parse::<Timing>(), Ok(t));
+            assert_eq!(t.to_string(), t.name());
+        }
+        let e = "fast".parse::<Timing>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "unknown timing; accepted: \"smooth\", \"uniform\""
+        );
+        assert_eq!(Timing::default(), Timing::Smooth);
+        assert_eq!(Timing::ALL.map(Timing::code), [0, 1]);
+    }
+
+    #[test]
+    fn the_default_job_gets_a_short_ramp_within_the_target() {
+        let model = RobotModel::m16ib();
+        let choice = smooth_ramp(&model, &JobSpec::default());
+        assert!(choice.analysed);
+        assert!(
+            choice.predicted.iter().all(|&r| r <= TARGET_RATIO),
+            "{choice:?}"
+        );
+        // At least six rows, and short enough to leave most of the edge at constant feed.
+        assert!(
+            choice.ramp_fraction >= 0.06 && choice.ramp_fraction <= 0.15,
+            "{choice:?}"
+        );
+        // Deterministic.
+        assert_eq!(smooth_ramp(&model, &JobSpec::default()), choice);
+    }
+
+    #[test]
+    fn tighter_limits_get_longer_ramps_and_the_seed_and_uniform_keep_uniform_steps() {
+        let model = RobotModel::m16ib();
+        let mut tight = model.clone();
+        for j in &mut tight.joints {
+            j.max_jerk /= 4.0;
+        }
+        let job = JobSpec::default();
+        let (a, b) = (smooth_ramp(&model, &job), smooth_ramp(&tight, &job));
+        assert!(b.ramp_fraction > a.ramp_fraction, "{a:?} {b:?}");
+        let uniform = JobSpec {
+            timing: Timing::Uniform,
+            ..job
+        };
+        assert_eq!(uniform.spacing_for(&model), Spacing::Uniform);
+        let seed = JobSpec {
+            profile: Profile::Seed,
+            ..job
+        };
+        assert_eq!(seed.spacing_for(&model), Spacing::Uniform);
+        // The fingerprint tells the timings apart, and the robots' limits behind the ramps.
+        assert_ne!(job.fingerprint(&model), uniform.fingerprint(&model));
+        assert_ne!(job.fingerprint(&model), job.fingerprint(&tight));
+        assert_eq!(
+            job.fingerprint(&model),
+            JobSpec::default().fingerprint(&model)
+        );
+    }
+
+    #[test]
+    fn the_cache_gives_what_the_analysis_gives() {
+        let model = RobotModel::m16ib();
+        let job = JobSpec {
+            path: BlockPath {
+                points_per_edge: 50,
+                spacing: Spacing::Smooth { ramp_fraction: 0.3 },
+                ..BlockPath::default()
+            },
+            timing: Timing::Uniform,
+            ..JobSpec::default()
+        };
+        // Whatever spacing and timing the job came with, the choice is the smooth law's.
+        let fresh = smooth_ramp(
+            &model,
+            &JobSpec {
+                path: BlockPath {
+                    spacing: Spacing::Uniform,
+                    ..job.path
+                },
+                timing: Timing::Smooth,
+                ..job
+            },
+        );
+        assert_eq!(smooth_ramp_cached(&model, &job), fresh);
+        assert_eq!(smooth_ramp_cached(&model, &job), fresh);
+    }
+}
