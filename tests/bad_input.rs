@@ -41,10 +41,12 @@ fn model_with_seven_joints() -> Vec<u8> {
 }
 
 /// A valid trajectory of 16 rows (the seed guess, nudged so rows differ), which `deburr check`
-/// accepts; the malformed files are edits of it.
+/// accepts; the malformed files are edits of it. The nudges are slow (0.1 mrad per row): the
+/// file starts and ends at full speed, and interpolated at a robot's cycle from rest and back to
+/// rest that must stay within every joint's jerk limit.
 fn good_trj() -> String {
     let rows: Vec<Joints> = (0..16)
-        .map(|i| Joints::from(SEED_GUESS) + Joints::repeat(i as f64 * 1e-3))
+        .map(|i| Joints::from(SEED_GUESS) + Joints::repeat(i as f64 * 1e-4))
         .collect();
     let mut bytes = Vec::new();
     trj::write_to(&mut bytes, 0.04, &rows).unwrap();

@@ -95,11 +95,13 @@ fn header_of(bytes: &[u8]) -> String {
 
 #[test]
 fn command_line_flags_override_the_config_which_overrides_the_default() {
+    // Small jobs, slow enough for the joints' limits (4 s or more per edge): `plan` exits 1 on a
+    // plan beyond them.
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(
         dir.path(),
         "job.toml",
-        "dt = 0.08\n[path]\npoints_per_edge = 10\nturns = 2\n",
+        "dt = 0.4\n[path]\npoints_per_edge = 10\nturns = 2\n",
     );
     let out = dir.path().join("a.trj");
     ok(deburr()
@@ -108,14 +110,14 @@ fn command_line_flags_override_the_config_which_overrides_the_default() {
         .arg(&cfg)
         .arg("--out")
         .arg(&out));
-    assert_eq!(header(&out), "        80    0.08000 ", "file over default");
+    assert_eq!(header(&out), "        80    0.40000 ", "file over default");
     ok(deburr()
         .arg("plan")
         .arg("--config")
         .arg(&cfg)
-        .args(["--turns", "1", "--dt", "0.1", "--out"])
+        .args(["--turns", "1", "--dt", "0.5", "--out"])
         .arg(&out));
-    assert_eq!(header(&out), "        40    0.10000 ", "flags over file");
+    assert_eq!(header(&out), "        40    0.50000 ", "flags over file");
     // A flag that makes the job impossible is named as the flag.
     let o = run(deburr()
         .arg("plan")
@@ -228,7 +230,7 @@ fn a_relative_robot_path_is_taken_from_the_config_folder() {
     let cfg_path = write(
         dir.path(),
         "cell/job.toml",
-        "robot = \"robots/custom.toml\"\ndt = 0.2\n[path]\npoints_per_edge = 5\nturns = 1\n",
+        "robot = \"robots/custom.toml\"\ndt = 0.8\n[path]\npoints_per_edge = 5\nturns = 1\n",
     );
     let cfg = JobConfig::from_file(&cfg_path).unwrap();
     assert_eq!(
@@ -250,7 +252,7 @@ fn a_relative_robot_path_is_taken_from_the_config_folder() {
         .current_dir(&elsewhere)
         .args(["plan", "--out", "p.trj", "--config"])
         .arg(&cfg_path));
-    assert_eq!(header(&elsewhere.join("p.trj")), "        20    0.20000 ");
+    assert_eq!(header(&elsewhere.join("p.trj")), "        20    0.80000 ");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("calibrated cell 3"), "{text}");
     let checked = ok(deburr()
@@ -290,7 +292,7 @@ fn a_robot_flag_overrides_the_config_and_is_taken_from_the_working_directory() {
     let cfg = write(
         dir.path(),
         "cfg/job.toml",
-        "dt = 0.5\n[path]\npoints_per_edge = 2\nturns = 1\n",
+        "dt = 2.0\n[path]\npoints_per_edge = 2\nturns = 1\n",
     );
     let out = ok(deburr()
         .current_dir(dir.path())

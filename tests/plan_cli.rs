@@ -4,11 +4,9 @@
 //! profile equals the MATLAB/Octave output byte for byte; a failing plan says which row failed and
 //! keeps the good rows; the `.trj` writer and reader round-trip.
 
-use deburr::job::BlockPath;
-use deburr::job::{trajectory_stats, PathCheck, Tolerances};
+use deburr::job::{trajectory_stats, BlockPath, JobSpec, PathCheck, Tolerances};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::trj;
-use nalgebra::Rotation3;
 use proptest::prelude::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -56,6 +54,19 @@ fn number(report: &Value, path: &str) -> f64 {
     }
     v.as_f64()
         .unwrap_or_else(|| panic!("report `{path}` is not a number: {v}"))
+}
+
+/// The angle of a rotation matrix, from both its sine and its cosine (the cosine alone,
+/// `acos((trace - 1) / 2)`, is NaN when rounding puts the trace of a near-identity above 3).
+fn rotation_angle(m: &nalgebra::Matrix3<f64>) -> f64 {
+    let sin = 0.5
+        * nalgebra::Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        )
+        .norm();
+    sin.atan2((m.trace() - 1.0) / 2.0)
 }
 
 /// Plans with `extra` arguments and checks the file and report against the demands:
@@ -110,23 +121,29 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     );
     let iter_max = number(&report, "iterations.max");
     let iter_mean = number(&report, "iterations.mean");
-    assert!(1.0 <= iter_mean && iter_mean <= iter_max && iter_max <= 25.0);
+    // At rest at a corner the smooth timing's first rows are closer to the previous one than the
+    // tolerance, so a warm reach may need no iteration there (the mean can be just below 1).
+    assert!(0.5 <= iter_mean && iter_mean <= iter_max && (1.0..=25.0).contains(&iter_max));
 
     let model = RobotModel::m16ib();
     let t = trj::read_file(&dir.path().join("plan.trj"), Some(&model)).expect("plan re-reads");
     assert_eq!(t.rows.len(), rows);
     assert_eq!(t.dt, 0.04);
-    let path = BlockPath {
-        points_per_edge,
-        ..BlockPath::default()
-    };
+    // The targets of the default (smooth) timing for this robot.
+    let path = JobSpec {
+        path: BlockPath {
+            points_per_edge,
+            ..BlockPath::default()
+        },
+        ..JobSpec::default()
+    }
+    .path_for(&model);
     let (mut worst_p, mut worst_o) = (0.0f64, 0.0f64);
     for (i, q) in t.rows.iter().enumerate() {
         let target = path.target(i as u64);
         let pose = forward(&model, q);
         let pe = (pose.position - target.position).norm();
-        let oe =
-            Rotation3::from_matrix_unchecked(pose.rotation.transpose() * target.rotation).angle();
+        let oe = rotation_angle(&(pose.rotation.transpose() * target.rotation));
         assert!(pe <= 1e-4, "row {i}: {pe} m from its target");
         assert!(oe <= 1e-3, "row {i}: {oe} rad from its target");
         worst_p = worst_p.max(pe);
@@ -199,6 +216,9 @@ fn plan_defaults_write_full_path_trj_in_the_working_directory() {
     assert!(!trj::partial_path(&dir.path().join("full_path.trj")).exists());
 }
 
+/// The seed profile's rows, byte for byte the 2006 program's. Its file is written, but the plan
+/// exits 1: full feed at every corner asks several times the joints' acceleration and jerk limits
+/// (before the motion checks it exited 0).
 fn seed_profile_equals_reference(points_per_edge: u32) {
     let dir = tempfile::tempdir().unwrap();
     let ppe = points_per_edge.to_string();
@@ -214,7 +234,14 @@ fn seed_profile_equals_reference(points_per_edge: u32) {
             "seed.trj",
         ],
     );
-    assert_success(&out, "deburr plan --profile seed");
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("the plan asks more of the joints than their limits")
+            && stderr.contains("jerk"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
     let ours = std::fs::read(dir.path().join("seed.trj")).unwrap();
     let reference = std::fs::read(seed_file(&format!("full_path4_{points_per_edge}.trj"))).unwrap();
     if ours != reference {
@@ -246,13 +273,23 @@ fn seed_profile_equals_the_2006_program_at_1000_points() {
 fn check_rejects_the_seed_output_naming_the_tolerance_violation() {
     let dir = tempfile::tempdir().unwrap();
     let file = seed_file("full_path4_100.trj");
-    let out = deburr(dir.path(), &["check", file.to_str().unwrap()]);
+    // The 2006 program's rows aim at equal x-y steps: the uniform timing's targets.
+    let out = deburr(
+        dir.path(),
+        &["check", file.to_str().unwrap(), "--timing", "uniform"],
+    );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     assert!(stdout.contains("TOLERANCE VIOLATION"), "{stdout}");
     assert!(stderr.contains("TOLERANCE VIOLATION"), "{stderr}");
     // The seed's worst row (SPEC: up to 4.25 mm with the corner dwells) is named.
     assert!(stdout.contains("max 4.250e-3 m"), "{stdout}");
+    // And its corners: full feed into a 90-degree turn, several times the joints' limits.
+    assert!(stdout.contains("MOTION VIOLATION"), "{stdout}");
+    assert!(
+        stderr.contains("acceleration 1.946 x its limit (joint 4"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 

@@ -204,6 +204,62 @@ fn joints_svg_has_six_series_their_legends_limit_zones_and_corner_marks() {
 }
 
 #[test]
+fn joints_with_derivatives_add_velocity_and_acceleration_strips_against_the_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("joints.png");
+    let o = plot(&[
+        os("joints"),
+        plan().as_os_str(),
+        os("--derivatives"),
+        os("-o"),
+        png.as_os_str(),
+    ]);
+    assert!(text(&o.stdout).contains("1600x1700"));
+    assert_png(&png, (1600, 1700), 80_000);
+    let out = dir.path().join("joints.svg");
+    plot(&[
+        os("joints"),
+        seed_file().as_os_str(),
+        os("--derivatives"),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    let svg = std::fs::read_to_string(&out).unwrap();
+    // The six angles (1600 points), six velocities (1599) and six accelerations (1598).
+    let mut long: Vec<usize> = svg_polyline_points(&svg)
+        .into_iter()
+        .filter(|&n| n >= 1000)
+        .collect();
+    long.sort_unstable();
+    assert_eq!(long, [vec![1598; 6], vec![1599; 6], vec![1600; 6]].concat());
+    let texts = svg_texts(&svg);
+    for name in ["velocity (% of limit)", "acceleration (% of limit)"] {
+        assert!(texts.iter().any(|t| t == name), "no {name} axis: {texts:?}");
+    }
+    // The seed file's corners: J4 at 195 % of its acceleration limit (1.946 x, as check says),
+    // drawn against the limit lines at +-100 % (red lines; the velocities stay far below them).
+    assert!(texts.iter().any(|t| t == "J4 195%"), "{texts:?}");
+    assert!(texts.iter().any(|t| t == "largest 16%"), "{texts:?}");
+    let red_lines = |svg: &str| {
+        svg.split("<polyline")
+            .skip(1)
+            .filter(|p| p.contains("stroke=\"#D62728\""))
+            .count()
+    };
+    // Without --derivatives, none of it.
+    let plain = dir.path().join("plain.svg");
+    plot(&[
+        os("joints"),
+        seed_file().as_os_str(),
+        os("-o"),
+        plain.as_os_str(),
+    ]);
+    let plain = std::fs::read_to_string(&plain).unwrap();
+    assert_eq!(red_lines(&svg), red_lines(&plain) + 2, "two limit lines");
+    assert!(!svg_texts(&plain).iter().any(|t| t.contains("% of limit")));
+}
+
+#[test]
 fn joints_of_rows_off_the_layout_say_so_instead_of_marking_corners() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("joints.svg");
@@ -311,9 +367,12 @@ fn errors_of_the_exact_plan_stay_under_the_tolerance_lines() {
 fn errors_of_the_seed_file_show_its_millimetre_errors() {
     let dir = tempfile::tempdir().unwrap();
     let svg_path = dir.path().join("seed_errors.svg");
+    // The 2006 program's rows aim at equal x-y steps: the uniform timing's targets.
     plot(&[
         os("errors"),
         seed_file().as_os_str(),
+        os("--timing"),
+        os("uniform"),
         os("-o"),
         svg_path.as_os_str(),
     ]);
@@ -341,6 +400,8 @@ fn errors_of_the_seed_file_show_its_millimetre_errors() {
     plot(&[
         os("errors"),
         seed_file().as_os_str(),
+        os("--timing"),
+        os("uniform"),
         os("-o"),
         png.as_os_str(),
     ]);

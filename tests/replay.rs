@@ -6,7 +6,7 @@ mod common;
 
 use common::{json, text, trj_rows, World};
 use deburr::job::Tolerances;
-use deburr::job::{BlockPath, JobSpec};
+use deburr::job::{BlockPath, JobSpec, Timing};
 use deburr::kinematics::{forward, ReachStatus, RobotModel, TaskMode};
 use deburr::stream::replay::{replay_fingerprint, ReplayCheck, ReplaySource};
 use deburr::stream::source::SetpointSource;
@@ -16,8 +16,10 @@ use std::process::Command;
 use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
-/// Rows per edge of the test plans: 400 rows, every step within the speeds at dt = 40 ms.
+/// Rows per edge of the test plans, and their time step: the default job's speeds (4 s per edge)
+/// in 400 rows, within every joint's speed, acceleration and jerk limits at that dt.
 const POINTS: &str = "25";
+const DT: &str = "0.16";
 const ROWS: usize = 400;
 
 /// `deburr plan` of the 400-row job (`POINTS` per edge, four turns).
@@ -45,8 +47,15 @@ fn controller(w: &World, idle_timeout_s: &str, period_ms: &str) -> Command {
 
 /// A replaying planner (`common::planner`, summary `planner.json`).
 fn replay(w: &World, file: &Path) -> Command {
+    replay_with(w, file, &[])
+}
+
+/// A replaying planner with `extra` arguments.
+fn replay_with(w: &World, file: &Path, extra: &[&str]) -> Command {
     let file = file.to_str().expect("a UTF-8 temporary path");
-    common::planner(w, "planner", &["--trj", file, "--points-per-edge", POINTS])
+    let mut args = vec!["--trj", file, "--points-per-edge", POINTS];
+    args.extend_from_slice(extra);
+    common::planner(w, "planner", &args)
 }
 
 #[test]
@@ -89,6 +98,7 @@ fn a_replay_streams_the_planned_file_row_for_row() {
             points_per_edge: 25,
             ..BlockPath::default()
         },
+        dt: 0.16,
         ..JobSpec::default()
     }
     .fingerprint(&RobotModel::m16ib());
@@ -104,8 +114,10 @@ fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
     let w = World::new("replayfree");
     let full = plan(&w);
     let t = trj::read_file(&full, None).unwrap();
+    // Rows 0 ..= 25: from corner 1 to corner 2, at rest at both ends (a file that stopped
+    // mid-edge would ask the arm to stop from full feed at once, and is refused).
     let part = w.path("part.trj");
-    trj::write_file(&part, t.dt, &t.rows[..37]).unwrap();
+    trj::write_file(&part, t.dt, &t.rows[..26]).unwrap();
 
     // In the library: targets are the rows' own poses, errors 0, no iterations, no solve time.
     let model = RobotModel::m16ib();
@@ -114,14 +126,15 @@ fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
             points_per_edge: 25,
             ..BlockPath::default()
         },
+        timing: Timing::Smooth,
         task: TaskMode::Full,
         tolerances: Tolerances::default(),
     };
     let mut source = ReplaySource::from_file(&part, &model, &check).unwrap();
     assert!(source.layout().is_none());
-    assert_eq!(source.total_rows(), 37);
-    source.seek(30);
-    for row in 30..37u64 {
+    assert_eq!(source.total_rows(), 26);
+    source.seek(19);
+    for row in 19..26u64 {
         let r = source.next_row().unwrap();
         assert_eq!(r.row, row);
         assert_eq!(r.outcome.joints, t.rows[row as usize]);
@@ -163,9 +176,14 @@ fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
 /// while it waits, and checks that the planner failed with every fragment of `expected` and that
 /// the controller saw nothing.
 fn assert_refused_before_publishing(w: &World, file: &Path, expected: &[&str]) {
+    assert_refused_with(w, file, &[], expected)
+}
+
+/// [`assert_refused_before_publishing`] of a replay with `extra` arguments.
+fn assert_refused_with(w: &World, file: &Path, extra: &[&str], expected: &[&str]) {
     let c = w.spawn(controller(w, "2", "2"));
     std::thread::sleep(Duration::from_millis(300));
-    let p = w.spawn(replay(w, file)).wait(MINUTE);
+    let p = w.spawn(replay_with(w, file, extra)).wait(MINUTE);
     let c = c.wait(MINUTE);
     assert_eq!(p.status.code(), Some(1), "planner: {}", text(&p));
     let err = String::from_utf8_lossy(&p.stderr);
@@ -216,15 +234,15 @@ fn a_replay_with_a_too_fast_step_is_refused_before_anything_is_published() {
     let w = World::new("replayfast");
     let good = plan(&w);
     let bad = w.path("fast.trj");
-    // Row 98 (line 100): joint 1 jumps 0.2 rad, beyond 165 deg/s x 40 ms = 0.115 rad.
-    with_nudge(&good, &bad, 98, 0, 0.2);
+    // Row 98 (line 100): joint 1 jumps 0.6 rad, beyond 165 deg/s x 160 ms = 0.46 rad.
+    with_nudge(&good, &bad, 98, 0, 0.6);
     assert_refused_before_publishing(
         &w,
         &bad,
         &[
             "fast.trj: line 100",
             "joint 1 moves",
-            "time step of 0.04 s",
+            "time step of 0.16 s",
             "cannot be replayed",
         ],
     );
@@ -244,6 +262,47 @@ fn a_replay_off_its_targets_is_refused_before_anything_is_published() {
             "pose.trj: line 202",
             "from the target of row 200",
             "beyond the tolerances",
+        ],
+    );
+}
+
+/// The first version's uniform timing at the same speeds: within the limits at its own dt of
+/// 160 ms, but full feed into each corner; interpolated at a robot's 8 ms cycle, joint 4's jerk
+/// is 4 x its limit. Refused before anything is published.
+#[test]
+fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_is_published() {
+    let w = World::new("replayjerk");
+    let file = w.path("uniform.trj");
+    let o = w
+        .cmd("plan")
+        .args([
+            "--points-per-edge",
+            POINTS,
+            "--dt",
+            DT,
+            "--timing",
+            "uniform",
+        ])
+        .arg("--out")
+        .arg(&file)
+        .output()
+        .unwrap();
+    // The plan says so too (and writes the file).
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("jerk 3.980 x its limit (joint 4, line 252) at 8 ms"),
+        "{}",
+        text(&o)
+    );
+    assert_refused_with(
+        &w,
+        &file,
+        &["--timing", "uniform"],
+        &[
+            "uniform.trj: line 352: acceleration 1.098 x its limit",
+            "jerk 3.980 x its limit (joint 4, line 252) at 8 ms",
+            "cannot be replayed",
         ],
     );
 }
@@ -281,7 +340,8 @@ fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let c = w.spawn(controller(&w, "20", "10"));
     std::thread::sleep(Duration::from_millis(300));
     let mut planned = w.cmd("planner");
-    planned.args(["--points-per-edge", POINTS, "--controller-timeout-s", "20"]);
+    planned.args(["--points-per-edge", POINTS, "--dt", DT]);
+    planned.args(["--controller-timeout-s", "20"]);
     let planned = w.spawn(planned);
     std::thread::sleep(Duration::from_millis(1500));
     planned.signal(libc::SIGKILL);

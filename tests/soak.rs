@@ -130,7 +130,16 @@ fn soak_fails_when_the_controller_refuses_a_step() {
     std::fs::write(&robot, slow).unwrap();
     let out = soak(
         &w,
-        &["--period-ms", "2", "--robot", robot.to_str().unwrap()],
+        // Uniform timing: full feed from the first step, so seq 1 is already too fast (the smooth
+        // timing starts at rest and is refused later).
+        &[
+            "--period-ms",
+            "2",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--timing",
+            "uniform",
+        ],
         Duration::from_secs(60),
     );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));

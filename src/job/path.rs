@@ -63,7 +63,7 @@ pub fn smooth_arc_law(x: f64, ramp: f64) -> [f64; 4] {
     let ramp = if ramp.is_nan() {
         0.5
     } else {
-        ramp.clamp(1e-6, 0.5)
+        ramp.clamp(1e-15, 0.5)
     };
     let vc = 1.0 / (1.0 - ramp);
     let ramp_at = |y: f64| {

@@ -11,22 +11,27 @@
 //!   q''' = Q''' u'^3 + 3 Q'' u' u'' + Q' u'''
 //! ```
 //!
-//! [`smooth_ramp`] solves `Q_e` precisely (reach to 1e-10) at [`GRID`] + 1 points of each edge
-//! of the first turn, takes Q', Q'', Q''' by central differences, and evaluates those sums
-//! for candidate ramps (in and between the ramps) against the joint speed, acceleration and jerk
-//! limits. It keeps the shortest ramp whose largest ratio is at most [`TARGET_RATIO`] (the rest
-//! is headroom for the reach's residual error and the servo-rate interpolation), and no shorter
-//! than [`MIN_RAMP_ROWS`] rows, so that the interpolator sees each ramp over several setpoints.
-//! Finite differences of samples of a smooth motion never exceed its derivatives' extremes, so
-//! the rows' differences at any dt stay under these figures (up to the reach's residual).
+//! [`smooth_ramp`] solves `Q_e` precisely (reach to 1e-10, in the full task whatever the job's:
+//! see `edge_paths`) at [`GRID`] + 1 points of each edge of the first turn and takes Q', Q'',
+//! Q''' by central differences. For a candidate ramp it then predicts what the checks will
+//! measure: those sums, continuous, in and between the ramps of every edge; and the rows of the
+//! first turn (Taylor-expanded from the grid) with their finite differences at dt and their C2
+//! interpolant's own peaks (which bound the differences at every servo cycle). It keeps the
+//! shortest ramp, from [`MIN_RAMP_ROWS`] rows up, whose predicted ratios are within
+//! [`TARGET_SPEED_RATIO`] of the speed and [`TARGET_RATIO`] of the acceleration and jerk limits
+//! (the other half is for the controller's stops and feed override); failing that, the shortest
+//! within [`WITHIN_LIMITS_RATIO`] of the limits; failing that, the one that asks least (the plan
+//! and the checks then say by how much it is over).
 //!
 //! The result depends only on the model and the job: the same on every run and every resume
-//! (a few hundred reach calls and a few dozen candidate ramps: about 2 ms in a release build),
-//! and it is remembered per process ([`smooth_ramp_cached`]).
+//! (a few hundred reach calls and a dozen candidate ramps: about 2 ms in a release build), and
+//! it is remembered per process ([`smooth_ramp_cached`]).
 
 use super::path::{smooth_arc_law, BlockPath, Spacing};
 use super::planner::{JobSpec, Profile};
-use crate::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, UnknownName, JOINTS};
+use crate::kinematics::{
+    reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, UnknownName, JOINTS,
+};
 use crate::motion::{interpolant_peaks, limit_ratios, JointLimits};
 use std::sync::Mutex;
 
@@ -102,6 +107,10 @@ pub const TARGET_SPEED_RATIO: f64 = 0.95;
 /// The largest ratio the fallback choice (when no ramp meets [`TARGET_RATIO`]) may ask: the
 /// limits, less 2 % for what the prediction leaves out (the joint path between grid points).
 pub const WITHIN_LIMITS_RATIO: f64 = 0.98;
+/// Rows per edge up to which the prediction samples the whole first turn.
+const WHOLE_TURN_ROWS: usize = 2000;
+/// Rows on each side of a corner the prediction samples beyond [`WHOLE_TURN_ROWS`].
+const CORNER_WINDOW_ROWS: usize = 2000;
 /// The shortest ramp, in rows of the plan.
 pub const MIN_RAMP_ROWS: f64 = 4.0;
 /// The ramp taken when the joint path cannot be solved at the grid points (the plan itself will
@@ -156,11 +165,16 @@ fn edge_paths(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgePath>> {
         spacing: Spacing::Uniform,
         ..job.path
     };
+    // The full task's joint path, whatever the job's task: a free task's null-space motion
+    // depends on how the rows are stepped, not on the path alone, so a precise solve would not
+    // follow the planner's; and the full task's wrist moves most (the free spin spares it), so
+    // its ramps are the conservative ones.
     let precise = ReachConfig {
         gain: 1.0,
         position_tolerance: 1e-10,
         orientation_tolerance: 1e-10,
         max_iterations: 100,
+        task: TaskMode::Full,
         ..job.reach
     };
     // The joint path's shape is what counts here: a point beyond a joint limit is the plan's
@@ -252,19 +266,41 @@ fn sampled_ratios(
         let u = smooth_arc_law(k as f64 / n as f64, ramp)[0];
         edges[e % 4].position_at(u)
     };
-    let rows: Vec<Joints> = (0..4)
-        .flat_map(|e| (0..n).map(move |k| (e, k)))
-        .chain((0..=m).map(|k| (4, k)))
-        .map(|(e, k)| row(e, k))
-        .collect();
-    let r = limit_ratios(&rows, dt, limits);
-    let mut worst = [r.speed.ratio, r.accel.ratio, r.jerk.ratio];
-    // The segments the window's own rows determine (the last three would see its end).
-    let p = interpolant_peaks(&rows, dt, 0, rows.len().saturating_sub(3));
-    for j in 0..JOINTS {
-        worst[0] = worst[0].max(p.velocity[j] / limits.speed[j]);
-        worst[1] = worst[1].max(p.acceleration[j] / limits.accel[j]);
-        worst[2] = worst[2].max(p.jerk[j] / limits.jerk[j]);
+    // The whole first turn while it is short; beyond that, the stretches around each corner
+    // (where the ramps are), each measured apart, the cruise between them being slow enough for
+    // the continuous prediction alone.
+    let windows: Vec<Vec<(usize, usize)>> = if n <= WHOLE_TURN_ROWS {
+        vec![(0..4)
+            .flat_map(|e| (0..n).map(move |k| (e, k)))
+            .chain((0..=m).map(|k| (4, k)))
+            .collect()]
+    } else {
+        let m = m.min(CORNER_WINDOW_ROWS);
+        std::iter::once((0..m).map(|k| (0, k)).collect())
+            .chain((1..5).map(|c| {
+                (n - m..n)
+                    .map(|k| (c - 1, k))
+                    .chain((0..m).map(|k| (c, k)))
+                    .collect()
+            }))
+            .collect()
+    };
+    let mut worst = [0.0f64; 3];
+    for (i, cells) in windows.iter().enumerate() {
+        let rows: Vec<Joints> = cells.iter().map(|&(e, k)| row(e, k)).collect();
+        let r = limit_ratios(&rows, dt, limits);
+        worst[0] = worst[0].max(r.speed.ratio);
+        worst[1] = worst[1].max(r.accel.ratio);
+        worst[2] = worst[2].max(r.jerk.ratio);
+        // The segments the window's own rows determine: all but the last three (and the first
+        // three, unless the window starts the job at rest).
+        let from = if i == 0 { 0 } else { 3 };
+        let p = interpolant_peaks(&rows, dt, from, rows.len().saturating_sub(3));
+        for j in 0..JOINTS {
+            worst[0] = worst[0].max(p.velocity[j] / limits.speed[j]);
+            worst[1] = worst[1].max(p.acceleration[j] / limits.accel[j]);
+            worst[2] = worst[2].max(p.jerk[j] / limits.jerk[j]);
+        }
     }
     worst
 }
@@ -364,7 +400,7 @@ pub fn timed_layout(
     model: &RobotModel,
     path: &BlockPath,
     dt: f64,
-    task: crate::kinematics::TaskMode,
+    task: TaskMode,
     timing: Timing,
 ) -> BlockPath {
     let defaults = JobSpec::default();

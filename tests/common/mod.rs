@@ -65,17 +65,26 @@ pub fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
     c
 }
 
-/// `deburr plan` of the default job at `points` per edge, written to `plan<points>.trj`.
+/// `deburr plan` of the default job at `points` per edge, at the time step that keeps the
+/// default job's speeds (4 s per edge: [`plan_dt`]), written to `plan<points>.trj`. A faster
+/// plan would be beyond the joints' acceleration and jerk limits, and `plan` exits 1 on it.
 pub fn plan_file(w: &World, points: u32) -> PathBuf {
     let out = w.path(&format!("plan{points}.trj"));
     let run = w
         .cmd("plan")
-        .args(["--points-per-edge", &points.to_string(), "--out"])
+        .args(["--points-per-edge", &points.to_string(), "--dt", &plan_dt(points)])
+        .arg("--out")
         .arg(&out)
         .output()
         .unwrap();
     assert!(run.status.success(), "{}", text(&run));
     out
+}
+
+/// The time step of [`plan_file`] at `points` per edge (as `--dt` takes it): 4 s per edge,
+/// "0.04" at the default 100.
+pub fn plan_dt(points: u32) -> String {
+    format!("{}", 4.0 / points as f64)
 }
 
 /// The rows of `deburr plan` of the default job at `points` per edge, as the file writes them.
