@@ -341,7 +341,7 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("the plan asks more of the joints than their limits")
-            && err.contains("acceleration 2.811 x its limit (joint 4, line 203) at 40 ms"),
+            && err.contains("acceleration 4.325 x (joint 4, line 1401, 4 ms), jerk 59.402 x"),
         "{err}"
     );
     let report: Value =

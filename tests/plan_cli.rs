@@ -287,7 +287,7 @@ fn check_rejects_the_seed_output_naming_the_tolerance_violation() {
     // And its corners: full feed into a 90-degree turn, several times the joints' limits.
     assert!(stdout.contains("MOTION VIOLATION"), "{stdout}");
     assert!(
-        stderr.contains("acceleration 1.946 x its limit (joint 4"),
+        stderr.contains("acceleration 3.627 x (joint 4, line 1001, 4 ms)"),
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");

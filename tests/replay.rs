@@ -267,8 +267,8 @@ fn a_replay_off_its_targets_is_refused_before_anything_is_published() {
 }
 
 /// The first version's uniform timing at the same speeds: within the limits at its own dt of
-/// 160 ms, but full feed into each corner; interpolated at a robot's 8 ms cycle, joint 4's jerk
-/// is 4 x its limit. Refused before anything is published.
+/// 160 ms, but full feed into each corner; interpolated at a robot's 8 or 4 ms cycle, joint 4's
+/// jerk is 4 x its limit. Refused before anything is published.
 #[test]
 fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_is_published() {
     let w = World::new("replayjerk");
@@ -290,8 +290,7 @@ fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_i
     // The plan says so too (and writes the file).
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stderr)
-            .contains("jerk 3.980 x its limit (joint 4, line 252) at 8 ms"),
+        String::from_utf8_lossy(&o.stderr).contains("jerk 4.006 x (joint 4, line 352, 4 ms)"),
         "{}",
         text(&o)
     );
@@ -300,8 +299,7 @@ fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_i
         &file,
         &["--timing", "uniform"],
         &[
-            "uniform.trj: line 352: acceleration 1.098 x its limit",
-            "jerk 3.980 x its limit (joint 4, line 252) at 8 ms",
+            "uniform.trj: line 252: beyond the joints' limits: acceleration 1.101 x (joint 4, line 252, 4 ms), jerk 4.006 x (joint 4, line 352, 4 ms)",
             "cannot be replayed",
         ],
     );

@@ -147,3 +147,44 @@ pub fn violations(at_dt: &RatioSet, servo: &[RatioSet]) -> Vec<String> {
         .flat_map(RatioSet::violations)
         .collect()
 }
+
+/// The worst velocity, acceleration and jerk above 1 over the check at dt and at the servo
+/// cycles, in words, one each at most: `jerk 4.006 x (joint 4, line 352, 4 ms)`; the short form
+/// an error message gives, and the line of the first.
+pub fn summary(at_dt: &RatioSet, servo: &[RatioSet]) -> (Vec<String>, usize) {
+    let sets: Vec<&RatioSet> = std::iter::once(at_dt).chain(servo).collect();
+    let mut words = Vec::new();
+    let mut first_line = None;
+    for (what, pick) in [
+        ("velocity", (|s: &RatioSet| &s.speed) as fn(&RatioSet) -> &RatioPeak),
+        ("acceleration", |s: &RatioSet| &s.accel),
+        ("jerk", |s: &RatioSet| &s.jerk),
+    ] {
+        // The largest over the samplings (a NaN first, so it is never hidden).
+        let worst = sets
+            .iter()
+            .map(|s| (s.cycle_ms, pick(s)))
+            .filter(|(_, p)| p.ratio.is_nan() || p.ratio > 1.0)
+            .max_by(|a, b| {
+                let key = |p: &RatioPeak| if p.ratio.is_nan() { f64::INFINITY } else { p.ratio };
+                key(a.1).total_cmp(&key(b.1))
+            });
+        if let Some((cycle_ms, p)) = worst {
+            words.push(format!(
+                "{what} {:.3} x (joint {}, line {}, {cycle_ms} ms)",
+                p.ratio,
+                p.joint,
+                p.row + 2
+            ));
+            first_line.get_or_insert(p.row + 2);
+        }
+    }
+    (words, first_line.unwrap_or(1))
+}
+
+impl MotionCheck {
+    /// [`summary`] of this check.
+    pub fn summary(&self) -> (Vec<String>, usize) {
+        summary(&self.at_dt, &self.servo)
+    }
+}

@@ -208,8 +208,8 @@ impl CheckReport {
         }
         if !self.motion.within_limits {
             kinds.push(format!(
-                "more than the joints' limits (MOTION VIOLATION: {})",
-                self.motion.violations().join("; ")
+                "beyond the joints' limits (MOTION VIOLATION, worst: {})",
+                self.motion.summary().0.join(", ")
             ));
         }
         (!kinds.is_empty()).then(|| format!("{}: {}", self.file, kinds.join("; ")))

@@ -5,7 +5,7 @@
 use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
 use crate::job::{ClosedTurn, JobSpec, PlannedRow, Planner, TimingSummary};
 use crate::kinematics::{Joints, RobotModel, TaskMode};
-use crate::motion::check::violations as motion_violations;
+use crate::motion::check::summary as motion_summary;
 use crate::motion::{motion_check, RatioSet};
 use crate::report::{Latencies, LatencySummary};
 use crate::trj::{self, TrjError};
@@ -230,7 +230,7 @@ pub enum PlanFault {
     /// interpolated at a servo cycle.
     #[error("the plan asks more of the joints than their limits: {violations}; {out} is written but must not be streamed: use --timing smooth, more --points-per-edge or a longer --dt")]
     OverLimits {
-        /// Every ratio above 1, in words.
+        /// The worst velocity, acceleration and jerk ratio above 1, in words.
         violations: String,
         /// The file written.
         out: String,
@@ -348,10 +348,10 @@ impl Plan {
                 out: report.out.clone(),
             });
         }
-        let violations = motion_violations(&report.ratios, &report.servo);
+        let (violations, _) = motion_summary(&report.ratios, &report.servo);
         if !violations.is_empty() {
             return Err(PlanFault::OverLimits {
-                violations: violations.join("; "),
+                violations: violations.join(", "),
                 out: report.out.clone(),
             });
         }
@@ -478,16 +478,18 @@ mod tests {
     #[test]
     fn a_plan_is_written_read_back_and_judged_good() {
         let model = RobotModel::m16ib();
-        let job = job(50, BlockPath::default().centre);
+        // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
+        // its limit, and the verdict would refuse the plan.
+        let job = job(100, BlockPath::default().centre);
         let mut seen = Vec::new();
         let plan = plan(&model, job, |row| seen.push(row)).unwrap();
-        assert_eq!((plan.rows.len(), plan.failure), (200, None));
-        assert_eq!(seen, vec![0], "progress every 256 rows");
+        assert_eq!((plan.rows.len(), plan.failure), (400, None));
+        assert_eq!(seen, vec![0, 256], "progress every 256 rows");
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("p.trj");
         plan.write(&out).unwrap();
         let back = trj::read_file(&out, Some(&model)).unwrap();
-        assert_eq!(back.rows.len(), 200);
+        assert_eq!(back.rows.len(), 400);
         let report = plan.report(&model, &job, &out);
         assert_eq!(
             (report.task.as_str(), report.profile.as_str()),

@@ -72,7 +72,7 @@ pub enum ReplayError {
         origin: String,
         /// Line of the first violation named.
         line: usize,
-        /// Every ratio above 1, in words.
+        /// The worst velocity, acceleration and jerk ratio above 1, in words.
         detail: String,
     },
     /// A row's pose is beyond the tolerances of its target on the path layout.
@@ -192,15 +192,11 @@ impl<'m> ReplaySource<'m> {
         }
         let motion = motion_check(model, &t.rows, t.dt);
         if !motion.within_limits {
-            let first = std::iter::once(&motion.at_dt)
-                .chain(&motion.servo)
-                .flat_map(|s| [&s.speed, &s.accel, &s.jerk])
-                .find(|p| p.ratio.is_nan() || p.ratio > 1.0)
-                .map_or(1, |p| p.row + 2);
+            let (worst, line) = motion.summary();
             return Err(ReplayError::OverLimits {
                 origin: origin.to_string(),
-                line: first,
-                detail: motion.violations().join("; "),
+                line,
+                detail: format!("beyond the joints' limits: {}", worst.join(", ")),
             });
         }
         Ok(ReplaySource {
