@@ -503,7 +503,11 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
         )
     );
     eprintln!("the v3 peer against deburr's service: {err:?} ({err})");
-    let p = w.spawn(planner(&w, "planner", &["--points-per-edge", "25", "--dt", "0.16"]));
+    let p = w.spawn(planner(
+        &w,
+        "planner",
+        &["--points-per-edge", "25", "--dt", "0.16"],
+    ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
     no_panic("controller", &c);
@@ -591,7 +595,11 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
 
     // A fresh planner and controller, nothing deleted by hand: they complete a job...
     let c = w.spawn(controller(&w, "controller", &[]));
-    let p = w.spawn(planner(&w, "planner", &["--points-per-edge", "25", "--dt", "0.16"]));
+    let p = w.spawn(planner(
+        &w,
+        "planner",
+        &["--points-per-edge", "25", "--dt", "0.16"],
+    ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
     no_panic("controller", &c);

@@ -36,8 +36,10 @@ const DH: [(f64, f64, f64, f64, f64); 6] = [
     (0.0, 0.100, 0.0, 7.8540, 520.0),
 ];
 
-/// The full task's peak joint speeds today (issue 14), deg/s, J1..J6.
-const FULL_TASK_PEAKS: [f64; 6] = [10.8, 11.6, 11.7, 56.4, 19.5, 52.7];
+/// The full task's peak joint speeds, deg/s, J1..J6, with the default smooth timing (its cruise
+/// is a little faster than the mean to make up for the ramps at the corners; with the first
+/// version's uniform timing, issue 14's figures: 10.8, 11.6, 11.7, 56.4, 19.5, 52.7).
+const FULL_TASK_PEAKS: [f64; 6] = [11.06, 11.38, 12.27, 60.26, 20.63, 56.43];
 
 type Row = [f64; 6];
 
@@ -88,8 +90,15 @@ fn tool_pose(q: &Row) -> Matrix4<f64> {
 }
 
 /// Row `row`'s point on the path (SPEC section 5, the exact layout) and the tool axis there
-/// (into the sphere's centre).
-fn path_point_and_axis(row: usize, points_per_edge: usize) -> (Vector3<f64>, Vector3<f64>) {
+/// (into the sphere's centre). With `ramp` (the plan report's `timing.ramp_fraction`), the
+/// smooth timing's spacing: the fraction of the edge's time k / N becomes the library's
+/// `smooth_arc_fraction` of the edge's arc, a circle in the plane of the edge's fixed
+/// coordinate; without, the first version's equal x-y steps.
+fn path_point_and_axis(
+    row: usize,
+    points_per_edge: usize,
+    ramp: Option<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
     let corners = [
         (-0.125, 1.125),
         (-0.125, 0.875),
@@ -100,7 +109,26 @@ fn path_point_and_axis(row: usize, points_per_edge: usize) -> (Vector3<f64>, Vec
     let (edge, k) = (in_turn / points_per_edge, in_turn % points_per_edge);
     let (a, b) = (corners[edge], corners[(edge + 1) % 4]);
     let f = k as f64 / points_per_edge as f64;
-    let (x, y) = (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+    let (x, y) = match ramp {
+        None => (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)),
+        Some(ramp) => {
+            let u = deburr::job::path::smooth_arc_fraction(f, ramp);
+            // Moving coordinate w (from the centre) and the fixed one, f0.
+            let (wa, wb, f0) = if a.0 == b.0 {
+                (a.1 - 1.0, b.1 - 1.0, a.0)
+            } else {
+                (a.0, b.0, a.1 - 1.0)
+            };
+            let rho = (0.25f64 * 0.25 - f0 * f0).sqrt();
+            let (pa, pb) = ((wa / rho).asin(), (wb / rho).asin());
+            let w = rho * (pa + u * (pb - pa)).sin();
+            if a.0 == b.0 {
+                (a.0, 1.0 + w)
+            } else {
+                (w, a.1)
+            }
+        }
+    };
     let centre = Vector3::new(0.0, 1.0, 0.3);
     let z = 0.3 + (0.25f64 * 0.25 - x * x - (y - 1.0) * (y - 1.0)).sqrt();
     let p = Vector3::new(x, y, z);
@@ -192,9 +220,15 @@ fn free_spin_plan_meets_the_issue(points_per_edge: u32, turns: u32) -> Plan {
         p.report["closed_turn"]
     );
     let (mut worst_point, mut worst_axis, mut worst_margin) = (0.0f64, 0.0f64, f64::INFINITY);
+    let ramp = p.report["timing"]["ramp_fraction"].as_f64();
+    assert!(
+        ramp.is_some(),
+        "the default timing is smooth: {:#}",
+        p.report
+    );
     for (i, q) in p.rows.iter().enumerate() {
         let t = tool_pose(q);
-        let (point, axis) = path_point_and_axis(i, n);
+        let (point, axis) = path_point_and_axis(i, n, ramp);
         let tool_point = Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
         let tool_axis = Vector3::new(t[(0, 2)], t[(1, 2)], t[(2, 2)]);
         worst_point = worst_point.max((tool_point - point).norm());
@@ -361,7 +395,10 @@ fn fnv1a(path: &Path) -> (usize, u64) {
 }
 
 /// The full task's plan is byte for byte what the first version wrote (its files' size and
-/// FNV-1a hash, taken from the first version's `deburr plan` before the free-spin work).
+/// FNV-1a hash, taken from the first version's `deburr plan` before the free-spin work), with the
+/// first version's timing (`--timing uniform`; the default is now the smooth timing). That plan
+/// enters every corner at full feed, beyond the joints' acceleration and jerk limits, so `plan`
+/// writes it and exits 1 saying so.
 #[test]
 fn the_full_task_plan_bytes_are_unchanged() {
     let dir = tempfile::tempdir().unwrap();
@@ -376,12 +413,19 @@ fn the_full_task_plan_bytes_are_unchanged() {
         let out = dir.path().join("full.trj");
         let run = Command::new(env!("CARGO_BIN_EXE_deburr"))
             .arg("plan")
+            .args(["--timing", "uniform"])
             .args(&args)
             .arg("--out")
             .arg(&out)
             .output()
             .unwrap();
-        assert!(run.status.success(), "{}", text(&run));
+        assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            err.contains("the plan asks more of the joints than their limits"),
+            "{}",
+            text(&run)
+        );
         assert_eq!(fnv1a(&out), expected, "deburr plan {args:?}");
     }
 }
@@ -476,12 +520,15 @@ fn a_resumed_free_spin_planner_yields_the_same_rows() {
         .expect("the free spin closes its turn");
     assert_eq!(all[0].outcome.joints, closed.start);
     assert_eq!(all[800].outcome.joints, closed.start);
-    let again = reach(
-        &model,
-        &job.reach,
-        &job.path.target(400),
-        &all[399].outcome.joints,
-    );
+    // The ordinary warm start of the planner's rows: the reach, then the smooth timing's polish,
+    // toward the target of the job's path as the planner spaces it.
+    let planned = *planner.job();
+    let target = planned.path.target(400);
+    let warm = reach(&model, &planned.reach, &target, &all[399].outcome.joints);
+    let again = match planned.polish() {
+        Some(polish) => reach(&model, &polish, &target, &warm.joints),
+        None => warm,
+    };
     assert_eq!(again.status, ReachStatus::Converged);
     let closure = (again.joints - closed.start).amax();
     assert!(

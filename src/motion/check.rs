@@ -156,7 +156,10 @@ pub fn summary(at_dt: &RatioSet, servo: &[RatioSet]) -> (Vec<String>, usize) {
     let mut words = Vec::new();
     let mut first_line = None;
     for (what, pick) in [
-        ("velocity", (|s: &RatioSet| &s.speed) as fn(&RatioSet) -> &RatioPeak),
+        (
+            "velocity",
+            (|s: &RatioSet| &s.speed) as fn(&RatioSet) -> &RatioPeak,
+        ),
         ("acceleration", |s: &RatioSet| &s.accel),
         ("jerk", |s: &RatioSet| &s.jerk),
     ] {
@@ -166,7 +169,13 @@ pub fn summary(at_dt: &RatioSet, servo: &[RatioSet]) -> (Vec<String>, usize) {
             .map(|s| (s.cycle_ms, pick(s)))
             .filter(|(_, p)| p.ratio.is_nan() || p.ratio > 1.0)
             .max_by(|a, b| {
-                let key = |p: &RatioPeak| if p.ratio.is_nan() { f64::INFINITY } else { p.ratio };
+                let key = |p: &RatioPeak| {
+                    if p.ratio.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        p.ratio
+                    }
+                };
                 key(a.1).total_cmp(&key(b.1))
             });
         if let Some((cycle_ms, p)) = worst {

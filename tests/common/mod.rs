@@ -72,7 +72,12 @@ pub fn plan_file(w: &World, points: u32) -> PathBuf {
     let out = w.path(&format!("plan{points}.trj"));
     let run = w
         .cmd("plan")
-        .args(["--points-per-edge", &points.to_string(), "--dt", &plan_dt(points)])
+        .args([
+            "--points-per-edge",
+            &points.to_string(),
+            "--dt",
+            &plan_dt(points),
+        ])
         .arg("--out")
         .arg(&out)
         .output()
