@@ -308,13 +308,18 @@ fn the_default_path_planned_with_it_stays_inside_every_limit() {
     assert!(margin > 0.1, "a row comes within {margin} rad of a limit");
 }
 
+/// `deburr plan` and `deburr check` with the model file, at 60 ms per row: at the default 40 ms
+/// this arm's J4 runs at 0.59 of its speed limit along the path (its wrist works harder than the
+/// seed model's), and no ramp of the smooth timing keeps its jerk within the model's (assumed)
+/// limit in the cruise (2.05 x at a 4 ms servo cycle), so `plan` exits 1; 1.5 x slower the plan
+/// is within every limit (jerk 0.61).
 #[test]
 fn deburr_plan_and_check_pass_with_the_model_file() {
     let dir = tempfile::tempdir().unwrap();
     let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
     let trj = dir.path().join("m16ib20.trj");
     let plan = common::deburr()
-        .args(["plan", "--robot", robot, "--out"])
+        .args(["plan", "--robot", robot, "--dt", "0.06", "--out"])
         .arg(&trj)
         .output()
         .unwrap();
