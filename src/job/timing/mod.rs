@@ -1,0 +1,185 @@
+//! The timing law along the edges: which spacing the rows get ([`Timing`]: the smooth
+//! rest-to-rest law, or the first version's uniform steps) and, for the smooth law, how long its
+//! ramps are, chosen from the robot's joint limits.
+//!
+//!
+//! How the smooth law's ramps are chosen is [`ramp`]'s.
+
+pub mod ramp;
+
+pub use ramp::{
+    smooth_ramp, smooth_ramp_cached, RampChoice, FALLBACK_RAMP, GRID, MIN_RAMP_ROWS, TARGET_RATIO,
+    TARGET_SPEED_RATIO, WITHIN_LIMITS_RATIO,
+};
+
+use super::path::{BlockPath, Spacing};
+use super::planner::{JobSpec, Profile};
+use crate::kinematics::{ReachConfig, RobotModel, TaskMode, UnknownName};
+
+/// How the rows are timed along each edge. Its names (job config, command line, reports) and
+/// codes (the job fingerprint) are [`Timing::name`] and [`Timing::code`], parsed back by
+/// `str::parse`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Timing {
+    /// At rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed
+    /// (arc length per second) between (the default).
+    #[default]
+    Smooth,
+    /// Row k of N at k/N of the x-y line between the corners: the first version's plans, byte
+    /// for byte, kept for comparison (full feed at the corners).
+    Uniform,
+}
+
+impl Timing {
+    /// Every timing, in the order of their codes.
+    pub const ALL: [Timing; 2] = [Timing::Smooth, Timing::Uniform];
+
+    /// The name in the job config, on the command line and in reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Timing::Smooth => "smooth",
+            Timing::Uniform => "uniform",
+        }
+    }
+
+    /// What the timing is, in a few words (`--help`, the commented job config).
+    pub const fn summary(self) -> &'static str {
+        match self {
+            Timing::Smooth => {
+                "at rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed between"
+            }
+            Timing::Uniform => {
+                "equal x-y steps, full feed at the corners: the first version's plans"
+            }
+        }
+    }
+
+    /// The code hashed into a job's fingerprint; stable across versions (never renumber).
+    pub const fn code(self) -> u64 {
+        match self {
+            Timing::Smooth => 0,
+            Timing::Uniform => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for Timing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Timing {
+    type Err = UnknownName;
+
+    fn from_str(name: &str) -> Result<Timing, UnknownName> {
+        UnknownName::find("timing", name, &Timing::ALL, |t| t.name())
+    }
+}
+
+/// `path` with the spacing `timing` gives its rows on `model` at time step `dt`, the reach in
+/// `task`, the model's start guess if it has one, and everything else the job's defaults: the targets of a file planned so (for the
+/// checks of `deburr check`, replay and the pictures, which know only the file and the flags).
+pub fn timed_layout(
+    model: &RobotModel,
+    path: &BlockPath,
+    dt: f64,
+    task: TaskMode,
+    timing: Timing,
+) -> BlockPath {
+    let defaults = JobSpec::default();
+    JobSpec {
+        path: *path,
+        dt,
+        reach: ReachConfig {
+            task,
+            ..ReachConfig::default()
+        },
+        timing,
+        // The model's own start guess, as the plan took it (another arm, another branch).
+        initial_guess: model.start_guess.unwrap_or(defaults.initial_guess),
+        ..defaults
+    }
+    .path_for(model)
+}
+
+/// What a job's timing law is, for reports.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TimingSummary {
+    /// `smooth`, `uniform`, or `seed` (the seed profile's own rows).
+    pub law: &'static str,
+    /// Arc length of one edge, metres.
+    pub edge_length_m: f64,
+    /// Smooth law: the share of each edge's time each ramp takes.
+    pub ramp_fraction: Option<f64>,
+    /// Smooth law: each ramp's duration, seconds.
+    pub ramp_s: Option<f64>,
+    /// Smooth law: the feed (arc length per second) between the ramps, m/s.
+    pub cruise_feed_m_s: Option<f64>,
+    /// The mean feed over an edge, m/s (edge length / edge time).
+    pub mean_feed_m_s: f64,
+}
+
+impl JobSpec {
+    /// What the rows' timing is for this robot, for reports.
+    pub fn timing_summary(&self, model: &RobotModel) -> TimingSummary {
+        let length = self.path.edge_arc(0).length();
+        let duration = self.path.points_per_edge as f64 * self.dt;
+        let law = match (self.profile, self.timing) {
+            (Profile::Seed, _) => "seed",
+            (_, t) => t.name(),
+        };
+        let ramp = match self.spacing_for(model) {
+            Spacing::Smooth { ramp_fraction } => Some(ramp_fraction),
+            Spacing::Uniform => None,
+        };
+        TimingSummary {
+            law,
+            edge_length_m: length,
+            ramp_fraction: ramp,
+            ramp_s: ramp.map(|r| r * duration),
+            cruise_feed_m_s: ramp.map(|r| length / ((1.0 - r) * duration)),
+            mean_feed_m_s: length / duration,
+        }
+    }
+
+    /// The spacing the rows of this job get with this robot: the smooth law's ramps for
+    /// `Timing::Smooth`, uniform steps for `Timing::Uniform` and for the seed profile (which
+    /// keeps the 2006 program's own rows).
+    pub fn spacing_for(&self, model: &RobotModel) -> Spacing {
+        match (self.profile, self.timing) {
+            (Profile::Exact, Timing::Smooth) => Spacing::Smooth {
+                ramp_fraction: smooth_ramp_cached(model, self).ramp_fraction,
+            },
+            _ => Spacing::Uniform,
+        }
+    }
+
+    /// The job's path with the spacing of [`JobSpec::spacing_for`]: the targets its rows aim at.
+    pub fn path_for(&self, model: &RobotModel) -> BlockPath {
+        BlockPath {
+            spacing: self.spacing_for(model),
+            ..self.path
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_their_inverses() {
+        for t in Timing::ALL {
+            assert_eq!(t.name().parse::<Timing>(), Ok(t));
+            assert_eq!(t.to_string(), t.name());
+        }
+        let e = "fast".parse::<Timing>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "unknown timing; accepted: \"smooth\", \"uniform\""
+        );
+        assert_eq!(Timing::default(), Timing::Smooth);
+        assert_eq!(Timing::ALL.map(Timing::code), [0, 1]);
+    }
+}
