@@ -1,6 +1,8 @@
 //! The controller's check of each setpoint before it is accepted: the next sequence number, the
-//! same job, a good reach, finite angles inside the limits, and a step within each joint's
-//! speed limit. Allocation-free: it runs inside the tick.
+//! same job, a good reach, finite angles inside the limits, a step within each joint's speed
+//! limit and a change of step (the second difference) within its acceleration limit. Both
+//! differences are taken over the speed-check period (normally the tick period; the plan's dt in
+//! a dry run faster than real time). Allocation-free: it runs inside the tick.
 
 use crate::kinematics::{RobotModel, JOINTS};
 use deburr_ipc::{ReachStatusCode, Setpoint};
@@ -46,6 +48,16 @@ pub enum Rejection {
         /// The largest allowed step (max speed x period) in radians.
         limit: f64,
     },
+    /// The step changes faster than the joint's acceleration limit allows: the second difference
+    /// of the last two accepted setpoints and this one.
+    AccelerationTooHigh {
+        /// 0-based joint.
+        joint: usize,
+        /// |q[k] - 2 q[k-1] + q[k-2]| in radians.
+        second_difference: f64,
+        /// The largest allowed (max acceleration x period^2) in radians.
+        limit: f64,
+    },
 }
 
 impl std::fmt::Display for Rejection {
@@ -66,6 +78,15 @@ impl std::fmt::Display for Rejection {
             Rejection::TooFast { joint, step, limit } => write!(
                 f,
                 "joint {} steps {step:.6} rad in one tick, above its limit of {limit:.6} rad (max speed x period)",
+                joint + 1
+            ),
+            Rejection::AccelerationTooHigh {
+                joint,
+                second_difference,
+                limit,
+            } => write!(
+                f,
+                "joint {} changes its step by {second_difference:.6} rad from one tick to the next, above its limit of {limit:.6} rad (max acceleration x period^2)",
                 joint + 1
             ),
         }
@@ -89,21 +110,27 @@ pub struct SetpointGate {
     min: [f64; JOINTS],
     max: [f64; JOINTS],
     max_step: [f64; JOINTS],
+    max_second_difference: [f64; JOINTS],
     expected_seq: Option<u64>,
     job: Option<u64>,
     last: Option<[f64; JOINTS]>,
+    before_last: Option<[f64; JOINTS]>,
 }
 
 impl SetpointGate {
-    /// A gate for `model`, with steps checked over `speed_check_period_s` seconds.
+    /// A gate for `model`, with steps and their changes checked over `speed_check_period_s`
+    /// seconds.
     pub fn new(model: &RobotModel, speed_check_period_s: f64) -> Self {
+        let p = speed_check_period_s;
         SetpointGate {
             min: std::array::from_fn(|i| model.joints[i].min),
             max: std::array::from_fn(|i| model.joints[i].max),
-            max_step: std::array::from_fn(|i| model.joints[i].max_speed * speed_check_period_s),
+            max_step: std::array::from_fn(|i| model.joints[i].max_speed * p),
+            max_second_difference: std::array::from_fn(|i| model.joints[i].max_accel * p * p),
             expected_seq: None,
             job: None,
             last: None,
+            before_last: None,
         }
     }
 
@@ -160,6 +187,16 @@ impl SetpointGate {
                         limit: self.max_step[j],
                     });
                 }
+                if let Some(before) = &self.before_last {
+                    let second_difference = (v - 2.0 * last[j] + before[j]).abs();
+                    if second_difference > self.max_second_difference[j] {
+                        return Verdict::Reject(Rejection::AccelerationTooHigh {
+                            joint: j,
+                            second_difference,
+                            limit: self.max_second_difference[j],
+                        });
+                    }
+                }
             }
         }
         Verdict::Accept
@@ -169,6 +206,7 @@ impl SetpointGate {
     pub fn accept(&mut self, sp: &Setpoint) {
         self.expected_seq = Some(sp.seq + 1);
         self.job = Some(sp.job_fingerprint);
+        self.before_last = self.last;
         self.last = Some(sp.joints);
     }
 }
@@ -229,5 +267,51 @@ mod tests {
         let mut sp = setpoint(1, false);
         sp.status = 9;
         assert_eq!(gate.check(&sp), Verdict::Reject(Rejection::Malformed));
+    }
+
+    /// The second difference against max acceleration x period^2: J4's 700 deg/s^2 over 40 ms
+    /// allow 0.0195 rad; over a dry run's speed-check period the same rule, at that period.
+    #[test]
+    fn a_change_of_step_above_the_acceleration_limit_is_refused() {
+        let model = RobotModel::m16ib();
+        let limit = model.joints[3].max_accel * 0.04 * 0.04;
+        assert!((limit - 700f64.to_radians() * 0.0016).abs() < 1e-12);
+        let at = |seq: u64, j4: f64| {
+            let mut sp = setpoint(seq, seq == 0);
+            sp.joints[3] += j4;
+            sp
+        };
+        let mut gate = SetpointGate::new(&model, 0.04);
+        // Two setpoints give a step but no second difference: not judged.
+        gate.accept(&at(0, 0.0));
+        assert_eq!(gate.check(&at(1, 0.1)), Verdict::Accept);
+        gate.accept(&at(1, 0.1));
+        // Steady steps of 0.1 rad: no acceleration.
+        assert_eq!(gate.check(&at(2, 0.2)), Verdict::Accept);
+        // A step of 0.1 + 0.9 limit: accepted; 0.1 + 1.1 limit: refused, naming J4.
+        assert_eq!(gate.check(&at(2, 0.2 + 0.9 * limit)), Verdict::Accept);
+        let Verdict::Reject(why) = gate.check(&at(2, 0.2 + 1.1 * limit)) else {
+            panic!("accepted");
+        };
+        assert!(
+            matches!(why, Rejection::AccelerationTooHigh { joint: 3, second_difference, limit: l }
+                if (second_difference - 1.1 * limit).abs() < 1e-12 && l == limit),
+            "{why:?}"
+        );
+        assert!(why.to_string().contains("joint 4 changes its step"), "{why}");
+        // Braking hard is an acceleration too.
+        assert!(matches!(
+            gate.check(&at(2, 0.1 + 0.5 * limit)),
+            Verdict::Reject(Rejection::AccelerationTooHigh { joint: 3, .. })
+        ));
+        // Over a 4x longer speed-check period the same change is 16x within the rule.
+        let mut slow = SetpointGate::new(&model, 0.16);
+        slow.accept(&at(0, 0.0));
+        slow.accept(&at(1, 0.1));
+        assert_eq!(slow.check(&at(2, 0.2 + 1.1 * limit)), Verdict::Accept);
+        assert!(matches!(
+            slow.check(&at(2, 0.2 + 17.0 * limit)),
+            Verdict::Reject(Rejection::AccelerationTooHigh { .. })
+        ));
     }
 }
