@@ -107,6 +107,7 @@ impl ControllerArgs {
                 cpu: self.rt_cpu,
             }),
             iox_config: stream.iox_config.clone(),
+            feed_percent: 100,
         })
     }
 

@@ -37,6 +37,8 @@ pub struct ControllerOptions {
     pub rt: Option<RtRequest>,
     /// Optional iceoryx2 config file.
     pub iox_config: Option<PathBuf>,
+    /// The feed the run starts at, % (1..=100; `deburr feed` changes it while it runs).
+    pub feed_percent: u8,
 }
 
 /// Counters of the whole run, from the tick thread and the feedback thread.
@@ -147,8 +149,14 @@ fn run_tick_loop(
             speed_check_period_s: options.speed_check_period.as_secs_f64(),
             idle_timeout_ns: u64::try_from(options.idle_timeout.as_nanos()).unwrap_or(u64::MAX),
             controller_id: std::process::id(),
+            feed_percent: options.feed_percent,
         },
     );
+    // The commanded motion's clock: one plan period per tick run (real time when the period is
+    // the plan's; a dry run's ticks each stand for one plan period of motion, and a tick the
+    // host delayed past whole periods moves the motion on by one period, not by the gap).
+    let motion_period_ns = u64::try_from(options.speed_check_period.as_nanos()).unwrap_or(u64::MAX);
+    let mut ticks_run = 0u64;
     let mut lost_records = 0u64;
     let mut alloc_start = None;
     let mut ticks_running = 0u64;
@@ -160,7 +168,10 @@ fn run_tick_loop(
             lateness_ns: tick.lateness_ns,
             skipped: tick.skipped,
             announced_consumed: relay.announced_consumed(),
+            motion_time_ns: ticks_run.saturating_mul(motion_period_ns),
+            feed_percent: None,
         });
+        ticks_run += 1;
         if core.wants_buffer_state() {
             match subscriber.has_setpoints() {
                 Ok(has) => core.buffer_state(has),

@@ -298,7 +298,10 @@ mod tests {
                 if (second_difference - 1.1 * limit).abs() < 1e-12 && l == limit),
             "{why:?}"
         );
-        assert!(why.to_string().contains("joint 4 changes its step"), "{why}");
+        assert!(
+            why.to_string().contains("joint 4 changes its step"),
+            "{why}"
+        );
         // Braking hard is an acceleration too.
         assert!(matches!(
             gate.check(&at(2, 0.1 + 0.5 * limit)),

@@ -24,26 +24,43 @@
 //!   tick.
 //! - **Order.** Once started, exactly the next sequence number is accepted: an earlier one is a
 //!   duplicate (dropped, counted, without using the tick), a later one is a gap (a fault).
-//! - **Refusal.** A setpoint the gate refuses ([`super::gate`]) ends the run: a fault, or, on a
-//!   failed end-of-job marker, the planner's abort. The arm holds the last good setpoint.
-//! - **Underrun.** A started tick with nothing to take holds and counts an underrun.
+//! - **The braking reserve.** Accepted setpoints enter the [`CommandStage`]: the arm is commanded
+//!   a reserve behind them, along the plan at a time scale (the feed in normal running), and
+//!   the core takes a setpoint only on ticks the reserve wants one (one per tick at most; at a
+//!   lower feed, fewer). Consumed setpoints stay exactly the plan, once each, in order.
+//! - **Refusal.** A setpoint the gate refuses ([`super::gate`]) ends the run: the motion stops
+//!   within the limits on the reserve, then the run ends in a fault, or, on a failed end-of-job
+//!   marker, in the planner's abort.
+//! - **Underrun.** A tick whose reserve wanted a setpoint and found the ring empty is an
+//!   underrun (counted). The motion slows only when the reserve comes down to the braking
+//!   distance: then it stops on the path, rests, and when the reserve is full again ramps back
+//!   up (the records say which ticks were slowed and which held).
 //! - **Feedback before the next take.** Each take is announced in feedback before the next take:
 //!   the loop says, with each tick, how many takes the newest *published* feedback covers, and a
-//!   tick whose previous take is not yet covered holds without taking (a `feedback_hold`, not an
-//!   underrun). So at most one take is ever unconfirmed, and the planner's accounting (see
-//!   [`super::planner_core`]) never mistakes a live, conforming controller for one that took
-//!   setpoints silently.
-//! - **End.** The end-of-job setpoint finishes the job; no setpoint for the idle timeout (waiting
-//!   for the first, or holding) ends it too.
+//!   tick whose previous take is not yet covered does not take (a `feedback_hold`, not an
+//!   underrun; the motion goes on from the reserve). So at most one take is ever unconfirmed,
+//!   and the planner's accounting (see [`super::planner_core`]) never mistakes a live,
+//!   conforming controller for one that took setpoints silently. Feedback's
+//!   `last_executed_seq` is the last setpoint the commanded motion has reached, announced in the
+//!   tick's feedback before the arm is commanded past it.
+//! - **Feed override.** The tick's input carries the operator's newest feed (1..100 %); the
+//!   scale ramps to it within the limits.
+//! - **End.** The run finishes when the commanded motion reaches the end-of-job setpoint. Every
+//!   other ending (a refusal, a signal, a transport failure, no setpoint for the idle timeout)
+//!   first brings the motion to rest within the limits, then ends the run.
 //!
-//! Between "consumed" and "commanded" sits the [`CommandStage`] (today: command the last accepted
-//! setpoint), the slot for issue 11's braking reserve and time scale.
+//! The clock: each tick gives its time on the caller's clock (`time_ns`, for the prefill and
+//! the idle timeout) and its motion time (`motion_time_ns`, the commanded motion's clock: a
+//! robot's cycle, or one plan period per tick in a dry run).
 
 mod command;
 #[cfg(test)]
 mod tests;
 
-pub use command::{Command, CommandStage};
+pub use command::{
+    stop_bounds, Command, CommandStage, MotionState, ReserveInfo, StopReason, BOUNDS_MARGIN,
+    MAX_RESERVE, PLAN_ACCEL_JERK_SHARE, PLAN_SPEED_SHARE, RESERVE_SLACK,
+};
 
 use super::gate::{Rejection, SetpointGate, Verdict};
 use crate::kinematics::RobotModel;
@@ -60,8 +77,11 @@ pub struct ControllerConfig {
     pub period_ns: u64,
     /// Capacity of the ring (the lookahead).
     pub lookahead: usize,
-    /// Time over which a step is checked against the joint speed limits (normally the period), s.
+    /// Time over which a step is checked against the joint speed and acceleration limits
+    /// (normally the period), s; also the plan's time between setpoints in motion time.
     pub speed_check_period_s: f64,
+    /// The feed the run starts at, % (1..=100).
+    pub feed_percent: u8,
     /// Give up after this long without consuming a setpoint, ns.
     pub idle_timeout_ns: u64,
     /// The controller's id in its feedback (the process id).
@@ -81,6 +101,11 @@ pub struct TickInput {
     pub skipped: u64,
     /// `consumed` of the newest feedback that has been published (by the feedback thread).
     pub announced_consumed: u64,
+    /// The commanded motion's time at this tick, ns: real time, or one plan period per tick in
+    /// a dry run (a robot link gives its cycle's).
+    pub motion_time_ns: u64,
+    /// The operator's newest feed override, % (`None`: none given since the start).
+    pub feed_percent: Option<u8>,
 }
 
 /// What one tick did, handed to the reporter.
@@ -105,6 +130,18 @@ pub struct TickRecord {
     pub duplicates: u32,
     /// A refused setpoint: its sequence number and why.
     pub rejected: Option<(u64, Rejection)>,
+    /// The tick's motion time, ns.
+    pub motion_time_ns: u64,
+    /// What the arm is told this tick (`None` before the first setpoint).
+    pub command: Option<Command>,
+    /// What the commanded motion does.
+    pub motion: MotionState,
+    /// The feed aimed at, %.
+    pub feed_percent: u8,
+    /// The feed changed this tick (an override took effect).
+    pub feed_changed: bool,
+    /// The scale arrived at the feed this tick, after a change or a stop.
+    pub feed_reached: bool,
 }
 
 /// How the run ended.
@@ -119,14 +156,14 @@ pub enum Ending {
         /// Why the planner's reach failed.
         why: Rejection,
     },
-    /// A setpoint was refused: the arm holds the last good one.
+    /// A setpoint was refused: the arm was stopped on the reserve.
     Fault {
         /// Sequence number of the refused setpoint.
         seq: u64,
         /// Why it was refused.
         why: Rejection,
     },
-    /// No setpoint for the idle timeout.
+    /// No setpoint for the idle timeout (while one was wanted).
     IdleTimeout {
         /// Whether any setpoint was consumed before.
         started: bool,
@@ -201,7 +238,13 @@ pub struct ControllerCore {
     phase: Phase,
     input: TickInput,
     record: TickRecord,
-    end: Option<Ending>,
+    /// The tick's reserve wanted a setpoint.
+    wanted: bool,
+    /// How the run will end, once the motion is at rest.
+    pending: Option<Ending>,
+    feed_percent: u8,
+    /// The scale has been at the feed since it last changed (or stopped).
+    feed_settled: bool,
     ended: bool,
 }
 
@@ -209,9 +252,14 @@ impl ControllerCore {
     /// A core for `model` (the gate's limits), before its first tick.
     pub fn new(model: &RobotModel, config: ControllerConfig) -> Self {
         let period_ns = config.period_ns.max(1);
+        let feed_percent = config.feed_percent.clamp(1, 100);
         ControllerCore {
             gate: SetpointGate::new(model, config.speed_check_period_s),
-            command: CommandStage::new(),
+            command: CommandStage::new(
+                model,
+                config.speed_check_period_s,
+                f64::from(feed_percent) / 100.0,
+            ),
             period_ns,
             prefill_ticks: PREFILL_NS
                 .div_ceil(period_ns)
@@ -226,9 +274,22 @@ impl ControllerCore {
             phase: Phase::Idle,
             input: TickInput::default(),
             record: TickRecord::default(),
-            end: None,
+            wanted: false,
+            pending: None,
+            feed_percent,
+            feed_settled: true,
             ended: false,
         }
+    }
+
+    /// The command stage (the braking reserve and the time scale).
+    pub fn stage(&self) -> &CommandStage {
+        &self.command
+    }
+
+    /// The feed aimed at, %.
+    pub fn feed_percent(&self) -> u8 {
+        self.feed_percent
     }
 
     /// Whether a setpoint has been accepted (the job has started).
@@ -251,18 +312,32 @@ impl ControllerCore {
             tick: input.index,
             lateness_ns: input.lateness_ns,
             skipped: input.skipped,
+            motion_time_ns: input.motion_time_ns,
             ..TickRecord::default()
         };
-        self.end = None;
+        if let Some(percent) = input.feed_percent {
+            let percent = percent.clamp(1, 100);
+            if percent != self.feed_percent {
+                self.feed_percent = percent;
+                self.command.set_feed(f64::from(percent) / 100.0);
+                self.record.feed_changed = true;
+                self.feed_settled = false;
+            }
+        }
+        self.wanted = false;
+        let taking = self.pending.is_none() && self.command.wants();
         self.phase = if input.announced_consumed < self.feedback.consumed {
             // The previous take is not announced yet: taking another would leave two
-            // unconfirmed. Hold this tick.
+            // unconfirmed. No take this tick.
             self.record.feedback_hold = true;
             Phase::Decided
-        } else if self.started() {
+        } else if !self.started() && self.pending.is_none() {
+            Phase::BufferState
+        } else if taking {
+            self.wanted = true;
             Phase::Taking
         } else {
-            Phase::BufferState
+            Phase::Decided
         };
     }
 
@@ -279,6 +354,7 @@ impl ControllerCore {
             let since = *self.primed_since.get_or_insert(self.input.index);
             if self.input.index - since >= self.prefill_ticks {
                 self.phase = Phase::Taking;
+                self.wanted = true;
             }
         }
     }
@@ -297,20 +373,22 @@ impl ControllerCore {
                 self.command.take(sp);
                 self.record.consumed = Some(*sp);
                 self.record.age_ns = received_ns.saturating_sub(sp.publish_time_ns);
-                if sp.end_of_job == 1 {
-                    self.end = Some(Ending::Finished);
-                }
                 self.phase = Phase::Decided;
             }
             Verdict::Duplicate => self.record.duplicates += 1,
             Verdict::Reject(why) => {
                 self.record.rejected = Some((sp.seq, why));
-                self.end = Some(match why {
-                    Rejection::FailedReach { .. } if sp.end_of_job == 1 => {
-                        Ending::PlannerAborted { seq: sp.seq, why }
-                    }
-                    _ => Ending::Fault { seq: sp.seq, why },
-                });
+                let (ending, reason) = match why {
+                    Rejection::FailedReach { .. } if sp.end_of_job == 1 => (
+                        Ending::PlannerAborted { seq: sp.seq, why },
+                        StopReason::PlannerAborted { seq: sp.seq },
+                    ),
+                    _ => (
+                        Ending::Fault { seq: sp.seq, why },
+                        StopReason::Refused { seq: sp.seq, why },
+                    ),
+                };
+                self.end_after_stop(ending, reason);
                 self.phase = Phase::Decided;
             }
         }
@@ -321,10 +399,18 @@ impl ControllerCore {
         self.phase = Phase::Decided;
     }
 
-    /// The transport failed: the run ends.
+    /// The transport failed: the motion stops, then the run ends.
     pub fn transport_failed(&mut self, error: IpcError) {
-        self.end = Some(Ending::Ipc(error));
+        self.end_after_stop(Ending::Ipc(error), StopReason::TransportFailed);
         self.phase = Phase::Decided;
+    }
+
+    /// The run ends in `ending` once the motion has come to rest (the first cause stays).
+    fn end_after_stop(&mut self, ending: Ending, reason: StopReason) {
+        if self.pending.is_none() {
+            self.pending = Some(ending);
+            self.command.stop(reason);
+        }
     }
 
     /// Ends the tick: what to command, record and publish, and whether the run is over
@@ -333,12 +419,45 @@ impl ControllerCore {
         self.phase = Phase::Idle;
         let started = self.started();
         let rec = &mut self.record;
-        rec.underrun =
-            started && rec.consumed.is_none() && self.end.is_none() && !rec.feedback_hold;
-        if rec.consumed.is_some() {
+        rec.underrun = started
+            && self.wanted
+            && rec.consumed.is_none()
+            && rec.rejected.is_none()
+            && self.pending.is_none();
+        // Progress: a take, or a started tick whose reserve wanted nothing.
+        let progress = rec.consumed.is_some() || (started && !self.wanted && !rec.feedback_hold);
+        if progress {
             self.idle_since_ns = Some(self.input.time_ns);
         }
+        let idle_ns = self
+            .input
+            .time_ns
+            .saturating_sub(self.idle_since_ns.unwrap_or(self.input.time_ns));
+        if stop_requested {
+            self.end_after_stop(Ending::Interrupted, StopReason::Interrupted);
+        } else if idle_ns >= self.idle_timeout_ns {
+            self.end_after_stop(Ending::IdleTimeout { started }, StopReason::IdleTimeout);
+        }
 
+        let command = self.command.advance(self.input.motion_time_ns);
+        let motion = self.command.state();
+        let ending = if self.command.finished() {
+            Some(Ending::Finished)
+        } else if self.command.at_rest() {
+            self.pending.take()
+        } else {
+            None
+        };
+        let reached = !self.feed_settled && self.command.at_feed();
+        if reached || motion.slowed() || motion.held() {
+            self.feed_settled = reached;
+        }
+
+        let rec = &mut self.record;
+        rec.command = command;
+        rec.motion = motion;
+        rec.feed_percent = self.feed_percent;
+        rec.feed_reached = reached;
         let fb = &mut self.feedback;
         fb.tick = self.input.index;
         fb.underruns += rec.underrun as u64;
@@ -347,30 +466,23 @@ impl ControllerCore {
             fb.consumed += 1;
             fb.job_fingerprint = sp.job_fingerprint;
         }
-        let command = self.command.advance();
         fb.last_executed_seq = self.command.executed().unwrap_or(NO_SEQ_CONSUMED);
-        let state = match (&self.end, started, rec.underrun || rec.feedback_hold) {
-            (Some(Ending::Finished), _, _) | (Some(Ending::PlannerAborted { .. }), _, _) => {
+        let stopping =
+            self.pending.is_some() || motion.held() || matches!(motion, MotionState::Braking(_));
+        let state = match (&ending, started) {
+            (Some(Ending::Finished), _) | (Some(Ending::PlannerAborted { .. }), _) => {
                 ControllerState::Finished
             }
-            (Some(_), _, _) => ControllerState::Holding,
-            (None, false, _) => ControllerState::Waiting,
-            (None, true, true) => ControllerState::Holding,
-            (None, true, false) => ControllerState::Running,
+            (_, false) => ControllerState::Waiting,
+            (Some(_), true) => ControllerState::Holding,
+            (None, true) if stopping || rec.underrun || rec.feedback_hold => {
+                ControllerState::Holding
+            }
+            (None, true) => ControllerState::Running,
         };
         fb.set_state(state);
         fb.publish_time_ns = 0;
 
-        let idle_ns = self
-            .input
-            .time_ns
-            .saturating_sub(self.idle_since_ns.unwrap_or(self.input.time_ns));
-        let ending = match self.end.take() {
-            Some(end) => Some(end),
-            None if stop_requested => Some(Ending::Interrupted),
-            None if idle_ns >= self.idle_timeout_ns => Some(Ending::IdleTimeout { started }),
-            None => None,
-        };
         self.ended = ending.is_some();
         TickOutput {
             command,

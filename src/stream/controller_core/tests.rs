@@ -14,6 +14,7 @@ fn config() -> ControllerConfig {
         speed_check_period_s: 0.04,
         idle_timeout_ns: 2_000_000_000, // 50 ticks
         controller_id: 4242,
+        feed_percent: 100,
     }
 }
 
@@ -83,6 +84,8 @@ impl Harness {
             lateness_ns: 10,
             skipped: 0,
             announced_consumed: self.announced,
+            motion_time_ns: index * PERIOD_NS,
+            feed_percent: None,
         });
         if self.core.wants_buffer_state() {
             self.core.buffer_state(!self.ring.is_empty());
@@ -191,8 +194,10 @@ fn duplicates_are_dropped_without_using_the_tick() {
     assert!(out.ending.is_none());
 }
 
+/// While the reserve fills (here: two setpoints of about 25), the arm rests on the first
+/// setpoint, so a refusal then ends the run at once.
 #[test]
-fn a_gap_is_a_fault_and_the_arm_holds_the_last_good_setpoint() {
+fn a_gap_is_a_fault_and_the_arm_rests_where_it_was() {
     let mut h = Harness::started_at(0);
     h.push([sp(1), sp(3)]);
     h.tick();
@@ -209,7 +214,14 @@ fn a_gap_is_a_fault_and_the_arm_holds_the_last_good_setpoint() {
         Some((3, Rejection::Gap { expected: 2 }))
     );
     assert!(!out.record.underrun, "a refusal is not an underrun");
-    assert_eq!(out.command.map(|c| c.joints), Some(sp(1).joints));
+    assert_eq!(
+        out.record.motion,
+        MotionState::Held(StopReason::Refused {
+            seq: 3,
+            why: Rejection::Gap { expected: 2 }
+        })
+    );
+    assert_eq!(out.command.map(|c| c.joints), Some(sp(0).joints));
     assert_eq!(out.feedback.state(), Ok(ControllerState::Holding));
     assert_eq!(out.feedback.last_consumed(), Some(1));
     assert_eq!(out.ending.unwrap().code(), "refused");
@@ -249,17 +261,19 @@ fn a_refused_setpoint_faults_and_a_failed_end_marker_is_the_planners_abort() {
 }
 
 #[test]
-fn an_underrun_holds_counts_and_recovers_when_setpoints_return() {
+fn an_underrun_is_counted_and_taking_resumes_when_setpoints_return() {
     let mut h = Harness::started_at(0);
     for i in 1..=3 {
         let out = h.tick();
         assert!(out.record.underrun);
         assert_eq!(out.feedback.underruns, i);
         assert_eq!(out.feedback.state(), Ok(ControllerState::Holding));
+        // The reserve is still filling: the arm rests on the first setpoint.
         assert_eq!(
             out.command.map(|c| (c.at_seq, c.joints)),
             Some((0, sp(0).joints))
         );
+        assert_eq!(out.record.motion, MotionState::Filling);
         assert!(out.ending.is_none());
     }
     h.push([sp(1), sp(2)]);
@@ -268,15 +282,33 @@ fn an_underrun_holds_counts_and_recovers_when_setpoints_return() {
     assert_eq!(out.record.consumed.map(|s| s.seq), Some(1));
     assert_eq!(out.feedback.state(), Ok(ControllerState::Running));
     assert_eq!(out.feedback.underruns, 3);
-    assert_eq!(out.command.map(|c| c.at_seq), Some(1));
+    assert_eq!(out.command.map(|c| c.at_seq), Some(0));
 }
 
+/// The end of the job in the reserve: the motion starts (it needs no more reserve; from rest,
+/// as the job started mid-way at seq 97), runs to the last setpoint, and the run finishes when
+/// the command is on it.
 #[test]
-fn the_end_of_job_setpoint_finishes_the_run() {
+fn the_end_of_job_setpoint_finishes_the_run_once_the_motion_reaches_it() {
     let mut h = Harness::started_at(97);
     h.push([sp(98), sp(99)]);
     assert!(h.tick().ending.is_none());
     let out = h.tick();
+    assert_eq!(out.record.consumed.map(|s| s.seq), Some(99));
+    assert!(out.ending.is_none(), "consumed, not yet reached");
+    assert_eq!(out.feedback.last_executed(), Some(97));
+    let mut ticks = 0;
+    let out = loop {
+        let out = h.tick();
+        assert!(out.record.consumed.is_none() && !out.record.underrun);
+        ticks += 1;
+        if out.ending.is_some() {
+            break out;
+        }
+        assert!(ticks < 100, "the motion did not reach the end");
+    };
+    assert_eq!(out.command.map(|c| c.joints), Some(sp(99).joints));
+    assert_eq!(out.record.motion, MotionState::AtEnd);
     assert_eq!(out.ending, Some(Ending::Finished));
     assert_eq!(out.feedback.state(), Ok(ControllerState::Finished));
     assert_eq!(out.feedback.last_consumed(), Some(99));
@@ -342,13 +374,15 @@ fn feedback_says_what_was_taken_and_what_the_motion_reached() {
     h.push([start(10), sp(11)]);
     let out = h.until_consumed(100);
     assert_eq!(out.feedback.last_consumed(), Some(10));
+    // The arm is told the first setpoint at once: it has reached it.
     assert_eq!(out.feedback.last_executed(), Some(10));
     assert_eq!(out.feedback.tick, out.record.tick);
     assert_eq!(out.record.age_ns, 5_010 - 1_010);
     let out = h.tick();
+    // Taken, and in the reserve ahead of the commanded motion.
     assert_eq!(
         (out.feedback.last_consumed(), out.feedback.last_executed()),
-        (Some(11), Some(11))
+        (Some(11), Some(10))
     );
 }
 
