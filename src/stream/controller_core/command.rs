@@ -25,8 +25,12 @@
 //! ([`TimeScale::braking_distance`]) still ends within that latest position; otherwise it brakes
 //! toward 0 from now (which fits: it did last tick). So whatever the stream does, the arm can
 //! always stop within the limits on received setpoints. The reserve it asks for is the braking
-//! distance from full scale, plus `LEAD - 1` for the interpolant, plus [`RESERVE_SLACK`]
-//! setpoints so that one late setpoint does not slow anything.
+//! distance (the longest from any state of a ramp from rest to full scale: a stop begun while
+//! the scale still climbs covers more plan than one from full scale), plus `LEAD - 1` for the
+//! interpolant, plus [`RESERVE_SLACK`] setpoints so that a late setpoint or two slow nothing.
+//! When one take per tick cannot rebuild a reserve that lost more than [`RECOVER_AFTER`]
+//! setpoints (a tick per setpoint at the feed), the motion runs at [`RECOVERY_SCALE`] of the
+//! feed until it is full again.
 //!
 //! **The bounds.** The time scale's rate and acceleration come from
 //! [`ScaleBounds::for_plan`] with what a streamed plan may ask of each joint: all of its speed
@@ -64,7 +68,12 @@ pub const PLAN_ACCEL_JERK_SHARE: f64 = TARGET_RATIO;
 /// The share of the limits the stop's bounds are made for (2 % for the rounding of the sums).
 pub const BOUNDS_MARGIN: f64 = 0.98;
 /// Setpoints of reserve beyond the braking distance, so that a late setpoint slows nothing.
-pub const RESERVE_SLACK: usize = 2;
+pub const RESERVE_SLACK: usize = 3;
+/// The scale (times the feed) the motion runs at while it rebuilds a reserve that lost more
+/// than [`RECOVER_AFTER`] setpoints, when one take per tick cannot rebuild it at the feed.
+pub const RECOVERY_SCALE: f64 = 0.8;
+/// Setpoints missing from the reserve before the motion slows to rebuild it.
+pub const RECOVER_AFTER: f64 = 1.5;
 /// The largest reserve, in setpoints (a plan with a tiny dt would otherwise ask a huge one; the
 /// stop rule keeps it safe with less, by running slower).
 pub const MAX_RESERVE: usize = 4096;
@@ -144,6 +153,8 @@ pub enum MotionState {
     Held(StopReason),
     /// Ramping back up to the feed after a stop.
     Resuming,
+    /// Slower than the feed for a while, rebuilding a reserve that lost setpoints.
+    Recovering,
     /// On the job's last setpoint.
     AtEnd,
 }
@@ -151,7 +162,10 @@ pub enum MotionState {
 impl MotionState {
     /// Slowed by a stop: braking, or ramping back up after one.
     pub fn slowed(&self) -> bool {
-        matches!(self, MotionState::Braking(_) | MotionState::Resuming)
+        matches!(
+            self,
+            MotionState::Braking(_) | MotionState::Resuming | MotionState::Recovering
+        )
     }
 
     /// Held at rest by a stop.
@@ -182,6 +196,9 @@ pub struct ReserveInfo {
     pub braking_distance_s: f64,
     /// How long a stop from full scale takes, in motion seconds.
     pub braking_time_s: f64,
+    /// The longest plan time a stop covers from anywhere on a ramp from rest to full scale, s
+    /// (a stop begun while the scale still climbs covers more than one from full scale).
+    pub ramp_braking_distance_s: f64,
     /// The time scale's bounds.
     pub bounds: ScaleBounds,
 }
@@ -226,6 +243,8 @@ pub struct CommandStage {
     stop: Option<StopReason>,
     /// At rest after a dry stream: resume once the reserve is full again.
     refilling: bool,
+    /// Running slower to rebuild the reserve.
+    recovering: bool,
     last_time_ns: Option<u64>,
     command: Option<Command>,
 }
@@ -240,7 +259,7 @@ impl CommandStage {
         } else {
             1.0
         };
-        let braking = TimeScale::new(bounds, 1.0).braking_distance() / period_s;
+        let braking = ramp_braking_distance(bounds) / period_s;
         let wanted = (braking + (LEAD - 1) as f64).ceil() as usize + RESERVE_SLACK;
         let target = wanted.min(MAX_RESERVE);
         CommandStage {
@@ -260,6 +279,7 @@ impl CommandStage {
             state: MotionState::Idle,
             stop: None,
             refilling: false,
+            recovering: false,
             last_time_ns: None,
             command: None,
         }
@@ -272,6 +292,7 @@ impl CommandStage {
             setpoints: self.target_ahead as usize,
             braking_distance_s: full.braking_distance(),
             braking_time_s: full.braking_time(),
+            ramp_braking_distance_s: ramp_braking_distance(self.bounds),
             bounds: self.bounds,
         }
     }
@@ -348,11 +369,10 @@ impl CommandStage {
 
     /// Whether the commanded motion is still (before the start, filling, held or at the end).
     pub fn at_rest(&self) -> bool {
-        match self.state {
-            MotionState::Idle | MotionState::Filling | MotionState::AtEnd => true,
-            MotionState::Held(_) => true,
-            _ => false,
-        }
+        matches!(
+            self.state,
+            MotionState::Idle | MotionState::Filling | MotionState::AtEnd | MotionState::Held(_)
+        )
     }
 
     /// Whether the motion has reached the job's last setpoint.
@@ -435,11 +455,22 @@ impl CommandStage {
     }
 
     fn step(&mut self, dt: f64) {
-        if self.refilling && self.newest as f64 - self.u >= self.target_ahead {
+        let missing = self.target_ahead - (self.newest as f64 - self.u);
+        if self.refilling && missing <= 0.0 {
             self.refilling = false;
+        }
+        // At most one take per tick: when the feed consumes nearly that, a reserve that lost
+        // setpoints comes back only if the motion runs slower for a while.
+        let per_tick = self.feed * dt / self.period_s;
+        if missing > RECOVER_AFTER && per_tick > 0.9 && self.end.is_none() {
+            self.recovering = true;
+        } else if missing <= 0.0 || self.end.is_some() {
+            self.recovering = false;
         }
         let desired = if self.stop.is_some() || self.refilling {
             0.0
+        } else if self.recovering {
+            self.feed * RECOVERY_SCALE
         } else {
             self.feed
         };
@@ -474,6 +505,7 @@ impl CommandStage {
             }
             _ if short => MotionState::Braking(StopReason::Dry),
             _ if self.refilling => MotionState::Held(StopReason::Dry),
+            _ if self.recovering => MotionState::Recovering,
             _ if was.slowed() || was.held() => {
                 if self.at_feed() {
                     MotionState::Running
@@ -512,6 +544,23 @@ impl CommandStage {
             scale: self.scale.scale(),
         });
     }
+}
+
+/// The longest braking distance (plan seconds) from any state of the ramp from rest to full
+/// scale: every ramp up to a feed (from rest or from a lower feed) passes states whose rate is
+/// at most that ramp's at the same scale, so this covers them all.
+fn ramp_braking_distance(bounds: ScaleBounds) -> f64 {
+    let mut ramp = TimeScale::new(bounds, 0.0);
+    ramp.set_target(1.0);
+    let mut worst = TimeScale::new(bounds, 1.0).braking_distance();
+    for _ in 0..100_000 {
+        if ramp.settled() {
+            break;
+        }
+        ramp.step(1e-3);
+        worst = worst.max(ramp.braking_distance());
+    }
+    worst
 }
 
 fn clamp_feed(feed: f64) -> f64 {

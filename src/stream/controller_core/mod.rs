@@ -55,11 +55,14 @@
 
 mod command;
 #[cfg(test)]
+mod motion_tests;
+#[cfg(test)]
 mod tests;
 
 pub use command::{
     stop_bounds, Command, CommandStage, MotionState, ReserveInfo, StopReason, BOUNDS_MARGIN,
-    MAX_RESERVE, PLAN_ACCEL_JERK_SHARE, PLAN_SPEED_SHARE, RESERVE_SLACK,
+    MAX_RESERVE, PLAN_ACCEL_JERK_SHARE, PLAN_SPEED_SHARE, RECOVERY_SCALE, RECOVER_AFTER,
+    RESERVE_SLACK,
 };
 
 use super::gate::{Rejection, SetpointGate, Verdict};
