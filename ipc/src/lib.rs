@@ -1,9 +1,9 @@
 //! `deburr-ipc`: the wire types of the deburr setpoint stream and the functions that open its
 //! iceoryx2 services with one agreed QoS, so that planner and controller cannot disagree.
 //!
-//! This crate owns: the shared-memory layout of [`Setpoint`] and [`ControllerFeedback`]
-//! ([`wire`]), the service names under a namespace ([`names`]), the iceoryx2 config and node
-//! set-up ([`setup`]), the two services and their ports ([`services`]), the monotonic clock both
+//! This crate owns: the shared-memory layout of [`Setpoint`], [`ControllerFeedback`] and
+//! [`FeedOverride`] ([`wire`]), the service names under a namespace ([`names`]), the iceoryx2
+//! config and node set-up ([`setup`]), the three services and their ports ([`services`]), the monotonic clock both
 //! processes stamp messages with ([`clock`]), and its error type ([`IpcError`]). It knows nothing
 //! of the `deburr` crate.
 //!
@@ -76,22 +76,26 @@ pub use clock::{monotonic_ns, sleep_until_ns, Tick, Ticker};
 pub use error::IpcError;
 pub use names::{Namespace, DEFAULT_NAMESPACE};
 pub use services::{
-    open_feedback_service, open_setpoint_service, FeedbackPublisher, FeedbackService,
-    FeedbackSubscriber, Role, SetpointPublisher, SetpointService, SetpointSubscriber,
-    DEFAULT_LOOKAHEAD, DEFAULT_MAX_SEND_WAIT, MAX_LOOKAHEAD,
+    open_feed_service, open_feedback_service, open_setpoint_service, FeedPublisher, FeedService,
+    FeedSubscriber, FeedbackPublisher, FeedbackService, FeedbackSubscriber, Role,
+    SetpointPublisher, SetpointService, SetpointSubscriber, DEFAULT_LOOKAHEAD,
+    DEFAULT_MAX_SEND_WAIT, MAX_LOOKAHEAD,
 };
-/// The QoS values both services are opened with (the contract a foreign peer must match).
+/// The QoS values the services are opened with (the contract a foreign peer must match).
 pub use services::{
     FEEDBACK_BACKPRESSURE, FEEDBACK_HISTORY_SIZE, FEEDBACK_MAX_PUBLISHERS, FEEDBACK_SAFE_OVERFLOW,
-    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
-    MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE, PUBLISHER_MAX_LOANED_SAMPLES,
-    SETPOINT_BACKPRESSURE, SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS,
-    SETPOINT_MAX_SUBSCRIBERS, SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES, FEED_BACKPRESSURE,
+    FEED_HISTORY_SIZE, FEED_MAX_PUBLISHERS, FEED_MAX_SUBSCRIBERS, FEED_SAFE_OVERFLOW,
+    FEED_SUBSCRIBER_BUFFER_SIZE, FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES, MAX_FEEDBACK_SUBSCRIBERS,
+    MAX_NODES_PER_SERVICE, PUBLISHER_MAX_LOANED_SAMPLES, SETPOINT_BACKPRESSURE,
+    SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
+    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
 pub use setup::{build_config, create_node, PREFIX_ENV_VAR};
 pub use wire::{
-    ControllerFeedback, ControllerState, ReachStatusCode, Setpoint, WireError,
-    FEEDBACK_LAYOUT_VERSION, NO_SEQ_CONSUMED, SETPOINT_LAYOUT_VERSION,
+    ControllerFeedback, ControllerState, FeedOverride, ReachStatusCode, Setpoint, WireError,
+    FEEDBACK_LAYOUT_VERSION, FEED_LAYOUT_VERSION, MAX_FEED_PERCENT, MIN_FEED_PERCENT,
+    NO_SEQ_CONSUMED, SETPOINT_LAYOUT_VERSION,
 };
 
 /// The iceoryx2 service flavour used by both processes: inter-process, with thread-safe ports
@@ -113,6 +117,9 @@ mod tests {
         send_sync::<crate::FeedbackSubscriber>();
         send_sync::<crate::SetpointService>();
         send_sync::<crate::FeedbackService>();
+        send_sync::<crate::FeedPublisher>();
+        send_sync::<crate::FeedSubscriber>();
+        send_sync::<crate::FeedService>();
         send_sync::<crate::IpcError>();
     }
 }

@@ -1,5 +1,5 @@
-//! Service names: a validated namespace (default `deburr/m16ib`) under which the setpoint and
-//! feedback services live, `<ns>/setpoints` and `<ns>/feedback`.
+//! Service names: a validated namespace (default `deburr/m16ib`) under which the setpoint,
+//! feedback and feed-override services live, `<ns>/setpoints`, `<ns>/feedback` and `<ns>/feed`.
 
 use core::fmt;
 use core::str::FromStr;
@@ -16,6 +16,8 @@ pub const MAX_NAMESPACE_LEN: usize = 128;
 pub const SETPOINTS_SUFFIX: &str = "setpoints";
 /// Last segment of the feedback service name.
 pub const FEEDBACK_SUFFIX: &str = "feedback";
+/// Last segment of the feed-override service name.
+pub const FEED_SUFFIX: &str = "feed";
 
 /// A validated service namespace: `/`-separated segments of ASCII letters, digits, `_`, `-`, `.`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -67,6 +69,11 @@ impl Namespace {
     /// `<ns>/feedback` as a string.
     pub fn feedback(&self) -> String {
         format!("{}/{FEEDBACK_SUFFIX}", self.0)
+    }
+
+    /// `<ns>/feed` as a string.
+    pub fn feed(&self) -> String {
+        format!("{}/{FEED_SUFFIX}", self.0)
     }
 
     /// The iceoryx2 name of the setpoint service.
@@ -121,6 +128,7 @@ mod tests {
         let ns = Namespace::default();
         assert_eq!(ns.setpoints(), "deburr/m16ib/setpoints");
         assert_eq!(ns.feedback(), "deburr/m16ib/feedback");
+        assert_eq!(ns.feed(), "deburr/m16ib/feed");
         assert_eq!(
             ns.setpoints_service_name().unwrap().as_str(),
             "deburr/m16ib/setpoints"

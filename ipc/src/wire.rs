@@ -22,6 +22,15 @@ pub const FEEDBACK_LAYOUT_VERSION: u32 = 2;
 /// iceoryx2 type name of [`ControllerFeedback`].
 pub const FEEDBACK_TYPE_NAME: &str = "deburr.ControllerFeedback.v2";
 
+/// Layout version of [`FeedOverride`]; it is also the `.vN` suffix of its iceoryx2 type name.
+pub const FEED_LAYOUT_VERSION: u32 = 1;
+/// iceoryx2 type name of [`FeedOverride`].
+pub const FEED_TYPE_NAME: &str = "deburr.FeedOverride.v1";
+/// The lowest feed override, % of the plan's speed.
+pub const MIN_FEED_PERCENT: u32 = 1;
+/// The highest feed override, % of the plan's speed (the plan itself).
+pub const MAX_FEED_PERCENT: u32 = 100;
+
 /// Value of [`ControllerFeedback::last_consumed_seq`] before the controller consumed any
 /// setpoint, and of [`ControllerFeedback::last_executed_seq`] before the commanded motion reached
 /// any.
@@ -36,6 +45,9 @@ pub enum WireError {
     /// `ControllerFeedback::state` holds a value that is not a [`ControllerState`].
     #[error("unknown controller state code {0} in controller feedback (accepted: 0 waiting, 1 running, 2 holding, 3 finished)")]
     UnknownControllerState(u32),
+    /// `FeedOverride::percent` is outside 1..=100.
+    #[error("feed override of {0} %; accepted: 1 to 100")]
+    FeedOutOfRange(u32),
     /// A 0/1 flag field holds another value.
     #[error("flag field `{field}` holds {value}; accepted: 0 or 1")]
     InvalidFlag {
@@ -293,6 +305,39 @@ impl ControllerFeedback {
     }
 }
 
+/// The operator's feed override, published on `<ns>/feed` (by `deburr feed` or a pendant) and
+/// read by the controller without blocking: its commanded motion runs at this share of the
+/// plan's speed, the change ramped within the joints' limits.
+///
+/// No padding: 16 bytes, alignment 8 (checked at compile time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("deburr.FeedOverride.v1")]
+#[repr(C)]
+pub struct FeedOverride {
+    /// Sender's CLOCK_MONOTONIC in ns when published.
+    pub publish_time_ns: u64,
+    /// The feed, % of the plan's speed, 1..=100; read it with [`FeedOverride::percent`].
+    pub percent: u32,
+    /// Process id of the sender.
+    pub sender_id: u32,
+}
+
+/// Size of [`FeedOverride`] in bytes; part of layout version 1.
+pub const FEED_SIZE: usize = 16;
+const _: () = assert!(core::mem::size_of::<FeedOverride>() == FEED_SIZE);
+const _: () = assert!(core::mem::align_of::<FeedOverride>() == 8);
+
+impl FeedOverride {
+    /// The feed in %, or an error when it is outside 1..=100.
+    pub fn percent(&self) -> Result<u32, WireError> {
+        if (MIN_FEED_PERCENT..=MAX_FEED_PERCENT).contains(&self.percent) {
+            Ok(self.percent)
+        } else {
+            Err(WireError::FeedOutOfRange(self.percent))
+        }
+    }
+}
+
 fn flag(field: &'static str, value: u32) -> Result<bool, WireError> {
     match value {
         0 => Ok(false),
@@ -315,6 +360,24 @@ mod tests {
         let name = unsafe { <ControllerFeedback as ZeroCopySend>::type_name() };
         assert_eq!(name, FEEDBACK_TYPE_NAME);
         assert!(name.ends_with(&format!(".v{FEEDBACK_LAYOUT_VERSION}")));
+        let name = unsafe { <FeedOverride as ZeroCopySend>::type_name() };
+        assert_eq!(name, FEED_TYPE_NAME);
+        assert!(name.ends_with(&format!(".v{FEED_LAYOUT_VERSION}")));
+    }
+
+    #[test]
+    fn a_feed_outside_1_to_100_is_an_error() {
+        let feed = |percent| FeedOverride {
+            percent,
+            ..FeedOverride::default()
+        };
+        assert_eq!(feed(1).percent(), Ok(1));
+        assert_eq!(feed(100).percent(), Ok(100));
+        for bad in [0, 101, u32::MAX] {
+            let e = feed(bad).percent().unwrap_err();
+            assert_eq!(e, WireError::FeedOutOfRange(bad));
+            assert!(e.to_string().contains("accepted: 1 to 100"), "{e}");
+        }
     }
 
     #[test]

@@ -497,3 +497,52 @@ fn a_controller_buffer_other_than_the_lookahead_is_refused_in_either_order() {
     // A controller (or observer) opening the service does not judge other subscribers.
     assert!(open_setpoint_service(&foreign, &common::ns(), 64, Role::Controller).is_ok());
 }
+
+/// An operator's override reaches the controller's subscriber, the newest of several wins,
+/// and a value published by a process-lifetime publisher that has gone (as `deburr feed` does
+/// when it exits) is still read.
+#[test]
+fn a_feed_override_reaches_the_controller_and_survives_its_publisher() {
+    let env = common::env("feed");
+    let controller = env.node("controller");
+    let operator = env.node("operator");
+    let sub = open_feed_service(&controller, &common::ns(), Role::Controller)
+        .unwrap()
+        .subscriber()
+        .unwrap();
+    assert_eq!(sub.latest().unwrap(), None);
+    let service = open_feed_service(&operator, &common::ns(), Role::Operator).unwrap();
+    assert_eq!(service.name(), "deburr/m16ib/feed");
+    let publisher = service.publisher().unwrap();
+    assert_eq!(publisher.send(30).unwrap(), 1, "one controller listening");
+    assert_eq!(publisher.send(45).unwrap(), 1);
+    let got = sub.latest().unwrap().expect("an override");
+    assert_eq!((got.percent(), got.sender_id), (Ok(45), std::process::id()));
+    assert!(got.publish_time_ns > 0);
+    assert_eq!(sub.latest().unwrap(), None, "read once");
+    // A second operator, gone before the controller reads.
+    let second = service.publisher().unwrap();
+    assert_eq!(sub.latest().unwrap(), None); // connects
+    second.send(80).unwrap();
+    drop(second);
+    drop(publisher);
+    assert_eq!(sub.latest().unwrap().map(|f| f.percent), Some(80));
+    // Out of range: delivered as sent, refused by the reader's check.
+    let third = service.publisher().unwrap();
+    third.send(0).unwrap();
+    assert_eq!(
+        sub.latest().unwrap().unwrap().percent(),
+        Err(WireError::FeedOutOfRange(0))
+    );
+}
+
+#[test]
+fn a_feed_with_no_controller_reaches_nobody() {
+    let env = common::env("feednoctl");
+    let operator = env.node("operator");
+    let publisher = open_feed_service(&operator, &common::ns(), Role::Operator)
+        .unwrap()
+        .publisher()
+        .unwrap();
+    assert_eq!(publisher.send(50).unwrap(), 0);
+}

@@ -4,6 +4,7 @@
 use super::files::{write_atomically, OutputError};
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
+use crate::report::motion::{MotionLog, MotionReport};
 use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
 use crate::report::Latencies;
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
@@ -28,7 +29,12 @@ pub fn run_controller(
     let ports = controller::open_ports(options)?;
     let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
     let tick_cpu = options.rt.map(rt::tick_cpu);
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu);
+    let motion = MotionLog::new(
+        model,
+        options.speed_check_period.as_secs_f64(),
+        options.keep_commanded,
+    );
+    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion);
     let run = controller::run(model, options, ports, &queue);
     let totals = reporter.finish();
     let run = run?;
@@ -66,18 +72,21 @@ fn controller_report(
             tick_lateness_ns: totals.lateness.report(),
             age_ns: totals.age.report(),
         },
+        motion: MotionReport::new(&totals.motion, &run.reserve, run.motion_dt_s, &run.feed),
     }
 }
 
 /// How the run ended, in words (the report's `ending`).
 fn ending_text(ending: &Ending, totals: &ReporterTotals, options: &ControllerOptions) -> String {
     match ending {
-        Ending::Finished => "finished: the end-of-job setpoint was consumed".to_string(),
+        Ending::Finished => {
+            "finished: the commanded motion reached the end-of-job setpoint".to_string()
+        }
         Ending::PlannerAborted { seq, why } => {
-            format!("the planner ended the job at seq {seq}: {why}; the arm holds the last good setpoint")
+            format!("the planner ended the job at seq {seq}: {why}; the arm was stopped on the setpoints before it")
         }
         Ending::Fault { seq, why } => {
-            format!("refused setpoint seq {seq}: {why}; the arm holds the last good setpoint")
+            format!("refused setpoint seq {seq}: {why}; the arm was stopped within its limits on the setpoints before it")
         }
         Ending::IdleTimeout { started: false } => format!(
             "no setpoint arrived within {} s; is a planner running on {}?",
@@ -101,6 +110,9 @@ pub struct ControllerOutputs {
     pub report: Option<PathBuf>,
     /// Every consumed setpoint's angles (.trj, header dt = the period).
     pub record: Option<PathBuf>,
+    /// What the arm was told at each tick (.trj, header dt = the commanded motion's time per
+    /// tick: the plan's period).
+    pub record_commanded: Option<PathBuf>,
     /// One HdrHistogram percentile-distribution file per histogram (values in us).
     pub hgrm_dir: Option<PathBuf>,
 }
@@ -122,6 +134,9 @@ impl ControllerOutputs {
         }
         if let Some(path) = &self.record {
             trj::write_file(path, report.period_ns as f64 / 1e9, &totals.rows)?;
+        }
+        if let Some(path) = &self.record_commanded {
+            trj::write_file(path, report.motion.dt_s, &totals.motion.commanded)?;
         }
         if let Some(dir) = &self.hgrm_dir {
             std::fs::create_dir_all(dir).map_err(|source| OutputError::Directory {

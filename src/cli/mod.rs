@@ -5,6 +5,7 @@ mod common;
 mod config;
 mod controller;
 mod demo;
+mod feed;
 mod plan;
 mod planner;
 mod plot;
@@ -40,6 +41,8 @@ enum Command {
     Controller(controller::ControllerCmd),
     /// The main job on its defaults: planner child process plus controller in the foreground.
     Demo(demo::DemoCmd),
+    /// Change a running controller's feed override (1-100 % of the plan's speed).
+    Feed(feed::FeedCmd),
     /// Draw a picture (PNG or SVG) of a trajectory or of latency reports.
     Plot(plot::PlotCmd),
     /// Run the whole job with the real processes and check it: order, underruns, targets, memory.
@@ -59,6 +62,7 @@ pub fn main() -> ExitCode {
         Command::Planner(cmd) => cmd.run(),
         Command::Controller(cmd) => cmd.run(),
         Command::Demo(cmd) => cmd.run(),
+        Command::Feed(cmd) => cmd.run(),
         Command::Plot(cmd) => cmd.run(),
         Command::Soak(cmd) => cmd.run(),
         Command::RobotSim(cmd) => cmd.run(),

@@ -68,6 +68,13 @@ pub struct ControllerArgs {
     /// CPU for the tick thread with --rt [default: the last CPU].
     #[arg(long, value_name = "N")]
     pub rt_cpu: Option<usize>,
+    /// Feed override to start at, % of the plan's speed (1-100); `deburr feed PCT` changes it
+    /// while the controller runs.
+    #[arg(long, value_name = "PCT", default_value_t = 100, value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub feed: u8,
+    /// Write what the arm is told, one row per tick, here (.trj, header dt = the plan's period).
+    #[arg(long, value_name = "FILE.trj")]
+    pub record_commanded: Option<PathBuf>,
     /// Give up after this many seconds without a setpoint (waiting for the first, or holding).
     #[arg(
         long,
@@ -107,7 +114,8 @@ impl ControllerArgs {
                 cpu: self.rt_cpu,
             }),
             iox_config: stream.iox_config.clone(),
-            feed_percent: 100,
+            feed_percent: self.feed,
+            keep_commanded: self.record_commanded.is_some(),
         })
     }
 
@@ -116,6 +124,7 @@ impl ControllerArgs {
         ControllerOutputs {
             report: self.report.clone(),
             record: self.record.clone(),
+            record_commanded: self.record_commanded.clone(),
             hgrm_dir: self.hgrm_dir.clone(),
         }
     }

@@ -5,10 +5,10 @@
 use super::ratios::{limit_ratios, JointLimits, LimitRatios, Peak};
 use super::{servo_ratios, servo_row, SERVO_CYCLES_S};
 use crate::kinematics::{Joints, RobotModel, JOINTS};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The largest ratio of one derivative: where it is, and each joint's own largest.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RatioPeak {
     /// Measured / limit.
     pub ratio: f64,
@@ -22,7 +22,7 @@ pub struct RatioPeak {
 }
 
 /// The ratios at one sampling: the file's dt, or a servo cycle.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RatioSet {
     /// The sampling period, milliseconds.
     pub cycle_ms: f64,
@@ -41,7 +41,7 @@ pub struct RatioSet {
 }
 
 /// The motion check of a trajectory.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotionCheck {
     /// At the file's dt, by finite differences of the rows.
     pub at_dt: RatioSet,
@@ -52,7 +52,8 @@ pub struct MotionCheck {
 }
 
 impl RatioSet {
-    fn new(r: &LimitRatios, limits: &JointLimits, row_of: impl Fn(usize) -> usize) -> RatioSet {
+    /// The ratios `r` measured against `limits`, with `row_of` turning a sample into its row.
+    pub fn new(r: &LimitRatios, limits: &JointLimits, row_of: impl Fn(usize) -> usize) -> RatioSet {
         let peak = |p: &Peak, max: &Joints, limit: &Joints| RatioPeak {
             ratio: p.ratio,
             joint: p.joint + 1,

@@ -8,6 +8,8 @@
 //! is the tick's side's business (`stream::feedback`).
 
 use super::latency::{HistogramReport, Latencies, LatencySummary};
+use super::motion::{MotionLog, MotionReport};
+
 use crate::kinematics::Joints;
 use crate::stream::controller_core::TickRecord;
 use crate::stream::gate::Rejection;
@@ -37,6 +39,8 @@ pub struct ReporterTotals {
     pub reach: PlannedReach,
     /// Resident memory samples.
     pub rss: RssSamples,
+    /// The commanded motion: what the arm was told, the stops, the feed overrides.
+    pub motion: MotionLog,
 }
 
 /// The planner's reach of the consumed setpoints, from the errors and iterations each carries.
@@ -82,7 +86,9 @@ pub struct StreamCounts {
     pub first_seq: Option<u64>,
     /// Last consumed sequence number.
     pub last_seq: Option<u64>,
-    /// Ticks that held the last good setpoint once the job had started.
+    /// Ticks whose reserve wanted a setpoint and found the ring empty, once the job had started
+    /// (the motion goes on from the reserve; `motion.held_ticks` and `motion.slowed_ticks` say
+    /// what it did).
     pub underruns: u64,
     /// The last sequence number consumed before the first underrun (where the stream ran dry).
     pub first_underrun_after_seq: Option<u64>,
@@ -133,11 +139,14 @@ pub struct Reporter {
 
 impl Reporter {
     /// Starts the reporter on `queue`; `status` prints a live status line to stderr.
-    /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's).
+    /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's). `motion` is
+    /// the commanded motion's log to fill (its check made for the run's model and time step;
+    /// keeping the commanded rows or not).
     pub fn spawn(
         queue: Arc<ArrayQueue<TickRecord>>,
         status: bool,
         avoid_cpu: Option<usize>,
+        motion: MotionLog,
     ) -> Reporter {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
@@ -147,7 +156,7 @@ impl Reporter {
                 if let Some(cpu) = avoid_cpu {
                     crate::stream::rt::keep_off_cpu(0, cpu);
                 }
-                drain(&queue, &flag, status)
+                drain(&queue, &flag, status, motion)
             })
             .expect("spawning the reporter thread");
         Reporter { done, handle }
@@ -162,7 +171,12 @@ impl Reporter {
     }
 }
 
-fn drain(queue: &ArrayQueue<TickRecord>, done: &AtomicBool, status: bool) -> ReporterTotals {
+fn drain(
+    queue: &ArrayQueue<TickRecord>,
+    done: &AtomicBool,
+    status: bool,
+    motion: MotionLog,
+) -> ReporterTotals {
     let mut t = ReporterTotals {
         solve: Latencies::new(),
         lateness: Latencies::new(),
@@ -172,6 +186,7 @@ fn drain(queue: &ArrayQueue<TickRecord>, done: &AtomicBool, status: bool) -> Rep
         seqs: Vec::new(),
         reach: PlannedReach::default(),
         rss: RssSamples::default(),
+        motion,
     };
     let terminal = std::io::stderr().is_terminal();
     let status_every = if terminal {
@@ -202,12 +217,14 @@ fn drain(queue: &ArrayQueue<TickRecord>, done: &AtomicBool, status: bool) -> Rep
     if status && terminal {
         eprintln!();
     }
+    t.motion.finish();
     t.rss.at_end = resident_bytes();
     t.rss.max = t.rss.max.max(t.rss.at_end);
     t
 }
 
 fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
+    t.motion.absorb(rec);
     t.counts.ticks += 1;
     t.lateness.record(rec.lateness_ns);
     t.counts.skipped_ticks += rec.skipped;
@@ -244,11 +261,14 @@ fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
 
 fn print_status(t: &ReporterTotals, terminal: bool) {
     let line = format!(
-        "tick {:>7}  consumed {:>6}/{:<6} seq {:>6}  underruns {}  duplicates {}  rejected {}  lateness p99 {} us  age p50 {} ms",
+        "tick {:>7}  consumed {:>6}/{:<6} seq {:>6}  feed {:>3} %  held {}  slowed {}  underruns {}  duplicates {}  rejected {}  lateness p99 {} us  age p50 {} ms",
         t.counts.ticks,
         t.counts.consumed,
         t.counts.total_rows,
         t.counts.last_seq.map_or("-".to_string(), |s| s.to_string()),
+        t.motion.last_feed,
+        t.motion.held_ticks,
+        t.motion.slowed_ticks,
         t.counts.underruns,
         t.counts.duplicates,
         t.counts.rejected,
@@ -314,6 +334,9 @@ pub struct ControllerReport {
     pub rss_bytes: RssSamples,
     /// The latency histograms, ns.
     pub histograms: ControllerHistograms,
+    /// The commanded motion: the braking reserve, its ratios, the stops and the feed overrides.
+    #[serde(default)]
+    pub motion: MotionReport,
 }
 
 impl ControllerReport {
@@ -365,6 +388,7 @@ impl ControllerReport {
             r.mean_iterations,
             r.max_iterations
         ));
+        s.push_str(&self.motion.lines());
         s.push_str(&format!(
             "period {} ms  finished {}  ending: {}  tick-loop allocations {}\n",
             self.period_ns as f64 / 1e6,

@@ -1,10 +1,15 @@
 //! The controller process's tick loop: the thin iceoryx2 loop around the
 //! [`ControllerCore`]. On absolute deadlines it offers the
-//! core the ring's setpoints one by one while the core wants one, hands the feedback to the
-//! feedback thread ([`super::feedback`]) and each tick's record to the reporter's queue. The tick
-//! allocates nothing, takes no lock, logs nothing and does no I/O beyond the shared memory.
+//! core the ring's setpoints one by one while the core wants one, gives it the operator's
+//! newest feed override (from the feed thread, [`super::feed`]), hands the feedback to the
+//! feedback thread ([`super::feedback`]) and each tick's record (with what the arm is told) to
+//! the reporter's queue. The tick allocates nothing, takes no lock, logs nothing and does no
+//! I/O beyond the shared memory.
 
-use super::controller_core::{ControllerConfig, ControllerCore, Ending, TickInput, TickRecord};
+use super::controller_core::{
+    ControllerConfig, ControllerCore, Ending, ReserveInfo, TickInput, TickRecord,
+};
+use super::feed::{FeedListener, FeedStats};
 use super::feedback::{delay_histogram, FeedbackRelay, FeedbackStats};
 use super::rt::{self, RtOutcome, RtRequest};
 use super::signals;
@@ -13,9 +18,9 @@ use crate::kinematics::RobotModel;
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{
-    build_config, create_node, monotonic_ns, open_feedback_service, open_setpoint_service,
-    ControllerFeedback, FeedbackPublisher, IpcError, IpcService, Namespace, Role,
-    SetpointSubscriber, Ticker,
+    build_config, create_node, monotonic_ns, open_feed_service, open_feedback_service,
+    open_setpoint_service, ControllerFeedback, FeedSubscriber, FeedbackPublisher, IpcError,
+    IpcService, Namespace, Role, SetpointSubscriber, Ticker,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -39,6 +44,8 @@ pub struct ControllerOptions {
     pub iox_config: Option<PathBuf>,
     /// The feed the run starts at, % (1..=100; `deburr feed` changes it while it runs).
     pub feed_percent: u8,
+    /// Keep every commanded position for the run's record (`--record-commanded`).
+    pub keep_commanded: bool,
 }
 
 /// Counters of the whole run, from the tick thread and the feedback thread.
@@ -56,6 +63,12 @@ pub struct ControllerRun {
     pub period_ns: u64,
     /// What the feedback thread published.
     pub feedback: FeedbackStats,
+    /// What the feed thread read.
+    pub feed: FeedStats,
+    /// The braking reserve and the stop it allows.
+    pub reserve: ReserveInfo,
+    /// The commanded motion's time per tick, s (the plan's period: real time, or a dry run's).
+    pub motion_dt_s: f64,
 }
 
 /// Ticks consumed before the allocation count starts (connection set-up may allocate).
@@ -67,6 +80,8 @@ pub struct ControllerPorts {
     pub subscriber: SetpointSubscriber,
     /// Feedback out (handed to the feedback thread).
     pub feedback: FeedbackPublisher,
+    /// The operator's feed override in (read by the feed thread).
+    pub feed: FeedSubscriber,
     /// The node; it must outlive the ports.
     pub node: Node<IpcService>,
 }
@@ -91,9 +106,11 @@ pub fn open_ports(options: &ControllerOptions) -> Result<ControllerPorts, IpcErr
         Role::Controller,
     )?;
     let subscriber = setpoints.subscriber()?;
+    let feed = open_feed_service(&node, &options.namespace, Role::Controller)?.subscriber()?;
     Ok(ControllerPorts {
         subscriber,
         feedback,
+        feed,
         node,
     })
 }
@@ -109,14 +126,20 @@ pub fn run(
     let ControllerPorts {
         subscriber,
         feedback,
+        feed,
         node,
     } = ports;
     let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| IpcError::Service {
         service: options.namespace.feedback(),
         reason: format!("cannot start the feedback thread: {e}"),
     })?;
-    let mut run = run_tick_loop(model, options, &subscriber, &relay, records);
+    let feed = FeedListener::spawn(feed).map_err(|e| IpcError::Service {
+        service: options.namespace.feed(),
+        reason: format!("cannot start the feed thread: {e}"),
+    })?;
+    let mut run = run_tick_loop(model, options, &subscriber, &relay, &feed, records);
     run.feedback = relay.finish();
+    run.feed = feed.finish();
     drop(subscriber);
     drop(node);
     Ok(run)
@@ -128,6 +151,7 @@ fn run_tick_loop(
     options: &ControllerOptions,
     subscriber: &SetpointSubscriber,
     relay: &FeedbackRelay,
+    feed: &FeedListener,
     records: &ArrayQueue<TickRecord>,
 ) -> ControllerRun {
     signals::install();
@@ -169,7 +193,7 @@ fn run_tick_loop(
             skipped: tick.skipped,
             announced_consumed: relay.announced_consumed(),
             motion_time_ns: ticks_run.saturating_mul(motion_period_ns),
-            feed_percent: None,
+            feed_percent: feed.latest(),
         });
         ticks_run += 1;
         if core.wants_buffer_state() {
@@ -191,8 +215,8 @@ fn run_tick_loop(
         }
         let out = core.end_tick(signals::stop_requested());
         // Announce first: the feedback says what the motion has reached before the arm is
-        // commanded past it. There is no robot link here yet (issue 12 wires one); the command,
-        // today the last accepted setpoint, is what it would be told.
+        // commanded past it. There is no robot link here yet (issue 12 wires one); the command
+        // (in the record, for `--record-commanded`) is what it would be told.
         let took = out.record.consumed.map(|_| took_at_ns);
         relay.handoff(out.feedback, took);
         if records.push(out.record).is_err() {
@@ -224,5 +248,8 @@ fn run_tick_loop(
             take_to_announce: delay_histogram(),
             rt_note: None,
         },
+        feed: FeedStats::default(),
+        reserve: core.stage().reserve(),
+        motion_dt_s: motion_period_ns as f64 / 1e9,
     }
 }

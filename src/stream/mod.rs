@@ -2,7 +2,8 @@
 //! ([`controller_core`](crate::stream::controller_core),
 //! [`planner_core`](crate::stream::planner_core)), the thin iceoryx2 loops around them
 //! ([`controller`](crate::stream::controller), [`planner`](crate::stream::planner)), the
-//! controller's feedback thread ([`feedback`](crate::stream::feedback)), the setpoint check
+//! controller's feedback thread ([`feedback`](crate::stream::feedback)), the reader of the
+//! operator's feed override ([`feed`](crate::stream::feed)), the setpoint check
 //! ([`gate`](crate::stream::gate)), where setpoints come from
 //! ([`source`](crate::stream::source), and [`replay`](crate::stream::replay) for a checked
 //! pre-recorded file), the reach status wire codes ([`codes`](crate::stream::codes)), real-time
@@ -22,6 +23,7 @@
 pub mod codes;
 pub mod controller;
 pub mod controller_core;
+pub mod feed;
 pub mod feedback;
 pub mod gate;
 pub mod planner;

@@ -1,5 +1,5 @@
-//! The two iceoryx2 publish-subscribe services, each opened by exactly one function with its one
-//! QoS, so that planner and controller cannot disagree:
+//! The three iceoryx2 publish-subscribe services, each opened by exactly one function with its
+//! one QoS, so that planner, controller and operator cannot disagree:
 //!
 //! * `<ns>/setpoints` ([`SetpointService`]): one planner publishes, one controller subscribes; the
 //!   controller's buffer is the lookahead; no history; no overflow: a full buffer makes the
@@ -7,16 +7,21 @@
 //!   notices a controller that died.
 //! * `<ns>/feedback` ([`FeedbackService`]): one controller publishes every tick; the planner (and
 //!   observers) read the latest value; safe overflow; history 1 for late subscribers.
+//! * `<ns>/feed` ([`FeedService`]): the operator's feed override; a few short-lived publishers
+//!   (`deburr feed`, a pendant), the controller reads the latest value without blocking; safe
+//!   overflow; history 1.
 //!
-//! `qos` holds both QoS tables, the one open function and the one port-creation helper (clean up
+//! `qos` holds the QoS tables, the one open function and the one port-creation helper (clean up
 //! dead nodes once and retry when the slots are taken); `setpoints` and `feedback` hold each
 //! service's ports. The QoS values are part of the controller contract
 //! (docs/controller-contract.md): a controller that is not deburr's must use them exactly.
 
+mod feed;
 mod feedback;
 mod qos;
 mod setpoints;
 
+pub use feed::{open_feed_service, FeedPublisher, FeedService, FeedSubscriber};
 pub use feedback::{open_feedback_service, FeedbackPublisher, FeedbackService, FeedbackSubscriber};
 pub use setpoints::{
     open_setpoint_service, SetpointPublisher, SetpointService, SetpointSubscriber,
@@ -65,7 +70,22 @@ pub const FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
 pub const FEEDBACK_SAFE_OVERFLOW: bool = true;
 /// What the controller's feedback publisher does on a full subscriber buffer: never wait.
 pub const FEEDBACK_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::DiscardData;
-/// Samples a publisher of either service may hold loaned at once.
+/// Publishers of `<ns>/feed`: operators' `deburr feed` runs or pendants (a killed one's slot is
+/// reclaimed when the next one starts).
+pub const FEED_MAX_PUBLISHERS: usize = 4;
+/// Subscribers of `<ns>/feed`: the controller and an observer.
+pub const FEED_MAX_SUBSCRIBERS: usize = 2;
+/// Buffer of each `<ns>/feed` subscriber: the latest override only.
+pub const FEED_SUBSCRIBER_BUFFER_SIZE: usize = 1;
+/// History of `<ns>/feed`: the last override, for a subscriber that comes while its publisher lives.
+pub const FEED_HISTORY_SIZE: usize = 1;
+/// Feed samples a subscriber may hold borrowed at once.
+pub const FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+/// `<ns>/feed` overwrites an unread override with the newer one.
+pub const FEED_SAFE_OVERFLOW: bool = true;
+/// What a feed publisher does on a full subscriber buffer: never wait.
+pub const FEED_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::DiscardData;
+/// Samples a publisher of any service may hold loaned at once.
 pub const PUBLISHER_MAX_LOANED_SAMPLES: usize = 1;
 
 /// Which process opens a service: words the error messages, and a planner checks the buffer of
@@ -78,6 +98,8 @@ pub enum Role {
     Controller,
     /// Any other reader (monitoring, tests).
     Observer,
+    /// An operator's feed override (`deburr feed`, a pendant).
+    Operator,
 }
 
 impl Role {
@@ -87,6 +109,7 @@ impl Role {
             Role::Planner => "planner",
             Role::Controller => "controller",
             Role::Observer => "observer",
+            Role::Operator => "operator",
         }
     }
 }

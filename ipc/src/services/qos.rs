@@ -1,4 +1,4 @@
-//! The QoS of the two services and the one way either is opened: open or create with the agreed
+//! The QoS of the services and the one way each is opened: open or create with the agreed
 //! settings, refuse an existing service whose payload type or settings differ (iceoryx2 itself
 //! accepts limits that are merely large enough), and create a port with one clean-up of dead
 //! nodes and one retry when the service's slots are taken.
@@ -19,10 +19,11 @@ use iceoryx2::service::Service as _;
 
 use super::{
     Role, FEEDBACK_HISTORY_SIZE, FEEDBACK_MAX_PUBLISHERS, FEEDBACK_SAFE_OVERFLOW,
-    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
-    MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE, SETPOINT_HISTORY_SIZE,
-    SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS, SETPOINT_SAFE_OVERFLOW,
-    SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    FEEDBACK_SUBSCRIBER_BUFFER_SIZE, FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES, FEED_HISTORY_SIZE,
+    FEED_MAX_PUBLISHERS, FEED_MAX_SUBSCRIBERS, FEED_SAFE_OVERFLOW, FEED_SUBSCRIBER_BUFFER_SIZE,
+    FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES, MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE,
+    SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
+    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
 use crate::{IpcError, IpcService};
 
@@ -67,6 +68,21 @@ pub(super) fn feedback_qos() -> Qos {
         history: FEEDBACK_HISTORY_SIZE,
         subscriber_borrowed: FEEDBACK_SUBSCRIBER_MAX_BORROWED_SAMPLES,
         safe_overflow: FEEDBACK_SAFE_OVERFLOW,
+        max_nodes: MAX_NODES_PER_SERVICE,
+        buffer_is_lookahead: false,
+    }
+}
+
+/// `<ns>/feed`: a few operators, the controller (and an observer) reading the latest value,
+/// history 1, safe overflow.
+pub(super) fn feed_qos() -> Qos {
+    Qos {
+        max_publishers: FEED_MAX_PUBLISHERS,
+        max_subscribers: FEED_MAX_SUBSCRIBERS,
+        subscriber_buffer: FEED_SUBSCRIBER_BUFFER_SIZE,
+        history: FEED_HISTORY_SIZE,
+        subscriber_borrowed: FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+        safe_overflow: FEED_SAFE_OVERFLOW,
         max_nodes: MAX_NODES_PER_SERVICE,
         buffer_is_lookahead: false,
     }
