@@ -1,0 +1,434 @@
+//! The controlled stop and the feed override with real processes over real iceoryx2 services:
+//! the planner SIGSTOPped for longer than ring and braking reserve hold, a setpoint refused
+//! mid-job (published by this test as the planner), and `deburr feed` from 100 % to 30 % and
+//! back while the job runs. Each judges the controller's `--record-commanded` file itself:
+//! velocity, acceleration and jerk by finite differences at its dt and after C2 interpolation
+//! at 8 and 4 ms, every commanded pose by forward kinematics against the edge curves, and the
+//! consumed record against `deburr plan`.
+//!
+//! Controllers tick at 2 or 4 ms with steps checked over the plan's 40 ms (a dry run faster
+//! than real time: each tick is 40 ms of the commanded motion).
+
+mod common;
+
+use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
+use deburr::job::{BlockPath, JobSpec};
+use deburr::kinematics::{forward, Joints, RobotModel};
+use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
+use deburr::stream::source::{setpoint_of, PlanSource, SetpointSource};
+use deburr_ipc::iceoryx2::node::Node;
+use deburr_ipc::{
+    build_config, create_node, monotonic_ns, open_feedback_service, open_setpoint_service,
+    ControllerFeedback, ControllerState, FeedbackSubscriber, IpcService, Namespace, Role,
+};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+const MINUTE: Duration = Duration::from_secs(60);
+
+/// The test's reader of the controller's feedback, in the world's iceoryx2 prefix.
+struct Observer {
+    subscriber: FeedbackSubscriber,
+    last: Option<ControllerFeedback>,
+    _node: Node<IpcService>,
+}
+
+impl Observer {
+    fn new(w: &World) -> Observer {
+        let config = build_config(None, Some(&w.prefix)).unwrap();
+        let node = create_node(&config, "test-observer").unwrap();
+        let ns = Namespace::new(&w.service).unwrap();
+        let subscriber = open_feedback_service(&node, &ns, Role::Observer)
+            .unwrap()
+            .subscriber()
+            .unwrap();
+        Observer {
+            subscriber,
+            last: None,
+            _node: node,
+        }
+    }
+
+    fn wait_for(
+        &mut self,
+        what: &str,
+        pred: impl Fn(&ControllerFeedback) -> bool,
+    ) -> ControllerFeedback {
+        let since = Instant::now();
+        loop {
+            if let Some(fb) = self.subscriber.latest().unwrap() {
+                self.last = Some(fb);
+            }
+            if let Some(fb) = self.last.filter(|fb| pred(fb)) {
+                return fb;
+            }
+            assert!(
+                since.elapsed() < MINUTE,
+                "no feedback with {what}; last {:?}",
+                self.last
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    fn wait_consumed(&mut self, seq: u64) -> ControllerFeedback {
+        self.wait_for(&format!("seq {seq} consumed"), |fb| {
+            fb.last_consumed().is_some_and(|s| s >= seq)
+        })
+    }
+}
+
+/// The rows of a .trj file and its dt, read with the library's strict reader.
+fn commanded(path: &Path) -> (Vec<Joints>, f64) {
+    let t = deburr::trj::read_file(path, None).unwrap();
+    (t.rows, t.dt)
+}
+
+/// The largest ratio of |difference| / limit of order 1, 2, 3 at `dt`, computed here.
+fn difference_ratios(rows: &[Joints], dt: f64, limits: &JointLimits) -> [f64; 3] {
+    let mut worst = [0.0f64; 3];
+    for (i, q) in rows.iter().enumerate() {
+        for j in 0..6 {
+            if i >= 1 {
+                let v = (q[j] - rows[i - 1][j]) / dt;
+                worst[0] = worst[0].max(v.abs() / limits.speed[j]);
+            }
+            if i >= 2 {
+                let a = (q[j] - 2.0 * rows[i - 1][j] + rows[i - 2][j]) / (dt * dt);
+                worst[1] = worst[1].max(a.abs() / limits.accel[j]);
+            }
+            if i >= 3 {
+                let k = (q[j] - 3.0 * rows[i - 1][j] + 3.0 * rows[i - 2][j] - rows[i - 3][j])
+                    / (dt * dt * dt);
+                worst[2] = worst[2].max(k.abs() / limits.jerk[j]);
+            }
+        }
+    }
+    worst
+}
+
+/// Every ratio of the commanded record at or below 1: at its dt by the differences above, and
+/// after interpolation at 8 and 4 ms. Returns them for the log.
+fn assert_within_limits(label: &str, rows: &[Joints], dt: f64) -> String {
+    let limits = JointLimits::of(&RobotModel::m16ib());
+    let at_dt = difference_ratios(rows, dt, &limits);
+    let mut words = format!(
+        "at {} ms speed {:.3} accel {:.3} jerk {:.3}",
+        dt * 1e3,
+        at_dt[0],
+        at_dt[1],
+        at_dt[2]
+    );
+    assert!(at_dt.iter().all(|r| *r <= 1.0), "{label}: {words}");
+    for cycle in SERVO_CYCLES_S {
+        let r = servo_ratios(rows, dt, cycle, &limits);
+        words.push_str(&format!(
+            "; at {} ms speed {:.3} accel {:.3} jerk {:.3}",
+            cycle * 1e3,
+            r.speed.ratio,
+            r.accel.ratio,
+            r.jerk.ratio
+        ));
+        assert!(r.within_limits(), "{label}: {words}");
+    }
+    words
+}
+
+/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
+/// sphere cut by the plane of one side of the square).
+fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
+    let [cx, cy, cz] = path.centre;
+    let h = path.half_width;
+    let rc = (path.radius * path.radius - h * h).sqrt();
+    let mut best = f64::INFINITY;
+    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
+        let (normal, a, b) = if axis == 0 {
+            (p.x - (cx + side), p.y - cy, p.z - cz)
+        } else {
+            (p.y - (cy + side), p.x - cx, p.z - cz)
+        };
+        let in_plane = (a * a + b * b).sqrt() - rc;
+        best = best.min((normal * normal + in_plane * in_plane).sqrt());
+    }
+    best
+}
+
+/// Every commanded pose within 1e-4 m of the path; returns the worst.
+fn assert_on_path(label: &str, rows: &[Joints]) -> f64 {
+    let model = RobotModel::m16ib();
+    let path = JobSpec::default().path;
+    let worst = rows
+        .iter()
+        .map(|q| distance_to_path(&path, &forward(&model, q).position))
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= 1e-4,
+        "{label}: a commanded pose {worst} m off the path"
+    );
+    worst
+}
+
+/// The longest run of identical consecutive rows (the arm at rest).
+fn longest_rest(rows: &[Joints]) -> usize {
+    let (mut best, mut run) = (0, 0);
+    for w in rows.windows(2) {
+        run = if w[0] == w[1] { run + 1 } else { 0 };
+        best = best.max(run);
+    }
+    best
+}
+
+#[test]
+fn planner_paused_past_ring_and_reserve_the_arm_stops_on_the_path_and_resumes() {
+    let _serial = serial();
+    let w = World::new("stopdry");
+    let expected = plan_rows(&w, 100);
+    let cmd = w.path("commanded.trj");
+    let mut obs = Observer::new(&w);
+    let cmd_arg = cmd.to_str().unwrap();
+    let c = w.spawn(controller(
+        &w,
+        "controller",
+        &["--lookahead", "16", "--record-commanded", cmd_arg],
+    ));
+    let p = w.spawn(planner(&w, "planner", &["--lookahead", "16"]));
+    obs.wait_consumed(500);
+    p.signal(libc::SIGSTOP);
+    // 16 setpoints of ring and 35 of reserve last about 100 ms at 2 ms: then it stops.
+    obs.wait_for("the controller holding", |fb| {
+        fb.state() == Ok(ControllerState::Holding) && fb.underruns > 0
+    });
+    std::thread::sleep(Duration::from_millis(1500));
+    p.signal(libc::SIGCONT);
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+
+    let r = json(&w.path("controller.json"));
+    assert_eq!(r["finished"], true, "{r:#}");
+    assert_eq!(
+        trj_rows(&w.path("controller.trj")),
+        expected,
+        "consumed = the plan"
+    );
+    let m = &r["motion"];
+    let stops = m["stops"].as_array().unwrap();
+    let dry = stops
+        .iter()
+        .find(|s| s["reason"] == "dry" && !s["braking_s"].is_null())
+        .unwrap_or_else(|| panic!("no stop to rest: {m:#}"));
+    assert!(dry["held_s"].as_f64().unwrap() > 1.0, "{dry:#}");
+    assert!(
+        !dry["resumed_s"].is_null() && !dry["back_at_feed_s"].is_null(),
+        "{dry:#}"
+    );
+    assert!(m["held_ticks"].as_u64().unwrap() > 100, "{m:#}");
+    assert_eq!(m["commanded"]["within_limits"], true, "{m:#}");
+
+    let (rows, dt) = commanded(&cmd);
+    assert_eq!(dt, 0.04, "the commanded record's dt is the plan's");
+    assert_eq!(rows.len() as u64, m["commanded_ticks"].as_u64().unwrap());
+    let rest = longest_rest(&rows);
+    assert!(rest > 100, "held at rest for {rest} ticks");
+    let ratios = assert_within_limits("dry stop", &rows, dt);
+    let off = assert_on_path("dry stop", &rows);
+    let table = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        table.contains("stop 1 ") && table.contains("the stream ran dry"),
+        "{table}"
+    );
+    eprintln!(
+        "planner paused 1.5 s: braked {:.2} s to rest at seq {:.1}, held {:.2} s ({rest} ticks), back at feed {:.2} s after it began; {} commanded rows {ratios}; poses within {off:.1e} m of the path",
+        dry["braking_s"].as_f64().unwrap(),
+        dry["rest_at_seq"].as_f64().unwrap(),
+        dry["held_s"].as_f64().unwrap(),
+        dry["back_at_feed_s"].as_f64().unwrap() - dry["began_s"].as_f64().unwrap(),
+        rows.len(),
+    );
+}
+
+/// This test plays the planner: the default job's setpoints up to row 300, then row 301 with J4
+/// 0.3 rad off (a step faster than J4 can go in 40 ms). The controller stops the arm within
+/// the limits on its reserve, then faults: exit 1.
+#[test]
+fn a_refused_setpoint_stops_the_arm_within_the_limits_then_the_controller_faults() {
+    let _serial = serial();
+    let w = World::new("stoprefuse");
+    let cmd = w.path("commanded.trj");
+    let c = w.spawn(controller(
+        &w,
+        "controller",
+        &["--record-commanded", cmd.to_str().unwrap()],
+    ));
+    let model = RobotModel::m16ib();
+    let mut source = PlanSource::new(&model, JobSpec::default());
+    let (total, fingerprint) = (source.total_rows(), source.fingerprint());
+    let config = build_config(None, Some(&w.prefix)).unwrap();
+    let node = create_node(&config, "test-planner").unwrap();
+    let ns = Namespace::new(&w.service).unwrap();
+    // The controller's service first: wait until it is there.
+    let since = Instant::now();
+    let publisher = loop {
+        if let Ok(service) = open_setpoint_service(&node, &ns, 64, Role::Planner) {
+            if let Ok(p) = service.publisher(Duration::from_secs(5)) {
+                if p.controller_count() == 1 {
+                    break p;
+                }
+            }
+        }
+        assert!(since.elapsed() < MINUTE, "no controller");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    while let Some(row) = source.next_row() {
+        let mut sp = setpoint_of(&row, total, fingerprint);
+        sp.set_stream_start(row.row == 0);
+        if row.row == 301 {
+            sp.joints[3] += 0.3;
+        }
+        sp.publish_time_ns = monotonic_ns();
+        publisher.send(&sp).unwrap();
+        if row.row == 301 {
+            break;
+        }
+    }
+    let c = c.wait(MINUTE);
+    assert_eq!(c.status.code(), Some(1), "{}", text(&c));
+    let err = String::from_utf8_lossy(&c.stderr);
+    assert!(
+        err.contains("refused setpoint seq 301: joint 4 steps"),
+        "{err}"
+    );
+    let r = json(&w.path("controller.json"));
+    assert_eq!(r["ending_code"], "refused", "{r:#}");
+    assert_eq!(
+        (r["rejected"].as_u64(), r["last_seq"].as_u64()),
+        (Some(1), Some(300))
+    );
+    let m = &r["motion"];
+    let stop = &m["stops"][0];
+    assert_eq!(stop["reason"], "refused", "{m:#}");
+    let rest_at = stop["rest_at_seq"].as_f64().expect("came to rest");
+    assert!(rest_at < 299.0, "stopped on setpoints it had: {stop:#}");
+    let (rows, dt) = commanded(&cmd);
+    let ratios = assert_within_limits("refusal", &rows, dt);
+    let off = assert_on_path("refusal", &rows);
+    // The last tick ends the braking: the arm comes to rest on it, a last creep of the plan
+    // away from the one before.
+    let last_step = (rows[rows.len() - 1] - rows[rows.len() - 2]).amax();
+    assert!(last_step < 1e-5, "still moving at the end: {last_step} rad");
+    eprintln!(
+        "refused seq 301 with the motion at seq {:.1}: braked {:.2} s to rest at seq {rest_at:.1}; {ratios}; poses within {off:.1e} m of the path",
+        stop["began_at_seq"].as_f64().unwrap(),
+        stop["braking_s"].as_f64().unwrap(),
+    );
+}
+
+/// `deburr feed 30` then `deburr feed 100` while the job runs: the motion ramps within the
+/// limits, nothing is lost, no tick is held or slowed, and the job takes longer.
+#[test]
+fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() {
+    let _serial = serial();
+    let w = World::new("stopfeed");
+    let expected = plan_rows(&w, 100);
+    let cmd = w.path("commanded.trj");
+    let mut obs = Observer::new(&w);
+    let c = w.spawn(controller(
+        &w,
+        "controller",
+        &[
+            "--period-ms",
+            "4",
+            "--record-commanded",
+            cmd.to_str().unwrap(),
+        ],
+    ));
+    let p = w.spawn(planner(&w, "planner", &[]));
+    let feed = |percent: &str| {
+        let out = w
+            .cmd("feed")
+            .arg(percent)
+            .arg("--service")
+            .arg(&w.service)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "deburr feed {percent}: {}",
+            text(&out)
+        );
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains(&format!("feed {percent} % sent")),
+            "{}",
+            text(&out)
+        );
+    };
+    obs.wait_consumed(300);
+    feed("30");
+    obs.wait_consumed(600);
+    feed("100");
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    assert_eq!(
+        trj_rows(&w.path("controller.trj")),
+        expected,
+        "nothing lost"
+    );
+    let r = json(&w.path("controller.json"));
+    assert_eq!(r["underruns"], 0, "{r:#}");
+    let m = &r["motion"];
+    let overrides = m["feed_overrides"].as_array().unwrap();
+    assert_eq!(overrides.len(), 2, "{m:#}");
+    for (o, (from, to)) in overrides.iter().zip([(100, 30), (30, 100)]) {
+        assert_eq!(
+            (o["from_percent"].as_u64(), o["to_percent"].as_u64()),
+            (Some(from), Some(to))
+        );
+        assert!(!o["reached_s"].is_null(), "{o:#}");
+    }
+    assert_eq!(
+        (m["held_ticks"].as_u64(), m["slowed_ticks"].as_u64()),
+        (Some(0), Some(0)),
+        "{m:#}"
+    );
+    // At 30 % for a while: more ticks than rows (1600 + the reserve and the prefill at 100 %).
+    let ticks = r["ticks"].as_u64().unwrap();
+    assert!(ticks > 1600 + 200, "{ticks} ticks");
+    let (rows, dt) = commanded(&cmd);
+    let ratios = assert_within_limits("feed override", &rows, dt);
+    let off = assert_on_path("feed override", &rows);
+    let table = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        table.contains("feed override         100 -> 30 %"),
+        "{table}"
+    );
+    eprintln!(
+        "feed 100 -> 30 -> 100 %: {ticks} ticks for 1600 rows; ramps {:.2} s and {:.2} s; {ratios}; poses within {off:.1e} m of the path",
+        overrides[0]["reached_s"].as_f64().unwrap() - overrides[0]["at_s"].as_f64().unwrap(),
+        overrides[1]["reached_s"].as_f64().unwrap() - overrides[1]["at_s"].as_f64().unwrap(),
+    );
+}
+
+#[test]
+fn a_feed_without_a_controller_or_out_of_range_is_refused_clearly() {
+    let w = World::new("stopfeedbad");
+    let out = w
+        .cmd("feed")
+        .args(["50", "--service", &w.service])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("no controller listens on {}/feed", w.service)),
+        "{err}"
+    );
+    for bad in ["0", "101", "fast"] {
+        let out = w.cmd("feed").arg(bad).output().unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("invalid value '{bad}'")), "{err}");
+    }
+}
