@@ -32,6 +32,10 @@ const MINUTE: Duration = Duration::from_secs(60);
 /// Rows of the default job (100 points per edge, four turns).
 const ROWS: u64 = 1600;
 
+/// The controller's options for the 400-row plans (25 points per edge at 0.16 s): steps and
+/// the commanded motion over their own dt.
+const PLAN_016: &[&str] = &["--speed-check-period-ms", "160"];
+
 /// stderr without ANSI colour sequences.
 fn stderr_of(out: &Output) -> String {
     let raw = String::from_utf8_lossy(&out.stderr);
@@ -308,8 +312,10 @@ fn controller_killed_without_successor_the_planner_gives_up_within_its_timeout()
     let consumed_up_to = number_after(&err, "after consuming up to seq ").expect("seq");
     let waiting_for = number_after(error, "waiting to send seq ").expect("seq");
     assert_eq!(waiting_for, consumed_up_to + 1, "{err}");
+    // The planner's words: "after consuming up to seq N" names the last seq the dead
+    // controller's motion reached (its braking reserve had taken more).
     assert!(
-        consumed_up_to >= seen.last_consumed().unwrap(),
+        consumed_up_to >= seen.last_executed().unwrap(),
         "the planner resumes no earlier than the feedback the test saw: {err}"
     );
     assert!(
@@ -363,9 +369,13 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     assert_eq!(planner["controller_restarts"], 1, "{planner:#}");
     let told = number_after(&perr, "continue at seq ").expect("the planner names the seq");
     assert_eq!(first_seq, told, "{perr}");
-    let dead_last = dead.last_consumed().unwrap();
+    let dead_last = dead.last_executed().unwrap();
+    assert!(
+        dead.last_consumed().unwrap() > dead_last,
+        "the dead controller's braking reserve held setpoints it had not executed: {dead:?}"
+    );
     // No setpoint lost: the successor starts right after the dead controller's last
-    // published execution (equal to its last consumption today). A kill in the microseconds
+    // published execution (its reserve's setpoints are sent again). A kill in the microseconds
     // between a take and its feedback would leave that take unconfirmed: the planner would then
     // stop and ask for --resume-from rather than resend it (the safe side; see
     // stream::planner_core and the report's take_to_announce_ns).
@@ -474,7 +484,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
 
     // 2. deburr is there first: the v3 peer cannot open its service, and the job goes on.
     let expected = plan_rows(&w, 25);
-    let c = w.spawn(controller(&w, "controller", &[]));
+    let c = w.spawn(controller(&w, "controller", PLAN_016));
     let peer = create_node(&config, "v3-peer").unwrap();
     let since = Instant::now();
     let err = loop {
@@ -594,7 +604,7 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
     );
 
     // A fresh planner and controller, nothing deleted by hand: they complete a job...
-    let c = w.spawn(controller(&w, "controller", &[]));
+    let c = w.spawn(controller(&w, "controller", PLAN_016));
     let p = w.spawn(planner(
         &w,
         "planner",

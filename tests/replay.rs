@@ -35,13 +35,21 @@ fn with_nudge(from: &Path, to: &Path, row: usize, joint: usize, delta: f64) {
     trj::write_file(to, t.dt, &t.rows).unwrap();
 }
 
-/// A controller (`common::controller`: steps checked over the plans' 40 ms, report
-/// `controller.json`, record `controller.trj`) at `period_ms`, giving up after `idle_timeout_s`.
+/// A controller (`common::controller`: report `controller.json`, record `controller.trj`) at
+/// `period_ms`, steps and the commanded motion over the plans' `DT`, giving up after
+/// `idle_timeout_s`.
 fn controller(w: &World, idle_timeout_s: &str, period_ms: &str) -> Command {
     common::controller(
         w,
         "controller",
-        &["--period-ms", period_ms, "--idle-timeout-s", idle_timeout_s],
+        &[
+            "--period-ms",
+            period_ms,
+            "--idle-timeout-s",
+            idle_timeout_s,
+            "--speed-check-period-ms",
+            "160",
+        ],
     )
 }
 
