@@ -43,7 +43,7 @@ fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        stdout.contains("soak verdict: PASS (5 checks)"),
+        stdout.contains("soak verdict: PASS (6 checks)"),
         "{}",
         text(&out)
     );

@@ -11,11 +11,12 @@ use std::process::Output;
 use std::time::Duration;
 
 /// The check names of the verdict, in the order they are printed.
-const CHECKS: [&str; 5] = [
+const CHECKS: [&str; 6] = [
     "job finished",
     "once, in order",
     "no underrun",
     "on target",
+    "commanded motion within the limits",
     "memory flat",
 ];
 
@@ -59,7 +60,7 @@ fn soak_passes(name: &str, points: u32, period_ms: &str, timeout: Duration) {
         assert!(line.contains(" PASS "), "{line}\n{}", text(&out));
     }
     assert!(
-        stdout.contains("soak verdict: PASS (5 checks)"),
+        stdout.contains("soak verdict: PASS (6 checks)"),
         "{}",
         text(&out)
     );

@@ -1,7 +1,8 @@
 //! The soak verdict: after a whole streamed job, the checks an operator runs before a real robot
 //! moves (every setpoint consumed once and in order, no underrun, forward kinematics of every
-//! consumed setpoint within the tolerances of its target, resident memory flat), each with its
-//! figure, and the JSON soak report.
+//! consumed setpoint within the tolerances of its target, the commanded motion within every
+//! joint's speed, acceleration and jerk limits, resident memory flat), each with its figure,
+//! and the JSON soak report.
 
 use super::stream::{ControllerReport, ReporterTotals};
 use crate::job::check::{PathCheck, SpinTrack, Tolerances};
@@ -132,6 +133,7 @@ pub fn judge(
         check_in_order(job.path.rows(), &totals.seqs),
         check_underruns(report),
         check_targets(model, job, totals),
+        check_commanded_motion(report),
         check_memory(report),
     ];
     SoakVerdict {
@@ -202,6 +204,37 @@ fn check_underruns(report: &ControllerReport) -> SoakCheck {
             "{} underruns in {} ticks ({} skipped ticks)",
             report.counts.underruns, report.counts.ticks, report.counts.skipped_ticks
         ),
+    )
+}
+
+/// The commanded record's ratios at the tick and after interpolation at 8 and 4 ms.
+fn check_commanded_motion(report: &ControllerReport) -> SoakCheck {
+    let m = &report.motion;
+    let figure = match &m.commanded {
+        Some(c) => {
+            let worst = |pick: fn(&crate::motion::RatioSet) -> f64| {
+                std::iter::once(&c.at_dt)
+                    .chain(&c.servo)
+                    .map(pick)
+                    .fold(0.0, f64::max)
+            };
+            format!(
+                "{} ticks: largest speed {:.3}, acceleration {:.3}, jerk {:.3} of the limits (at {} ms and 8/4 ms); {} held, {} slowed",
+                m.commanded_ticks,
+                worst(|s| s.max_speed_ratio),
+                worst(|s| s.max_accel_ratio),
+                worst(|s| s.max_jerk_ratio),
+                c.at_dt.cycle_ms,
+                m.held_ticks,
+                m.slowed_ticks
+            )
+        }
+        None => "nothing commanded".to_string(),
+    };
+    check(
+        "commanded motion within the limits",
+        m.commanded.is_some() && m.within_limits(),
+        figure,
     )
 }
 
