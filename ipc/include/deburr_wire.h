@@ -45,6 +45,14 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FEEDBACK_LAYOUT_VERSION 2u
 /** iceoryx2 type name of `ControllerFeedback`. */
 #define DEBURR_FEEDBACK_TYPE_NAME "deburr.ControllerFeedback.v2"
+/** Layout version of `FeedOverride`; it is also the `.vN` suffix of its iceoryx2 type name. */
+#define DEBURR_FEED_LAYOUT_VERSION 1u
+/** iceoryx2 type name of `FeedOverride`. */
+#define DEBURR_FEED_TYPE_NAME "deburr.FeedOverride.v1"
+/** The lowest feed override, % of the plan's speed. */
+#define DEBURR_MIN_FEED_PERCENT 1u
+/** The highest feed override, % of the plan's speed (the plan itself). */
+#define DEBURR_MAX_FEED_PERCENT 100u
 /**
  * Value of `ControllerFeedback::last_consumed_seq` before the controller consumed any
  * setpoint, and of `ControllerFeedback::last_executed_seq` before the commanded motion reached
@@ -55,6 +63,8 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_SETPOINT_SIZE 136u
 /** Size of `ControllerFeedback` in bytes; part of layout version 2. */
 #define DEBURR_FEEDBACK_SIZE 64u
+/** Size of `FeedOverride` in bytes; part of layout version 1. */
+#define DEBURR_FEED_SIZE 16u
 
 /* ---- Flags ---- */
 /* Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed. */
@@ -64,7 +74,7 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FLAG_CLEAR 0u
 
 /* ---- Service names ---- */
-/* The services are `<namespace>/setpoints` and `<namespace>/feedback`; processes meet only under the same iceoryx2 prefix. */
+/* The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix. */
 /** The namespace used when none is given. */
 #define DEBURR_DEFAULT_NAMESPACE "deburr/m16ib"
 /** Longest accepted namespace, in bytes. */
@@ -73,6 +83,8 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_SETPOINTS_SUFFIX "setpoints"
 /** Last segment of the feedback service name. */
 #define DEBURR_FEEDBACK_SUFFIX "feedback"
+/** Last segment of the feed-override service name. */
+#define DEBURR_FEED_SUFFIX "feed"
 /** Environment variable that overrides the iceoryx2 prefix when no prefix is passed explicitly. */
 #define DEBURR_PREFIX_ENV_VAR "DEBURR_IOX_PREFIX"
 /** Longest accepted iceoryx2 prefix, in bytes. */
@@ -118,8 +130,31 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FEEDBACK_SAFE_OVERFLOW 1
 /** What the controller's feedback publisher does on a full subscriber buffer: never wait. */
 #define DEBURR_FEEDBACK_BACKPRESSURE "DiscardData"
-/** Samples a publisher of either service may hold loaned at once. */
+/** Samples a publisher of any service may hold loaned at once. */
 #define DEBURR_PUBLISHER_MAX_LOANED_SAMPLES 1u
+
+/* ---- QoS of <namespace>/feed ---- */
+/* The operator's feed override: short-lived publishers, the controller reads the latest value. */
+/**
+ * Publishers of `<ns>/feed`: operators' `deburr feed` runs or pendants (a killed one's slot is
+ * reclaimed when the next one starts).
+ */
+#define DEBURR_FEED_MAX_PUBLISHERS 4u
+/** Subscribers of `<ns>/feed`: the controller and an observer. */
+#define DEBURR_FEED_MAX_SUBSCRIBERS 2u
+/** Buffer of each `<ns>/feed` subscriber: the latest override only. */
+#define DEBURR_FEED_SUBSCRIBER_BUFFER_SIZE 1u
+/**
+ * History of `<ns>/feed`: the last override, for a subscriber that comes while its publisher
+ * lives.
+ */
+#define DEBURR_FEED_HISTORY_SIZE 1u
+/** Feed samples a subscriber may hold borrowed at once. */
+#define DEBURR_FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES 1u
+/** `<ns>/feed` overwrites an unread override with the newer one. */
+#define DEBURR_FEED_SAFE_OVERFLOW 1
+/** What a feed publisher does on a full subscriber buffer: never wait. */
+#define DEBURR_FEED_BACKPRESSURE "DiscardData"
 
 /* ---- iceoryx2 ---- */
 /* iceoryx2 opens a service only from the exact version that created it. */
@@ -145,11 +180,17 @@ enum deburr_reach_status_code {
 enum deburr_controller_state {
     /** No setpoint consumed yet. */
     DEBURR_CONTROLLER_STATE_WAITING = 0,
-    /** Consuming one setpoint per tick. */
+    /** Consuming setpoints and commanding the motion. */
     DEBURR_CONTROLLER_STATE_RUNNING = 1,
-    /** Underrun: holding the last good setpoint. */
+    /**
+     * The commanded motion is stopping or at rest (the stream ran dry, a setpoint was refused, the
+     * run is ending), or this tick found no setpoint it wanted.
+     */
     DEBURR_CONTROLLER_STATE_HOLDING = 2,
-    /** The end-of-job setpoint was consumed. */
+    /**
+     * The job is over: the commanded motion reached the end-of-job setpoint (or the planner's
+     * failure marker ended it).
+     */
     DEBURR_CONTROLLER_STATE_FINISHED = 3,
 };
 
@@ -284,7 +325,7 @@ typedef struct deburr_controller_feedback {
     uint64_t last_executed_seq;
     /** Number of setpoints consumed so far. */
     uint64_t consumed;
-    /** Number of ticks that found no setpoint (underruns) so far. */
+    /** Number of ticks that wanted a setpoint and found none (underruns) so far. */
     uint64_t underruns;
     /** Fingerprint of the job being executed, 0 before the first setpoint. */
     uint64_t job_fingerprint;
@@ -334,9 +375,42 @@ DEBURR_STATIC_ASSERT(sizeof(((deburr_controller_feedback_t *)0)->controller_id) 
     X(deburr_controller_feedback_t, ControllerFeedback, state, U32, 1) \
     X(deburr_controller_feedback_t, ControllerFeedback, controller_id, U32, 1)
 
+/* ---- FeedOverride (deburr.FeedOverride.v1, 16 bytes) ---- */
+/**
+ * The operator's feed override, published on `<ns>/feed` (by `deburr feed` or a pendant) and
+ * read by the controller without blocking: its commanded motion runs at this share of the
+ * plan's speed, the change ramped within the joints' limits.
+ *
+ * No padding: 16 bytes, alignment 8 (checked at compile time).
+ */
+typedef struct deburr_feed_override {
+    /** Sender's CLOCK_MONOTONIC in ns when published. */
+    uint64_t publish_time_ns;
+    /** The feed, % of the plan's speed, 1..=100. */
+    uint32_t percent;
+    /** Process id of the sender. */
+    uint32_t sender_id;
+} deburr_feed_override_t;
+
+DEBURR_STATIC_ASSERT(sizeof(deburr_feed_override_t) == 16, "deburr_feed_override_t is 16 bytes (deburr.FeedOverride.v1)");
+DEBURR_STATIC_ASSERT(DEBURR_ALIGNOF(deburr_feed_override_t) == 8, "deburr_feed_override_t is aligned to 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_feed_override_t, publish_time_ns) == 0, "deburr_feed_override_t.publish_time_ns is at offset 0");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_feed_override_t *)0)->publish_time_ns) == 8, "deburr_feed_override_t.publish_time_ns is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_feed_override_t, percent) == 8, "deburr_feed_override_t.percent is at offset 8");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_feed_override_t *)0)->percent) == 4, "deburr_feed_override_t.percent is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_feed_override_t, sender_id) == 12, "deburr_feed_override_t.sender_id is at offset 12");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_feed_override_t *)0)->sender_id) == 4, "deburr_feed_override_t.sender_id is 4 bytes");
+
+/* X(c_type, rust_name, field, kind U32|U64|F64, element count) for each field, in order. */
+#define DEBURR_FEED_OVERRIDE_FIELDS(X) \
+    X(deburr_feed_override_t, FeedOverride, publish_time_ns, U64, 1) \
+    X(deburr_feed_override_t, FeedOverride, percent, U32, 1) \
+    X(deburr_feed_override_t, FeedOverride, sender_id, U32, 1)
+
 /* S(c_type, rust_name, field list macro, iceoryx2 type name) for each wire struct. */
 #define DEBURR_WIRE_STRUCTS(S) \
     S(deburr_setpoint_t, Setpoint, DEBURR_SETPOINT_FIELDS, "deburr.Setpoint.v2") \
-    S(deburr_controller_feedback_t, ControllerFeedback, DEBURR_CONTROLLER_FEEDBACK_FIELDS, "deburr.ControllerFeedback.v2")
+    S(deburr_controller_feedback_t, ControllerFeedback, DEBURR_CONTROLLER_FEEDBACK_FIELDS, "deburr.ControllerFeedback.v2") \
+    S(deburr_feed_override_t, FeedOverride, DEBURR_FEED_OVERRIDE_FIELDS, "deburr.FeedOverride.v1")
 
 #endif /* DEBURR_WIRE_H */

@@ -32,6 +32,14 @@ Version 2 added `last_executed_seq` (56 -> 64 bytes).
 """
 FEEDBACK_TYPE_NAME = "deburr.ControllerFeedback.v2"
 """iceoryx2 type name of `ControllerFeedback`."""
+FEED_LAYOUT_VERSION = 1
+"""Layout version of `FeedOverride`; it is also the `.vN` suffix of its iceoryx2 type name."""
+FEED_TYPE_NAME = "deburr.FeedOverride.v1"
+"""iceoryx2 type name of `FeedOverride`."""
+MIN_FEED_PERCENT = 1
+"""The lowest feed override, % of the plan's speed."""
+MAX_FEED_PERCENT = 100
+"""The highest feed override, % of the plan's speed (the plan itself)."""
 NO_SEQ_CONSUMED = 18446744073709551615
 """Value of `ControllerFeedback::last_consumed_seq` before the controller consumed any
 setpoint, and of `ControllerFeedback::last_executed_seq` before the commanded motion reached
@@ -41,6 +49,8 @@ SETPOINT_SIZE = 136
 """Size of `Setpoint` in bytes; part of layout version 2."""
 FEEDBACK_SIZE = 64
 """Size of `ControllerFeedback` in bytes; part of layout version 2."""
+FEED_SIZE = 16
+"""Size of `FeedOverride` in bytes; part of layout version 1."""
 
 # ---- Flags ----
 # Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed.
@@ -51,7 +61,7 @@ FLAG_CLEAR = 0
 """A flag field that is clear."""
 
 # ---- Service names ----
-# The services are `<namespace>/setpoints` and `<namespace>/feedback`; processes meet only under the same iceoryx2 prefix.
+# The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix.
 
 DEFAULT_NAMESPACE = "deburr/m16ib"
 """The namespace used when none is given."""
@@ -61,6 +71,8 @@ SETPOINTS_SUFFIX = "setpoints"
 """Last segment of the setpoint service name."""
 FEEDBACK_SUFFIX = "feedback"
 """Last segment of the feedback service name."""
+FEED_SUFFIX = "feed"
+"""Last segment of the feed-override service name."""
 PREFIX_ENV_VAR = "DEBURR_IOX_PREFIX"
 """Environment variable that overrides the iceoryx2 prefix when no prefix is passed explicitly."""
 MAX_PREFIX_LEN = 64
@@ -108,7 +120,29 @@ FEEDBACK_SAFE_OVERFLOW = True
 FEEDBACK_BACKPRESSURE = "DiscardData"
 """What the controller's feedback publisher does on a full subscriber buffer: never wait."""
 PUBLISHER_MAX_LOANED_SAMPLES = 1
-"""Samples a publisher of either service may hold loaned at once."""
+"""Samples a publisher of any service may hold loaned at once."""
+
+# ---- QoS of <namespace>/feed ----
+# The operator's feed override: short-lived publishers, the controller reads the latest value.
+
+FEED_MAX_PUBLISHERS = 4
+"""Publishers of `<ns>/feed`: operators' `deburr feed` runs or pendants (a killed one's slot is
+reclaimed when the next one starts).
+"""
+FEED_MAX_SUBSCRIBERS = 2
+"""Subscribers of `<ns>/feed`: the controller and an observer."""
+FEED_SUBSCRIBER_BUFFER_SIZE = 1
+"""Buffer of each `<ns>/feed` subscriber: the latest override only."""
+FEED_HISTORY_SIZE = 1
+"""History of `<ns>/feed`: the last override, for a subscriber that comes while its publisher
+lives.
+"""
+FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES = 1
+"""Feed samples a subscriber may hold borrowed at once."""
+FEED_SAFE_OVERFLOW = True
+"""`<ns>/feed` overwrites an unread override with the newer one."""
+FEED_BACKPRESSURE = "DiscardData"
+"""What a feed publisher does on a full subscriber buffer: never wait."""
 
 # ---- iceoryx2 ----
 # iceoryx2 opens a service only from the exact version that created it.
@@ -145,13 +179,17 @@ class ControllerState(enum.IntEnum):
     """No setpoint consumed yet."""
 
     RUNNING = 1
-    """Consuming one setpoint per tick."""
+    """Consuming setpoints and commanding the motion."""
 
     HOLDING = 2
-    """Underrun: holding the last good setpoint."""
+    """The commanded motion is stopping or at rest (the stream ran dry, a setpoint was refused, the
+    run is ending), or this tick found no setpoint it wanted.
+    """
 
     FINISHED = 3
-    """The end-of-job setpoint was consumed."""
+    """The job is over: the commanded motion reached the end-of-job setpoint (or the planner's
+    failure marker ended it).
+    """
 
 
 class Setpoint(ctypes.Structure):
@@ -227,7 +265,7 @@ class ControllerFeedback(ctypes.Structure):
         ("last_executed_seq", ctypes.c_uint64),
         # Number of setpoints consumed so far.
         ("consumed", ctypes.c_uint64),
-        # Number of ticks that found no setpoint (underruns) so far.
+        # Number of ticks that wanted a setpoint and found none (underruns) so far.
         ("underruns", ctypes.c_uint64),
         # Fingerprint of the job being executed, 0 before the first setpoint.
         ("job_fingerprint", ctypes.c_uint64),
@@ -246,6 +284,29 @@ class ControllerFeedback(ctypes.Structure):
     def type_name() -> str:
         """The iceoryx2 type name of this payload."""
         return "deburr.ControllerFeedback.v2"
+
+
+class FeedOverride(ctypes.Structure):
+    """The operator's feed override, published on `<ns>/feed` (by `deburr feed` or a pendant) and
+    read by the controller without blocking: its commanded motion runs at this share of the
+    plan's speed, the change ramped within the joints' limits.
+
+    No padding: 16 bytes, alignment 8 (checked at compile time).
+    """
+
+    _fields_ = [
+        # Sender's CLOCK_MONOTONIC in ns when published.
+        ("publish_time_ns", ctypes.c_uint64),
+        # The feed, % of the plan's speed, 1..=100.
+        ("percent", ctypes.c_uint32),
+        # Process id of the sender.
+        ("sender_id", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name of this payload."""
+        return "deburr.FeedOverride.v1"
 
 
 # The layout of the compiled Rust structs: name -> (size, alignment, ((field, offset, size), ...)).
@@ -287,9 +348,18 @@ LAYOUT = {
             ("controller_id", 60, 4),
         ),
     ),
+    "FeedOverride": (
+        16,
+        8,
+        (
+            ("publish_time_ns", 0, 8),
+            ("percent", 8, 4),
+            ("sender_id", 12, 4),
+        ),
+    ),
 }
 
-STRUCTS = (Setpoint, ControllerFeedback,)
+STRUCTS = (Setpoint, ControllerFeedback, FeedOverride,)
 """The wire structures, in the order of LAYOUT."""
 
 

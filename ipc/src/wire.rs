@@ -104,11 +104,13 @@ impl From<ReachStatusCode> for u32 {
 pub enum ControllerState {
     /// No setpoint consumed yet.
     Waiting = 0,
-    /// Consuming one setpoint per tick.
+    /// Consuming setpoints and commanding the motion.
     Running = 1,
-    /// Underrun: holding the last good setpoint.
+    /// The commanded motion is stopping or at rest (the stream ran dry, a setpoint was refused,
+    /// the run is ending), or this tick found no setpoint it wanted.
     Holding = 2,
-    /// The end-of-job setpoint was consumed.
+    /// The job is over: the commanded motion reached the end-of-job setpoint (or the planner's
+    /// failure marker ended it).
     Finished = 3,
 }
 
@@ -242,7 +244,7 @@ pub struct ControllerFeedback {
     pub last_executed_seq: u64,
     /// Number of setpoints consumed so far.
     pub consumed: u64,
-    /// Number of ticks that found no setpoint (underruns) so far.
+    /// Number of ticks that wanted a setpoint and found none (underruns) so far.
     pub underruns: u64,
     /// Fingerprint of the job being executed, 0 before the first setpoint.
     pub job_fingerprint: u64,

@@ -275,12 +275,13 @@ pub fn sections() -> Vec<Section> {
         },
         Section {
             title: "Service names",
-            note: "The services are `<namespace>/setpoints` and `<namespace>/feedback`; processes meet only under the same iceoryx2 prefix.",
+            note: "The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix.",
             consts: vec![
                 named("DEFAULT_NAMESPACE", Str(deburr_ipc::DEFAULT_NAMESPACE)),
                 named("MAX_NAMESPACE_LEN", Usize(deburr_ipc::names::MAX_NAMESPACE_LEN)),
                 named("SETPOINTS_SUFFIX", Str(deburr_ipc::names::SETPOINTS_SUFFIX)),
                 named("FEEDBACK_SUFFIX", Str(deburr_ipc::names::FEEDBACK_SUFFIX)),
+                named("FEED_SUFFIX", Str(deburr_ipc::names::FEED_SUFFIX)),
                 named("PREFIX_ENV_VAR", Str(deburr_ipc::PREFIX_ENV_VAR)),
                 named("MAX_PREFIX_LEN", Usize(deburr_ipc::setup::MAX_PREFIX_LEN)),
             ],
@@ -329,6 +330,28 @@ pub fn sections() -> Vec<Section> {
                 named(
                     "PUBLISHER_MAX_LOANED_SAMPLES",
                     Usize(deburr_ipc::PUBLISHER_MAX_LOANED_SAMPLES),
+                ),
+            ],
+        },
+        Section {
+            title: "QoS of <namespace>/feed",
+            note: "The operator's feed override: short-lived publishers, the controller reads the latest value.",
+            consts: vec![
+                named("FEED_MAX_PUBLISHERS", Usize(deburr_ipc::FEED_MAX_PUBLISHERS)),
+                named("FEED_MAX_SUBSCRIBERS", Usize(deburr_ipc::FEED_MAX_SUBSCRIBERS)),
+                named(
+                    "FEED_SUBSCRIBER_BUFFER_SIZE",
+                    Usize(deburr_ipc::FEED_SUBSCRIBER_BUFFER_SIZE),
+                ),
+                named("FEED_HISTORY_SIZE", Usize(deburr_ipc::FEED_HISTORY_SIZE)),
+                named(
+                    "FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES",
+                    Usize(deburr_ipc::FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES),
+                ),
+                named("FEED_SAFE_OVERFLOW", Bool(deburr_ipc::FEED_SAFE_OVERFLOW)),
+                named(
+                    "FEED_BACKPRESSURE",
+                    Str(backpressure_name(deburr_ipc::FEED_BACKPRESSURE)),
                 ),
             ],
         },
