@@ -37,7 +37,8 @@ enum Command {
     Config(config::ConfigCmd),
     /// Stream the plan to a controller over iceoryx2, up to the lookahead ahead.
     Planner(planner::PlannerCmd),
-    /// Consume exactly one checked setpoint per period and report latency histograms.
+    /// Take the checked setpoints and command the arm along them (a braking reserve, the feed
+    /// override, a controlled stop); report latency histograms and the commanded motion.
     Controller(controller::ControllerCmd),
     /// The main job on its defaults: planner child process plus controller in the foreground.
     Demo(demo::DemoCmd),
