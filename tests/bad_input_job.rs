@@ -551,6 +551,26 @@ fn cases() -> Vec<Case> {
             2,
             &["unexpected argument '--frobnicate' found"],
         ),
+        bad_args(
+            "controller with a feed of 0 %",
+            "controller",
+            &["--feed", "0"],
+            2,
+            &[
+                "invalid value '0' for '--feed <PCT>'",
+                "0 is not in 1..=100",
+            ],
+        ),
+        bad_args(
+            "controller with a feed of 150 %",
+            "controller",
+            &["--feed", "150"],
+            2,
+            &[
+                "invalid value '150' for '--feed <PCT>'",
+                "150 is not in 1..=100",
+            ],
+        ),
         // The demo checks both sides before it starts either.
         bad_args(
             "demo with a zero period",
