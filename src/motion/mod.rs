@@ -3,7 +3,8 @@
 //! interpolator that turns the setpoint stream into positions at a robot's cycle, and the
 //! jerk-limited time scale that the controlled stop and the feed override run the plan with.
 //!
-//! It also owns the motion check of a whole trajectory as the reports show it ([`check`](crate::motion::check)).
+//! It also owns the motion check of a whole trajectory as the reports show it ([`check`](crate::motion::check)),
+//! and the same check of a stream measured as it comes ([`streaming`](crate::motion::streaming)).
 //!
 //! Pure: it imports nothing of the project but the kinematics' joint types and model, does no
 //! I/O or logging, and allocates nothing per step (the interpolator's window and the meters are
@@ -12,6 +13,7 @@
 pub mod check;
 pub mod interpolate;
 pub mod ratios;
+pub mod streaming;
 pub mod time_scale;
 
 pub use check::{motion_check, MotionCheck, RatioPeak, RatioSet};
@@ -20,6 +22,7 @@ pub use interpolate::{
     WINDOW,
 };
 pub use ratios::{limit_ratios, JointLimits, LimitRatios, Peak, RatioMeter};
+pub use streaming::StreamingCheck;
 pub use time_scale::{BoundsError, PlanMaxima, ScaleBounds, ScaleStep, TimeScale};
 
 use crate::kinematics::Joints;

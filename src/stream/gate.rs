@@ -53,7 +53,7 @@ pub enum Rejection {
     AccelerationTooHigh {
         /// 0-based joint.
         joint: usize,
-        /// |q[k] - 2 q[k-1] + q[k-2]| in radians.
+        /// `|q[k] - 2 q[k-1] + q[k-2]|` in radians.
         second_difference: f64,
         /// The largest allowed (max acceleration x period^2) in radians.
         limit: f64,
