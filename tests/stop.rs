@@ -378,6 +378,10 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
     );
     let r = json(&w.path("controller.json"));
     assert_eq!(r["underruns"], 0, "{r:#}");
+    assert_eq!(
+        r["tick_loop_allocations"], 0,
+        "reading the feed allocates nothing on the tick"
+    );
     let m = &r["motion"];
     let overrides = m["feed_overrides"].as_array().unwrap();
     assert_eq!(overrides.len(), 2, "{m:#}");
