@@ -542,6 +542,10 @@ fn latency_of_a_real_controller_report() {
             "1",
             "--points-per-edge",
             "25",
+            // The default job's speeds in 25 rows per edge (0.04 s would ask J4 for more than
+            // its acceleration limit, which the controller's gate refuses).
+            "--dt",
+            "0.16",
             "--turns",
             "2",
         ])
