@@ -71,6 +71,7 @@ fn on_path(plan: &Plan, row: f64) -> nalgebra::Vector3<f64> {
 /// every `tick_ns` of motion time, feedback published at once.
 struct World {
     core: ControllerCore,
+    setpoints: Vec<Setpoint>,
     ring: VecDeque<Setpoint>,
     next: usize,
     lookahead: usize,
@@ -98,6 +99,7 @@ impl World {
                     feed_percent,
                 },
             ),
+            setpoints: plan.setpoints.clone(),
             ring: VecDeque::new(),
             next: 0,
             lookahead,
@@ -119,9 +121,8 @@ impl World {
     }
 
     fn tick_with(&mut self, stop: bool) -> &TickOutput {
-        let plan = plan();
-        while !self.paused && self.ring.len() < self.lookahead && self.next < plan.setpoints.len() {
-            let mut sp = plan.setpoints[self.next];
+        while !self.paused && self.ring.len() < self.lookahead && self.next < self.setpoints.len() {
+            let mut sp = self.setpoints[self.next];
             sp.set_stream_start(self.taken.is_empty() && self.ring.is_empty());
             self.ring.push_back(sp);
             self.next += 1;
@@ -172,7 +173,13 @@ impl World {
     /// Ticks until `seq` is consumed.
     fn until_consumed(&mut self, seq: u64) {
         for _ in 0..10_000 {
-            if self.tick().record.consumed.is_some_and(|s| s.seq >= seq) {
+            let out = self.tick();
+            assert!(
+                out.ending.is_none(),
+                "ended before seq {seq}: {:?}",
+                out.ending
+            );
+            if out.record.consumed.is_some_and(|s| s.seq >= seq) {
                 return;
             }
         }
@@ -243,21 +250,7 @@ impl World {
 
 /// The plan's own interpolant (knots before row 0 repeat it) at each command's plan position.
 fn assert_commands_are_the_plan_interpolated(commands: &[Command]) {
-    let rows = &plan().rows;
-    let mut reference = ServoInterpolator::new(1.0, rows[0]);
-    let mut pushed = 1;
-    for c in commands {
-        while reference.newest() < c.plan_seq.floor() as i64 + LEAD {
-            match rows.get(pushed) {
-                Some(q) => reference.push(*q),
-                None => reference.hold(),
-            }
-            pushed += 1;
-        }
-        let q = reference.sample(c.plan_seq).unwrap().position;
-        let off = (q - Joints::from(c.joints)).amax();
-        assert!(off < 1e-12, "plan position {}: {off} rad", c.plan_seq);
-    }
+    assert_commands_are_the_plan_interpolated_in(&plan().setpoints, commands);
 }
 
 /// Normal running: the commands are the setpoints exactly, the reserve later, every row once,
@@ -576,3 +569,31 @@ fn a_signal_brakes_to_rest_before_the_run_ends() {
     assert!(w.outs[at + 1..].iter().all(|o| o.record.consumed.is_none()));
     w.check("signal");
 }
+
+/// [`assert_commands_are_the_plan_interpolated`] for any setpoints.
+pub(super) fn assert_commands_are_the_plan_interpolated_in(
+    setpoints: &[Setpoint],
+    commands: &[Command],
+) {
+    let rows: Vec<Joints> = setpoints.iter().map(|s| Joints::from(s.joints)).collect();
+    let mut reference = ServoInterpolator::new(1.0, rows[0]);
+    let mut pushed = 1;
+    for c in commands {
+        while reference.newest() < c.plan_seq.floor() as i64 + LEAD {
+            match rows.get(pushed) {
+                Some(q) => reference.push(*q),
+                None => reference.hold(),
+            }
+            pushed += 1;
+        }
+        let q = reference.sample(c.plan_seq).unwrap().position;
+        assert!(
+            (q - Joints::from(c.joints)).amax() < 1e-12,
+            "{}",
+            c.plan_seq
+        );
+    }
+}
+
+#[cfg(test)]
+mod fast_cruise;
