@@ -20,7 +20,6 @@ const DT: f64 = 0.04;
 struct Plan {
     model: RobotModel,
     setpoints: Vec<Setpoint>,
-    rows: Vec<Joints>,
     path: BlockPath,
     ramp: f64,
 }
@@ -47,11 +46,9 @@ fn plan() -> &'static Plan {
                 sp
             })
             .collect();
-        let rows = setpoints.iter().map(|s| Joints::from(s.joints)).collect();
         Plan {
             model,
             setpoints,
-            rows,
             path: job.path,
             ramp: ramp_fraction,
         }
