@@ -12,7 +12,9 @@ use deburr::alloc_count::CountingAllocator;
 use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
 use deburr::stream::controller_core::{ControllerConfig, ControllerCore, Ending, TickInput};
-use deburr::stream::planner_core::{PlannerAction, PlannerConfig, PlannerCore, SendOutcome};
+use deburr::stream::planner_core::{
+    default_refill_below, PlannerAction, PlannerConfig, PlannerCore, SendOutcome,
+};
 use deburr::stream::source::{setpoint_of, PlanSource, SetpointSource};
 use deburr_ipc::{ControllerFeedback, Setpoint};
 use std::collections::VecDeque;
@@ -187,6 +189,7 @@ fn the_planner_core_streams_a_whole_job_without_allocating() {
             lookahead: 64,
             controller_timeout_ns: 60_000_000_000,
             resume_from: None,
+            refill_below: default_refill_below(64),
         },
         0,
         false,
@@ -232,5 +235,8 @@ fn the_planner_core_streams_a_whole_job_without_allocating() {
     });
     assert!(finished);
     assert_eq!(core.sent(), total);
+    // Solved in bursts of 33 (from 31 queued back up to 64): the first fill, then one burst
+    // every 33 sends.
+    assert_eq!(core.bursts(), 1 + (total - 64).div_ceil(33));
     assert_eq!(made, 0, "the planner core allocated {made} times");
 }

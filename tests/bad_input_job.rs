@@ -305,6 +305,20 @@ fn cases() -> Vec<Case> {
             &["--lookahead 0: ", "1 to 16384"],
         ),
         bad_args(
+            "planner with a refill mark of 0",
+            "planner",
+            &["--refill-below", "0"],
+            1,
+            &["--refill-below 0: accepted 1 to 64 (the lookahead)"],
+        ),
+        bad_args(
+            "planner with a refill mark above the lookahead",
+            "planner",
+            &["--lookahead", "16", "--refill-below", "17"],
+            1,
+            &["--refill-below 17: accepted 1 to 16 (the lookahead)"],
+        ),
+        bad_args(
             "planner on a bad service name",
             "planner",
             &["--service", "bad//name"],

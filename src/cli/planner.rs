@@ -8,6 +8,7 @@ use clap::Args;
 use deburr::app::files::write_atomically;
 use deburr::app::planner::{run_streaming_planner, PlannerInput, PlannerRunError};
 use deburr::stream::planner::PlannerOptions;
+use deburr::stream::planner_core::{default_refill_below, PlannerError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -45,6 +46,12 @@ pub struct PlannerCmd {
     /// decision).
     #[arg(long, value_name = "SEQ")]
     resume_from: Option<u64>,
+    /// Solve in bursts: once fewer than N solved setpoints wait to be sent, solve back up to the
+    /// lookahead in one go, so the reaches run back to back with warm caches (the ring is kept
+    /// full as ever); N = the lookahead solves one row after each send [1 to the lookahead;
+    /// default: half of it].
+    #[arg(long, value_name = "N")]
+    refill_below: Option<usize>,
 }
 
 impl PlannerCmd {
@@ -62,6 +69,14 @@ impl PlannerCmd {
         if self.max_send_wait_ms == 0 {
             bail!("--max-send-wait-ms 0: accepted 1 or more milliseconds");
         }
+        let refill_below = match self.refill_below {
+            None => default_refill_below(lookahead as u64) as usize,
+            Some(n) if (1..=lookahead).contains(&n) => n,
+            Some(n) => bail!(PlannerError::InvalidRefillMark {
+                refill_below: n as u64,
+                lookahead: lookahead as u64,
+            }),
+        };
         let options = PlannerOptions {
             namespace,
             lookahead,
@@ -69,6 +84,7 @@ impl PlannerCmd {
             controller_timeout: Duration::from_secs_f64(self.controller_timeout_s),
             iox_config: stream.iox_config.clone(),
             resume_from: self.resume_from,
+            refill_below,
         };
         let input = match &self.trj {
             None => PlannerInput::Solve,

@@ -1,8 +1,8 @@
 //! The streaming planner process's publishing loop: the thin iceoryx2 loop around the
 //! [`PlannerCore`]. It reads the controller's feedback, carries
-//! out the core's actions (plan a row from the [`SetpointSource`], send it, wait and look for a
-//! controller) and reports their outcomes back; it counts the allocations of its own work apart
-//! from iceoryx2's.
+//! out the core's actions (plan a row from the [`SetpointSource`], in bursts; send one; wait and
+//! look for a controller) and reports their outcomes back; it counts the allocations of its own
+//! work apart from iceoryx2's.
 
 use super::planner_core::{
     PlannerAction, PlannerConfig, PlannerCore, PlannerError, PlannerEvent, SendOutcome, Waiting,
@@ -34,6 +34,9 @@ pub struct PlannerOptions {
     /// Start at this seq (flagged `stream_start`) whatever the feedback says: the operator's
     /// decision after an unaccounted stop.
     pub resume_from: Option<u64>,
+    /// Solve a burst once fewer solved setpoints than this wait to be sent (1..=lookahead,
+    /// `--refill-below`; default half the lookahead), back up to the lookahead.
+    pub refill_below: usize,
 }
 
 /// What the streaming planner did, for its report and the tests.
@@ -50,6 +53,13 @@ pub struct PlannerSummary {
     pub sent: u64,
     /// Times a controller went away and the stream was rewound for its successor.
     pub controller_restarts: u64,
+    /// The low-water mark of the queue of solved setpoints (`--refill-below`).
+    pub refill_below: u64,
+    /// Bursts: refills of that queue from below the mark back up to the lookahead (or the end
+    /// of the job), each solving its rows back to back; the first fill included.
+    pub bursts: u64,
+    /// Rows solved (re-solved rows after a rewind included): `planned / bursts` rows a burst.
+    pub planned: u64,
     /// Heap allocations after warm-up of the publish loop's own work, planning each setpoint and
     /// filling it in (None if not counted). Should be 0.
     pub publish_loop_allocations: Option<u64>,
@@ -98,6 +108,7 @@ pub fn run_planner(
             lookahead: options.lookahead as u64,
             controller_timeout_ns: u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX),
             resume_from: options.resume_from,
+            refill_below: options.refill_below as u64,
         },
         monotonic_ns(),
         setpoints.controller_count() > 0,
@@ -200,6 +211,9 @@ pub fn run_planner(
         resumed_at: core.resumed_at(),
         sent: core.sent(),
         controller_restarts: core.controller_restarts(),
+        refill_below: options.refill_below as u64,
+        bursts: core.bursts(),
+        planned: core.planned(),
         ..PlannerSummary::default()
     };
     if allocs.counting {

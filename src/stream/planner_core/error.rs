@@ -63,6 +63,14 @@ pub enum PlannerError {
         /// Rows in the job.
         total: u64,
     },
+    /// `--refill-below` outside 1..=lookahead.
+    #[error("--refill-below {refill_below}: accepted 1 to {lookahead} (the lookahead): the planner solves a burst once fewer solved setpoints than this wait to be sent")]
+    InvalidRefillMark {
+        /// The mark asked for.
+        refill_below: u64,
+        /// The lookahead.
+        lookahead: u64,
+    },
     /// The source ran out of rows before the end of the job.
     #[error("the setpoint source ended at row {row}, before the job's {total} rows")]
     SourceEnded {

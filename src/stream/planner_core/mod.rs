@@ -12,6 +12,18 @@
 //! - **Backpressure.** One setpoint at a time, sent as soon as the ring has room; a controller
 //!   that is connected but does not consume for the controller timeout, or never connects, ends
 //!   the run with an error.
+//! - **Solving in bursts.** Solved setpoints wait in the planner's own queue (at most
+//!   `lookahead` of them) until the ring takes them. Once fewer than `refill_below` are queued,
+//!   it solves back up to `lookahead` in one burst, row after row with nothing in between, so
+//!   that the reaches run with warm caches instead of one after each wake-up from a 40 ms wait.
+//!   The ring itself stays full and paced by its backpressure exactly as without bursts: the
+//!   accounting's proof of what a controller took (a delivery into a full ring, below) and the
+//!   controller's margin against a stalled planner (a full lookahead) are untouched. (Letting the
+//!   ring drain to a low-water mark instead, the planner would read the fill level from
+//!   feedback, delivered minus confirmed, which lags a take by the controller's take-to-announce
+//!   time; but then nothing is delivered while the ring drains, so a controller killed between
+//!   a take and its feedback would no longer be caught: its successor would be sent that
+//!   setpoint again.)
 //! - **A failed reach** is never published: the job is ended with an end-of-job marker carrying
 //!   the last good joints and the failed status, and the run ends in that error once the
 //!   controller has finished on it.
@@ -59,9 +71,20 @@ use super::source::setpoint_of;
 use crate::job::PlannedRow;
 use crate::kinematics::JOINTS;
 use deburr_ipc::{ControllerFeedback, ControllerState, Setpoint};
+use std::collections::VecDeque;
 
 /// How long a planner started beside a running controller waits for its feedback.
 pub const START_GRACE_NS: u64 = 500_000_000;
+
+/// The default low-water mark of the planner's queue of solved setpoints: half the lookahead,
+/// rounded up.
+pub const fn default_refill_below(lookahead: u64) -> u64 {
+    if lookahead <= 1 {
+        1
+    } else {
+        lookahead.div_ceil(2)
+    }
+}
 
 /// The settings of a planner core.
 #[derive(Clone, Debug)]
@@ -78,6 +101,10 @@ pub struct PlannerConfig {
     pub controller_timeout_ns: u64,
     /// Start at this seq, flagged `stream_start`, whatever feedback says (`--resume-from`).
     pub resume_from: Option<u64>,
+    /// The low-water mark (`--refill-below`, 1..=lookahead): once fewer solved setpoints than
+    /// this wait to be sent, solve back up to `lookahead` in one burst (`lookahead`: one row
+    /// after each send, as without bursts once the queue is full).
+    pub refill_below: u64,
 }
 
 /// What came of a send.
@@ -110,7 +137,7 @@ pub enum Waiting {
 #[derive(Clone, Debug)]
 pub enum PlannerAction {
     /// Plan `row` (seeking the source there if it is elsewhere) and hand it to
-    /// [`PlannerCore::on_row`].
+    /// [`PlannerCore::on_row`]. In a burst, these come one after the other.
     Plan {
         /// The row.
         row: u64,
@@ -171,9 +198,15 @@ const EVENT_SLOTS: usize = 4;
 pub struct PlannerCore {
     cfg: PlannerConfig,
     phase: Phase,
+    /// The next row to plan.
     next_seq: u64,
     mark_start: bool,
-    pending: Option<Setpoint>,
+    /// Solved setpoints waiting to be sent, oldest first (capacity `lookahead`, reserved once).
+    queue: VecDeque<Setpoint>,
+    /// In a burst: planning until the queue is full.
+    refilling: bool,
+    bursts: u64,
+    planned: u64,
     /// A failed row's end-of-job marker, waiting for the row before it (its joints).
     marker: Option<Setpoint>,
     last_good: Option<(u64, [f64; JOINTS])>,
@@ -198,6 +231,12 @@ impl PlannerCore {
         now_ns: u64,
         controller_connected: bool,
     ) -> Result<Self, PlannerError> {
+        if cfg.refill_below == 0 || cfg.refill_below > cfg.lookahead {
+            return Err(PlannerError::InvalidRefillMark {
+                refill_below: cfg.refill_below,
+                lookahead: cfg.lookahead,
+            });
+        }
         if let Some(seq) = cfg.resume_from {
             if seq >= cfg.total_rows {
                 return Err(PlannerError::ResumeBeyondEnd {
@@ -211,7 +250,10 @@ impl PlannerCore {
             phase: Phase::Streaming,
             next_seq: 0,
             mark_start: true,
-            pending: None,
+            queue: VecDeque::with_capacity(usize::try_from(lookahead).unwrap_or(usize::MAX)),
+            refilling: false,
+            bursts: 0,
+            planned: 0,
             marker: None,
             last_good: None,
             failure: None,
@@ -247,7 +289,23 @@ impl PlannerCore {
 
     /// The next seq to send.
     pub fn next_seq(&self) -> u64 {
-        self.pending.map_or(self.next_seq, |sp| sp.seq)
+        self.queue.front().map_or(self.next_seq, |sp| sp.seq)
+    }
+
+    /// Bursts: refills of the queue of solved setpoints, from below the low-water mark back up
+    /// to `lookahead` (or the end of the job), the first fill of each stream included.
+    pub fn bursts(&self) -> u64 {
+        self.bursts
+    }
+
+    /// Rows planned (re-planned rows after a rewind included).
+    pub fn planned(&self) -> u64 {
+        self.planned
+    }
+
+    /// Solved setpoints waiting to be sent.
+    pub fn queued(&self) -> usize {
+        self.queue.len()
     }
 
     /// Setpoints delivered (re-sends after a controller change included).
@@ -291,7 +349,8 @@ impl PlannerCore {
         self.phase = Phase::Streaming;
         self.next_seq = seq;
         self.mark_start = true;
-        self.pending = None;
+        self.queue.clear();
+        self.refilling = false;
         self.marker = None;
         self.failure = None;
         self.retry_after_wait = false;
@@ -403,7 +462,8 @@ impl PlannerCore {
 
     /// The controller fed so far went away.
     fn went_away(&mut self, now_ns: u64) {
-        self.pending = None;
+        self.queue.clear();
+        self.refilling = false;
         if !self.settle_departed() {
             return;
         }
@@ -422,18 +482,19 @@ impl PlannerCore {
             });
             return;
         };
+        self.planned += 1;
         let joints: [f64; JOINTS] = std::array::from_fn(|i| row.outcome.joints[i]);
         if let Some(mut marker) = self.marker.take() {
             // The row before the failed one: the marker carries its joints.
             marker.joints = joints;
-            self.pending = Some(marker);
+            self.queue.push_back(marker);
             return;
         }
         let mut sp = setpoint_of(row, self.cfg.total_rows, self.cfg.fingerprint);
-        sp.set_stream_start(self.mark_start);
         if row.is_good() {
             self.last_good = Some((row.row, joints));
-            self.pending = Some(sp);
+            self.queue.push_back(sp);
+            self.next_seq = row.row + 1;
             return;
         }
         // End the job without the failed joints: the marker carries the last good ones.
@@ -448,25 +509,26 @@ impl PlannerCore {
         match self.last_good {
             Some((r, prev)) if r + 1 == row.row => {
                 sp.joints = prev;
-                self.pending = Some(sp);
+                self.queue.push_back(sp);
             }
-            _ if row.row == 0 => self.pending = Some(sp),
+            _ if row.row == 0 => self.queue.push_back(sp),
             _ => self.marker = Some(sp),
         }
     }
 
     /// What came of sending the setpoint of [`PlannerAction::Send`].
     pub fn on_send(&mut self, outcome: SendOutcome, now_ns: u64) {
-        let Some(sp) = self.pending else { return };
+        let Some(&sp) = self.queue.front() else {
+            return;
+        };
         let timeout = self.cfg.controller_timeout_ns;
         match outcome {
             SendOutcome::Delivered => {
                 self.ledger.delivered(sp.seq);
-                self.pending = None;
+                self.queue.pop_front();
                 self.mark_start = false;
                 self.waiting_since_ns = None;
                 self.sent += 1;
-                self.next_seq = sp.seq + 1;
             }
             // A controller that left cleanly (its subscriber is gone) is handled as a dead one;
             // one that was never delivered anything has not connected yet.
@@ -544,11 +606,21 @@ impl PlannerCore {
             self.retry_after_wait = false;
             return PlannerAction::Wait(Waiting::Connection);
         }
-        if let Some(sp) = self.pending {
-            return PlannerAction::Send(sp);
-        }
         if self.failure.is_none() && self.next_seq < self.cfg.total_rows {
-            return PlannerAction::Plan { row: self.next_seq };
+            let queued = self.queue.len() as u64;
+            if !self.refilling && queued < self.cfg.refill_below {
+                self.refilling = true;
+                self.bursts += 1;
+            }
+            if self.refilling && queued < self.cfg.lookahead {
+                return PlannerAction::Plan { row: self.next_seq };
+            }
+        }
+        self.refilling = false;
+        if let Some(&front) = self.queue.front() {
+            let mut sp = front;
+            sp.set_stream_start(self.mark_start);
+            return PlannerAction::Send(sp);
         }
         PlannerAction::Wait(Waiting::EndOfJob)
     }

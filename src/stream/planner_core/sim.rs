@@ -23,6 +23,15 @@ pub(super) fn config() -> PlannerConfig {
         lookahead: L,
         controller_timeout_ns: 3_000 * MS,
         resume_from: None,
+        refill_below: default_refill_below(L),
+    }
+}
+
+/// [`config`] with another low-water mark for the queue of solved setpoints.
+pub(super) fn burst_config(refill_below: u64) -> PlannerConfig {
+    PlannerConfig {
+        refill_below,
+        ..config()
     }
 }
 
@@ -88,6 +97,8 @@ pub(super) struct Sim {
     pub(super) exec_lag: u64,
     pub(super) events: Vec<PlannerEvent>,
     pub(super) outcome: Option<Result<(), PlannerError>>,
+    /// What the core did, in order: `P` planned a row, `S` delivered a setpoint.
+    pub(super) log: Vec<u8>,
 }
 
 impl Sim {
@@ -110,6 +121,7 @@ impl Sim {
             exec_lag: 0,
             events: Vec::new(),
             outcome: None,
+            log: Vec::new(),
         }
     }
 
@@ -147,6 +159,7 @@ impl Sim {
         match self.core.next_action(self.now) {
             PlannerAction::Plan { row } => {
                 self.planned.push(row);
+                self.log.push(b'P');
                 let r = (row < TOTAL).then(|| planned(row, &self.failing));
                 self.core.on_row(r.as_ref());
             }
@@ -156,6 +169,7 @@ impl Sim {
                     _ if (self.ring.len() as u64) < L => {
                         self.ring.push_back(sp);
                         self.delivered.push((self.generation, sp));
+                        self.log.push(b'S');
                         SendOutcome::Delivered
                     }
                     Peer::Dead => {
@@ -198,13 +212,13 @@ impl Sim {
             if (full && self.peer == Peer::Alive) || waiting || self.core.finished {
                 return;
             }
-            if self.core.pending.is_none()
+            if self.core.queue.is_empty()
                 && self.core.failure.is_some()
                 && self.core.marker.is_none()
             {
                 return;
             }
-            if self.core.next_seq >= TOTAL && self.core.pending.is_none() {
+            if self.core.next_seq >= TOTAL && self.core.queue.is_empty() {
                 return;
             }
             self.step();
@@ -285,6 +299,15 @@ impl Sim {
             self.step();
         }
         self.outcome.as_ref().expect("the run ended")
+    }
+
+    /// The lengths of the runs of `P` (rows planned back to back) and of `S` in the log.
+    pub(super) fn runs(&self, what: u8) -> Vec<usize> {
+        self.log
+            .chunk_by(|a, b| a == b)
+            .filter(|run| run[0] == what)
+            .map(<[u8]>::len)
+            .collect()
     }
 
     pub(super) fn sent_to(&self, generation: u32) -> Vec<u64> {

@@ -368,7 +368,8 @@ fn a_successor_that_announces_itself_before_subscribing_is_one_restart() {
     sim.take(30, true);
     sim.successor(true);
     sim.peer = Peer::Absent;
-    for _ in 0..5 {
+    // The rewind's first burst solves L rows, then the sends begin.
+    for _ in 0..L + 5 {
         sim.step();
     }
     assert!(sim.sent_to(2).is_empty());
@@ -437,4 +438,99 @@ fn a_failed_first_row_ends_the_job_when_the_controller_finishes_on_the_marker() 
         err.starts_with("row 0 (turn 0, edge 0, index 0) failed"),
         "{err}"
     );
+}
+
+/// Runs the job to its end with a controller that takes and confirms one setpoint at a time,
+/// checking after each take that the ring was topped up again (one delivery per take).
+fn run_confirming_each_take(sim: &mut Sim) {
+    let mut took = 0u64;
+    while (took as usize) < TOTAL as usize {
+        assert_eq!(sim.take(1, true).len(), 1);
+        took += 1;
+        let expected = (L + took).min(TOTAL);
+        assert_eq!(sim.delivered.len() as u64, expected, "after {took} takes");
+    }
+    sim.confirm(TOTAL - 1, Some(TOTAL - 1));
+    assert!(sim.run_out().is_ok());
+}
+
+#[test]
+fn rows_are_solved_in_bursts_from_below_the_mark_back_up_to_the_lookahead() {
+    // The default mark (half of 64): the queue of solved setpoints is filled back up to 64 once
+    // fewer than 32 wait, so 33 rows are solved back to back; the ring stays full, paced by the
+    // controller as without bursts.
+    let mut sim = Sim::streaming();
+    run_confirming_each_take(&mut sim);
+    // The first burst fills the queue, then 33 rows per burst (whenever 31 are left queued,
+    // the ring's first fill included) until the job's 400 rows are solved (336 = 10 x 33 + 6).
+    let mut expected = vec![64];
+    expected.extend([33; 10]);
+    expected.push(6);
+    assert_eq!(sim.runs(b'P'), expected);
+    // Between two bursts, 33 sends: the queue's 64 less the 31 below the mark.
+    let sends = sim.runs(b'S');
+    assert!(
+        sends[..sends.len() - 1].iter().all(|&n| n == 33),
+        "{sends:?}"
+    );
+    assert_eq!(sim.core.bursts(), 12);
+    assert_eq!(sim.core.planned(), TOTAL);
+    let seqs: Vec<u64> = sim.delivered.iter().map(|(_, sp)| sp.seq).collect();
+    assert_eq!(seqs, (0..TOTAL).collect::<Vec<_>>());
+    let starts = sim.delivered.iter().filter(|(_, sp)| sp.stream_start == 1);
+    assert_eq!(
+        starts.count(),
+        1,
+        "only the first setpoint starts the stream"
+    );
+}
+
+#[test]
+fn a_mark_at_the_lookahead_solves_one_row_after_each_send() {
+    let mut sim = Sim::new(burst_config(L), Peer::Absent);
+    sim.peer = Peer::Alive;
+    sim.fill();
+    run_confirming_each_take(&mut sim);
+    let runs = sim.runs(b'P');
+    assert_eq!(&runs[..2], &[64, 1]);
+    assert!(runs[1..].iter().all(|&n| n == 1), "{runs:?}");
+    assert_eq!(sim.core.bursts(), 1 + (TOTAL - L));
+}
+
+#[test]
+fn a_rewind_drops_the_queued_rows_and_solves_again_from_the_successors_seq() {
+    let mut sim = Sim::streaming();
+    sim.take(100, true);
+    // 164 delivered; the queue holds solved rows beyond them.
+    assert!(sim.core.queued() > 0 && sim.core.next_seq() == 164);
+    sim.controller_leaves(Peer::Dead);
+    sim.fill();
+    sim.successor(true);
+    sim.fill();
+    let to_successor = sim.sent_to(2);
+    assert_eq!(to_successor, (100..164).collect::<Vec<_>>());
+    let first = sim.delivered.iter().find(|(g, _)| *g == 2).unwrap().1;
+    assert_eq!((first.stream_start, first.joints), (1, joints_of(100)));
+    assert!(sim
+        .delivered
+        .iter()
+        .filter(|(g, _)| *g == 2)
+        .skip(1)
+        .all(|(_, sp)| sp.stream_start == 0 && sp.joints == joints_of(sp.seq)));
+    let took = sim.take(TOTAL as usize, true);
+    assert_eq!(took, (100..TOTAL).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_refill_mark_outside_1_to_the_lookahead_is_refused() {
+    for mark in [0, L + 1] {
+        let err = PlannerCore::new(burst_config(mark), 0, false)
+            .err()
+            .expect("refused");
+        assert_eq!(
+            err.to_string(),
+            format!("--refill-below {mark}: accepted 1 to 64 (the lookahead): the planner solves a burst once fewer solved setpoints than this wait to be sent")
+        );
+    }
+    assert!(PlannerCore::new(burst_config(1), 0, false).is_ok());
 }
