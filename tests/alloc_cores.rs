@@ -205,7 +205,7 @@ fn the_planner_core_streams_a_whole_job_without_allocating() {
     let mut step = |core: &mut PlannerCore, source: &mut PlanSource| -> bool {
         now += 1_000;
         match core.next_action(now) {
-            PlannerAction::Plan { row } => {
+            PlannerAction::Plan { row, .. } => {
                 source.seek(row);
                 let row = source.next_row();
                 core.on_row(row.as_ref());

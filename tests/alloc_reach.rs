@@ -95,3 +95,34 @@ fn planner_next_does_not_allocate() {
     assert_eq!(n, 0, "{n} allocations in 1000 planner rows");
     assert_eq!((good, last_row), (1000, 1000));
 }
+
+/// The streaming planner's warm-up before a burst (`Planner::warm_up`: the next row's work on a
+/// copy) allocates nothing and leaves the rows bit-identical to a planner never warmed up, for
+/// the full task and the free spin (whose closed turn the copy carries).
+#[test]
+fn a_warm_up_allocates_nothing_and_changes_no_row() {
+    let model = RobotModel::m16ib();
+    for task in [TaskMode::Full, TaskMode::FreeSpin] {
+        let mut job = JobSpec::default();
+        job.path.turns = 1;
+        job.reach.task = task;
+        let mut warmed = Planner::new(&model, job);
+        let plain: Vec<_> = Planner::new(&model, job).collect();
+        let mut warm_ups = 0u64;
+        let mut rows = Vec::with_capacity(plain.len());
+        let n = allocations_in(|| {
+            for k in 0..plain.len() {
+                if k % 33 == 0 {
+                    warm_ups += (warmed.warm_up() > 0) as u64;
+                }
+                rows.push(warmed.next().expect("a row"));
+            }
+        });
+        assert_eq!(n, 0, "{task:?}: {n} allocations");
+        assert_eq!(warm_ups, plain.len().div_ceil(33) as u64);
+        for (a, b) in rows.iter().zip(&plain) {
+            assert_eq!(a.outcome.joints, b.outcome.joints, "{task:?} row {}", a.row);
+            assert_eq!(a.outcome.iterations, b.outcome.iterations);
+        }
+    }
+}

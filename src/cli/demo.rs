@@ -1,6 +1,7 @@
 //! `deburr demo`: the main job on its defaults. Starts the planner as a child process and runs
 //! the controller in the foreground for the whole job, then prints the report
-//! (`deburr::app::two_process` does the run).
+//! (`deburr::app::two_process` does the run) and, beside the streamed reach, the same job's
+//! reach solved offline in this process right after the stream.
 
 use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, ServiceArgs};
@@ -9,8 +10,11 @@ use clap::Args;
 use deburr::app::two_process::{self, PlannerChild, TwoProcessRun};
 use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
+use deburr::offline;
 use deburr::report::soak::PlannerExit;
+use deburr::report::stream::ControllerReport;
 use deburr::stream::controller::ControllerOptions;
+use deburr::stream::planner_core::PlannerError;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -23,6 +27,10 @@ pub struct DemoCmd {
     service: ServiceArgs,
     #[command(flatten)]
     controller: ControllerArgs,
+    /// The planner's low-water mark: solve a burst once fewer than N solved setpoints wait to be
+    /// sent (`deburr planner --refill-below`) [default: half the lookahead].
+    #[arg(long, value_name = "N")]
+    refill_below: Option<usize>,
 }
 
 /// The planner child for these plan options: this executable, the options as given.
@@ -115,6 +123,41 @@ pub fn two_process_job(
     })
 }
 
+/// One line comparing the streamed reach's p50 with the same job's reach solved offline (as
+/// `deburr plan` solves it, back to back) in this process right after the stream.
+fn offline_beside_streamed(model: &RobotModel, job: JobSpec, report: &ControllerReport) -> String {
+    let streamed = report.histograms.solve_ns.summary;
+    match offline::plan(model, job, |_| {}) {
+        Ok(plan) => {
+            let offline = plan.solve.summary();
+            format!(
+                "reach solve p50     streamed {:.2} us, offline {:.2} us (the same job solved back to back in this process after the stream): {:.2}x; streamed p99.9 {:.2} us",
+                streamed.p50 as f64 / 1000.0,
+                offline.p50 as f64 / 1000.0,
+                streamed.p50 as f64 / offline.p50.max(1) as f64,
+                streamed.p999 as f64 / 1000.0,
+            )
+        }
+        Err(e) => format!("reach solve offline: not measured ({e})"),
+    }
+}
+
+/// One line on how the planner child solved: its bursts and their warm-ups, from its report.
+fn planner_bursts(path: &std::path::Path) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+    let n = |k: &str| v[k].as_u64().unwrap_or(0);
+    let (bursts, planned) = (n("bursts"), n("planned"));
+    let w = &v["warm_up"];
+    let us = |k: &str| w[k].as_u64().unwrap_or(0) as f64 / 1000.0;
+    Some(format!(
+        "planner             {planned} rows solved in {bursts} bursts ({:.1} rows a burst, refill below {} queued); warm-up before each burst mean {:.1} us  max {:.1} us",
+        planned as f64 / bursts.max(1) as f64,
+        n("refill_below"),
+        us("mean_ns"),
+        us("max_ns"),
+    ))
+}
+
 impl DemoCmd {
     /// Runs planner and controller for the whole job.
     pub fn run(self) -> Result<ExitCode> {
@@ -125,6 +168,23 @@ impl DemoCmd {
             options,
         } = two_process_job(&self.plan, &self.service, &self.controller)?;
         let period = stream.period();
+        if let Some(n) = self.refill_below {
+            if !(1..=stream.lookahead).contains(&n) {
+                bail!(PlannerError::InvalidRefillMark {
+                    refill_below: n as u64,
+                    lookahead: stream.lookahead as u64,
+                });
+            }
+        }
+        let mut child = planner_child(&self.plan)?;
+        if let Some(n) = self.refill_below {
+            child.plan_args.push("--refill-below".into());
+            child.plan_args.push(n.to_string().into());
+        }
+        let planner_report =
+            std::env::temp_dir().join(format!("deburr-demo-planner-{}.json", std::process::id()));
+        child.plan_args.push("--report".into());
+        child.plan_args.push(planner_report.clone().into());
         eprintln!(
             "demo: {} setpoints at {} ms ({:.1} s) on {}",
             job.path.rows(),
@@ -136,8 +196,13 @@ impl DemoCmd {
             report,
             totals,
             planner: planner_exit,
-        } = two_process::run_both(&planner_child(&self.plan)?, &stream, &model, &options)?;
+        } = two_process::run_both(&child, &stream, &model, &options)?;
         self.controller.outputs().write(&report, &totals)?;
+        if let Some(line) = planner_bursts(&planner_report) {
+            println!("{line}");
+        }
+        let _ = std::fs::remove_file(&planner_report);
+        println!("{}", offline_beside_streamed(&model, job, &report));
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);
         }

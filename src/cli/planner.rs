@@ -52,6 +52,11 @@ pub struct PlannerCmd {
     /// default: half of it].
     #[arg(long, value_name = "N")]
     refill_below: Option<usize>,
+    /// Do not warm up before a burst (by default the first row's reach is done once, untimed,
+    /// so that the setpoints' solve times are those of warm reaches; the warm-up's own time
+    /// goes to the --report).
+    #[arg(long)]
+    no_warm_up: bool,
 }
 
 impl PlannerCmd {
@@ -85,6 +90,7 @@ impl PlannerCmd {
             iox_config: stream.iox_config.clone(),
             resume_from: self.resume_from,
             refill_below,
+            warm_up: !self.no_warm_up,
         };
         let input = match &self.trj {
             None => PlannerInput::Solve,

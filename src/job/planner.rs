@@ -282,6 +282,7 @@ impl PlannedRow {
 }
 
 /// Yields the plan one row at a time; each row's reach starts from the previous row's joints.
+#[derive(Clone)]
 pub struct Planner<'m> {
     model: &'m RobotModel,
     job: JobSpec,
@@ -376,6 +377,17 @@ impl<'m> Planner<'m> {
                 _ => break,
             }
         }
+    }
+
+    /// Solves the next row on a copy of this planner and throws it away: the same work as the
+    /// next `next()`, which it leaves unchanged (the reach is a pure function of the planner's
+    /// state). Brings code and data into the caches before a burst of rows; returns the time
+    /// it took, ns. No allocation.
+    pub fn warm_up(&self) -> u64 {
+        let started = Instant::now();
+        let mut shadow = self.clone();
+        std::hint::black_box(shadow.next());
+        started.elapsed().as_nanos() as u64
     }
 
     /// The job being planned.

@@ -37,6 +37,10 @@ pub struct PlannerOptions {
     /// Solve a burst once fewer solved setpoints than this wait to be sent (1..=lookahead,
     /// `--refill-below`; default half the lookahead), back up to the lookahead.
     pub refill_below: usize,
+    /// Before each burst, do the work of its first row once, untimed by the setpoints' solve
+    /// time, so that the burst's reaches start with warm caches (its own time is reported in
+    /// [`PlannerSummary::warm_up`]).
+    pub warm_up: bool,
 }
 
 /// What the streaming planner did, for its report and the tests.
@@ -60,6 +64,9 @@ pub struct PlannerSummary {
     pub bursts: u64,
     /// Rows solved (re-solved rows after a rewind included): `planned / bursts` rows a burst.
     pub planned: u64,
+    /// The warm-up before each burst: the first row's work done once, on a planner woken from
+    /// a wait with cold caches (what the burst's first reach would otherwise have cost).
+    pub warm_up: WarmUpTimes,
     /// Heap allocations after warm-up of the publish loop's own work, planning each setpoint and
     /// filling it in (None if not counted). Should be 0.
     pub publish_loop_allocations: Option<u64>,
@@ -69,6 +76,32 @@ pub struct PlannerSummary {
     /// reference-counted handle per loaned sample on the heap, and the bounded wait's liveness
     /// check lists the nodes.
     pub send_allocations: Option<u64>,
+}
+
+/// The times of the warm-ups before the bursts.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct WarmUpTimes {
+    /// Warm-ups done.
+    pub count: u64,
+    /// Their mean time, ns.
+    pub mean_ns: u64,
+    /// The longest, ns.
+    pub max_ns: u64,
+    #[serde(skip)]
+    total_ns: u64,
+}
+
+impl WarmUpTimes {
+    /// Counts one warm-up of `ns` (0: the source had nothing to warm up, not counted).
+    fn record(&mut self, ns: u64) {
+        if ns == 0 {
+            return;
+        }
+        self.count += 1;
+        self.total_ns += ns;
+        self.max_ns = self.max_ns.max(ns);
+        self.mean_ns = self.total_ns / self.count;
+    }
 }
 
 /// Sends of the first setpoints that may allocate (port connection set-up) before counting starts.
@@ -114,6 +147,7 @@ pub fn run_planner(
         setpoints.controller_count() > 0,
     )?;
     let mut allocs = AllocationCounts::default();
+    let mut warm_up = WarmUpTimes::default();
     let result = loop {
         if signals::stop_requested() {
             break Err(PlannerError::Interrupted {
@@ -132,11 +166,17 @@ pub fn run_planner(
             allocs.plan += n;
         }
         match action {
-            PlannerAction::Plan { row } => {
+            PlannerAction::Plan {
+                row,
+                first_of_burst,
+            } => {
                 // A seek is a no-op on the way; after a rewind it rebuilds the source's state,
                 // which is not the steady loop's work.
                 source.seek(row);
                 let (_, n) = allocations_during(|| {
+                    if first_of_burst && options.warm_up {
+                        warm_up.record(source.warm_up());
+                    }
                     let planned = source.next_row();
                     core.on_row(planned.as_ref());
                 });
@@ -214,6 +254,7 @@ pub fn run_planner(
         refill_below: options.refill_below as u64,
         bursts: core.bursts(),
         planned: core.planned(),
+        warm_up,
         ..PlannerSummary::default()
     };
     if allocs.counting {

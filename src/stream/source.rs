@@ -16,6 +16,12 @@ pub trait SetpointSource {
     fn seek(&mut self, row: u64);
     /// The next row, `None` at the end of the job. Must not allocate.
     fn next_row(&mut self) -> Option<PlannedRow>;
+    /// Does the work of the next row once without yielding it or changing what comes next,
+    /// bringing code and data into the caches before a burst; returns how long it took, ns
+    /// (0: this source has nothing to warm up). Must not allocate.
+    fn warm_up(&mut self) -> u64 {
+        0
+    }
 }
 
 /// The planner as a source: solves each row with reach as it is asked for.
@@ -54,6 +60,10 @@ impl SetpointSource for PlanSource<'_> {
 
     fn next_row(&mut self) -> Option<PlannedRow> {
         self.planner.next()
+    }
+
+    fn warm_up(&mut self) -> u64 {
+        self.planner.warm_up()
     }
 }
 

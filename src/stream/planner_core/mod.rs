@@ -141,6 +141,8 @@ pub enum PlannerAction {
     Plan {
         /// The row.
         row: u64,
+        /// The first row of a burst (the loop warms the source up before it).
+        first_of_burst: bool,
     },
     /// Stamp the publish time, send, and hand the outcome to [`PlannerCore::on_send`].
     Send(Setpoint),
@@ -600,6 +602,7 @@ impl PlannerCore {
         if let Some(marker) = &self.marker {
             return PlannerAction::Plan {
                 row: marker.seq - 1,
+                first_of_burst: false,
             };
         }
         if self.retry_after_wait {
@@ -608,12 +611,16 @@ impl PlannerCore {
         }
         if self.failure.is_none() && self.next_seq < self.cfg.total_rows {
             let queued = self.queue.len() as u64;
-            if !self.refilling && queued < self.cfg.refill_below {
+            let first_of_burst = !self.refilling && queued < self.cfg.refill_below;
+            if first_of_burst {
                 self.refilling = true;
                 self.bursts += 1;
             }
             if self.refilling && queued < self.cfg.lookahead {
-                return PlannerAction::Plan { row: self.next_seq };
+                return PlannerAction::Plan {
+                    row: self.next_seq,
+                    first_of_burst,
+                };
             }
         }
         self.refilling = false;

@@ -90,6 +90,8 @@ pub(super) struct Sim {
     pub(super) delivered: Vec<(u32, Setpoint)>,
     pub(super) generation: u32,
     pub(super) planned: Vec<u64>,
+    /// The rows planned first in a burst.
+    pub(super) burst_starts: Vec<u64>,
     pub(super) feedback: ControllerFeedback,
     /// The scripted controller's next seq (None before it started).
     pub(super) expected: Option<u64>,
@@ -113,6 +115,7 @@ impl Sim {
             delivered: Vec::new(),
             generation: 1,
             planned: Vec::new(),
+            burst_starts: Vec::new(),
             feedback: ControllerFeedback {
                 controller_id: 1001,
                 ..ControllerFeedback::default()
@@ -157,8 +160,14 @@ impl Sim {
             self.outcome
         );
         match self.core.next_action(self.now) {
-            PlannerAction::Plan { row } => {
+            PlannerAction::Plan {
+                row,
+                first_of_burst,
+            } => {
                 self.planned.push(row);
+                if first_of_burst {
+                    self.burst_starts.push(row);
+                }
                 self.log.push(b'P');
                 let r = (row < TOTAL).then(|| planned(row, &self.failing));
                 self.core.on_row(r.as_ref());

@@ -474,6 +474,12 @@ fn rows_are_solved_in_bursts_from_below_the_mark_back_up_to_the_lookahead() {
         "{sends:?}"
     );
     assert_eq!(sim.core.bursts(), 12);
+    let mut starts = vec![0];
+    starts.extend((0..11).map(|k| 64 + 33 * k));
+    assert_eq!(
+        sim.burst_starts, starts,
+        "each burst's first row is flagged"
+    );
     assert_eq!(sim.core.planned(), TOTAL);
     let seqs: Vec<u64> = sim.delivered.iter().map(|(_, sp)| sp.seq).collect();
     assert_eq!(seqs, (0..TOTAL).collect::<Vec<_>>());
