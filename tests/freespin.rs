@@ -403,12 +403,12 @@ fn fnv1a(path: &Path) -> (usize, u64) {
 fn the_full_task_plan_bytes_are_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     for (args, expected) in [
-        (vec![], (121_155, 0xb33b_2ab5_2d77_b244u64)),
+        (vec![], (121_155, 0x6b95_b3df_8034_7860u64)),
         (
             vec!["--points-per-edge", "1000"],
-            (1_211_331, 0x8acf_738e_7156_bb84),
+            (1_211_327, 0x834c_899d_ae8f_da91),
         ),
-        (vec!["--turns", "40"], (1_211_343, 0x7753_0084_c70b_8126)),
+        (vec!["--turns", "40"], (1_211_343, 0x59b6_b897_b23f_cbba)),
     ] {
         let out = dir.path().join("full.trj");
         let run = Command::new(env!("CARGO_BIN_EXE_deburr"))

@@ -9,14 +9,30 @@ use super::timing::Timing;
 use crate::kinematics::reach::{reach, reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
-    forward, task_errors, Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel, Target,
-    TaskMode, UnknownName,
+    forward, task_errors, Joints, Prediction, ReachConfig, ReachOutcome, ReachStatus, RobotModel,
+    Target, TaskMode, UnknownName, WarmStart,
 };
 use nalgebra::{Rotation3, Vector3};
 use std::time::Instant;
 
 /// The seed's starting guess near corner 1 (SPEC section 5); refined by reach before it is used.
 pub const SEED_GUESS: [f64; 6] = [1.8639, -0.70875, -3.381, -0.73032, 1.8847, 2.0493];
+
+/// How the exact profile starts each row's reach for `task`. The full task: from the quadratic
+/// extrapolation of the last three rows' joints along the path (see [`WarmStart`]). The tasks
+/// with a freed direction keep the previous row's joints: their null-space objective (the free
+/// spin's descent, the joint-limit gradient) acts once per row on the first iteration, in
+/// proportion to the first iteration's error for the free spin, so an extrapolated start would
+/// both carry the last row's null-space motion into the next and all but switch the objective
+/// off.
+pub fn warm_start_for(task: TaskMode) -> Prediction {
+    match task {
+        TaskMode::Full => Prediction::SecondOrder,
+        TaskMode::FreeSpin | TaskMode::FreePlunge | TaskMode::FreeSpinAndPlunge => {
+            Prediction::Previous
+        }
+    }
+}
 
 /// Which program the planner reproduces. Its names (job config, command line, reports) and
 /// codes (the job fingerprint) are [`Profile::name`] and [`Profile::code`], parsed back by
@@ -288,7 +304,7 @@ pub struct Planner<'m> {
     job: JobSpec,
     next_row: u64,
     joints: Joints,
-    last_evaluation: LastEvaluation,
+    warm: WarmStart,
     seed_point: Vector3<f64>,
     closed_turn: Option<ClosedTurn>,
     /// The polish of the smooth timing ([`JobSpec::polish`]); `None` otherwise.
@@ -327,7 +343,7 @@ impl<'m> Planner<'m> {
             job,
             next_row: 0,
             joints: job.initial_guess,
-            last_evaluation: None,
+            warm: WarmStart::new(warm_start_for(job.reach.task), job.initial_guess),
             seed_point: Vector3::zeros(),
             closed_turn: None,
             polish: job.polish(),
@@ -365,7 +381,7 @@ impl<'m> Planner<'m> {
         let job = self.job;
         self.next_row = 0;
         self.joints = job.initial_guess;
-        self.last_evaluation = None;
+        self.warm = WarmStart::new(warm_start_for(job.reach.task), job.initial_guess);
         self.seed_point = Vector3::zeros();
         let row = row.min(job.path.rows());
         if self.closed_turn.is_some() {
@@ -408,14 +424,9 @@ impl<'m> Planner<'m> {
     fn exact_row(&mut self, row: u64) -> PlannedRow {
         let target = self.job.path.target(row);
         let started = Instant::now();
-        let (outcome, polish_iterations) = reach_row(
-            self.model,
-            &self.job.reach,
-            self.polish.as_ref(),
-            &target,
-            &self.joints,
-            &mut self.last_evaluation,
-        );
+        let (outcome, polish_iterations) =
+            self.warm
+                .reach(self.model, &self.job.reach, self.polish.as_ref(), &target);
         let solve_ns = started.elapsed().as_nanos() as u64;
         PlannedRow {
             row,
@@ -433,6 +444,7 @@ impl<'m> Planner<'m> {
         if let Some(c) = &self.closed_turn {
             if row.is_multiple_of(self.job.path.rows_per_turn()) {
                 self.joints = c.approach;
+                self.warm.restart(c.approach);
             }
         }
     }
@@ -531,23 +543,23 @@ const SPIN_STEP_DEG: f64 = 5.0;
 
 /// Plans one turn of `job` from `start` (a converged configuration at corner 0): rows 1..4N of
 /// the turn, then corner 0 again. Returns the turn's last row and the reach of the next turn's
-/// start from it, or `None` if any row fails.
+/// start from it, or `None` if any row fails. The warm start is the planner's: restarted at
+/// each turn's first row (reached from the turn before's last row's joints), so that the rows
+/// the planner yields are the ones found here.
 fn plan_turn(model: &RobotModel, job: &JobSpec, start: &Joints) -> Option<(Joints, ReachOutcome)> {
-    let mut q = *start;
-    let mut last = None;
     // Polished as the planner's rows are (smooth timing), so the turn found is the planner's.
     let polish = job.polish();
-    let solve = |target: &Target, q: &Joints, last: &mut LastEvaluation| {
-        reach_row(model, &job.reach, polish.as_ref(), target, q, last).0
-    };
+    let mut warm = WarmStart::new(warm_start_for(job.reach.task), *start);
+    warm.restart_after(*start, job.path.target(0).position);
     for row in 1..job.path.rows_per_turn() {
-        let out = solve(&job.path.target(row), &q, &mut last);
+        let (out, _) = warm.reach(model, &job.reach, polish.as_ref(), &job.path.target(row));
         if out.status != ReachStatus::Converged {
             return None;
         }
-        q = out.joints;
     }
-    let out = solve(&job.path.target(0), &q, &mut last);
+    let q = *warm.joints();
+    warm.restart(q);
+    let (out, _) = warm.reach(model, &job.reach, polish.as_ref(), &job.path.target(0));
     (out.status == ReachStatus::Converged).then_some((q, out))
 }
 

@@ -7,6 +7,7 @@ pub mod model;
 mod names;
 pub mod reach;
 pub mod seed;
+pub mod warm_start;
 
 pub use forward::{
     forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
@@ -14,3 +15,4 @@ pub use forward::{
 pub use model::{DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS};
 pub use names::UnknownName;
 pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};
+pub use warm_start::{Prediction, WarmStart};

@@ -273,21 +273,38 @@ pub fn reach_warm(
     start: &Joints,
     last: &mut LastEvaluation,
 ) -> ReachOutcome {
-    let mut q = *start;
+    let axes = last
+        .take()
+        .filter(|(at, _)| at == start)
+        .map(|(_, axes)| axes)
+        .unwrap_or_else(|| joint_axes(model, start));
+    reach_from(model, config, target, *start, axes, 0, last)
+}
+
+/// [`reach`] from `start`, whose evaluation `start_axes` the caller has made, applying at least
+/// `min_iterations` updates (within the budget) even where `start` is within tolerance; leaves
+/// the final evaluation in `last`.
+pub(crate) fn reach_from(
+    model: &RobotModel,
+    config: &ReachConfig,
+    target: &Target,
+    start: Joints,
+    start_axes: JointAxes,
+    min_iterations: u32,
+    last: &mut LastEvaluation,
+) -> ReachOutcome {
+    let mut q = start;
     let mut iterations = 0u32;
     let mut damped = false;
     let split = model.has_spherical_wrist();
-    let mut reusable = last
-        .take()
-        .filter(|(at, _)| at == start)
-        .map(|(_, axes)| axes);
+    let mut reusable = Some(start_axes);
     loop {
         let axes = reusable.take().unwrap_or_else(|| joint_axes(model, &q));
         let pose = axes.tool;
         let (position_error, orientation_error) = task_errors(&pose, target, config.task);
         let converged = position_error <= config.position_tolerance
             && orientation_error <= config.orientation_tolerance;
-        if converged || iterations >= config.max_iterations {
+        if (converged && iterations >= min_iterations) || iterations >= config.max_iterations {
             let evaluated_at = q;
             for v in q.iter_mut() {
                 *v = wrap_two_turns(*v);
