@@ -292,14 +292,15 @@ mod tests {
 
     #[test]
     fn a_joint_wrapped_by_a_whole_turn_between_rows_is_extrapolated_the_short_way() {
-        // J6 runs 6.27, 6.28, then wrapped: 6.29 - 2 pi.
+        // J6 runs up to just past 2 pi, where it is wrapped by a whole turn.
         let q = |v: f64| Joints::new(0.0, 0.0, 0.0, 0.0, 0.0, v);
-        let mut w = WarmStart::new(Prediction::SecondOrder, q(6.27));
-        w.push(q(6.27), Vector3::new(0.0, 0.0, 0.0));
-        w.push(q(6.28), Vector3::new(0.01, 0.0, 0.0));
-        w.push(q(6.29 - TAU), Vector3::new(0.02, 0.0, 0.0));
+        let at = |k: f64| TAU - 0.015 + 0.01 * k;
+        let mut w = WarmStart::new(Prediction::SecondOrder, q(at(0.0)));
+        w.push(q(at(0.0)), Vector3::new(0.0, 0.0, 0.0));
+        w.push(q(at(1.0)), Vector3::new(0.01, 0.0, 0.0));
+        w.push(q(at(2.0) - TAU), Vector3::new(0.02, 0.0, 0.0));
         let p = w.predict(&Vector3::new(0.03, 0.0, 0.0)).unwrap();
-        assert!((p[5] - (6.30 - TAU)).abs() < 1e-12, "{}", p[5]);
+        assert!((p[5] - (at(3.0) - TAU)).abs() < 1e-12, "{}", p[5]);
     }
 
     #[test]
