@@ -1,18 +1,26 @@
 //! Criterion benchmarks of the kinematic core: forward kinematics, the Jacobian, one reach along
 //! the path warm-started from the previous row's joints (100 and 1000 points per edge) beside the
-//! seed profile's reach and (feature `peers`) the peer solvers on the same poses, the whole
-//! 16000-row plan, and the free spin beside the full task: its reach along its closed turn, its
-//! plan, and what its planner's start (the closed-turn search) and a resume cost. Run with
+//! seed profile's reach and (feature `peers`) the peer solvers on the same poses, the planner's
+//! own warm-started reach (the predicted start), each piece of a reach on its own (`pieces_100`:
+//! pose and joint axes, Jacobian, task errors, the 6x6 and the wrist-split solves, the
+//! predictor), the whole 16000-row plan, and the free spin beside the full task: its reach along
+//! its closed turn, its plan, and what its planner's start (the closed-turn search) and a resume
+//! cost. Run with
 //! `cargo bench -p deburr-bench --features peers --bench kinematics` (without `--features
 //! peers`: deburr's lines only, no cmake needed).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use deburr::job::Planner;
+use deburr::kinematics::reach::{solve6, wrist_split_step};
 use deburr::kinematics::seed::seed_reach;
-use deburr::kinematics::{forward, pose_and_jacobian, reach, RobotModel, TaskMode};
+use deburr::kinematics::{
+    forward, joint_axes, pose_and_jacobian, reach, task_errors, Prediction, RobotModel, TaskMode,
+    WarmStart,
+};
 #[cfg(feature = "peers")]
 use deburr_bench::peers::{IkGeoPeer, KPeer};
 use deburr_bench::{job, PathCase};
+use nalgebra::Vector6;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -84,8 +92,98 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
             )
         })
     });
+    // The planner's reach: the warm start predicted from the rows before (it carries them
+    // from call to call; the path is closed, so row 0 follows the last row).
+    for (name, prediction) in [
+        ("deburr_warm_start_second_order", Prediction::SecondOrder),
+        ("deburr_warm_start_first_order", Prediction::FirstOrder),
+        ("deburr_warm_start_previous", Prediction::Previous),
+    ] {
+        let mut warm = WarmStart::new(prediction, *case.start(0));
+        for row in 0..case.len() {
+            warm.reach(model, config, None, &case.targets[row]);
+        }
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let i = cycle.step();
+                warm.reach(model, config, None, black_box(&case.targets[i]))
+            })
+        });
+    }
     #[cfg(feature = "peers")]
     peers(&mut group, &case, &mut cycle);
+    group.finish();
+}
+
+/// Each piece of a reach on its own, at the planned joints of the 100-points-per-edge path: what
+/// one iteration is made of (evaluation, errors, step) and what the predicted start adds.
+fn pieces(c: &mut Criterion) {
+    let case = case(100);
+    let (model, config) = (&case.model, &case.config);
+    let axes: Vec<_> = case.joints.iter().map(|q| joint_axes(model, q)).collect();
+    // Each row's first step: the error twist at the previous row's joints, as the reach forms it.
+    let steps: Vec<Vector6<f64>> = (0..case.len())
+        .map(|i| {
+            let a = &axes[(i + case.len() - 1) % case.len()];
+            let dp = (case.targets[i].position - a.tool.position) * config.gain;
+            let q = a.tool.rotation;
+            let qf = case.targets[i].rotation;
+            let dq = deburr::kinematics::forward::orientation_error_vector(&q, &qf) * config.gain;
+            Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z)
+        })
+        .collect();
+    let mut group = c.benchmark_group("pieces_100");
+    let mut cycle = Cycle::new(case.len());
+    group.bench_function("joint_axes", |b| {
+        b.iter(|| joint_axes(model, black_box(&case.joints[cycle.step()])))
+    });
+    group.bench_function("jacobian_from_axes", |b| {
+        b.iter(|| black_box(&axes[cycle.step()]).jacobian())
+    });
+    group.bench_function("task_errors", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            task_errors(
+                black_box(&axes[i].tool),
+                black_box(&case.targets[i]),
+                TaskMode::Full,
+            )
+        })
+    });
+    group.bench_function("solve6", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            solve6(black_box(axes[i].jacobian()), black_box(steps[i]))
+        })
+    });
+    group.bench_function("wrist_split_step", |b| {
+        b.iter(|| {
+            let i = cycle.step();
+            wrist_split_step(black_box(&axes[i]), black_box(&steps[i]))
+        })
+    });
+    for (name, prediction) in [
+        ("predict_second_order", Prediction::SecondOrder),
+        ("predict_first_order", Prediction::FirstOrder),
+    ] {
+        // For each row, a warm start that has reached the three rows before it, made beforehand.
+        let histories: Vec<WarmStart> = (0..case.len())
+            .map(|i| {
+                let n = case.len();
+                let mut w = WarmStart::new(prediction, case.joints[(i + n - 4) % n]);
+                for back in (1..=3).rev() {
+                    w.reach(model, config, None, &case.targets[(i + n - back) % n]);
+                }
+                w
+            })
+            .collect();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let i = cycle.step();
+                black_box(&histories[i]).predict(black_box(&case.targets[i].position))
+            })
+        });
+    }
     group.finish();
 }
 
@@ -214,6 +312,7 @@ fn free_spin_plan(c: &mut Criterion) {
 criterion_group!(
     benches,
     kinematics,
+    pieces,
     reach_100,
     reach_1000,
     plan,

@@ -30,10 +30,10 @@ impl Frame {
         p: Vector3::new(0.0, 0.0, 0.0),
     };
 
-    /// This frame times `A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`, expanded by hand.
+    /// This frame times `A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`, expanded by hand, given
+    /// `(sin theta, cos theta)`.
     #[inline(always)]
-    fn dh_step(&self, a: f64, d: f64, cos_alpha: f64, sin_alpha: f64, theta: f64) -> Frame {
-        let (s, c) = theta.sin_cos();
+    fn dh_step(&self, a: f64, d: f64, cos_alpha: f64, sin_alpha: f64, (s, c): (f64, f64)) -> Frame {
         let x = self.x * c + self.y * s;
         let w = self.y * c - self.x * s;
         let y = w * cos_alpha + self.z * sin_alpha;
@@ -65,10 +65,14 @@ pub struct Frames {
 
 #[inline(always)]
 fn chain(model: &RobotModel, q: &Joints, mut visit: impl FnMut(usize, &Frame)) -> Frame {
+    // The six sines and cosines first: they do not depend on each other, so they overlap,
+    // where the frame products after them are one chain.
+    let sin_cos: [(f64, f64); JOINTS] = std::array::from_fn(|i| super::trig::sin_cos(q[i]));
     let mut f = Frame::BASE;
     visit(0, &f);
-    for (i, j) in model.joints.iter().enumerate() {
-        f = f.dh_step(j.a, j.d, j.cos_alpha, j.sin_alpha, q[i]);
+    for i in 0..JOINTS {
+        let j = &model.joints[i];
+        f = f.dh_step(j.a, j.d, j.cos_alpha, j.sin_alpha, sin_cos[i]);
         visit(i + 1, &f);
     }
     f
@@ -113,6 +117,16 @@ pub struct JointAxes {
 }
 
 impl JointAxes {
+    /// An evaluation of nothing (the base frame, zero axes), to be written over by
+    /// [`joint_axes_into`].
+    pub fn blank() -> JointAxes {
+        JointAxes {
+            tool: Frame::BASE.pose(),
+            axes: [Vector3::zeros(); JOINTS],
+            origins: [Vector3::zeros(); JOINTS],
+        }
+    }
+
     /// The 6x6 geometric Jacobian at the tool point, angular rows on top.
     #[inline]
     pub fn jacobian(&self) -> Matrix6<f64> {
@@ -130,19 +144,21 @@ impl JointAxes {
 /// The joint axes, their origins and the tool pose at `q`.
 #[inline]
 pub fn joint_axes(model: &RobotModel, q: &Joints) -> JointAxes {
-    let mut axes = [Vector3::zeros(); JOINTS];
-    let mut origins = [Vector3::zeros(); JOINTS];
+    let mut out = JointAxes::blank();
+    joint_axes_into(model, q, &mut out);
+    out
+}
+
+/// [`joint_axes`] written into `out` (no copy of the result).
+#[inline]
+pub fn joint_axes_into(model: &RobotModel, q: &Joints, out: &mut JointAxes) {
     let flange = chain(model, q, |i, f| {
         if i < JOINTS {
-            axes[i] = f.z;
-            origins[i] = f.p;
+            out.axes[i] = f.z;
+            out.origins[i] = f.p;
         }
     });
-    JointAxes {
-        tool: tool_of(model, &flange),
-        axes,
-        origins,
-    }
+    out.tool = tool_of(model, &flange);
 }
 
 /// The tool pose and the 6x6 geometric Jacobian at the tool point, angular rows on top:

@@ -7,6 +7,7 @@ pub mod model;
 mod names;
 pub mod reach;
 pub mod seed;
+mod trig;
 pub mod warm_start;
 
 pub use forward::{

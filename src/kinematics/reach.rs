@@ -2,7 +2,9 @@
 //! decomposition, warm-started from the previous joints. Allocation-free: every matrix is 6x6
 //! or smaller and lives on the stack.
 
-use super::forward::{asin_clamped, joint_axes, orientation_error_vector, JointAxes, Pose};
+use super::forward::{
+    asin_clamped, joint_axes, joint_axes_into, orientation_error_vector, JointAxes, Pose,
+};
 use super::model::{Joints, RobotModel, JOINTS};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use std::f64::consts::TAU;
@@ -137,9 +139,10 @@ const DAMPING: f64 = 1e-2;
 const MAX_JOINT_STEP: f64 = 0.5;
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; also returns the ratio of the
-/// smallest to the largest pivot, a cheap sign of near-singularity (0 when singular).
+/// smallest to the largest pivot, a cheap sign of near-singularity (0 when singular). The
+/// reach's 6x6 step (public for the benchmarks of its pieces).
 #[inline(always)]
-fn solve6(mut a: Matrix6<f64>, mut b: Vector6<f64>) -> (Vector6<f64>, f64) {
+pub fn solve6(mut a: Matrix6<f64>, mut b: Vector6<f64>) -> (Vector6<f64>, f64) {
     let mut min_pivot = f64::INFINITY;
     let mut max_pivot = 0.0f64;
     for k in 0..6 {
@@ -223,9 +226,9 @@ fn solve3(
 /// The joint step `J dtheta = [dq; dp]` of an arm with a spherical wrist, as two 3x3 solves:
 /// the wrist joints do not move the wrist centre w, so joints 1-3 alone must give it the
 /// velocity `dp - dq x (p_tool - w)`, and joints 4-6 then supply the angular velocity left.
-/// `None` near an arm or wrist singularity.
+/// `None` near an arm or wrist singularity. (Public for the benchmarks of the reach's pieces.)
 #[inline(always)]
-fn wrist_split_step(j: &JointAxes, dx: &Vector6<f64>) -> Option<Vector6<f64>> {
+pub fn wrist_split_step(j: &JointAxes, dx: &Vector6<f64>) -> Option<Vector6<f64>> {
     let w = j.origins[4];
     let dq = Vector3::new(dx[0], dx[1], dx[2]);
     let dp = Vector3::new(dx[3], dx[4], dx[5]);
@@ -273,44 +276,147 @@ pub fn reach_warm(
     start: &Joints,
     last: &mut LastEvaluation,
 ) -> ReachOutcome {
-    let axes = last
-        .take()
-        .filter(|(at, _)| at == start)
-        .map(|(_, axes)| axes)
-        .unwrap_or_else(|| joint_axes(model, start));
-    reach_from(model, config, target, *start, axes, 0, last)
+    let mut axes = match last.take() {
+        Some((at, axes)) if at == *start => axes,
+        _ => joint_axes(model, start),
+    };
+    let (outcome, evaluated) = reach_in_place(model, config, target, *start, &mut axes, 0);
+    if evaluated {
+        *last = Some((outcome.joints, axes));
+    }
+    outcome
 }
 
-/// [`reach`] from `start`, whose evaluation `start_axes` the caller has made, applying at least
-/// `min_iterations` updates (within the budget) even where `start` is within tolerance; leaves
-/// the final evaluation in `last`.
-pub(crate) fn reach_from(
+/// The orientation tolerance as the bound of what [`task_measure`] compares with it: the sine
+/// of the angle for the full orientation (one `asin` per reach instead of one per evaluation),
+/// the angle itself where the spin is free.
+#[inline(always)]
+pub(crate) fn orientation_threshold(config: &ReachConfig) -> f64 {
+    let tolerance = config.orientation_tolerance;
+    if config.task.frees_spin() {
+        tolerance
+    } else if tolerance < std::f64::consts::FRAC_PI_2 {
+        tolerance.sin()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// What one evaluation's error is, as the reach's tolerance test and step need it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TaskMeasure {
+    /// The position error's norm (without its part along the tool axis where the plunge is
+    /// free).
+    pub position: f64,
+    /// The orientation measure compared with [`orientation_threshold`]: `|vect(Q^T Qf)|`, the
+    /// sine of the error angle, for the full orientation; the angle between the tool axes where
+    /// the spin is free.
+    pub orientation: f64,
+    /// The position error `pf - p`, not projected.
+    pub dp: Vector3<f64>,
+    /// The orientation error vector in base coordinates: `Q vect(Q^T Qf)` (full orientation),
+    /// `e x e_f` (free spin).
+    pub dq: Vector3<f64>,
+}
+
+impl TaskMeasure {
+    /// The orientation error in radians, as reported ([`task_errors`]'s).
+    #[inline(always)]
+    pub fn orientation_rad(&self, task: TaskMode) -> f64 {
+        if task.frees_spin() {
+            self.orientation
+        } else {
+            asin_clamped(self.orientation)
+        }
+    }
+
+    /// The larger of the two errors relative to the tolerances (compares two starts).
+    #[inline(always)]
+    pub fn relative(&self, config: &ReachConfig, threshold: f64) -> f64 {
+        (self.position / config.position_tolerance).max(self.orientation / threshold)
+    }
+}
+
+/// [`task_errors`] and the error twist, for the reach loop: `vect(Q^T Qf)` from the six dot
+/// products it needs, its norm without the rotation by Q (which keeps it).
+#[inline(always)]
+pub(crate) fn task_measure(pose: &Pose, target: &Target, task: TaskMode) -> TaskMeasure {
+    let r = &pose.rotation;
+    let e = r.column(2).into_owned();
+    let dp = target.position - pose.position;
+    let position = if task.frees_plunge() {
+        (dp - e * e.dot(&dp)).norm()
+    } else {
+        dp.norm()
+    };
+    let (orientation, dq) = if task.frees_spin() {
+        let ef = target.rotation.column(2);
+        let cross = e.cross(&ef);
+        (cross.norm().atan2(e.dot(&ef)), cross)
+    } else {
+        let (q0, q1) = (r.column(0), r.column(1));
+        let f = &target.rotation;
+        let (f0, f1, f2) = (f.column(0), f.column(1), f.column(2));
+        // vect(A), A = Q^T Qf: A_ij = Q_i . Qf_j.
+        let v = Vector3::new(
+            0.5 * (e.dot(&f1) - q1.dot(&f2)),
+            0.5 * (q0.dot(&f2) - e.dot(&f0)),
+            0.5 * (q1.dot(&f0) - q0.dot(&f1)),
+        );
+        (v.norm(), q0 * v.x + q1 * v.y + e * v.z)
+    };
+    TaskMeasure {
+        position,
+        orientation,
+        dp,
+        dq,
+    }
+}
+
+/// [`reach`] from `start`, whose evaluation `axes` holds, applying at least `min_iterations`
+/// updates (within the budget) even where `start` is within tolerance. `axes` is the reach's
+/// working evaluation: on return it holds the last one made, and the flag says whether that is
+/// the evaluation of the returned joints (it is not when wrapping changed them). No copy of an
+/// evaluation is made.
+pub(crate) fn reach_in_place(
     model: &RobotModel,
     config: &ReachConfig,
     target: &Target,
     start: Joints,
-    start_axes: JointAxes,
+    axes: &mut JointAxes,
     min_iterations: u32,
-    last: &mut LastEvaluation,
-) -> ReachOutcome {
+) -> (ReachOutcome, bool) {
+    let first = task_measure(&axes.tool, target, config.task);
+    reach_measured(model, config, target, start, axes, first, min_iterations)
+}
+
+/// [`reach_in_place`] given the start's [`TaskMeasure`] (a caller that compared starts has it).
+pub(crate) fn reach_measured(
+    model: &RobotModel,
+    config: &ReachConfig,
+    target: &Target,
+    start: Joints,
+    axes: &mut JointAxes,
+    first: TaskMeasure,
+    min_iterations: u32,
+) -> (ReachOutcome, bool) {
     let mut q = start;
     let mut iterations = 0u32;
     let mut damped = false;
     let split = model.has_spherical_wrist();
-    let mut reusable = Some(start_axes);
+    let threshold = orientation_threshold(config);
+    let mut measure = first;
     loop {
-        let axes = reusable.take().unwrap_or_else(|| joint_axes(model, &q));
-        let pose = axes.tool;
-        let (position_error, orientation_error) = task_errors(&pose, target, config.task);
-        let converged = position_error <= config.position_tolerance
-            && orientation_error <= config.orientation_tolerance;
+        if iterations > 0 {
+            joint_axes_into(model, &q, axes);
+            measure = task_measure(&axes.tool, target, config.task);
+        }
+        let converged =
+            measure.position <= config.position_tolerance && measure.orientation <= threshold;
         if (converged && iterations >= min_iterations) || iterations >= config.max_iterations {
             let evaluated_at = q;
             for v in q.iter_mut() {
                 *v = wrap_two_turns(*v);
-            }
-            if q == evaluated_at {
-                *last = Some((q, axes));
             }
             let status = if converged {
                 if model.first_joint_outside_limits(&q).is_some() {
@@ -323,31 +429,29 @@ pub(crate) fn reach_from(
             } else {
                 ReachStatus::BudgetExhausted
             };
-            return ReachOutcome {
+            let outcome = ReachOutcome {
                 joints: q,
                 iterations,
-                position_error,
-                orientation_error,
+                position_error: measure.position,
+                orientation_error: measure.orientation_rad(config.task),
                 status,
             };
+            return (outcome, q == evaluated_at);
         }
-        let dp = (target.position - pose.position) * config.gain;
-        let dq = if config.task.frees_spin() {
-            // Only the tool axis is a task: turn it straight onto the target's axis. The full
-            // error twist, projected, would vanish as the free spin drifts half a turn away.
-            pose.rotation.column(2).cross(&target.rotation.column(2)) * config.gain
-        } else {
-            orientation_error_vector(&pose.rotation, &target.rotation) * config.gain
-        };
+        // Only the tool axis is a task where the spin is free: `dq` turns it straight onto the
+        // target's axis (the full error twist, projected, would vanish as the free spin drifts
+        // half a turn away).
+        let dp = measure.dp * config.gain;
+        let dq = measure.dq * config.gain;
         let dx = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
         let free_spin = (config.task == TaskMode::FreeSpin && split)
-            .then(|| free_spin_step(model, config, &axes, &q, &dx, iterations == 0))
+            .then(|| free_spin_step(model, config, axes, &q, &dx, iterations == 0))
             .flatten();
         let mut step = if let Some(step) = free_spin {
             damped = false;
             step
         } else if config.task == TaskMode::Full {
-            match split.then(|| wrist_split_step(&axes, &dx)).flatten() {
+            match split.then(|| wrist_split_step(axes, &dx)).flatten() {
                 Some(step) => {
                     damped = false;
                     step
@@ -362,7 +466,7 @@ pub(crate) fn reach_from(
             projected_task_step(
                 model,
                 config,
-                &pose,
+                &axes.tool,
                 &axes.jacobian(),
                 &q,
                 dx,

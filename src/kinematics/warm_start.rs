@@ -5,10 +5,10 @@
 //! evaluation's error. Deterministic (a function of the rows it was fed since its last restart)
 //! and allocation-free.
 
-use super::forward::{joint_axes, JointAxes};
+use super::forward::{joint_axes_into, JointAxes};
 use super::model::{Joints, RobotModel};
-use super::reach::{reach_from, reach_warm, task_errors, LastEvaluation, ReachConfig};
-use super::reach::{ReachOutcome, ReachStatus, Target};
+use super::reach::{orientation_threshold, reach_in_place, reach_measured, task_measure};
+use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
 use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
 
@@ -27,8 +27,9 @@ pub enum Prediction {
 /// How many earlier rows the warm start remembers.
 const HISTORY: usize = 3;
 
-/// A path's warm start: the last rows' joints and target points, and the forward kinematics of
-/// the last row's final joints (reused when the reach starts there).
+/// A path's warm start: the last rows' joints, their targets' points and the steps between
+/// them, and two evaluations of the forward kinematics (the last row's final one, and room for
+/// the prediction's), whose roles swap instead of being copied.
 #[derive(Clone, Copy, Debug)]
 pub struct WarmStart {
     prediction: Prediction,
@@ -38,8 +39,13 @@ pub struct WarmStart {
     joints: [Joints; HISTORY],
     /// Their targets' positions.
     points: [Vector3<f64>; HISTORY],
+    /// `steps[k]`: the distance from `points[k + 1]` to `points[k]`.
+    steps: [f64; HISTORY - 1],
     len: usize,
-    last: LastEvaluation,
+    /// The evaluations; `evals[current]` is of `evaluated_at`, if that is `Some`.
+    evals: [JointAxes; 2],
+    current: usize,
+    evaluated_at: Option<Joints>,
     predicted: u64,
     fell_back: u64,
 }
@@ -47,13 +53,17 @@ pub struct WarmStart {
 impl WarmStart {
     /// A warm start that starts the first reach from `start`.
     pub fn new(prediction: Prediction, start: Joints) -> Self {
+        let blank = JointAxes::blank();
         WarmStart {
             prediction,
             start,
             joints: [start; HISTORY],
             points: [Vector3::zeros(); HISTORY],
+            steps: [0.0; HISTORY - 1],
             len: 0,
-            last: None,
+            evals: [blank; 2],
+            current: 0,
+            evaluated_at: None,
             predicted: 0,
             fell_back: 0,
         }
@@ -62,18 +72,16 @@ impl WarmStart {
     /// Forgets the rows so far: the next reach starts from `start` (no prediction for two
     /// rows). The counts of predicted and fallen-back rows are kept.
     pub fn restart(&mut self, start: Joints) {
-        *self = WarmStart {
-            predicted: self.predicted,
-            fell_back: self.fell_back,
-            ..WarmStart::new(self.prediction, start)
-        };
+        self.start = start;
+        self.len = 0;
+        self.evaluated_at = None;
     }
 
     /// As if the last row had ended at `joints` on a target at `point`: the state
     /// [`WarmStart::restart`] and one reach leave.
     pub fn restart_after(&mut self, joints: Joints, point: Vector3<f64>) {
         self.restart(joints);
-        self.push(joints, point);
+        self.push(joints, point, 0.0);
     }
 
     /// The joints the last reach ended with (a restart's start before any).
@@ -91,11 +99,14 @@ impl WarmStart {
         (self.predicted, self.fell_back)
     }
 
-    fn push(&mut self, joints: Joints, point: Vector3<f64>) {
+    /// Remembers a row that ended at `joints`, its target at `point`, `step` from the last.
+    fn push(&mut self, joints: Joints, point: Vector3<f64>, step: f64) {
         self.joints.copy_within(0..HISTORY - 1, 1);
         self.points.copy_within(0..HISTORY - 1, 1);
+        self.steps.copy_within(0..HISTORY - 2, 1);
         self.joints[0] = joints;
         self.points[0] = point;
+        self.steps[0] = step;
         self.len = (self.len + 1).min(HISTORY);
     }
 
@@ -111,59 +122,102 @@ impl WarmStart {
         target: &Target,
     ) -> (ReachOutcome, u32) {
         let previous = *self.joints();
-        let outcome = match self.predict(&target.position) {
-            Some(predicted) => {
-                self.reach_predicted(model, config, polish.is_some(), target, &previous, &predicted)
-            }
-            None => reach_warm(model, config, target, &previous, &mut self.last),
+        let step = if self.len > 0 {
+            (target.position - self.points[0]).norm()
+        } else {
+            0.0
         };
-        let (outcome, polish_iterations) =
-            match polish.filter(|_| outcome.status == ReachStatus::Converged) {
-                None => (outcome, 0),
-                Some(polish) => {
-                    let polished = reach_warm(model, polish, target, &outcome.joints, &mut self.last);
-                    if polished.status == ReachStatus::Converged {
-                        let iterations = outcome.iterations;
-                        (
-                            ReachOutcome {
-                                iterations,
-                                ..polished
-                            },
-                            polished.iterations,
-                        )
-                    } else {
-                        self.last = None;
-                        (outcome, polished.iterations)
-                    }
-                }
-            };
-        self.push(outcome.joints, target.position);
+        if self.evaluated_at != Some(previous) {
+            joint_axes_into(model, &previous, &mut self.evals[self.current]);
+        }
+        let (chosen, outcome, evaluated) = match self.predict_with_step(step) {
+            Some(predicted) => self.reach_predicted(
+                model,
+                config,
+                polish.is_some(),
+                target,
+                &previous,
+                &predicted,
+            ),
+            None => {
+                let (out, evaluated) = reach_in_place(
+                    model,
+                    config,
+                    target,
+                    previous,
+                    &mut self.evals[self.current],
+                    0,
+                );
+                (self.current, out, evaluated)
+            }
+        };
+        self.current = chosen;
+        self.evaluated_at = evaluated.then_some(outcome.joints);
+        let (outcome, polish_iterations) = match polish {
+            Some(polish) if outcome.status == ReachStatus::Converged => {
+                self.polish(model, polish, target, outcome)
+            }
+            _ => (outcome, 0),
+        };
+        self.push(outcome.joints, target.position, step);
         (outcome, polish_iterations)
     }
 
-    /// The predicted start for a row whose target is at `point`, if the history allows one.
-    fn predict(&self, point: &Vector3<f64>) -> Option<Joints> {
-        let order = match self.prediction {
-            Prediction::Previous => return None,
-            Prediction::FirstOrder => 1,
-            Prediction::SecondOrder => 2,
-        };
-        if self.len < 2 {
+    /// The polish of a converged `outcome`, from its evaluation (made again only if wrapping
+    /// moved its joints).
+    fn polish(
+        &mut self,
+        model: &RobotModel,
+        polish: &ReachConfig,
+        target: &Target,
+        outcome: ReachOutcome,
+    ) -> (ReachOutcome, u32) {
+        let axes = &mut self.evals[self.current];
+        if self.evaluated_at != Some(outcome.joints) {
+            joint_axes_into(model, &outcome.joints, axes);
+        }
+        let (polished, evaluated) = reach_in_place(model, polish, target, outcome.joints, axes, 0);
+        if polished.status != ReachStatus::Converged {
+            self.evaluated_at = None;
+            return (outcome, polished.iterations);
+        }
+        self.evaluated_at = evaluated.then_some(polished.joints);
+        let iterations = outcome.iterations;
+        (
+            ReachOutcome {
+                iterations,
+                ..polished
+            },
+            polished.iterations,
+        )
+    }
+
+    /// The predicted start for a row whose target is at `point`, if the history allows one
+    /// (the extrapolation alone, before it is compared with the previous row's joints).
+    pub fn predict(&self, point: &Vector3<f64>) -> Option<Joints> {
+        if self.len == 0 {
             return None;
         }
-        // Steps along the path (chords between the targets), newest first: c this row's, a the
-        // last one's, b the one before.
-        let c = (point - self.points[0]).norm();
-        let a = (self.points[0] - self.points[1]).norm();
-        if a <= 0.0 || !c.is_finite() {
+        self.predict_with_step(((point - self.points[0]).norm()).max(0.0))
+    }
+
+    /// [`WarmStart::predict`] for a row `c` along the path from the last.
+    #[inline(always)]
+    fn predict_with_step(&self, c: f64) -> Option<Joints> {
+        let second = match self.prediction {
+            Prediction::Previous => return None,
+            Prediction::FirstOrder => false,
+            Prediction::SecondOrder => true,
+        };
+        // Steps along the path (chords between the targets): c this row's, a the last one's, b
+        // the one before.
+        let a = self.steps[0];
+        if self.len < 2 || a <= 0.0 || !c.is_finite() {
             return None;
         }
         let d1 = turn_difference(&self.joints[0], &self.joints[1]);
-        if order == 1 || self.len < 3 {
-            return Some(self.joints[0] + d1 * (c / a));
-        }
-        let b = (self.points[1] - self.points[2]).norm();
-        if b <= 0.0 {
+        let b = self.steps[1];
+        if !second || self.len < 3 || b <= 0.0 {
             return Some(self.joints[0] + d1 * (c / a));
         }
         // The quadratic through (0, q0), (-a, q1), (-a-b, q2) at c, written with the
@@ -176,7 +230,7 @@ impl WarmStart {
 
     /// The reach from the better of two starts: the prediction, or the previous row's joints
     /// (whose evaluation the last reach left), judged by their task errors against `target`
-    /// relative to the tolerances.
+    /// relative to the tolerances. Returns which evaluation the reach worked in.
     fn reach_predicted(
         &mut self,
         model: &RobotModel,
@@ -185,30 +239,35 @@ impl WarmStart {
         target: &Target,
         previous: &Joints,
         predicted: &Joints,
-    ) -> ReachOutcome {
-        let plain = self
-            .last
-            .take()
-            .filter(|(at, _)| at == previous)
-            .map(|(_, axes)| axes)
-            .unwrap_or_else(|| joint_axes(model, previous));
-        let guess = joint_axes(model, predicted);
-        let score = |axes: &JointAxes| {
-            let (p, o) = task_errors(&axes.tool, target, config.task);
-            (p / config.position_tolerance).max(o / config.orientation_tolerance)
-        };
+    ) -> (usize, ReachOutcome, bool) {
+        let (plain, guess) = (self.current, 1 - self.current);
+        joint_axes_into(model, predicted, &mut self.evals[guess]);
+        let threshold = orientation_threshold(config);
+        let at_guess = task_measure(&self.evals[guess].tool, target, config.task);
+        let at_plain = task_measure(&self.evals[plain].tool, target, config.task);
         // Without a polish, at least one update from either start: a row left at a prediction
         // that happens to be within tolerance would carry its error into the next prediction,
         // and the errors would drift up to the tolerance; one update leaves a quarter of the
         // prediction's (gain 0.75). A polish makes that update itself, with gain 1.
         let min_iterations = if polished { 0 } else { 1 };
-        if score(&guess) <= score(&plain) {
-            self.predicted += 1;
-            reach_from(model, config, target, *predicted, guess, min_iterations, &mut self.last)
-        } else {
-            self.fell_back += 1;
-            reach_from(model, config, target, *previous, plain, min_iterations, &mut self.last)
-        }
+        let (chosen, start, measure) =
+            if at_guess.relative(config, threshold) <= at_plain.relative(config, threshold) {
+                self.predicted += 1;
+                (guess, *predicted, at_guess)
+            } else {
+                self.fell_back += 1;
+                (plain, *previous, at_plain)
+            };
+        let (outcome, evaluated) = reach_measured(
+            model,
+            config,
+            target,
+            start,
+            &mut self.evals[chosen],
+            measure,
+            min_iterations,
+        );
+        (chosen, outcome, evaluated)
     }
 }
 
@@ -234,8 +293,9 @@ mod tests {
     /// joints `q(s)`.
     fn fed(prediction: Prediction, s: &[f64], q: impl Fn(f64) -> Joints) -> WarmStart {
         let mut w = WarmStart::new(prediction, q(s[0]));
-        for &si in s {
-            w.push(q(si), Vector3::new(si, 0.0, 0.0));
+        for (k, &si) in s.iter().enumerate() {
+            let step = if k == 0 { 0.0 } else { si - s[k - 1] };
+            w.push(q(si), Vector3::new(si, 0.0, 0.0), step);
         }
         w
     }
@@ -296,9 +356,9 @@ mod tests {
         let q = |v: f64| Joints::new(0.0, 0.0, 0.0, 0.0, 0.0, v);
         let at = |k: f64| TAU - 0.015 + 0.01 * k;
         let mut w = WarmStart::new(Prediction::SecondOrder, q(at(0.0)));
-        w.push(q(at(0.0)), Vector3::new(0.0, 0.0, 0.0));
-        w.push(q(at(1.0)), Vector3::new(0.01, 0.0, 0.0));
-        w.push(q(at(2.0) - TAU), Vector3::new(0.02, 0.0, 0.0));
+        w.push(q(at(0.0)), Vector3::new(0.0, 0.0, 0.0), 0.0);
+        w.push(q(at(1.0)), Vector3::new(0.01, 0.0, 0.0), 0.01);
+        w.push(q(at(2.0) - TAU), Vector3::new(0.02, 0.0, 0.0), 0.01);
         let p = w.predict(&Vector3::new(0.03, 0.0, 0.0)).unwrap();
         assert!((p[5] - (at(3.0) - TAU)).abs() < 1e-12, "{}", p[5]);
     }
