@@ -70,9 +70,8 @@ fn chain(model: &RobotModel, q: &Joints, mut visit: impl FnMut(usize, &Frame)) -
     let sin_cos: [(f64, f64); JOINTS] = std::array::from_fn(|i| super::trig::sin_cos(q[i]));
     let mut f = Frame::BASE;
     visit(0, &f);
-    for i in 0..JOINTS {
-        let j = &model.joints[i];
-        f = f.dh_step(j.a, j.d, j.cos_alpha, j.sin_alpha, sin_cos[i]);
+    for (i, (j, &sc)) in model.joints.iter().zip(&sin_cos).enumerate() {
+        f = f.dh_step(j.a, j.d, j.cos_alpha, j.sin_alpha, sc);
         visit(i + 1, &f);
     }
     f

@@ -5,6 +5,10 @@
 //! time. Arguments beyond [`REDUCED_RANGE`] (never a joint angle, not even mid-iteration) go to
 //! libm.
 
+// fdlibm's constants as it publishes them (each parses to the double it names), so that they
+// can be checked against its source.
+#![allow(clippy::excessive_precision)]
+
 /// Largest |x| reduced here; beyond it (or for a non-finite x) libm's `sin_cos` is used.
 pub const REDUCED_RANGE: f64 = 256.0;
 
@@ -53,7 +57,7 @@ fn kernel_cos(x: f64) -> f64 {
 /// `(sin x, cos x)`, within about one unit in the last place of libm's.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= REDUCED_RANGE) {
+    if x.is_nan() || x.abs() > REDUCED_RANGE {
         return x.sin_cos();
     }
     let k = (x * TWO_OVER_PI + ROUNDER) - ROUNDER;
