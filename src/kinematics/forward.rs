@@ -13,6 +13,9 @@ pub struct Pose {
     pub position: Vector3<f64>,
 }
 
+/// Largest |cos alpha| of a twist taken as a quarter turn (`cos(pi/2)` is `6.1e-17` in doubles).
+const QUARTER_TURN_COS: f64 = 1e-15;
+
 /// A frame kept as its three axes and origin, so that one DH step is a few vector operations.
 #[derive(Clone, Copy, Debug)]
 struct Frame {
@@ -31,14 +34,31 @@ impl Frame {
     };
 
     /// This frame times `A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`, expanded by hand, given
-    /// `(sin theta, cos theta)`.
+    /// `(sin theta, cos theta)`. The twists of an industrial arm are 0 or a quarter turn, and its
+    /// offsets often 0: those cases skip their products (for a twist of 0 and an offset of 0
+    /// the result is the same to the bit; for a quarter turn, `cos alpha`, which is `6e-17`
+    /// only because pi/2 is not a double, is taken as the 0 it stands for).
     #[inline(always)]
     fn dh_step(&self, a: f64, d: f64, cos_alpha: f64, sin_alpha: f64, (s, c): (f64, f64)) -> Frame {
         let x = self.x * c + self.y * s;
         let w = self.y * c - self.x * s;
-        let y = w * cos_alpha + self.z * sin_alpha;
-        let z = self.z * cos_alpha - w * sin_alpha;
-        let p = self.p + x * a + self.z * d;
+        let (y, z) = if sin_alpha == 0.0 && cos_alpha == 1.0 {
+            (w, self.z)
+        } else if cos_alpha.abs() < QUARTER_TURN_COS && sin_alpha.abs() == 1.0 {
+            (self.z * sin_alpha, w * -sin_alpha)
+        } else {
+            (
+                w * cos_alpha + self.z * sin_alpha,
+                self.z * cos_alpha - w * sin_alpha,
+            )
+        };
+        let mut p = self.p;
+        if a != 0.0 {
+            p += x * a;
+        }
+        if d != 0.0 {
+            p += self.z * d;
+        }
         Frame { x, y, z, p }
     }
 

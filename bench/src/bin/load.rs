@@ -1,12 +1,15 @@
-//! `load`: the load benchmark of issue 5. For each condition (idle; both cores loaded), each
-//! period and with and without `--rt`, it runs the real `deburr controller` and `deburr planner`
-//! processes for a full job, reads the controller's JSON report, then runs `cyclictest` at the
-//! same period, priority and CPU under the same condition as the floor for tick lateness, and
-//! prints one markdown table per condition.
+//! `load`: the load benchmark of issues 5 and 13. For each condition (idle; both cores loaded),
+//! each period and with and without `--rt`, it runs the real `deburr controller` and `deburr
+//! planner` processes for a full job and, at the same time, `cyclictest` at the same period,
+//! policy and priority on the other CPU as the floor for tick lateness; it repeats each case
+//! (`--repeats`, 3) and prints one markdown table per condition with the medians of the runs
+//! and the median and spread of the lateness-to-cyclictest ratios at p99 and p99.9, so that one
+//! host stall does not decide the verdict.
 //!
 //! ```text
 //! cargo run --release -p deburr-bench --bin load -- [--periods 40,4,1] [--conditions idle,loaded]
-//!     [--rt both|on|off] [--points-per-edge N] [--turns K] [--quick] [--load auto|stress-ng|builtin]
+//!     [--rt both|on|off] [--repeats 3] [--points-per-edge N] [--turns K] [--quick]
+//!     [--load auto|stress-ng|builtin]
 //! ```
 
 #[path = "../load/mod.rs"]
@@ -58,9 +61,17 @@ struct Args {
     /// SCHED_FIFO priority of the controller's tick and of cyclictest with --rt.
     #[arg(long, value_name = "P", default_value_t = 80)]
     rt_priority: i32,
-    /// CPU of the tick thread and of cyclictest with --rt [default: the last CPU, as deburr].
+    /// CPU of the tick thread with --rt [default: the last CPU, as deburr].
     #[arg(long, value_name = "N")]
     rt_cpu: Option<usize>,
+    /// CPU of cyclictest, which runs beside the controller [default: the first CPU that is not
+    /// the tick's].
+    #[arg(long, value_name = "N")]
+    cyclictest_cpu: Option<usize>,
+    /// Runs of each case (period, --rt, condition); the table gives their medians and the
+    /// spread of the ratios.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    repeats: u32,
     /// CPU load of the loaded condition.
     #[arg(long, value_enum, default_value = "auto")]
     load: LoadChoice,
@@ -135,13 +146,91 @@ struct Measured {
     observed_rt: Option<String>,
 }
 
-/// One row of a table.
+/// One run of a case: the controller's report and the cyclictest that ran beside it.
+struct Attempt {
+    run: Result<Measured, String>,
+    cyclic: Option<Result<Summary, String>>,
+}
+
+impl Attempt {
+    /// Tick lateness over cyclictest's at p99 and p99.9, when both ran.
+    fn ratios(&self) -> Option<(f64, f64)> {
+        match (&self.run, &self.cyclic) {
+            (Ok(m), Some(Ok(c))) => Some((
+                m.lateness.p99 as f64 / c.p99.max(1) as f64,
+                m.lateness.p999 as f64 / c.p999.max(1) as f64,
+            )),
+            _ => None,
+        }
+    }
+}
+
+/// One row of a table: a case and its runs.
 struct Row {
     period_ms: f64,
     rt: bool,
     rows: u64,
-    run: Result<Measured, String>,
-    cyclic: Option<Result<Summary, String>>,
+    attempts: Vec<Attempt>,
+}
+
+/// The median of `values` (the mean of the middle two for an even count); 0 if empty.
+fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Median, smallest and largest of `values`.
+fn spread(values: &[f64]) -> (f64, f64, f64) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (median(values.to_vec()), lo, hi)
+}
+
+/// `median (min..max)` of ratios, for tables.
+fn ratio_cell(values: &[f64]) -> String {
+    if values.is_empty() {
+        return "-".into();
+    }
+    let (m, lo, hi) = spread(values);
+    format!("{m:.2} ({lo:.2}..{hi:.2})")
+}
+
+impl Row {
+    /// The runs whose controller finished.
+    fn good(&self) -> impl Iterator<Item = &Measured> {
+        self.attempts.iter().filter_map(|a| a.run.as_ref().ok())
+    }
+
+    /// The median over the finished runs of `f` (ns).
+    fn median_of(&self, f: impl Fn(&Measured) -> u64) -> u64 {
+        median(self.good().map(|m| f(m) as f64).collect()) as u64
+    }
+
+    /// The median over the runs with a cyclictest of `f` (ns).
+    fn cyclic_median(&self, f: impl Fn(&Summary) -> u64) -> Option<u64> {
+        let v: Vec<f64> = self
+            .attempts
+            .iter()
+            .filter_map(|a| match &a.cyclic {
+                Some(Ok(c)) => Some(f(c) as f64),
+                _ => None,
+            })
+            .collect();
+        (!v.is_empty()).then(|| median(v) as u64)
+    }
+
+    /// The p99 and p99.9 ratios of every run that has both figures.
+    fn ratios(&self) -> (Vec<f64>, Vec<f64>) {
+        self.attempts.iter().filter_map(Attempt::ratios).unzip()
+    }
 }
 
 /// One table.
@@ -195,6 +284,14 @@ fn run(args: &Args) -> Result<bool, String> {
         );
     }
     let rt_cpu = args.rt_cpu.unwrap_or(load::online_cpus() - 1);
+    if args.repeats == 0 {
+        return Err("--repeats 0: accepted 1 or more".into());
+    }
+    // cyclictest beside the controller, on a CPU of its own (on one CPU, the same one).
+    let floor_cpu = args
+        .cyclictest_cpu
+        .or_else(|| (0..load::online_cpus()).find(|&c| c != rt_cpu))
+        .or(Some(rt_cpu));
     let rt_settings: &[bool] = match args.rt {
         RtChoice::Both => &[false, true],
         RtChoice::On => &[true],
@@ -210,7 +307,8 @@ fn run(args: &Args) -> Result<bool, String> {
     std::fs::create_dir_all(&work).map_err(|e| format!("cannot create {}: {e}", work.display()))?;
 
     let header = machine::describe();
-    let total = args.conditions.len() * args.periods.len() * rt_settings.len();
+    let total =
+        args.conditions.len() * args.periods.len() * rt_settings.len() * args.repeats as usize;
     let mut n = 0;
     let mut tables = Vec::new();
     let mut any_failed = false;
@@ -224,62 +322,69 @@ fn run(args: &Args) -> Result<bool, String> {
         let mut rows = Vec::new();
         for &period_ms in &args.periods {
             for &rt in rt_settings {
-                n += 1;
                 let turns = turns_at(args, period_ms);
                 let job_rows = 4 * u64::from(args.points_per_edge) * u64::from(turns);
-                let dir = work.join(format!(
-                    "{}-{period_ms}ms-{}",
-                    condition_name(condition),
-                    if rt { "rt" } else { "nort" }
-                ));
-                std::fs::create_dir_all(&dir)
-                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-                eprintln!(
-                    "[{n}/{total}] {}, {period_ms} ms, {}: planner + controller, {job_rows} rows (~{:.0} s)",
-                    condition_name(condition),
-                    if rt { "--rt" } else { "no --rt" },
-                    job_rows as f64 * period_ms / 1000.0
-                );
-                let run = run_job(args, &deburr, &dir, n, period_ms, turns, rt, rt_cpu);
-                if interrupt::requested() {
-                    return Err("interrupted; the CPU load and every child were ended".into());
-                }
-                let cyclic = use_cyclictest.then(|| {
-                    let loops = run.as_ref().map_or(job_rows, |m| m.ticks.max(100));
-                    let config = CyclicConfig {
+                let mut attempts = Vec::new();
+                for repeat in 1..=args.repeats {
+                    n += 1;
+                    let dir = work.join(format!(
+                        "{}-{period_ms}ms-{}-{repeat}",
+                        condition_name(condition),
+                        if rt { "rt" } else { "nort" }
+                    ));
+                    std::fs::create_dir_all(&dir)
+                        .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                    eprintln!(
+                        "[{n}/{total}] {}, {period_ms} ms, {}, run {repeat} of {}: planner + controller{}, {job_rows} rows (~{:.0} s)",
+                        condition_name(condition),
+                        if rt { "--rt" } else { "no --rt" },
+                        args.repeats,
+                        if use_cyclictest { " + cyclictest beside it" } else { "" },
+                        job_rows as f64 * period_ms / 1000.0
+                    );
+                    let cyclic = use_cyclictest.then(|| CyclicConfig {
                         interval_us: (period_ms * 1000.0).round() as u64,
-                        loops,
-                        rt: rt.then_some((args.rt_priority, rt_cpu)),
+                        loops: job_rows,
+                        priority: rt.then_some(args.rt_priority),
+                        cpu: floor_cpu,
                         tuned: args.cyclictest_tuned,
-                    };
-                    eprintln!("        cyclictest {}", config.args().join(" "));
-                    cyclictest::run(&config, &dir)
-                });
-                if interrupt::requested() {
-                    return Err("interrupted; the CPU load and every child were ended".into());
+                    });
+                    if let Some(c) = &cyclic {
+                        eprintln!("        cyclictest {}", c.args().join(" "));
+                    }
+                    let (run, cyclic) =
+                        run_job(args, &deburr, &dir, n, period_ms, turns, rt, rt_cpu, cyclic);
+                    if interrupt::requested() {
+                        return Err("interrupted; the CPU load and every child were ended".into());
+                    }
+                    match &run {
+                        Ok(m) => eprintln!(
+                            "        finished {}, underruns {}, lateness p99 / p99.9 {} / {} us{}",
+                            m.finished,
+                            m.underruns,
+                            us(m.lateness.p99),
+                            us(m.lateness.p999),
+                            match &cyclic {
+                                Some(Ok(c)) => format!(
+                                    ", cyclictest p99 / p99.9 {} / {} us",
+                                    us(c.p99),
+                                    us(c.p999)
+                                ),
+                                Some(Err(e)) => format!(", cyclictest failed: {e}"),
+                                None => String::new(),
+                            }
+                        ),
+                        Err(e) => eprintln!("        FAILED: {e}"),
+                    }
+                    any_failed |= run.as_ref().map_or(true, |m| !m.finished)
+                        || cyclic.as_ref().is_some_and(|c| c.is_err());
+                    attempts.push(Attempt { run, cyclic });
                 }
-                match &run {
-                    Ok(m) => eprintln!(
-                        "        finished {}, underruns {}, lateness p99.9 {} us{}",
-                        m.finished,
-                        m.underruns,
-                        us(m.lateness.p999),
-                        match &cyclic {
-                            Some(Ok(c)) => format!(", cyclictest p99.9 {} us", us(c.p999)),
-                            Some(Err(e)) => format!(", cyclictest failed: {e}"),
-                            None => String::new(),
-                        }
-                    ),
-                    Err(e) => eprintln!("        FAILED: {e}"),
-                }
-                any_failed |= run.as_ref().map_or(true, |m| !m.finished)
-                    || cyclic.as_ref().is_some_and(|c| c.is_err());
                 rows.push(Row {
                     period_ms,
                     rt,
                     rows: job_rows,
-                    run,
-                    cyclic,
+                    attempts,
                 });
             }
         }
@@ -297,7 +402,7 @@ fn run(args: &Args) -> Result<bool, String> {
         });
     }
 
-    let text = render(args, &header, &tables, use_cyclictest);
+    let text = render(args, &header, &tables, use_cyclictest, (rt_cpu, floor_cpu));
     println!("{text}");
     if let Some(path) = &args.readme {
         load::readme::replace_block(path, "load", &text)?;
@@ -380,9 +485,29 @@ fn locate_deburr(args: &Args) -> Result<PathBuf, String> {
     Ok(deburr)
 }
 
-/// Runs one planner + controller pair for a full job and reads the controller's report.
+/// Runs one planner + controller pair for a full job, with `cyclic` (if given) at the same
+/// time, and reads the controller's report and cyclictest's latencies.
 #[allow(clippy::too_many_arguments)]
 fn run_job(
+    args: &Args,
+    deburr: &Path,
+    dir: &Path,
+    n: usize,
+    period_ms: f64,
+    turns: u32,
+    rt: bool,
+    rt_cpu: usize,
+    cyclic: Option<CyclicConfig>,
+) -> (Result<Measured, String>, Option<Result<Summary, String>>) {
+    let floor = cyclic.map(|c| cyclictest::start(&c, dir, "cyclictest"));
+    let run = controller_run(args, deburr, dir, n, period_ms, turns, rt, rt_cpu);
+    let summary = floor.map(|f| f.and_then(|running| running.finish()));
+    (run, summary)
+}
+
+/// The planner + controller pair of [`run_job`].
+#[allow(clippy::too_many_arguments)]
+fn controller_run(
     args: &Args,
     deburr: &Path,
     dir: &Path,
@@ -577,28 +702,41 @@ fn observe_threads(pid: u32) -> String {
     format!("{}; VmLck {locked}", out.join("; "))
 }
 
-fn render(args: &Args, header: &str, tables: &[Table], cyclic: bool) -> String {
+fn render(
+    args: &Args,
+    header: &str,
+    tables: &[Table],
+    cyclic: bool,
+    (rt_cpu, floor_cpu): (usize, Option<usize>),
+) -> String {
     let mut s = String::new();
     s.push_str(header);
     s.push_str(&format!("\nCommand: `{}`\n", load::command_line("load")));
     s.push_str(&format!(
         "\nJob: {} points per edge, {} turns{}{}; plan dt {PLAN_DT_MS} ms (shorter periods check steps \
          over {PLAN_DT_MS} ms: a faster-than-real-time run of the same plan). Lookahead {}. \
-         cyclictest {}.\n",
+         Each case run {} times; the table gives the medians of the runs, and the ratios' median \
+         and (smallest..largest). cyclictest {}.\n",
         args.points_per_edge,
         args.turns,
         args.fast_turns.map_or(String::new(), |k| format!(" ({k} turns at periods under 10 ms)")),
         if args.quick { " (1 turn at periods >= 10 ms: --quick)" } else { "" },
         args.lookahead.map_or("deburr's default".to_string(), |l| l.to_string()),
+        args.repeats,
         if !cyclic {
             "not run".to_string()
-        } else if args.cyclictest_tuned {
-            "with its default system tuning (/dev/cpu_dma_latency = 0)".to_string()
         } else {
             format!(
-                "right after each controller run, same period and loops, `-p {} -a <rt cpu> -m` with --rt, \
-                 `--policy=normal` without; `--default-system`",
-                args.rt_priority
+                "at the same time as each controller run, same period and as many loops as the job has rows, on CPU {} \
+                 (the tick's, with --rt, is CPU {}): `-p {} -m` with --rt, `--policy=normal` without; {}",
+                floor_cpu.map_or("-".into(), |c| c.to_string()),
+                rt_cpu,
+                args.rt_priority,
+                if args.cyclictest_tuned {
+                    "with its default system tuning (/dev/cpu_dma_latency = 0)"
+                } else {
+                    "`--default-system`"
+                }
             )
         }
     ));
@@ -615,78 +753,101 @@ fn render(args: &Args, header: &str, tables: &[Table], cyclic: bool) -> String {
             t.loadavg
         ));
         s.push_str(
-            "| period (ms) | --rt | ticks | tick lateness p50 / p99 / p99.9 / max (µs) | cyclictest p50 / p99 / p99.9 / max (µs) | p99.9 ratio | reach solve p50 / p99.9 (µs) | setpoint age p50 / max (ms) | underruns | skipped ticks |\n",
+            "| period (ms) | --rt | runs | ticks | tick lateness p50 / p99 / p99.9 / max (µs) | cyclictest beside it p50 / p99 / p99.9 / max (µs) | p99 ratio | p99.9 ratio | reach solve p50 / p99.9 (µs) | setpoint age p50 / max (ms) | underruns | skipped ticks |\n",
         );
-        s.push_str("|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        s.push_str("|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
         let mut notes = Vec::new();
         for r in &t.rows {
             let rt = if r.rt { "yes" } else { "no" };
-            let cyc = match &r.cyclic {
-                Some(Ok(c)) => format!(
+            let finished = r.good().count();
+            let cyc = match r.cyclic_median(|c| c.p50) {
+                Some(p50) => format!(
                     "{} / {} / {} / {}",
-                    us(c.p50),
-                    us(c.p99),
-                    us(c.p999),
-                    us(c.max)
+                    us(p50),
+                    us(r.cyclic_median(|c| c.p99).unwrap_or(0)),
+                    us(r.cyclic_median(|c| c.p999).unwrap_or(0)),
+                    us(r.cyclic_median(|c| c.max).unwrap_or(0))
                 ),
-                Some(Err(_)) => "failed".into(),
+                None if cyclic => "failed".into(),
                 None => "-".into(),
             };
-            match &r.run {
-                Ok(m) => {
-                    let ratio = match &r.cyclic {
-                        Some(Ok(c)) if c.p999 > 0 => {
-                            format!("{:.2}", m.lateness.p999 as f64 / c.p999 as f64)
+            let (p99s, p999s) = r.ratios();
+            if finished == 0 {
+                s.push_str(&format!(
+                    "| {} | {rt} | {} | - | failed | {cyc} | - | - | - | - | - | - |\n",
+                    r.period_ms,
+                    r.attempts.len()
+                ));
+            } else {
+                s.push_str(&format!(
+                    "| {} | {rt} | {finished} of {} | {} | {} / {} / {} / {} | {cyc} | {} | {} | {} / {} | {} / {} | {} | {} |\n",
+                    r.period_ms,
+                    r.attempts.len(),
+                    r.median_of(|m| m.ticks),
+                    us(r.median_of(|m| m.lateness.p50)),
+                    us(r.median_of(|m| m.lateness.p99)),
+                    us(r.median_of(|m| m.lateness.p999)),
+                    us(r.median_of(|m| m.lateness.max)),
+                    ratio_cell(&p99s),
+                    ratio_cell(&p999s),
+                    us(r.median_of(|m| m.solve.p50)),
+                    us(r.median_of(|m| m.solve.p999)),
+                    ms(r.median_of(|m| m.age.p50)),
+                    ms(r.median_of(|m| m.age.max)),
+                    r.good().map(|m| m.underruns).sum::<u64>(),
+                    r.good().map(|m| m.skipped).sum::<u64>()
+                ));
+            }
+            if !p999s.is_empty() {
+                let each: Vec<String> = r
+                    .attempts
+                    .iter()
+                    .filter_map(Attempt::ratios)
+                    .map(|(a, b)| format!("{a:.2}/{b:.2}"))
+                    .collect();
+                notes.push(format!(
+                    "{} ms{}: p99/p99.9 ratio of each run {}",
+                    r.period_ms,
+                    if r.rt { " --rt" } else { "" },
+                    each.join(", ")
+                ));
+            }
+            for (k, a) in r.attempts.iter().enumerate() {
+                match &a.run {
+                    Ok(m) => {
+                        if m.consumed != m.total_rows || m.lost_records > 0 {
+                            notes.push(format!(
+                                "{} ms{} run {}: consumed {} of {} rows, {} tick records lost",
+                                r.period_ms,
+                                if r.rt { " --rt" } else { "" },
+                                k + 1,
+                                m.consumed,
+                                m.total_rows,
+                                m.lost_records
+                            ));
                         }
-                        _ => "-".into(),
-                    };
-                    s.push_str(&format!(
-                        "| {} | {rt} | {} | {} / {} / {} / {} | {cyc} | {ratio} | {} / {} | {} / {} | {} | {} |\n",
-                        r.period_ms,
-                        m.ticks,
-                        us(m.lateness.p50),
-                        us(m.lateness.p99),
-                        us(m.lateness.p999),
-                        us(m.lateness.max),
-                        us(m.solve.p50),
-                        us(m.solve.p999),
-                        ms(m.age.p50),
-                        ms(m.age.max),
-                        m.underruns,
-                        m.skipped
-                    ));
-                    if m.consumed != m.total_rows || m.lost_records > 0 {
-                        notes.push(format!(
-                            "{} ms{}: consumed {} of {} rows, {} tick records lost",
-                            r.period_ms,
-                            if r.rt { " --rt" } else { "" },
-                            m.consumed,
-                            m.total_rows,
-                            m.lost_records
-                        ));
-                    }
-                    if r.rt && notes.iter().all(|n| !n.starts_with("--rt granted")) {
-                        notes.push(format!("--rt granted: {}", m.rt_notes.join("; ")));
-                        if let Some(o) = &m.observed_rt {
-                            notes.push(format!("--rt seen in /proc while running: {o}"));
+                        if r.rt && notes.iter().all(|n| !n.starts_with("--rt granted")) {
+                            notes.push(format!("--rt granted: {}", m.rt_notes.join("; ")));
+                            if let Some(o) = &m.observed_rt {
+                                notes.push(format!("--rt seen in /proc while running: {o}"));
+                            }
                         }
                     }
-                }
-                Err(e) => {
-                    s.push_str(&format!(
-                        "| {} | {rt} | - | failed | {cyc} | - | - | - | - | - |\n",
-                        r.period_ms
-                    ));
-                    notes.push(format!(
-                        "{} ms{} ({} rows) failed: {e}",
+                    Err(e) => notes.push(format!(
+                        "{} ms{} ({} rows) run {} failed: {e}",
                         r.period_ms,
                         if r.rt { " --rt" } else { "" },
-                        r.rows
+                        r.rows,
+                        k + 1
+                    )),
+                }
+                if let Some(Err(e)) = &a.cyclic {
+                    notes.push(format!(
+                        "{} ms run {} cyclictest failed: {e}",
+                        r.period_ms,
+                        k + 1
                     ));
                 }
-            }
-            if let Some(Err(e)) = &r.cyclic {
-                notes.push(format!("{} ms cyclictest failed: {e}", r.period_ms));
             }
         }
         for n in notes {
@@ -701,30 +862,40 @@ fn render(args: &Args, header: &str, tables: &[Table], cyclic: bool) -> String {
 }
 
 /// The issue's aims for the loaded condition with --rt: zero underruns at every period and tick
-/// lateness p99.9 within 1.2x of cyclictest's.
+/// lateness p99.9 within 1.2x of cyclictest's (running beside it), judged on the median ratio
+/// of the runs.
 fn aims(t: &Table) -> String {
     let mut s = String::from(
-        "\nAims (loaded, --rt): zero underruns; lateness p99.9 <= 1.2 x cyclictest's.\n",
+        "\nAims (loaded, --rt): zero underruns; lateness p99.9 <= 1.2 x cyclictest's (median of the runs).\n",
     );
     for r in t.rows.iter().filter(|r| r.rt) {
-        let verdict = match (&r.run, &r.cyclic) {
-            (Ok(m), Some(Ok(c))) => {
-                let ratio = m.lateness.p999 as f64 / c.p999.max(1) as f64;
-                format!(
-                    "underruns {} ({}), p99.9 ratio {ratio:.2} ({})",
-                    m.underruns,
-                    if m.underruns == 0 { "met" } else { "missed" },
-                    if ratio <= 1.2 { "met" } else { "missed" }
-                )
+        let underruns: u64 = r.good().map(|m| m.underruns).sum();
+        let failed = r.attempts.len() - r.good().count();
+        let (_, p999s) = r.ratios();
+        let under = format!(
+            "underruns {underruns} ({})",
+            if underruns == 0 && failed == 0 {
+                "met"
+            } else {
+                "missed"
             }
-            (Ok(m), _) => format!(
-                "underruns {} ({}), no cyclictest figure",
-                m.underruns,
-                if m.underruns == 0 { "met" } else { "missed" }
-            ),
-            (Err(_), _) => "run failed (missed)".into(),
+        );
+        let verdict = if p999s.is_empty() {
+            format!("{under}, no cyclictest figure")
+        } else {
+            let (m, lo, hi) = spread(&p999s);
+            format!(
+                "{under}, p99.9 ratio median {m:.2} over {} runs ({lo:.2}..{hi:.2}) ({})",
+                p999s.len(),
+                if m <= 1.2 { "met" } else { "missed" }
+            )
         };
-        s.push_str(&format!("- {} ms: {verdict}\n", r.period_ms));
+        let failures = if failed > 0 {
+            format!("; {failed} run(s) failed")
+        } else {
+            String::new()
+        };
+        s.push_str(&format!("- {} ms: {verdict}{failures}\n", r.period_ms));
     }
     s
 }

@@ -1,6 +1,7 @@
 //! `cyclictest` (rt-tests) as the floor for tick lateness: one measuring thread at the same
-//! period, priority and CPU as the controller's tick, every wake-up latency collected with
-//! `-v -N` (ns, one line per loop) and summarised exactly.
+//! period and priority as the controller's tick, on a CPU of its own, every wake-up latency
+//! collected with `-v -N` (ns, one line per loop) and summarised exactly. It can run on its own
+//! ([`run`]) or beside the controller ([`start`], then [`Running::finish`]).
 
 use super::children;
 use super::stats::{summarize, Summary};
@@ -15,9 +16,11 @@ pub struct CyclicConfig {
     pub interval_us: u64,
     /// Number of loops.
     pub loops: u64,
-    /// SCHED_FIFO priority and CPU, as the controller's `--rt`; `None` = SCHED_OTHER, not
-    /// pinned, no mlockall (as the controller without `--rt`).
-    pub rt: Option<(i32, usize)>,
+    /// SCHED_FIFO priority, as the controller's `--rt` (with mlockall); `None` = SCHED_OTHER,
+    /// no mlockall (as the controller without `--rt`).
+    pub priority: Option<i32>,
+    /// The CPU it is pinned to (`None`: not pinned).
+    pub cpu: Option<usize>,
     /// Let cyclictest tune the system (`/dev/cpu_dma_latency` = 0) as it does by default;
     /// otherwise `--default-system`, so it runs on the same system settings as the controller.
     pub tuned: bool,
@@ -37,17 +40,12 @@ impl CyclicConfig {
     /// The command line arguments.
     pub fn args(&self) -> Vec<String> {
         let mut a: Vec<String> = Vec::new();
-        match self.rt {
-            Some((priority, cpu)) => {
-                a.extend([
-                    "-m".into(),
-                    "-p".into(),
-                    priority.to_string(),
-                    "-a".into(),
-                    cpu.to_string(),
-                ]);
-            }
+        match self.priority {
+            Some(priority) => a.extend(["-m".into(), "-p".into(), priority.to_string()]),
             None => a.push("--policy=normal".into()),
+        }
+        if let Some(cpu) = self.cpu {
+            a.extend(["-a".into(), cpu.to_string()]);
         }
         if !self.tuned {
             a.push("--default-system".into());
@@ -64,30 +62,51 @@ impl CyclicConfig {
     }
 }
 
-/// Runs cyclictest with `config` (output files in `dir`) and summarises its latencies.
-pub fn run(config: &CyclicConfig, dir: &Path) -> Result<Summary, String> {
+/// A cyclictest started by [`start`].
+pub struct Running {
+    child: children::Guarded,
+    deadline: Instant,
+}
+
+/// Starts cyclictest with `config` (output files in `dir`, named `<name>.out`/`.err`).
+pub fn start(config: &CyclicConfig, dir: &Path, name: &str) -> Result<Running, String> {
     let mut cmd = Command::new("cyclictest");
     cmd.args(config.args());
-    let mut child = children::spawn("cyclictest", cmd, Some(dir))?;
+    let child = children::spawn(name, cmd, Some(dir))?;
     let expected = Duration::from_micros(config.interval_us * config.loops);
-    let deadline = Instant::now() + expected + Duration::from_secs(30);
-    let status = child
-        .wait_until(deadline)
-        .map_err(|e| format!("cyclictest: {e:?}"))?;
-    if !status.success() {
-        return Err(format!(
-            "cyclictest failed ({status}): {}",
-            child.stderr_tail(5)
-        ));
+    Ok(Running {
+        child,
+        deadline: Instant::now() + expected + Duration::from_secs(30),
+    })
+}
+
+impl Running {
+    /// Waits for it to end its loops and summarises its latencies.
+    pub fn finish(mut self) -> Result<Summary, String> {
+        let status = self
+            .child
+            .wait_until(self.deadline)
+            .map_err(|e| format!("cyclictest: {e:?}"))?;
+        if !status.success() {
+            return Err(format!(
+                "cyclictest failed ({status}): {}",
+                self.child.stderr_tail(5)
+            ));
+        }
+        let mut values = parse_verbose(&self.child.stdout_text());
+        if values.is_empty() {
+            return Err(format!(
+                "cyclictest printed no latencies: {}",
+                self.child.stderr_tail(5)
+            ));
+        }
+        Ok(summarize(&mut values))
     }
-    let mut values = parse_verbose(&child.stdout_text());
-    if values.is_empty() {
-        return Err(format!(
-            "cyclictest printed no latencies: {}",
-            child.stderr_tail(5)
-        ));
-    }
-    Ok(summarize(&mut values))
+}
+
+/// Runs cyclictest with `config` (output files in `dir`) and summarises its latencies.
+pub fn run(config: &CyclicConfig, dir: &Path) -> Result<Summary, String> {
+    start(config, dir, "cyclictest")?.finish()
 }
 
 /// The latencies of `cyclictest -v` lines `thread: loop: value` (other lines are skipped).
