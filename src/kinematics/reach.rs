@@ -280,7 +280,7 @@ pub fn reach_warm(
         Some((at, axes)) if at == *start => axes,
         _ => joint_axes(model, start),
     };
-    let (outcome, evaluated) = reach_in_place(model, config, target, *start, &mut axes, 0);
+    let (outcome, evaluated, _) = reach_in_place(model, config, target, *start, &mut axes, 0);
     if evaluated {
         *last = Some((outcome.joints, axes));
     }
@@ -296,7 +296,7 @@ pub(crate) fn orientation_threshold(config: &ReachConfig) -> f64 {
     if config.task.frees_spin() {
         tolerance
     } else if tolerance < std::f64::consts::FRAC_PI_2 {
-        tolerance.sin()
+        super::trig::sin_cos(tolerance).0
     } else {
         f64::INFINITY
     }
@@ -376,8 +376,8 @@ pub(crate) fn task_measure(pose: &Pose, target: &Target, task: TaskMode) -> Task
 /// [`reach`] from `start`, whose evaluation `axes` holds, applying at least `min_iterations`
 /// updates (within the budget) even where `start` is within tolerance. `axes` is the reach's
 /// working evaluation: on return it holds the last one made, and the flag says whether that is
-/// the evaluation of the returned joints (it is not when wrapping changed them). No copy of an
-/// evaluation is made.
+/// the evaluation of the returned joints (it is not when wrapping changed them); with it comes
+/// that evaluation's [`TaskMeasure`]. No copy of an evaluation is made.
 pub(crate) fn reach_in_place(
     model: &RobotModel,
     config: &ReachConfig,
@@ -385,7 +385,7 @@ pub(crate) fn reach_in_place(
     start: Joints,
     axes: &mut JointAxes,
     min_iterations: u32,
-) -> (ReachOutcome, bool) {
+) -> (ReachOutcome, bool, TaskMeasure) {
     let first = task_measure(&axes.tool, target, config.task);
     reach_measured(model, config, target, start, axes, first, min_iterations)
 }
@@ -399,7 +399,7 @@ pub(crate) fn reach_measured(
     axes: &mut JointAxes,
     first: TaskMeasure,
     min_iterations: u32,
-) -> (ReachOutcome, bool) {
+) -> (ReachOutcome, bool, TaskMeasure) {
     let mut q = start;
     let mut iterations = 0u32;
     let mut damped = false;
@@ -436,7 +436,7 @@ pub(crate) fn reach_measured(
                 orientation_error: measure.orientation_rad(config.task),
                 status,
             };
-            return (outcome, q == evaluated_at);
+            return (outcome, q == evaluated_at, measure);
         }
         // Only the tool axis is a task where the spin is free: `dq` turns it straight onto the
         // target's axis (the full error twist, projected, would vanish as the free spin drifts

@@ -7,6 +7,7 @@
 
 use super::forward::{joint_axes_into, JointAxes};
 use super::model::{Joints, RobotModel};
+use super::reach::TaskMeasure;
 use super::reach::{orientation_threshold, reach_in_place, reach_measured, task_measure};
 use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
 use nalgebra::Vector3;
@@ -130,7 +131,7 @@ impl WarmStart {
         if self.evaluated_at != Some(previous) {
             joint_axes_into(model, &previous, &mut self.evals[self.current]);
         }
-        let (chosen, outcome, evaluated) = match self.predict_with_step(step) {
+        let (chosen, outcome, evaluated, measure) = match self.predict_with_step(step) {
             Some(predicted) => self.reach_predicted(
                 model,
                 config,
@@ -140,7 +141,7 @@ impl WarmStart {
                 &predicted,
             ),
             None => {
-                let (out, evaluated) = reach_in_place(
+                let (out, evaluated, measure) = reach_in_place(
                     model,
                     config,
                     target,
@@ -148,14 +149,14 @@ impl WarmStart {
                     &mut self.evals[self.current],
                     0,
                 );
-                (self.current, out, evaluated)
+                (self.current, out, evaluated, measure)
             }
         };
         self.current = chosen;
         self.evaluated_at = evaluated.then_some(outcome.joints);
         let (outcome, polish_iterations) = match polish {
             Some(polish) if outcome.status == ReachStatus::Converged => {
-                self.polish(model, polish, target, outcome)
+                self.polish(model, polish, target, outcome, measure)
             }
             _ => (outcome, 0),
         };
@@ -163,20 +164,23 @@ impl WarmStart {
         (outcome, polish_iterations)
     }
 
-    /// The polish of a converged `outcome`, from its evaluation (made again only if wrapping
-    /// moved its joints).
+    /// The polish of a converged `outcome`, from its evaluation and `measure` (made again only
+    /// if wrapping moved its joints).
     fn polish(
         &mut self,
         model: &RobotModel,
         polish: &ReachConfig,
         target: &Target,
         outcome: ReachOutcome,
+        measure: TaskMeasure,
     ) -> (ReachOutcome, u32) {
         let axes = &mut self.evals[self.current];
-        if self.evaluated_at != Some(outcome.joints) {
+        let (polished, evaluated, _) = if self.evaluated_at == Some(outcome.joints) {
+            reach_measured(model, polish, target, outcome.joints, axes, measure, 0)
+        } else {
             joint_axes_into(model, &outcome.joints, axes);
-        }
-        let (polished, evaluated) = reach_in_place(model, polish, target, outcome.joints, axes, 0);
+            reach_in_place(model, polish, target, outcome.joints, axes, 0)
+        };
         if polished.status != ReachStatus::Converged {
             self.evaluated_at = None;
             return (outcome, polished.iterations);
@@ -239,26 +243,30 @@ impl WarmStart {
         target: &Target,
         previous: &Joints,
         predicted: &Joints,
-    ) -> (usize, ReachOutcome, bool) {
+    ) -> (usize, ReachOutcome, bool, TaskMeasure) {
         let (plain, guess) = (self.current, 1 - self.current);
         joint_axes_into(model, predicted, &mut self.evals[guess]);
         let threshold = orientation_threshold(config);
         let at_guess = task_measure(&self.evals[guess].tool, target, config.task);
-        let at_plain = task_measure(&self.evals[plain].tool, target, config.task);
+        let guess_off = at_guess.relative(config, threshold);
         // Without a polish, at least one update from either start: a row left at a prediction
         // that happens to be within tolerance would carry its error into the next prediction,
         // and the errors would drift up to the tolerance; one update leaves a quarter of the
-        // prediction's (gain 0.75). A polish makes that update itself, with gain 1.
+        // prediction's (gain 0.75). A polish makes that update itself, with gain 1, and then a
+        // prediction within the tolerances needs no comparison: no start needs fewer updates,
+        // and the polish ends either at its own tolerance.
         let min_iterations = if polished { 0 } else { 1 };
-        let (chosen, start, measure) =
-            if at_guess.relative(config, threshold) <= at_plain.relative(config, threshold) {
-                self.predicted += 1;
-                (guess, *predicted, at_guess)
-            } else {
-                self.fell_back += 1;
-                (plain, *previous, at_plain)
-            };
-        let (outcome, evaluated) = reach_measured(
+        let at_plain = (!(polished && guess_off <= 1.0))
+            .then(|| task_measure(&self.evals[plain].tool, target, config.task))
+            .filter(|at_plain| at_plain.relative(config, threshold) < guess_off);
+        let (chosen, start, measure) = if let Some(at_plain) = at_plain {
+            self.fell_back += 1;
+            (plain, *previous, at_plain)
+        } else {
+            self.predicted += 1;
+            (guess, *predicted, at_guess)
+        };
+        let (outcome, evaluated, last) = reach_measured(
             model,
             config,
             target,
@@ -267,7 +275,7 @@ impl WarmStart {
             measure,
             min_iterations,
         );
-        (chosen, outcome, evaluated)
+        (chosen, outcome, evaluated, last)
     }
 }
 
