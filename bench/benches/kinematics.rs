@@ -93,7 +93,8 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
         })
     });
     // The planner's reach: the warm start predicted from the rows before (it carries them
-    // from call to call; the path is closed, so row 0 follows the last row).
+    // from call to call; the path is closed, so row 0 follows the last row), with the polish
+    // the planner gives each row of the (smooth) default job.
     for (name, prediction) in [
         ("deburr_warm_start_second_order", Prediction::SecondOrder),
         ("deburr_warm_start_first_order", Prediction::FirstOrder),
@@ -101,12 +102,17 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
     ] {
         let mut warm = WarmStart::new(prediction, *case.start(0));
         for row in 0..case.len() {
-            warm.reach(model, config, None, &case.targets[row]);
+            warm.reach(model, config, case.polish.as_ref(), &case.targets[row]);
         }
         group.bench_function(name, |b| {
             b.iter(|| {
                 let i = cycle.step();
-                warm.reach(model, config, None, black_box(&case.targets[i]))
+                warm.reach(
+                    model,
+                    config,
+                    case.polish.as_ref(),
+                    black_box(&case.targets[i]),
+                )
             })
         });
     }
@@ -172,7 +178,12 @@ fn pieces(c: &mut Criterion) {
                 let n = case.len();
                 let mut w = WarmStart::new(prediction, case.joints[(i + n - 4) % n]);
                 for back in (1..=3).rev() {
-                    w.reach(model, config, None, &case.targets[(i + n - back) % n]);
+                    w.reach(
+                        model,
+                        config,
+                        case.polish.as_ref(),
+                        &case.targets[(i + n - back) % n],
+                    );
                 }
                 w
             })

@@ -5,8 +5,19 @@ use crate::peers::{IkGeoPeer, KPeer};
 use crate::{time_per_call, timer_overhead_ns, PathCase, Timings};
 use deburr::kinematics::reach;
 use deburr::kinematics::seed::seed_reach;
-use deburr::kinematics::Joints;
+use deburr::job::planner::warm_start_for;
+use deburr::kinematics::{Joints, WarmStart};
 use std::hint::black_box;
+
+/// The planner's own reach along `case`'s rows in order: the warm start carried from row to
+/// row (the path is closed: row 0 follows the last), with the polish of the job's timing.
+fn planner_warm_start(case: &PathCase) -> WarmStart {
+    let mut warm = WarmStart::new(warm_start_for(case.config.task), *case.start(0));
+    for i in 0..case.len() {
+        warm.reach(&case.model, &case.config, case.polish.as_ref(), &case.targets[i]);
+    }
+    warm
+}
 
 /// One solver's line of the comparison table.
 #[derive(Clone, Debug)]
@@ -38,6 +49,16 @@ pub fn answers(case: &PathCase) -> Result<Vec<Answers>, String> {
     let k = KPeer::new(&case.model, &case.config);
     let geo = IkGeoPeer::new(&case.model)?;
     let rows = 0..case.len();
+    let mut warm = planner_warm_start(case);
+    let planner = rows
+        .clone()
+        .map(|i| {
+            Ok(warm
+                .reach(&case.model, &case.config, case.polish.as_ref(), &case.targets[i])
+                .0
+                .joints)
+        })
+        .collect();
     let deburr = rows
         .clone()
         .map(|i| Ok(reach(&case.model, &case.config, &case.targets[i], case.start(i)).joints))
@@ -69,6 +90,10 @@ pub fn answers(case: &PathCase) -> Result<Vec<Answers>, String> {
         .collect();
     Ok(vec![
         Answers {
+            solver: "deburr planner's reach (warm start)",
+            joints: planner,
+        },
+        Answers {
             solver: "deburr reach",
             joints: deburr,
         },
@@ -97,7 +122,11 @@ pub fn compare(case: &PathCase, passes: usize) -> Result<Vec<SolverLine>, String
     let (model, config) = (&case.model, &case.config);
     let n = case.len();
     let nothing = |_| {};
+    let mut warm = planner_warm_start(case);
     let timings = [
+        time_per_call(n, passes, nothing, |i| {
+            black_box(warm.reach(model, config, case.polish.as_ref(), &case.targets[i]));
+        }),
         time_per_call(n, passes, nothing, |i| {
             black_box(reach(model, config, &case.targets[i], case.start(i)));
         }),
@@ -153,18 +182,20 @@ pub fn compare(case: &PathCase, passes: usize) -> Result<Vec<SolverLine>, String
     Ok(lines)
 }
 
-/// The comparison as a markdown table, ratios to the first line (deburr's reach).
+/// The comparison as a markdown table, ratios to the first line (deburr's planner reach: the
+/// predicted warm start, with the polish; the other lines solve each row from the previous
+/// row's joints).
 pub fn format_table(case: &PathCase, lines: &[SolverLine]) -> String {
     let base = lines.first().map_or(1, |l| l.timings.quantile(0.5)).max(1) as f64;
     let mut out =
         format!(
-        "{} points per edge, {} poses x {} passes, each solve from the previous row's joints\n\n",
+        "{} points per edge, {} poses x {} passes; the planner's reach carries its warm start from row to row (with the smooth timing's polish), every other solve starts from the previous row's joints\n\n",
         case.points_per_edge,
         case.len(),
         lines.first().map_or(0, |l| l.timings.count() / case.len().max(1)),
     );
     out.push_str(
-        "| solver | median ns | p99 ns | p99.9 ns | max ns | ratio to deburr (median) | max position error m | max orientation error rad | max joint diff from deburr rad | failures |\n",
+        "| solver | median ns | p99 ns | p99.9 ns | max ns | ratio to deburr's planner reach (median) | max position error m | max orientation error rad | max joint diff from deburr rad | failures |\n",
     );
     out.push_str("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for l in lines {

@@ -40,6 +40,8 @@ pub struct PathCase {
     pub model: RobotModel,
     /// The reach parameters (SPEC section 4 defaults).
     pub config: ReachConfig,
+    /// The polish the planner gives each row of this job (the smooth timing's), if any.
+    pub polish: Option<ReachConfig>,
     /// Points per edge of the path.
     pub points_per_edge: u32,
     /// Target pose of each row of one turn.
@@ -74,9 +76,15 @@ impl PathCase {
             targets.push(row.target);
             joints.push(row.outcome.joints);
         }
+        let polish = JobSpec {
+            path: job.path_for(&model),
+            ..job
+        }
+        .polish();
         Ok(PathCase {
             model,
             config: job.reach,
+            polish,
             points_per_edge,
             targets,
             joints,
