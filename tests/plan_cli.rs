@@ -121,9 +121,15 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     );
     let iter_max = number(&report, "iterations.max");
     let iter_mean = number(&report, "iterations.mean");
-    // At rest at a corner the smooth timing's first rows are closer to the previous one than the
-    // tolerance, so a warm reach may need no iteration there (the mean can be just below 1).
-    assert!(0.5 <= iter_mean && iter_mean <= iter_max && (1.0..=25.0).contains(&iter_max));
+    let polish_mean = number(&report, "iterations.polish_mean");
+    // The predicted warm start (issue 13) lands within the tolerances on nearly every row of
+    // the smooth timing, so the reach itself rarely iterates; the polish's Newton step then does
+    // the update: about one iteration a row in all, and at least one on every row but a few.
+    assert!(iter_mean <= iter_max && (1.0..=25.0).contains(&iter_max));
+    assert!(
+        (0.5..=1.5).contains(&(iter_mean + polish_mean)),
+        "{iter_mean} + {polish_mean}"
+    );
 
     let model = RobotModel::m16ib();
     let t = trj::read_file(&dir.path().join("plan.trj"), Some(&model)).expect("plan re-reads");

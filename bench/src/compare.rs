@@ -3,9 +3,9 @@
 
 use crate::peers::{IkGeoPeer, KPeer};
 use crate::{time_per_call, timer_overhead_ns, PathCase, Timings};
+use deburr::job::planner::warm_start_for;
 use deburr::kinematics::reach;
 use deburr::kinematics::seed::seed_reach;
-use deburr::job::planner::warm_start_for;
 use deburr::kinematics::{Joints, WarmStart};
 use std::hint::black_box;
 
@@ -14,7 +14,12 @@ use std::hint::black_box;
 fn planner_warm_start(case: &PathCase) -> WarmStart {
     let mut warm = WarmStart::new(warm_start_for(case.config.task), *case.start(0));
     for i in 0..case.len() {
-        warm.reach(&case.model, &case.config, case.polish.as_ref(), &case.targets[i]);
+        warm.reach(
+            &case.model,
+            &case.config,
+            case.polish.as_ref(),
+            &case.targets[i],
+        );
     }
     warm
 }
@@ -54,7 +59,12 @@ pub fn answers(case: &PathCase) -> Result<Vec<Answers>, String> {
         .clone()
         .map(|i| {
             Ok(warm
-                .reach(&case.model, &case.config, case.polish.as_ref(), &case.targets[i])
+                .reach(
+                    &case.model,
+                    &case.config,
+                    case.polish.as_ref(),
+                    &case.targets[i],
+                )
                 .0
                 .joints)
         })

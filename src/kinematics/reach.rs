@@ -319,6 +319,22 @@ pub(crate) struct TaskMeasure {
     pub dq: Vector3<f64>,
 }
 
+/// Below this sine, [`asin_of_small`] sums the series instead of calling libm.
+const SMALL_SINE: f64 = 1e-2;
+
+/// `asin(x)` for the small errors of a converged reach: the series `x + x^3/6 + 3x^5/40 +
+/// 5x^7/112` below [`SMALL_SINE`] (the next term is under 1e-17 of x there, below one unit in
+/// the last place), libm's `asin` (clamped) above.
+#[inline(always)]
+fn asin_of_small(x: f64) -> f64 {
+    if x < SMALL_SINE {
+        let x2 = x * x;
+        x + x * x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0)))
+    } else {
+        asin_clamped(x)
+    }
+}
+
 impl TaskMeasure {
     /// The orientation error in radians, as reported ([`task_errors`]'s).
     #[inline(always)]
@@ -326,7 +342,7 @@ impl TaskMeasure {
         if task.frees_spin() {
             self.orientation
         } else {
-            asin_clamped(self.orientation)
+            asin_of_small(self.orientation)
         }
     }
 
@@ -820,6 +836,18 @@ mod tests {
         let q = configurations(&model).next().unwrap();
         let axes = joint_axes(&model, &q);
         assert!(free_spin_step(&model, &off, &axes, &q, &Vector6::zeros(), true).is_none());
+    }
+
+    #[test]
+    fn the_small_asin_is_libms_to_an_ulp() {
+        for k in 0..=200_000 {
+            let x = k as f64 * (1.5 * SMALL_SINE / 200_000.0);
+            let (ours, libm) = (asin_of_small(x), x.asin());
+            assert!(
+                (ours - libm).abs() <= f64::EPSILON * libm.abs(),
+                "{x}: {ours} vs {libm}"
+            );
+        }
     }
 
     #[test]
