@@ -394,11 +394,12 @@ fn fnv1a(path: &Path) -> (usize, u64) {
     (bytes.len(), h)
 }
 
-/// The full task's plan is byte for byte what the first version wrote (its files' size and
-/// FNV-1a hash, taken from the first version's `deburr plan` before the free-spin work), with the
-/// first version's timing (`--timing uniform`; the default is now the smooth timing). That plan
-/// enters every corner at full feed, beyond the joints' acceleration and jerk limits, so `plan`
-/// writes it and exits 1 saying so.
+/// The full task's plan with the first version's timing (`--timing uniform`; the default is now
+/// the smooth timing) is byte for byte what it was (its files' size and FNV-1a hash): the
+/// free-spin work left it as the first version wrote it; the hashes were taken again when the
+/// full task's warm start became the predicted one (issue 13), which moves every row within the
+/// tolerances. That plan enters every corner at full feed, beyond the joints' acceleration and
+/// jerk limits, so `plan` writes it and exits 1 saying so.
 #[test]
 fn the_full_task_plan_bytes_are_unchanged() {
     let dir = tempfile::tempdir().unwrap();
