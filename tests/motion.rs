@@ -341,7 +341,7 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("the plan asks more of the joints than their limits")
-            && err.contains("acceleration 4.325 x (joint 4, line 1401, 4 ms), jerk 59.402 x"),
+            && err.contains("acceleration 4.379 x (joint 4, line 1401, 4 ms), jerk 60.672 x"),
         "{err}"
     );
     let report: Value =
@@ -354,8 +354,10 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
     for j in 0..JOINTS {
         let a = number(&report, &format!("ratios.accel.per_joint.{j}")) * accel[j];
         let k = number(&report, &format!("ratios.jerk.per_joint.{j}")) * jerk[j];
+        // Within 2 %: each corner row lies where its reach ended within the tolerances, and the
+        // predicted warm start ends a little elsewhere than the first version's start did.
         assert!(
-            (a.to_degrees() - issue_accel[j]).abs() < 2.0,
+            (a.to_degrees() / issue_accel[j] - 1.0).abs() < 0.02,
             "J{}: {} deg/s^2",
             j + 1,
             a.to_degrees()
@@ -367,7 +369,9 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
             k.to_degrees()
         );
     }
-    // The rows are the first version's, and uniform: the same as the library's uniform targets.
+    // The rows are uniform, as the first version's (the predicted warm start of issue 13 lands
+    // within the same tolerances a little elsewhere, hence 4.379 x where the first version's rows
+    // gave 4.325 x): on the library's uniform targets.
     let t = trj::read_file(&dir.path().join("u.trj"), None).unwrap();
     let uniform = BlockPath::default();
     assert_eq!(uniform.spacing, Spacing::Uniform);
