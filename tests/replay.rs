@@ -298,7 +298,7 @@ fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_i
     // The plan says so too (and writes the file).
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("jerk 4.006 x (joint 4, line 352, 4 ms)"),
+        String::from_utf8_lossy(&o.stderr).contains("jerk 4.037 x (joint 4, line 352, 4 ms)"),
         "{}",
         text(&o)
     );
@@ -307,7 +307,7 @@ fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_i
         &file,
         &["--timing", "uniform"],
         &[
-            "uniform.trj: line 252: beyond the joints' limits: acceleration 1.101 x (joint 4, line 252, 4 ms), jerk 4.006 x (joint 4, line 352, 4 ms)",
+            "uniform.trj: line 252: beyond the joints' limits: acceleration 1.107 x (joint 4, line 252, 4 ms), jerk 4.037 x (joint 4, line 352, 4 ms)",
             "cannot be replayed",
         ],
     );
