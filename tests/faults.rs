@@ -10,6 +10,7 @@
 
 mod common;
 
+use common::observer::Observer;
 use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::iceoryx2::prelude::{
@@ -18,10 +19,7 @@ use deburr_ipc::iceoryx2::prelude::{
 use deburr_ipc::iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
-use deburr_ipc::{
-    build_config, create_node, open_feedback_service, ControllerFeedback, ControllerState,
-    FeedbackSubscriber, IpcService, Namespace, Role,
-};
+use deburr_ipc::{build_config, create_node, ControllerState, IpcService};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::Output;
@@ -70,80 +68,6 @@ fn number_after(text: &str, key: &str) -> Option<u64> {
         .take_while(|c| c.is_ascii_digit())
         .collect();
     digits.parse().ok()
-}
-
-/// The test's own reader of the controller's feedback, in the world's iceoryx2 prefix.
-struct Observer {
-    subscriber: FeedbackSubscriber,
-    last: Option<ControllerFeedback>,
-    // Dropped after the subscriber (fields drop in declaration order).
-    _node: Node<IpcService>,
-}
-
-impl Observer {
-    fn new(w: &World) -> Observer {
-        let config = build_config(None, Some(&w.prefix)).unwrap();
-        let node = create_node(&config, "test-observer").unwrap();
-        let ns = Namespace::new(&w.service).unwrap();
-        let subscriber = open_feedback_service(&node, &ns, Role::Observer)
-            .unwrap()
-            .subscriber()
-            .unwrap();
-        Observer {
-            subscriber,
-            last: None,
-            _node: node,
-        }
-    }
-
-    /// The newest feedback seen so far (reading what arrived since the last call).
-    fn poll(&mut self) -> Option<ControllerFeedback> {
-        if let Some(fb) = self.subscriber.latest().unwrap() {
-            self.last = Some(fb);
-        }
-        self.last
-    }
-
-    /// Waits until the controller reports `seq` or later consumed; returns that feedback.
-    fn wait_consumed(&mut self, seq: u64, timeout: Duration) -> ControllerFeedback {
-        let since = Instant::now();
-        loop {
-            if let Some(fb) = self.poll() {
-                if fb.last_consumed().is_some_and(|s| s >= seq) {
-                    return fb;
-                }
-            }
-            assert!(
-                since.elapsed() < timeout,
-                "the controller did not reach seq {seq} within {timeout:?}; last feedback {:?}",
-                self.last
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-
-    /// Waits until the feedback satisfies `pred`.
-    fn wait_for(
-        &mut self,
-        what: &str,
-        timeout: Duration,
-        pred: impl Fn(&ControllerFeedback) -> bool,
-    ) -> ControllerFeedback {
-        let since = Instant::now();
-        loop {
-            if let Some(fb) = self.poll() {
-                if pred(&fb) {
-                    return fb;
-                }
-            }
-            assert!(
-                since.elapsed() < timeout,
-                "no feedback with {what} within {timeout:?}; last feedback {:?}",
-                self.last
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
 }
 
 /// The controller's report of a whole job that was consumed to the end, in order.

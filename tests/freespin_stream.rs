@@ -7,13 +7,9 @@
 
 mod common;
 
+use common::observer::Observer;
 use common::{controller, json, planner, serial, text, trj_rows, World};
-use deburr_ipc::iceoryx2::node::Node;
-use deburr_ipc::{
-    build_config, create_node, open_feedback_service, ControllerFeedback, FeedbackSubscriber,
-    IpcService, Namespace, Role,
-};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -67,52 +63,6 @@ fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
     eprintln!("{stdout}");
 }
 
-/// The test's own reader of the controller's feedback, in the world's iceoryx2 prefix.
-struct Observer {
-    subscriber: FeedbackSubscriber,
-    last: Option<ControllerFeedback>,
-    // Dropped after the subscriber (fields drop in declaration order).
-    _node: Node<IpcService>,
-}
-
-impl Observer {
-    fn new(w: &World) -> Observer {
-        let config = build_config(None, Some(&w.prefix)).unwrap();
-        let node = create_node(&config, "test-observer").unwrap();
-        let ns = Namespace::new(&w.service).unwrap();
-        let subscriber = open_feedback_service(&node, &ns, Role::Observer)
-            .unwrap()
-            .subscriber()
-            .unwrap();
-        Observer {
-            subscriber,
-            last: None,
-            _node: node,
-        }
-    }
-
-    /// Waits until the controller reports `seq` or later consumed.
-    fn wait_consumed(&mut self, seq: u64, timeout: Duration) -> u64 {
-        let since = Instant::now();
-        loop {
-            if let Some(fb) = self.subscriber.latest().unwrap() {
-                self.last = Some(fb);
-            }
-            if let Some(consumed) = self.last.and_then(|fb| fb.last_consumed()) {
-                if consumed >= seq {
-                    return consumed;
-                }
-            }
-            assert!(
-                since.elapsed() < timeout,
-                "the controller did not reach seq {seq} within {timeout:?}; last feedback {:?}",
-                self.last
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-}
-
 #[test]
 fn a_killed_free_spin_planner_resumes_with_the_same_values() {
     let _serial = serial();
@@ -125,7 +75,7 @@ fn a_killed_free_spin_planner_resumes_with_the_same_values() {
     let mut consumed_at_kill = Vec::new();
     // Mid-turn of turn 2 and just after turn 3 started.
     for (i, at) in [620u64, 1210].into_iter().enumerate() {
-        consumed_at_kill.push(obs.wait_consumed(at, MINUTE));
+        consumed_at_kill.push(obs.wait_consumed(at, MINUTE).last_consumed().unwrap());
         p.signal(libc::SIGKILL);
         let out = p.wait(MINUTE);
         assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));

@@ -11,72 +11,20 @@
 
 mod common;
 
+use common::observer::Observer;
 use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
 use deburr::job::{BlockPath, JobSpec};
 use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
 use deburr::stream::source::{setpoint_of, PlanSource, SetpointSource};
-use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{
-    build_config, create_node, monotonic_ns, open_feedback_service, open_setpoint_service,
-    ControllerFeedback, ControllerState, FeedbackSubscriber, IpcService, Namespace, Role,
+    build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, Namespace,
+    Role,
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 const MINUTE: Duration = Duration::from_secs(60);
-
-/// The test's reader of the controller's feedback, in the world's iceoryx2 prefix.
-struct Observer {
-    subscriber: FeedbackSubscriber,
-    last: Option<ControllerFeedback>,
-    _node: Node<IpcService>,
-}
-
-impl Observer {
-    fn new(w: &World) -> Observer {
-        let config = build_config(None, Some(&w.prefix)).unwrap();
-        let node = create_node(&config, "test-observer").unwrap();
-        let ns = Namespace::new(&w.service).unwrap();
-        let subscriber = open_feedback_service(&node, &ns, Role::Observer)
-            .unwrap()
-            .subscriber()
-            .unwrap();
-        Observer {
-            subscriber,
-            last: None,
-            _node: node,
-        }
-    }
-
-    fn wait_for(
-        &mut self,
-        what: &str,
-        pred: impl Fn(&ControllerFeedback) -> bool,
-    ) -> ControllerFeedback {
-        let since = Instant::now();
-        loop {
-            if let Some(fb) = self.subscriber.latest().unwrap() {
-                self.last = Some(fb);
-            }
-            if let Some(fb) = self.last.filter(|fb| pred(fb)) {
-                return fb;
-            }
-            assert!(
-                since.elapsed() < MINUTE,
-                "no feedback with {what}; last {:?}",
-                self.last
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-
-    fn wait_consumed(&mut self, seq: u64) -> ControllerFeedback {
-        self.wait_for(&format!("seq {seq} consumed"), |fb| {
-            fb.last_consumed().is_some_and(|s| s >= seq)
-        })
-    }
-}
 
 /// The rows of a .trj file and its dt, read with the library's strict reader.
 fn commanded(path: &Path) -> (Vec<Joints>, f64) {
@@ -192,10 +140,10 @@ fn planner_paused_past_ring_and_reserve_the_arm_stops_on_the_path_and_resumes() 
         &["--lookahead", "16", "--record-commanded", cmd_arg],
     ));
     let p = w.spawn(planner(&w, "planner", &["--lookahead", "16"]));
-    obs.wait_consumed(500);
+    obs.wait_consumed(500, MINUTE);
     p.signal(libc::SIGSTOP);
     // 16 setpoints of ring and 35 of reserve last about 100 ms at 2 ms: then it stops.
-    obs.wait_for("the controller holding", |fb| {
+    obs.wait_for("the controller holding", MINUTE, |fb| {
         fb.state() == Ok(ControllerState::Holding) && fb.underruns > 0
     });
     std::thread::sleep(Duration::from_millis(1500));
@@ -363,9 +311,9 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
             text(&out)
         );
     };
-    obs.wait_consumed(300);
+    obs.wait_consumed(300, MINUTE);
     feed("30");
-    obs.wait_consumed(600);
+    obs.wait_consumed(600, MINUTE);
     feed("100");
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);

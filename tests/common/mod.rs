@@ -8,6 +8,7 @@
 
 pub mod alloc;
 pub mod bad_input;
+pub mod observer;
 pub mod stmo;
 
 use std::path::{Path, PathBuf};
