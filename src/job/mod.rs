@@ -4,6 +4,7 @@
 
 pub mod check;
 pub mod config;
+mod closed_turn;
 pub(crate) mod fingerprint;
 pub mod path;
 pub mod planner;
@@ -16,6 +17,7 @@ pub use check::{
 };
 pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
 pub use path::{BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
-pub use planner::{ClosedTurn, JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
+pub use closed_turn::ClosedTurn;
+pub use planner::{JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
 pub use setting::InvalidValue;
 pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};
