@@ -112,7 +112,7 @@ fn path_point_and_axis(
     let (x, y) = match ramp {
         None => (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)),
         Some(ramp) => {
-            let u = deburr::job::path::smooth_arc_fraction(f, ramp);
+            let u = deburr::job::smooth_arc_fraction(f, ramp);
             // Moving coordinate w (from the centre) and the fixed one, f0.
             let (wa, wb, f0) = if a.0 == b.0 {
                 (a.1 - 1.0, b.1 - 1.0, a.0)

@@ -3,7 +3,7 @@
 //! finite differences of forward kinematics, and the reach step's outcomes (convergence from
 //! perturbed solutions, honest budget exhaustion, free spin), plus the seed Jacobian's defect.
 
-use deburr::kinematics::seed::seed_mgd;
+use deburr::kinematics::seed_mgd;
 use deburr::kinematics::{
     forward, frames, jacobian, pose_and_jacobian, reach, Joints, ReachConfig, ReachStatus,
     RobotModel, Target, TaskMode, JOINTS,

@@ -10,8 +10,8 @@ use common::stmo::{RobotSim, WaypointJob};
 use deburr::alloc_count::CountingAllocator;
 use deburr::job::{JobSpec, Planner};
 use deburr::kinematics::{Joints, RobotModel};
-use deburr::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
-use deburr::link::session::{SessionState, StopReason};
+use deburr::link::{LinkError, LinkOptions, LinkOutcome, RobotLink};
+use deburr::link::{SessionState, StopReason};
 use fanuc_ucl::stmo::proto::{RobotStatusPacket, RxPackets};
 use std::net::UdpSocket;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -322,7 +322,7 @@ fn a_job_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
     // The robot's J1 acceleration table is a fifth of the model's.
     let dir = tempfile::tempdir().unwrap();
     let slow = dir.path().join("slow.toml");
-    let text = deburr::kinematics::model::M16IB_TOML.replacen(
+    let text = deburr::kinematics::M16IB_TOML.replacen(
         "max_accel_deg_s2 = 330.0",
         "max_accel_deg_s2 = 66.0",
         1,
@@ -424,7 +424,7 @@ fn a_robot_fault_stops_the_link_and_says_the_robot_stopped_taking_commands() {
     // The robot's J1 jerk limit is a tenth of the model's, and the job is not checked first.
     let dir = tempfile::tempdir().unwrap();
     let strict = dir.path().join("strict.toml");
-    let text = deburr::kinematics::model::M16IB_TOML.replacen(
+    let text = deburr::kinematics::M16IB_TOML.replacen(
         "max_jerk_deg_s3 = 1650.0",
         "max_jerk_deg_s3 = 165.0",
         1,

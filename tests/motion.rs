@@ -424,7 +424,7 @@ fn a_stop_from_full_scale_keeps_within_the_limits_on_the_default_plan() {
         let row = tau / DT;
         let e = ((row / n).floor() as u64 % 4) as u32;
         let x = (row / n).fract();
-        path.point_on_edge(e, deburr::job::path::smooth_arc_fraction(x, ramp_fraction))
+        path.point_on_edge(e, deburr::job::smooth_arc_fraction(x, ramp_fraction))
     };
     for stop_row in [50usize, 195, jerk_peak_row] {
         let mut ts = TimeScale::new(bounds, 1.0);

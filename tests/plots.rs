@@ -9,7 +9,7 @@ mod common;
 use common::{deburr, World};
 use deburr::job::{JobSpec, Planner};
 use deburr::kinematics::RobotModel;
-use deburr::report::latency::{HistogramReport, Latencies};
+use deburr::report::{HistogramReport, Latencies};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;

@@ -16,7 +16,7 @@ use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World
 use deburr::job::{BlockPath, JobSpec};
 use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
-use deburr::stream::source::{setpoint_of, PlanSource, SetpointSource};
+use deburr::stream::{setpoint_of, PlanSource, SetpointSource};
 use deburr_ipc::{
     build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, Namespace,
     Role,

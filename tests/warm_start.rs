@@ -11,7 +11,7 @@
 //!
 //! and a planner resumed at any row yields the rows of an uninterrupted one, bit for bit.
 
-use deburr::job::planner::POLISH;
+use deburr::job::POLISH;
 use deburr::job::{JobSpec, Planner, Timing};
 use deburr::kinematics::{Prediction, ReachStatus, RobotModel, WarmStart};
 

@@ -11,8 +11,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use deburr::job::Planner;
-use deburr::kinematics::reach::{solve6, wrist_split_step};
-use deburr::kinematics::seed::seed_reach;
+use deburr::kinematics::{solve6, wrist_split_step};
+use deburr::kinematics::seed_reach;
 use deburr::kinematics::{
     forward, joint_axes, pose_and_jacobian, reach, task_errors, Prediction, RobotModel, TaskMode,
     WarmStart,
@@ -134,7 +134,7 @@ fn pieces(c: &mut Criterion) {
             let dp = (case.targets[i].position - a.tool.position) * config.gain;
             let q = a.tool.rotation;
             let qf = case.targets[i].rotation;
-            let dq = deburr::kinematics::forward::orientation_error_vector(&q, &qf) * config.gain;
+            let dq = deburr::kinematics::orientation_error_vector(&q, &qf) * config.gain;
             Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z)
         })
         .collect();

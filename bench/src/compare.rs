@@ -3,9 +3,9 @@
 
 use crate::peers::{IkGeoPeer, KPeer};
 use crate::{time_per_call, timer_overhead_ns, PathCase, Timings};
-use deburr::job::planner::warm_start_for;
+use deburr::job::warm_start_for;
 use deburr::kinematics::reach;
-use deburr::kinematics::seed::seed_reach;
+use deburr::kinematics::seed_reach;
 use deburr::kinematics::{Joints, WarmStart};
 use std::hint::black_box;
 

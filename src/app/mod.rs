@@ -13,7 +13,12 @@
 //! Arrows: `app` imports `stream`, `report`, `job`, `kinematics` and `trj`; nothing in the
 //! library imports `app` (the command line does).
 
-pub mod controller;
-pub mod files;
-pub mod planner;
-pub mod two_process;
+pub(crate) mod controller;
+pub(crate) mod files;
+pub(crate) mod planner;
+pub(crate) mod two_process;
+
+pub use controller::{run_controller, ControllerOutputs};
+pub use files::{write_atomically, OutputError};
+pub use planner::{run_streaming_planner, PlannerInput, PlannerRunError};
+pub use two_process::{dry_run_speed_check, run_both, PlannerChild, TwoProcessError, TwoProcessRun};

@@ -45,7 +45,7 @@ impl ControllerCmd {
         };
         let stream = self.service.stream(&cfg, self.controller.period_ms)?;
         let options = self.controller.options_for(&stream, speed_check)?;
-        let (report, totals) = deburr::app::controller::run_controller(&model, &options, true)?;
+        let (report, totals) = deburr::app::run_controller(&model, &options, true)?;
         self.controller.outputs().write(&report, &totals)?;
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);

@@ -7,14 +7,14 @@ use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use deburr::app::two_process::{self, PlannerChild, TwoProcessRun};
+use deburr::app::{self, run_both, PlannerChild, TwoProcessRun};
 use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
 use deburr::offline;
-use deburr::report::soak::PlannerExit;
-use deburr::report::stream::ControllerReport;
-use deburr::stream::controller::ControllerOptions;
-use deburr::stream::planner_core::PlannerError;
+use deburr::report::PlannerExit;
+use deburr::report::ControllerReport;
+use deburr::stream::ControllerOptions;
+use deburr::stream::PlannerError;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -82,7 +82,7 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
 /// The speed-check period of a dry run (the plan's dt when the stream runs faster than it),
 /// said on stderr.
 fn dry_run_speed_check(period: Duration, dt: f64) -> Option<Duration> {
-    let check = two_process::dry_run_speed_check(period, dt);
+    let check = app::dry_run_speed_check(period, dt);
     if let Some(dt) = check {
         eprintln!(
             "demo: dry run {:.1}x faster than real time: steps are checked against the speed limits over the plan's dt of {} ms",
@@ -196,7 +196,7 @@ impl DemoCmd {
             report,
             totals,
             planner: planner_exit,
-        } = two_process::run_both(&child, &stream, &model, &options)?;
+        } = run_both(&child, &stream, &model, &options)?;
         self.controller.outputs().write(&report, &totals)?;
         if let Some(line) = planner_bursts(&planner_report) {
             println!("{line}");

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 use deburr::job::{PathCheck, Tolerances};
 use deburr::kinematics::TaskMode;
 use deburr::report::plot::{
-    self, errors, joints, latency, robot, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
+    self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
     LatencyReport, RobotPlot,
 };
 use deburr::trj::Trajectory;
@@ -158,9 +158,9 @@ impl PlotCmd {
         match self.what {
             PlotWhat::Joints(a) => {
                 let size = a.out.resolve(if a.derivatives {
-                    joints::SIZE_WITH_DERIVATIVES
+                    JointsPlot::SIZE_WITH_DERIVATIVES
                 } else {
-                    joints::SIZE
+                    JointsPlot::SIZE
                 })?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
@@ -175,13 +175,13 @@ impl PlotCmd {
                 done(&a.out.out, size)
             }
             PlotWhat::Robot(a) => {
-                let size = a.out.resolve(robot::SIZE)?;
+                let size = a.out.resolve(RobotPlot::SIZE)?;
                 let at = a.at.as_deref().map(parse_fractions).transpose()?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let layout = a.input.layout(&model, &t, TaskMode::Full);
                 let at =
-                    at.unwrap_or_else(|| robot::default_moments(t.rows.len(), layout.as_ref()));
+                    at.unwrap_or_else(|| default_moments(t.rows.len(), layout.as_ref()));
                 let picture = RobotPlot {
                     model: &model,
                     trajectory: &t,
@@ -194,7 +194,7 @@ impl PlotCmd {
                 done(&a.out.out, size)
             }
             PlotWhat::Latency(a) => {
-                let size = a.out.resolve(latency::SIZE)?;
+                let size = a.out.resolve(LatencyPlot::SIZE)?;
                 let reports = a
                     .reports
                     .iter()
@@ -210,7 +210,7 @@ impl PlotCmd {
                 done(&a.out.out, size)
             }
             PlotWhat::Errors(a) => {
-                let size = a.out.resolve(errors::SIZE)?;
+                let size = a.out.resolve(ErrorsPlot::SIZE)?;
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(&model, &t, a.task) else {

@@ -4,8 +4,8 @@
 use super::common::load_model;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use deburr::app::files::write_atomically;
-use deburr::link::emulator::{udp, DropRule, Emulator, EmulatorConfig};
+use deburr::app::write_atomically;
+use deburr::link::{serve_emulator, ServeOptions, DropRule, Emulator, EmulatorConfig};
 use deburr::trj;
 use std::io::Write;
 use std::net::{IpAddr, SocketAddr, UdpSocket};
@@ -146,7 +146,7 @@ impl RobotSimCmd {
             .map_err(|e| anyhow::anyhow!("the robot cannot be set up: {e}"))?;
         let socket =
             UdpSocket::bind(listen).with_context(|| format!("cannot listen on {listen} (UDP)"))?;
-        deburr::stream::signals::install();
+        deburr::stream::install_stop_handlers();
         if let Some(p) = self.rt_priority {
             real_time(p);
         }
@@ -162,12 +162,12 @@ impl RobotSimCmd {
             println!("robot-sim: client {addr}");
             let _ = std::io::stdout().flush();
         };
-        udp::serve(
+        serve_emulator(
             &socket,
             &mut emulator,
-            udp::ServeOptions {
+            ServeOptions {
                 client_timeout: Duration::from_secs_f64(self.client_timeout_s),
-                stop_requested: &deburr::stream::signals::stop_requested,
+                stop_requested: &deburr::stream::stop_requested,
                 on_client: &mut on_client,
             },
         )

@@ -9,9 +9,9 @@ use super::demo::{planner_child, two_process_job, TwoProcessJob};
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
-use deburr::app::files::write_atomically;
-use deburr::app::two_process::{run_both, TwoProcessRun};
-use deburr::report::soak::{judge, PlannerExit, SoakReport};
+use deburr::app::write_atomically;
+use deburr::app::{run_both, TwoProcessRun};
+use deburr::report::{judge, PlannerExit, SoakReport};
 use std::path::Path;
 use std::process::ExitCode;
 

@@ -3,10 +3,10 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use deburr::app::controller::ControllerOutputs;
+use deburr::app::ControllerOutputs;
 use deburr::job::{JobConfig, StreamConfig, StreamOverrides};
-use deburr::stream::controller::ControllerOptions;
-use deburr::stream::rt::RtRequest;
+use deburr::stream::ControllerOptions;
+use deburr::stream::RtRequest;
 use std::path::PathBuf;
 use std::time::Duration;
 

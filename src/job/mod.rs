@@ -2,22 +2,24 @@
 //! step (exact and seed profiles), yielding one solved setpoint at a time, the one check of rows
 //! against the path, and the job config file.
 
-pub mod check;
-pub mod config;
+pub(crate) mod check;
+pub(crate) mod config;
 mod closed_turn;
 pub(crate) mod fingerprint;
-pub mod path;
-pub mod planner;
-pub mod setting;
-pub mod timing;
+pub(crate) mod path;
+pub(crate) mod planner;
+pub(crate) mod setting;
+pub(crate) mod timing;
 
 pub use check::{
     spin_about_tool_axis, trajectory_stats, whole_turns, PathCheck, PoseError, SpinTrack, SpinUsed,
     Tolerances, TrajectoryStats,
 };
 pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
-pub use path::{BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
+pub use path::{smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
 pub use closed_turn::ClosedTurn;
-pub use planner::{JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
+pub use planner::{
+    warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS,
+};
 pub use setting::InvalidValue;
 pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};

@@ -2,18 +2,25 @@
 //! Pure math on nalgebra fixed-size types: it imports nothing else of the project and does no
 //! I/O, logging or allocation on its hot paths.
 
-pub mod forward;
-pub mod model;
+pub(crate) mod forward;
+pub(crate) mod model;
 mod names;
-pub mod reach;
-pub mod seed;
+pub(crate) mod reach;
+pub(crate) mod seed;
 mod trig;
-pub mod warm_start;
+pub(crate) mod warm_start;
 
 pub use forward::{
-    forward, frames, jacobian, joint_axes, pose_and_jacobian, Frames, JointAxes, Pose,
+    forward, frames, jacobian, joint_axes, orientation_error_vector, pose_and_jacobian, Frames,
+    JointAxes, Pose,
 };
-pub use model::{DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS};
+pub use model::{
+    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS, M16IB_TOML,
+};
 pub use names::UnknownName;
-pub use reach::{reach, task_errors, ReachConfig, ReachOutcome, ReachStatus, Target, TaskMode};
+pub use reach::{
+    reach, solve6, task_errors, wrist_split_step, ReachConfig, ReachOutcome, ReachStatus, Target,
+    TaskMode,
+};
+pub use seed::{seed_mgd, seed_reach};
 pub use warm_start::{Prediction, WarmStart};

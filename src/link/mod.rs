@@ -63,9 +63,19 @@
 //!   Its socket is connected to the robot's address, so the kernel drops datagrams from any other
 //!   sender before the driver sees them.
 
-pub mod approach;
-pub mod client;
-pub mod emulator;
-pub mod limits;
-pub mod session;
-pub mod telemetry;
+pub(crate) mod approach;
+pub(crate) mod client;
+pub(crate) mod emulator;
+pub(crate) mod limits;
+pub(crate) mod session;
+pub(crate) mod telemetry;
+
+pub use approach::JointMove;
+pub use client::{
+    parse_robot_link, DriverCounts, LinkEnd, LinkError, LinkOptions, LinkOutcome, LinkReport,
+    RobotLink,
+};
+pub use emulator::udp::{serve as serve_emulator, ServeOptions};
+pub use emulator::{DropRule, Emulator, EmulatorConfig, EmulatorReport};
+pub use limits::{AxisLimits, MotionCheck};
+pub use session::{CyclePosition, CycleSource, Session, SessionState, StatusView, StopReason};

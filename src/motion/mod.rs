@@ -10,11 +10,11 @@
 //! I/O or logging, and allocates nothing per step (the interpolator's window and the meters are
 //! fixed-size arrays).
 
-pub mod check;
-pub mod interpolate;
-pub mod ratios;
-pub mod streaming;
-pub mod time_scale;
+pub(crate) mod check;
+pub(crate) mod interpolate;
+pub(crate) mod ratios;
+pub(crate) mod streaming;
+pub(crate) mod time_scale;
 
 pub use check::{motion_check, MotionCheck, RatioPeak, RatioSet};
 pub use interpolate::{

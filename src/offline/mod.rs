@@ -3,8 +3,8 @@
 //! file against the robot and the path ([`check`]). They wire `job`, `report` and `trj`
 //! together; nothing of the library imports them.
 
-pub mod check;
-pub mod plan;
+pub(crate) mod check;
+pub(crate) mod plan;
 
 pub use check::{check_trajectory, CheckReport};
 pub use plan::{plan, Plan, PlanFault, PlanReport, PlanRequestError, MAX_PLAN_ROWS};

@@ -1,12 +1,14 @@
 //! Reports: statistics of a trajectory against its targets, latency histograms and their JSON.
 
-pub mod hgrm;
-pub mod latency;
-pub mod motion;
+pub(crate) mod hgrm;
+pub(crate) mod latency;
+pub(crate) mod motion;
 pub mod plot;
-pub mod soak;
-pub mod stream;
-pub mod summary;
+pub(crate) mod soak;
+pub(crate) mod stream;
+pub(crate) mod summary;
 
-pub use latency::{Latencies, LatencySummary};
+pub use latency::{HistogramReport, Latencies, LatencySummary};
+pub use soak::{judge, PlannerExit, SoakReport, SoakVerdict};
+pub use stream::ControllerReport;
 pub use summary::{trajectory_stats, PathCheck, PoseError, SpinUsed, Tolerances, TrajectoryStats};

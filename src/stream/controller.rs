@@ -154,7 +154,7 @@ fn run_tick_loop(
     feed: &FeedListener,
     records: &ArrayQueue<TickRecord>,
 ) -> ControllerRun {
-    signals::install();
+    signals::install_stop_handlers();
     // SCHED_OTHER threads get 50 µs of timer slack by default, which the kernel may add to every
     // wake-up of the ticker (SCHED_FIFO ignores it); the tick wants its deadline exactly.
     // SAFETY: prctl on the calling thread with an integer argument.

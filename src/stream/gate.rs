@@ -139,11 +139,6 @@ impl SetpointGate {
         self.expected_seq
     }
 
-    /// The last accepted joints (what the arm holds).
-    pub fn last_accepted(&self) -> Option<&[f64; JOINTS]> {
-        self.last.as_ref()
-    }
-
     /// Judges `sp` without changing the gate.
     pub fn check(&self, sp: &Setpoint) -> Verdict {
         if let Some(job) = self.job {

@@ -20,15 +20,30 @@
 //! [`source`](crate::stream::source)) allocate nothing once warmed up; the counting allocator of
 //! the binary proves it in every report.
 
-pub mod codes;
-pub mod controller;
-pub mod controller_core;
-pub mod feed;
-pub mod feedback;
-pub mod gate;
-pub mod planner;
-pub mod planner_core;
-pub mod replay;
-pub mod rt;
-pub mod signals;
-pub mod source;
+pub(crate) mod codes;
+pub(crate) mod controller;
+pub(crate) mod controller_core;
+pub(crate) mod feed;
+pub(crate) mod feedback;
+pub(crate) mod gate;
+pub(crate) mod planner;
+pub(crate) mod planner_core;
+pub(crate) mod replay;
+pub(crate) mod rt;
+pub(crate) mod signals;
+pub(crate) mod source;
+
+pub use controller::ControllerOptions;
+pub use controller_core::{
+    Command, ControllerConfig, ControllerCore, Ending, MotionState, StopReason, TickInput,
+    TickOutput, TickRecord,
+};
+pub use planner::PlannerOptions;
+pub use planner_core::{
+    default_refill_below, Ledger, PlannerAction, PlannerConfig, PlannerCore, PlannerError, PlannerEvent,
+    SendOutcome, Unconfirmed, Waiting,
+};
+pub use replay::{replay_fingerprint, ReplayCheck, ReplayError, ReplaySource};
+pub use rt::RtRequest;
+pub use signals::{install_stop_handlers, stop_requested};
+pub use source::{setpoint_of, PlanSource, SetpointSource};

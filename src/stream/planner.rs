@@ -124,7 +124,7 @@ pub fn run_planner(
     source: &mut dyn SetpointSource,
     options: &PlannerOptions,
 ) -> Result<PlannerSummary, PlannerError> {
-    signals::install();
+    signals::install_stop_handlers();
     let config = build_config(options.iox_config.as_deref(), None)?;
     let node = create_node(&config, "deburr-planner")?;
     let setpoints =

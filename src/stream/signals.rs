@@ -9,7 +9,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 }
 
 /// Installs the SIGINT and SIGTERM handlers that set the stop flag.
-pub fn install() {
+pub fn install_stop_handlers() {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);

@@ -2,9 +2,9 @@
 //! as a real `deburr robot-sim` process, and a jerk-limited joint trajectory to stream.
 
 use deburr::kinematics::{Joints, RobotModel, JOINTS};
-use deburr::link::approach::JointMove;
-use deburr::link::limits::AxisLimits;
-use deburr::link::session::{CyclePosition, CycleSource};
+use deburr::link::JointMove;
+use deburr::link::AxisLimits;
+use deburr::link::{CyclePosition, CycleSource};
 use std::io::{BufRead, BufReader};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! `link_turnaround`: the Stream Motion link's turnaround (robot status received to the command
 //! for that cycle sent, as fanuc_ucl's driver thread does it, measured by the link's telemetry
-//! sink) and the status inter-arrival, with the real link client (`deburr::link::client`)
+//! sink) and the status inter-arrival, with the real link client (`deburr::link::RobotLink`)
 //! streaming a jerk-limited job to the robot emulator in another process (this binary
 //! re-executed with `--role robot`, the same code as `deburr robot-sim`) over loopback UDP.
 //!
@@ -14,11 +14,11 @@ mod load;
 
 use clap::{Parser, ValueEnum};
 use deburr::kinematics::{Joints, RobotModel, JOINTS};
-use deburr::link::approach::JointMove;
-use deburr::link::client::{LinkOptions, RobotLink};
-use deburr::link::emulator::{udp, Emulator, EmulatorConfig};
-use deburr::link::limits::AxisLimits;
-use deburr::link::session::{CyclePosition, CycleSource};
+use deburr::link::JointMove;
+use deburr::link::{LinkOptions, RobotLink};
+use deburr::link::{serve_emulator, ServeOptions, Emulator, EmulatorConfig};
+use deburr::link::AxisLimits;
+use deburr::link::{CyclePosition, CycleSource};
 use load::children::{self, WaitError};
 use load::stress::{self, LoadChoice};
 use load::{interrupt, machine, us};
@@ -147,10 +147,10 @@ fn robot(args: &Args) -> Result<(), String> {
     }
     let socket = UdpSocket::bind(SocketAddr::new(listen, 60015)).map_err(|e| e.to_string())?;
     println!("listening");
-    udp::serve(
+    serve_emulator(
         &socket,
         &mut emulator,
-        udp::ServeOptions {
+        ServeOptions {
             client_timeout: Duration::from_secs(3),
             stop_requested: &|| false,
             on_client: &mut |_| {},

@@ -23,7 +23,4 @@ mod schema;
 mod tests;
 mod write;
 
-pub use schema::{
-    ConfigError, JobConfig, StreamConfig, StreamOverrides, DEFAULT_PERIOD_MS, MAX_PERIOD_MS,
-    MIN_PERIOD_MS,
-};
+pub use schema::{ConfigError, JobConfig, StreamConfig, StreamOverrides};

@@ -5,12 +5,9 @@
 //!
 //! How the smooth law's ramps are chosen is [`ramp`]'s.
 
-pub mod ramp;
+pub(crate) mod ramp;
 
-pub use ramp::{
-    smooth_ramp, smooth_ramp_cached, RampChoice, FALLBACK_RAMP, GRID, MIN_RAMP_ROWS, TARGET_RATIO,
-    TARGET_SPEED_RATIO, WITHIN_LIMITS_RATIO,
-};
+pub use ramp::{smooth_ramp_cached, RampChoice};
 
 use super::path::{BlockPath, Spacing};
 use super::planner::{JobSpec, Profile};

@@ -37,7 +37,7 @@
 //! robot's tables varying with the Cartesian speed or the payload.
 
 mod types;
-pub mod udp;
+pub(crate) mod udp;
 
 pub use types::{DropRule, EmulatorConfig, EmulatorReport, Fault};
 

@@ -22,9 +22,6 @@ pub struct ErrorsPlot<'a> {
     pub title: String,
 }
 
-/// Default picture size in pixels.
-pub const SIZE: (u32, u32) = (1600, 1000);
-
 const Y_LABELS: u32 = 96;
 const RIGHT: u32 = 24;
 const LEFT: u32 = 12;
@@ -219,4 +216,9 @@ impl ErrorsPlot<'_> {
         )))?;
         Ok(())
     }
+}
+
+impl ErrorsPlot<'_> {
+    /// Default picture size in pixels.
+    pub const SIZE: (u32, u32) = (1600, 1000);
 }

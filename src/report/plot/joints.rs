@@ -28,11 +28,6 @@ pub struct JointsPlot<'a> {
     pub derivatives: bool,
 }
 
-/// Default picture size in pixels.
-pub const SIZE: (u32, u32) = (1600, 1300);
-/// Default picture size with the derivative strips.
-pub const SIZE_WITH_DERIVATIVES: (u32, u32) = (1600, 1700);
-
 const Y_LABELS: u32 = 86;
 const GAUGE: u32 = 170;
 const RIGHT: u32 = 16;
@@ -468,4 +463,11 @@ where
         }
     }
     Ok(())
+}
+
+impl JointsPlot<'_> {
+    /// Default picture size in pixels.
+    pub const SIZE: (u32, u32) = (1600, 1300);
+    /// Default picture size with the derivative strips.
+    pub const SIZE_WITH_DERIVATIVES: (u32, u32) = (1600, 1700);
 }

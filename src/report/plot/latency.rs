@@ -123,9 +123,6 @@ pub struct LatencyPlot {
     pub log_y: bool,
 }
 
-/// Default picture size in pixels.
-pub const SIZE: (u32, u32) = (1600, 800);
-
 /// x of a quantile on the `log10(1/(1-q))` axis; q = 1 sits at the data's resolution.
 fn x_of(q: f64, count: u64) -> f64 {
     let top = (count.max(10) as f64).log10();
@@ -396,4 +393,9 @@ mod tests {
         assert!((x_of(0.999, 1_000_000) - 3.0).abs() < 1e-9);
         assert_eq!(x_of(1.0, 1000), 3.0);
     }
+}
+
+impl LatencyPlot {
+    /// Default picture size in pixels.
+    pub const SIZE: (u32, u32) = (1600, 800);
 }

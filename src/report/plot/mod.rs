@@ -1,14 +1,14 @@
 //! Pictures of plans and reports, drawn with plotters into PNG or SVG files: the joint angles
-//! against time ([`joints`]), the arm over the block in 3-D ([`robot`], drawn by the small 3-D
-//! renderer in `scene`), the path errors against
-//! the tolerances ([`errors`]) and the latency percentile plots of controller reports
-//! ([`latency`]). The text is set in DejaVu Sans compiled into the binary, so no system font is
+//! against time ([`JointsPlot`]), the arm over the block in 3-D ([`RobotPlot`], drawn by the
+//! small 3-D renderer in `scene`), the path errors against the tolerances ([`ErrorsPlot`]) and
+//! the latency percentile plots of controller reports ([`LatencyPlot`]); each is a [`Picture`]
+//! that [`render`] writes. The text is set in DejaVu Sans compiled into the binary, so no system font is
 //! needed.
 
-pub mod errors;
-pub mod joints;
-pub mod latency;
-pub mod robot;
+mod errors;
+mod joints;
+mod latency;
+mod robot;
 mod scene;
 mod style;
 
@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 pub use errors::ErrorsPlot;
 pub use joints::JointsPlot;
 pub use latency::{LatencyPlot, LatencyReport};
-pub use robot::RobotPlot;
+pub use robot::{default_moments, RobotPlot};
 
 /// The result of drawing onto a backend (plotters' errors, boxed).
 pub type DrawResult = Result<(), Box<dyn std::error::Error>>;

@@ -31,9 +31,6 @@ pub struct RobotPlot<'a> {
     pub title: String,
 }
 
-/// Default picture size in pixels.
-pub const SIZE: (u32, u32) = (1600, 1200);
-
 /// Camera azimuth (from +x about z) and elevation, degrees: looking at the arm's left side with
 /// the block behind and to the right.
 const AZIMUTH_DEG: f64 = -28.0;
@@ -461,4 +458,9 @@ fn floor_grid(arms: &[(f64, usize, ArmPoints)], block: &BlockPath) -> Vec<Vec<Ve
         y += step;
     }
     lines
+}
+
+impl RobotPlot<'_> {
+    /// Default picture size in pixels.
+    pub const SIZE: (u32, u32) = (1600, 1200);
 }

@@ -60,9 +60,8 @@ mod motion_tests;
 mod tests;
 
 pub use command::{
-    stop_bounds, Command, CommandStage, MotionState, ReserveInfo, StopReason, BOUNDS_MARGIN,
-    MAX_RESERVE, PLAN_ACCEL_JERK_SHARE, PLAN_SPEED_SHARE, RECOVERY_SCALE, RECOVER_AFTER,
-    RESERVE_SLACK,
+    Command, CommandStage, MotionState, ReserveInfo, StopReason, PLAN_ACCEL_JERK_SHARE,
+    PLAN_SPEED_SHARE,
 };
 
 use super::gate::{Rejection, SetpointGate, Verdict};

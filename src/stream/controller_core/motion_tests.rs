@@ -5,6 +5,7 @@
 //! interpolation at 8 and 4 ms (`motion_check`), by forward kinematics against the path, and the
 //! consumed setpoints against the plan.
 
+use super::command::{RECOVERY_SCALE, RESERVE_SLACK};
 use super::*;
 use crate::job::path::smooth_arc_fraction;
 use crate::job::{BlockPath, JobSpec, Planner, Spacing};

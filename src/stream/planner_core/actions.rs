@@ -58,7 +58,7 @@ pub enum Waiting {
     StartFeedback,
     /// No controller is connected: connect and try the send again.
     Connection,
-    /// A controller went away: report whether one is there ([`PlannerCore::on_presence`]).
+    /// A controller went away: report whether one is there ([`PlannerCore::on_presence`](super::PlannerCore::on_presence)).
     Successor,
     /// Everything is sent: the end of the job; report whether the controller is still there.
     EndOfJob,
@@ -68,14 +68,14 @@ pub enum Waiting {
 #[derive(Clone, Debug)]
 pub enum PlannerAction {
     /// Plan `row` (seeking the source there if it is elsewhere) and hand it to
-    /// [`PlannerCore::on_row`]. In a burst, these come one after the other.
+    /// [`PlannerCore::on_row`](super::PlannerCore::on_row). In a burst, these come one after the other.
     Plan {
         /// The row.
         row: u64,
         /// The first row of a burst (the loop warms the source up before it).
         first_of_burst: bool,
     },
-    /// Stamp the publish time, send, and hand the outcome to [`PlannerCore::on_send`].
+    /// Stamp the publish time, send, and hand the outcome to [`PlannerCore::on_send`](super::PlannerCore::on_send).
     Send(Setpoint),
     /// Sleep a poll interval, then (as said) connect or report presence; read feedback.
     Wait(Waiting),
