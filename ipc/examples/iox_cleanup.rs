@@ -27,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     println!(
         "prefix {}: {alive} other live node(s)",
-        deburr_ipc::setup::prefix_of(&config)
+        deburr_ipc::prefix_of(&config)
     );
     Ok(())
 }

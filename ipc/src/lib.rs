@@ -2,10 +2,13 @@
 //! iceoryx2 services with one agreed QoS, so that planner and controller cannot disagree.
 //!
 //! This crate owns: the shared-memory layout of [`Setpoint`], [`ControllerFeedback`] and
-//! [`FeedOverride`] ([`wire`]), the service names under a namespace ([`names`]), the iceoryx2
-//! config and node set-up ([`setup`]), the three services and their ports ([`services`]), the monotonic clock both
-//! processes stamp messages with ([`clock`]), and its error type ([`IpcError`]). It knows nothing
-//! of the `deburr` crate.
+//! [`FeedOverride`] (the public module [`wire`], which the C and Python generators read in
+//! full), the service names under a [`Namespace`], the iceoryx2 config and node set-up
+//! ([`build_config`], [`create_node`]), the three services and their ports
+//! ([`open_setpoint_service`], [`open_feedback_service`], [`open_feed_service`], with the QoS
+//! values they are opened with), the monotonic clock both processes stamp messages with
+//! ([`monotonic_ns`], [`Ticker`]), and its error type ([`IpcError`]). Everything but `wire` is
+//! re-exported here from private modules. It knows nothing of the `deburr` crate.
 //!
 //! Planner side:
 //! ```no_run
@@ -63,18 +66,20 @@
 //! # }
 //! ```
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
-pub mod clock;
-pub mod error;
-pub mod names;
-pub mod services;
-pub mod setup;
+mod clock;
+mod error;
+mod names;
+mod services;
+mod setup;
 pub mod wire;
 
 pub use clock::{monotonic_ns, sleep_until_ns, Tick, Ticker};
 pub use error::IpcError;
-pub use names::{Namespace, DEFAULT_NAMESPACE};
+pub use names::{
+    Namespace, DEFAULT_NAMESPACE, FEEDBACK_SUFFIX, FEED_SUFFIX, MAX_NAMESPACE_LEN, SETPOINTS_SUFFIX,
+};
 pub use services::{
     open_feed_service, open_feedback_service, open_setpoint_service, FeedPublisher, FeedService,
     FeedSubscriber, FeedbackPublisher, FeedbackService, FeedbackSubscriber, Role,
@@ -91,7 +96,7 @@ pub use services::{
     SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
     SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
-pub use setup::{build_config, create_node, PREFIX_ENV_VAR};
+pub use setup::{build_config, create_node, prefix_of, MAX_PREFIX_LEN, PREFIX_ENV_VAR};
 pub use wire::{
     ControllerFeedback, ControllerState, FeedOverride, ReachStatusCode, Setpoint, WireError,
     FEEDBACK_LAYOUT_VERSION, FEED_LAYOUT_VERSION, MAX_FEED_PERCENT, MIN_FEED_PERCENT,

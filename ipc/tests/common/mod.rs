@@ -34,7 +34,7 @@ impl Env {
 
     /// The prefix of this domain.
     pub fn prefix(&self) -> String {
-        deburr_ipc::setup::prefix_of(&self.config)
+        deburr_ipc::prefix_of(&self.config)
     }
 }
 

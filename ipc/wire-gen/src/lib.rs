@@ -278,12 +278,12 @@ pub fn sections() -> Vec<Section> {
             note: "The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix.",
             consts: vec![
                 named("DEFAULT_NAMESPACE", Str(deburr_ipc::DEFAULT_NAMESPACE)),
-                named("MAX_NAMESPACE_LEN", Usize(deburr_ipc::names::MAX_NAMESPACE_LEN)),
-                named("SETPOINTS_SUFFIX", Str(deburr_ipc::names::SETPOINTS_SUFFIX)),
-                named("FEEDBACK_SUFFIX", Str(deburr_ipc::names::FEEDBACK_SUFFIX)),
-                named("FEED_SUFFIX", Str(deburr_ipc::names::FEED_SUFFIX)),
+                named("MAX_NAMESPACE_LEN", Usize(deburr_ipc::MAX_NAMESPACE_LEN)),
+                named("SETPOINTS_SUFFIX", Str(deburr_ipc::SETPOINTS_SUFFIX)),
+                named("FEEDBACK_SUFFIX", Str(deburr_ipc::FEEDBACK_SUFFIX)),
+                named("FEED_SUFFIX", Str(deburr_ipc::FEED_SUFFIX)),
                 named("PREFIX_ENV_VAR", Str(deburr_ipc::PREFIX_ENV_VAR)),
-                named("MAX_PREFIX_LEN", Usize(deburr_ipc::setup::MAX_PREFIX_LEN)),
+                named("MAX_PREFIX_LEN", Usize(deburr_ipc::MAX_PREFIX_LEN)),
             ],
         },
         Section {
