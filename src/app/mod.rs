@@ -2,13 +2,13 @@
 //! reporter, the JSON, the verdicts) and the I/O (files, child processes) together, so that the
 //! command line, the benches and the tests run the same code.
 //!
-//! - [`controller`](crate::app::controller): a whole controller run (ports, reporter thread,
-//!   tick loop with its feedback thread, the report and its files).
-//! - [`planner`](crate::app::planner): a whole streaming planner run, solving the job or
+//! - [`run_controller`] (`controller`): a whole controller run (ports, reporter thread, tick
+//!   loop with its feedback thread, the report and its files).
+//! - [`run_streaming_planner`] (`planner`): a whole streaming planner run, solving the job or
 //!   replaying a checked file.
-//! - [`two_process`](crate::app::two_process): the planner as a child process and the controller
-//!   here, as `deburr demo` and `deburr soak` run them.
-//! - [`files`](crate::app::files): output files written atomically.
+//! - [`run_both`] (`two_process`): the planner as a child process and the controller here, as
+//!   `deburr demo` and `deburr soak` run them.
+//! - [`write_atomically`] (`files`): output files written atomically.
 //!
 //! Arrows: `app` imports `stream`, `report`, `job`, `kinematics` and `trj`; nothing in the
 //! library imports `app` (the command line does).

@@ -85,7 +85,7 @@ pub fn smooth_arc_law(x: f64, ramp: f64) -> [f64; 4] {
     }
 }
 
-/// The fraction of the edge's arc covered at fraction `x` of its time (see [`smooth_arc_law`]).
+/// The fraction of the edge's arc covered at fraction `x` of its time (see `smooth_arc_law`).
 pub fn smooth_arc_fraction(x: f64, ramp: f64) -> f64 {
     smooth_arc_law(x, ramp)[0]
 }

@@ -137,7 +137,7 @@ pub struct JointAxes {
 
 impl JointAxes {
     /// An evaluation of nothing (the base frame, zero axes), to be written over by
-    /// [`joint_axes_into`].
+    /// `joint_axes_into`.
     pub fn blank() -> JointAxes {
         JointAxes {
             tool: Frame::BASE.pose(),

@@ -1,14 +1,18 @@
 //! The robot side: FANUC Stream Motion (J519) over UDP, with `fanuc_ucl`'s driver and packets.
 //! Knows the robot model, never iceoryx2.
 //!
-//! - [`client`]: the link client, [`client::RobotLink`]: connect, read the robot's tables, check
-//!   that a job fits, approach, stream, stop and say why.
-//! - [`session`]: the client's protocol logic as a sans-I/O state machine, run by the tick.
-//! - [`emulator`]: a robot controller emulated on UDP (`deburr robot-sim`), sans-I/O core plus a
-//!   thin UDP loop.
-//! - [`limits`]: velocity / acceleration / jerk limits per controller axis and the streaming
-//!   finite-difference check both sides apply; [`approach`]: the jerk-limited joint move.
-//! - [`telemetry`]: the lock-free bridge from the driver's I/O thread.
+//! - `client`: the link client, [`RobotLink`]: connect, read the robot's tables, check that a
+//!   job fits, approach, stream, stop and say why.
+//! - `session`: the client's protocol logic as a sans-I/O state machine ([`Session`]), run by
+//!   the tick.
+//! - `emulator`: a robot controller emulated on UDP (`deburr robot-sim`), sans-I/O core
+//!   ([`Emulator`]) plus a thin UDP loop ([`serve_emulator`]).
+//! - `limits`: velocity / acceleration / jerk limits per controller axis ([`AxisLimits`]) and
+//!   the streaming finite-difference check both sides apply ([`MotionCheck`]); `approach`: the
+//!   jerk-limited joint move ([`JointMove`]).
+//! - `telemetry`: the lock-free bridge from the driver's I/O thread.
+//!
+//! The submodules are private; what other crates use is re-exported here.
 //!
 //! # Threads and queues: how the tick stays real-time
 //!
@@ -27,7 +31,7 @@
 //!   allocation), and measures the turnaround (status received to the command of that sequence
 //!   sent) and the status inter-arrival into two more lock-free queues.
 //! - The **tick** is driven by the robot's statuses: for each robot cycle a status announces it
-//!   asks the job for "the position for cycle k" ([`session::CycleSource`]), converts it to the
+//!   asks the job for "the position for cycle k" ([`CycleSource`]), converts it to the
 //!   controller's joint degrees with the model's convention and pushes it into a bounded
 //!   lock-free queue to the link thread, then unparks it. It allocates nothing, takes no lock,
 //!   logs nothing and does no I/O (counted with the counting allocator: `tick_allocations`).

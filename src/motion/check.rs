@@ -193,7 +193,7 @@ pub fn summary(at_dt: &RatioSet, servo: &[RatioSet]) -> (Vec<String>, usize) {
 }
 
 impl MotionCheck {
-    /// [`summary`] of this check.
+    /// The summary lines of this check and how many of them are violations.
     pub fn summary(&self) -> (Vec<String>, usize) {
         summary(&self.at_dt, &self.servo)
     }

@@ -3,8 +3,9 @@
 //! interpolator that turns the setpoint stream into positions at a robot's cycle, and the
 //! jerk-limited time scale that the controlled stop and the feed override run the plan with.
 //!
-//! It also owns the motion check of a whole trajectory as the reports show it ([`check`](crate::motion::check)),
-//! and the same check of a stream measured as it comes ([`streaming`](crate::motion::streaming)).
+//! It also owns the motion check of a whole trajectory as the reports show it
+//! ([`motion_check`]), and the same check of a stream measured as it comes
+//! ([`StreamingCheck`]). Its submodules are private; everything is re-exported here.
 //!
 //! Pure: it imports nothing of the project but the kinematics' joint types and model, does no
 //! I/O or logging, and allocates nothing per step (the interpolator's window and the meters are

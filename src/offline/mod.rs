@@ -1,6 +1,6 @@
 //! The offline pipelines, as library calls the command line, the benches and the tests share:
-//! planning a whole job into a `.trj` file with its summary ([`plan`]), and checking any `.trj`
-//! file against the robot and the path ([`check`]). They wire `job`, `report` and `trj`
+//! planning a whole job into a `.trj` file with its summary ([`plan()`]), and checking any `.trj`
+//! file against the robot and the path ([`check_trajectory`]). They wire `job`, `report` and `trj`
 //! together; nothing of the library imports them.
 
 pub(crate) mod check;

@@ -97,7 +97,7 @@ impl Latencies {
     }
 
     /// The percentile distribution in the HdrHistogram convention: quantile ticks that halve
-    /// the distance to 1 every [`DISTRIBUTION_TICKS_PER_HALF`] ticks, each with the highest
+    /// the distance to 1 every `DISTRIBUTION_TICKS_PER_HALF` ticks, each with the highest
     /// value at or below it, up to the data's resolution `1 - 1/count`, then `(1.0, max)`.
     pub fn distribution(&self) -> Vec<QuantileValue> {
         let h = &self.histogram;

@@ -1,24 +1,21 @@
 //! The two streaming processes: their protocols as sans-I/O state machines with unit tests
-//! ([`controller_core`](crate::stream::controller_core),
-//! [`planner_core`](crate::stream::planner_core)), the thin iceoryx2 loops around them
-//! ([`controller`](crate::stream::controller), [`planner`](crate::stream::planner)), the
-//! controller's feedback thread ([`feedback`](crate::stream::feedback)), the reader of the
-//! operator's feed override ([`feed`](crate::stream::feed)), the setpoint check
-//! ([`gate`](crate::stream::gate)), where setpoints come from
-//! ([`source`](crate::stream::source), and [`replay`](crate::stream::replay) for a checked
-//! pre-recorded file), the reach status wire codes ([`codes`](crate::stream::codes)), real-time
-//! set-up ([`rt`](crate::stream::rt)) and signals ([`signals`](crate::stream::signals)).
+//! ([`ControllerCore`] in `controller_core`, [`PlannerCore`] in `planner_core`), the thin
+//! iceoryx2 loops around them (`controller`, configured by [`ControllerOptions`]; `planner`,
+//! by [`PlannerOptions`]), the controller's feedback thread (`feedback`), the reader of the
+//! operator's feed override (`feed`), the setpoint check (`gate`), where setpoints come from
+//! ([`SetpointSource`]: [`PlanSource`] solves the job, [`ReplaySource`] replays a checked
+//! `.trj`), the reach status wire codes (`codes`), real-time set-up ([`RtRequest`]) and the stop
+//! signals ([`install_stop_handlers`]). The submodules are private; what other crates use is
+//! re-exported here.
 //!
-//! Imports go one way: `stream` never imports `report` (nor `app` or the command line). The
-//! tick hands its [`TickRecord`](crate::stream::controller_core::TickRecord)s to a queue; the
-//! reporter in `report::stream` reads them, so `report` imports `stream`, and `app` wires the
-//! two together with the files and the processes.
+//! Imports go one way: `stream` never imports `report` (nor `app`, `link` or the command line).
+//! The tick hands its [`TickRecord`]s to a queue; the reporter in `report` reads them, so
+//! `report` imports `stream`, and `app` wires the two together with the files and the
+//! processes.
 //!
-//! Real-time code: the tick loop ([`controller`](crate::stream::controller)) with its core, the
-//! gate and the command stage, and the planner's per-setpoint work
-//! ([`planner`](crate::stream::planner), [`planner_core`](crate::stream::planner_core),
-//! [`source`](crate::stream::source)) allocate nothing once warmed up; the counting allocator of
-//! the binary proves it in every report.
+//! Real-time code: the tick loop (`controller`) with its core, the gate and the command stage,
+//! and the planner's per-setpoint work (`planner`, [`PlannerCore`], [`PlanSource`]) allocate
+//! nothing once warmed up; the counting allocator of the binary proves it in every report.
 
 pub(crate) mod codes;
 pub(crate) mod controller;

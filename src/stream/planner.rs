@@ -39,7 +39,7 @@ pub struct PlannerOptions {
     pub refill_below: usize,
     /// Before each burst, do the work of its first row once, untimed by the setpoints' solve
     /// time, so that the burst's reaches start with warm caches (its own time is reported in
-    /// [`PlannerSummary::warm_up`]).
+    /// `PlannerSummary::warm_up`).
     pub warm_up: bool,
 }
 

@@ -61,7 +61,7 @@ pub struct RampChoice {
     /// Largest predicted speed, acceleration and jerk ratio over all joints and edges, at the
     /// plan's dt and after interpolation at the servo cycles.
     pub predicted: [f64; 3],
-    /// Whether the joint path was solved at every grid point (false: [`FALLBACK_RAMP`]).
+    /// Whether the joint path was solved at every grid point (false: `FALLBACK_RAMP`).
     pub analysed: bool,
 }
 
