@@ -1,4 +1,12 @@
-//! Reports: statistics of a trajectory against its targets, latency histograms and their JSON.
+//! Reports: latency histograms and their JSON and `.hgrm` files (`latency`, `hgrm`), the
+//! controller's reporter thread and its report ([`ControllerReport`], in `stream`), the log of
+//! stops and feed changes (`motion`), the soak run's verdict ([`judge`]) and the pictures
+//! ([`plot`]). A trajectory's statistics against its path are the one path check's, in
+//! [`crate::job`].
+//!
+//! Imports go one way: `report` imports `stream` (the tick's records arrive through a queue),
+//! never the reverse. The submodules are private but [`plot`]; what other crates use is
+//! re-exported here.
 
 pub(crate) mod hgrm;
 pub(crate) mod latency;
@@ -6,9 +14,7 @@ pub(crate) mod motion;
 pub mod plot;
 pub(crate) mod soak;
 pub(crate) mod stream;
-pub(crate) mod summary;
 
 pub use latency::{HistogramReport, Latencies, LatencySummary};
 pub use soak::{judge, PlannerExit, SoakReport, SoakVerdict};
 pub use stream::ControllerReport;
-pub use summary::{trajectory_stats, PathCheck, PoseError, SpinUsed, Tolerances, TrajectoryStats};
