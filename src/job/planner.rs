@@ -292,6 +292,32 @@ pub(super) fn reach_row(
 }
 
 impl PlannedRow {
+    /// A row whose joints are given rather than solved (the seed's rows it does not solve, a
+    /// replayed file's rows): Converged with `errors` (position, orientation) against `target`,
+    /// 0 iterations and 0 ns of solving.
+    pub(crate) fn given(
+        row: u64,
+        place: RowPlace,
+        target: Target,
+        joints: Joints,
+        (position_error, orientation_error): (f64, f64),
+    ) -> PlannedRow {
+        PlannedRow {
+            row,
+            place,
+            target,
+            outcome: ReachOutcome {
+                joints,
+                iterations: 0,
+                position_error,
+                orientation_error,
+                status: ReachStatus::Converged,
+            },
+            solve_ns: 0,
+            polish_iterations: 0,
+        }
+    }
+
     /// Whether the row may be used (its reach converged inside the limits).
     pub fn is_good(&self) -> bool {
         self.outcome.status == ReachStatus::Converged
@@ -467,25 +493,12 @@ impl<'m> Planner<'m> {
         };
         if place.index_in_edge == 0 {
             let pose = forward(self.model, &self.joints);
-            let (position_error, orientation_error) = task_errors(&pose, &target, TaskMode::Full);
+            let errors = task_errors(&pose, &target, TaskMode::Full);
             let mut joints = self.joints;
             for v in joints.iter_mut() {
                 *v = crate::kinematics::reach::wrap_two_turns(*v);
             }
-            return PlannedRow {
-                row,
-                place,
-                target,
-                outcome: ReachOutcome {
-                    joints,
-                    iterations: 0,
-                    position_error,
-                    orientation_error,
-                    status: ReachStatus::Converged,
-                },
-                solve_ns: 0,
-                polish_iterations: 0,
-            };
+            return PlannedRow::given(row, place, target, joints, errors);
         }
         let started = Instant::now();
         let outcome = seed_reach(self.model, &target, &self.joints, self.job.reach.gain);

@@ -11,7 +11,7 @@ use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, Tr
 use crate::job::fingerprint::Fnv1a;
 use crate::job::{timed_layout, BlockPath, PlannedRow, RowPlace, Timing};
 use crate::kinematics::{
-    forward, Joints, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, JOINTS,
+    forward, Joints, RobotModel, Target, TaskMode, JOINTS,
 };
 use crate::motion::motion_check;
 use crate::trj::{self, TrjError};
@@ -246,7 +246,7 @@ impl SetpointSource for ReplaySource<'_> {
         let row = self.next;
         let q = *self.rows.get(usize::try_from(row).ok()?)?;
         self.next += 1;
-        let (place, target, (position_error, orientation_error)) = match &self.layout {
+        let (place, target, errors) = match &self.layout {
             Some(check) => {
                 let (target, e) = check.compare(row, &q);
                 (
@@ -271,20 +271,7 @@ impl SetpointSource for ReplaySource<'_> {
                 )
             }
         };
-        Some(PlannedRow {
-            row,
-            place,
-            target,
-            outcome: ReachOutcome {
-                joints: q,
-                iterations: 0,
-                position_error,
-                orientation_error,
-                status: ReachStatus::Converged,
-            },
-            solve_ns: 0,
-            polish_iterations: 0,
-        })
+        Some(PlannedRow::given(row, place, target, q, errors))
     }
 }
 

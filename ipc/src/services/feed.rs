@@ -7,7 +7,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 
-use super::qos::{connect, create_port, feed_qos, open_pubsub, Factory};
+use super::qos::{connect, create_port, feed_qos, newest, open_pubsub, send_copy, Factory};
 use super::{Role, FEED_MAX_PUBLISHERS, FEED_MAX_SUBSCRIBERS};
 use crate::clock::monotonic_ns;
 use crate::names::Namespace;
@@ -93,25 +93,12 @@ impl FeedPublisher {
     /// subscribers (controllers) got it. The value is not checked here: a controller refuses
     /// one outside 1..=100.
     pub fn send(&self, percent: u32) -> Result<usize, IpcError> {
-        let service = &self.service;
-        let sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|error| IpcError::Loan {
-                service: service.clone(),
-                error,
-            })?;
-        sample
-            .write_payload(FeedOverride {
-                publish_time_ns: monotonic_ns(),
-                percent,
-                sender_id: std::process::id(),
-            })
-            .send()
-            .map_err(|error| IpcError::Send {
-                service: service.clone(),
-                error,
-            })
+        let feed = FeedOverride {
+            publish_time_ns: monotonic_ns(),
+            percent,
+            sender_id: std::process::id(),
+        };
+        send_copy(&self.publisher, &self.service, feed)
     }
 
     /// The service name.
@@ -130,19 +117,7 @@ pub struct FeedSubscriber {
 impl FeedSubscriber {
     /// The newest override received since the last call, or `None` if nothing new arrived.
     pub fn latest(&self) -> Result<Option<FeedOverride>, IpcError> {
-        let mut latest = None;
-        loop {
-            match self.subscriber.receive() {
-                Ok(Some(sample)) => latest = Some(*sample.payload()),
-                Ok(None) => return Ok(latest),
-                Err(error) => {
-                    return Err(IpcError::Receive {
-                        service: self.service.clone(),
-                        error,
-                    })
-                }
-            }
-        }
+        newest(&self.subscriber, &self.service)
     }
 
     /// The service name.

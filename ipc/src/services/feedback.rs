@@ -7,7 +7,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 
-use super::qos::{connect, create_port, feedback_qos, open_pubsub, Factory};
+use super::qos::{connect, create_port, feedback_qos, newest, open_pubsub, send_copy, Factory};
 use super::{Role, MAX_FEEDBACK_SUBSCRIBERS};
 use crate::names::Namespace;
 use crate::wire::{ControllerFeedback, FEEDBACK_TYPE_NAME};
@@ -93,21 +93,7 @@ impl FeedbackPublisher {
     /// Publishes `feedback` (never waits: readers keep only the latest); returns how many
     /// subscribers got it. Allocates one ~100-byte heap block per call (iceoryx2 0.10's loan).
     pub fn send(&self, feedback: &ControllerFeedback) -> Result<usize, IpcError> {
-        let service = &self.service;
-        let sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|error| IpcError::Loan {
-                service: service.clone(),
-                error,
-            })?;
-        sample
-            .write_payload(*feedback)
-            .send()
-            .map_err(|error| IpcError::Send {
-                service: service.clone(),
-                error,
-            })
+        send_copy(&self.publisher, &self.service, *feedback)
     }
 
     /// Connects new subscribers and hands them the last feedback (history), without publishing.
@@ -131,19 +117,7 @@ pub struct FeedbackSubscriber {
 impl FeedbackSubscriber {
     /// The newest feedback received since the last call, or `None` if nothing new arrived.
     pub fn latest(&self) -> Result<Option<ControllerFeedback>, IpcError> {
-        let mut latest = None;
-        loop {
-            match self.subscriber.receive() {
-                Ok(Some(sample)) => latest = Some(*sample.payload()),
-                Ok(None) => return Ok(latest),
-                Err(error) => {
-                    return Err(IpcError::Receive {
-                        service: self.service.clone(),
-                        error,
-                    })
-                }
-            }
-        }
+        newest(&self.subscriber, &self.service)
     }
 
     /// The service name.

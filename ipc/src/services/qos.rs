@@ -6,8 +6,8 @@
 use core::fmt::Debug;
 use std::sync::Arc;
 
-use iceoryx2::port::publisher::PublisherCreateError;
-use iceoryx2::port::subscriber::SubscriberCreateError;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{MessagingPattern, Node, PortFactory as _, ServiceName, ZeroCopySend};
 use iceoryx2::service::builder::publish_subscribe::{
@@ -314,4 +314,45 @@ pub(super) fn connect(port: &impl UpdateConnections, service: &Arc<str>) -> Resu
             service: service.clone(),
             error,
         })
+}
+
+/// Loans a sample on `publisher`, writes `payload` into it and sends it: how many subscribers
+/// got it (the feed and the feedback, which never wait for a reader).
+pub(super) fn send_copy<T: Debug + ZeroCopySend + Copy>(
+    publisher: &Publisher<IpcService, T, ()>,
+    service: &Arc<str>,
+    payload: T,
+) -> Result<usize, IpcError> {
+    let sample = publisher.loan_uninit().map_err(|error| IpcError::Loan {
+        service: service.clone(),
+        error,
+    })?;
+    sample
+        .write_payload(payload)
+        .send()
+        .map_err(|error| IpcError::Send {
+            service: service.clone(),
+            error,
+        })
+}
+
+/// Drains `subscriber`: the newest payload received since the last call, or `None` if nothing
+/// new arrived (the feed and the feedback, whose readers want only the latest).
+pub(super) fn newest<T: Debug + ZeroCopySend + Copy>(
+    subscriber: &Subscriber<IpcService, T, ()>,
+    service: &Arc<str>,
+) -> Result<Option<T>, IpcError> {
+    let mut latest = None;
+    loop {
+        match subscriber.receive() {
+            Ok(Some(sample)) => latest = Some(*sample.payload()),
+            Ok(None) => return Ok(latest),
+            Err(error) => {
+                return Err(IpcError::Receive {
+                    service: service.clone(),
+                    error,
+                })
+            }
+        }
+    }
 }
