@@ -11,11 +11,11 @@ use common::alloc::allocations_in;
 use deburr::alloc_count::CountingAllocator;
 use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
-use deburr::stream::{ControllerConfig, ControllerCore, Ending, TickInput};
 use deburr::stream::{
     default_refill_below, PlannerAction, PlannerConfig, PlannerCore, SendOutcome,
 };
 use deburr::stream::{setpoint_of, PlanSource, SetpointSource};
+use deburr::stream::{ControllerConfig, ControllerCore, Ending, TickInput};
 use deburr_ipc::{ControllerFeedback, Setpoint};
 use std::collections::VecDeque;
 use std::hint::black_box;

@@ -93,7 +93,11 @@ fn no_two_top_level_modules_import_each_other() {
     for (from, tos) in &arrows {
         for to in tos.keys() {
             if arrows.get(to).is_some_and(|back| back.contains_key(from)) {
-                both_ways.insert(if from < to { (*from, *to) } else { (*to, *from) });
+                both_ways.insert(if from < to {
+                    (*from, *to)
+                } else {
+                    (*to, *from)
+                });
             }
         }
     }
@@ -115,7 +119,11 @@ fn the_forbidden_arrows_do_not_exist() {
             .map(|tos| tos.keys().copied().collect())
             .unwrap_or_default()
     };
-    assert!(imports("kinematics").is_empty(), "{:?}", arrows.get("kinematics"));
+    assert!(
+        imports("kinematics").is_empty(),
+        "{:?}",
+        arrows.get("kinematics")
+    );
     assert_eq!(imports("motion"), BTreeSet::from(["kinematics"]));
     for upper in ["report", "app", "link", "offline"] {
         assert!(

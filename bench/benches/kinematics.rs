@@ -11,12 +11,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use deburr::job::Planner;
-use deburr::kinematics::{solve6, wrist_split_step};
 use deburr::kinematics::seed_reach;
 use deburr::kinematics::{
     forward, joint_axes, pose_and_jacobian, reach, task_errors, Prediction, RobotModel, TaskMode,
     WarmStart,
 };
+use deburr::kinematics::{solve6, wrist_split_step};
 #[cfg(feature = "peers")]
 use deburr_bench::peers::{IkGeoPeer, KPeer};
 use deburr_bench::{job, PathCase};

@@ -21,4 +21,6 @@ pub(crate) mod two_process;
 pub use controller::{run_controller, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
 pub use planner::{run_streaming_planner, PlannerInput, PlannerRunError};
-pub use two_process::{dry_run_speed_check, run_both, PlannerChild, TwoProcessError, TwoProcessRun};
+pub use two_process::{
+    dry_run_speed_check, run_both, PlannerChild, TwoProcessError, TwoProcessRun,
+};

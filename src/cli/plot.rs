@@ -7,8 +7,8 @@ use clap::{Args, Subcommand};
 use deburr::job::{PathCheck, Tolerances};
 use deburr::kinematics::TaskMode;
 use deburr::report::plot::{
-    self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot,
-    LatencyReport, RobotPlot,
+    self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot, LatencyReport,
+    RobotPlot,
 };
 use deburr::trj::Trajectory;
 use std::path::{Path, PathBuf};
@@ -180,8 +180,7 @@ impl PlotCmd {
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let layout = a.input.layout(&model, &t, TaskMode::Full);
-                let at =
-                    at.unwrap_or_else(|| default_moments(t.rows.len(), layout.as_ref()));
+                let at = at.unwrap_or_else(|| default_moments(t.rows.len(), layout.as_ref()));
                 let picture = RobotPlot {
                     model: &model,
                     trajectory: &t,

@@ -5,7 +5,7 @@ use super::common::load_model;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use deburr::app::write_atomically;
-use deburr::link::{serve_emulator, ServeOptions, DropRule, Emulator, EmulatorConfig};
+use deburr::link::{serve_emulator, DropRule, Emulator, EmulatorConfig, ServeOptions};
 use deburr::trj;
 use std::io::Write;
 use std::net::{IpAddr, SocketAddr, UdpSocket};

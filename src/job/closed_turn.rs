@@ -3,7 +3,9 @@
 
 use super::planner::{reach_row, warm_start_for, JobSpec};
 use crate::kinematics::reach::reach;
-use crate::kinematics::{Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, WarmStart};
+use crate::kinematics::{
+    Joints, ReachConfig, ReachOutcome, ReachStatus, RobotModel, Target, TaskMode, WarmStart,
+};
 use nalgebra::{Rotation3, Vector3};
 
 /// The free spin's cyclic turn: a turn that ends where it began, found when the planner starts

@@ -3,8 +3,8 @@
 //! against the path, and the job config file.
 
 pub(crate) mod check;
-pub(crate) mod config;
 mod closed_turn;
+pub(crate) mod config;
 pub(crate) mod fingerprint;
 pub(crate) mod path;
 pub(crate) mod planner;
@@ -15,11 +15,9 @@ pub use check::{
     spin_about_tool_axis, trajectory_stats, whole_turns, PathCheck, PoseError, SpinTrack, SpinUsed,
     Tolerances, TrajectoryStats,
 };
+pub use closed_turn::ClosedTurn;
 pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
 pub use path::{smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
-pub use closed_turn::ClosedTurn;
-pub use planner::{
-    warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS,
-};
+pub use planner::{warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS};
 pub use setting::InvalidValue;
 pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};

@@ -37,8 +37,8 @@ pub use controller_core::{
 };
 pub use planner::PlannerOptions;
 pub use planner_core::{
-    default_refill_below, Ledger, PlannerAction, PlannerConfig, PlannerCore, PlannerError, PlannerEvent,
-    SendOutcome, Unconfirmed, Waiting,
+    default_refill_below, Ledger, PlannerAction, PlannerConfig, PlannerCore, PlannerError,
+    PlannerEvent, SendOutcome, Unconfirmed, Waiting,
 };
 pub use replay::{replay_fingerprint, ReplayCheck, ReplayError, ReplaySource};
 pub use rt::RtRequest;

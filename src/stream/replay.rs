@@ -10,9 +10,7 @@ use super::source::SetpointSource;
 use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
 use crate::job::fingerprint::Fnv1a;
 use crate::job::{timed_layout, BlockPath, PlannedRow, RowPlace, Timing};
-use crate::kinematics::{
-    forward, Joints, RobotModel, Target, TaskMode, JOINTS,
-};
+use crate::kinematics::{forward, Joints, RobotModel, Target, TaskMode, JOINTS};
 use crate::motion::motion_check;
 use crate::trj::{self, TrjError};
 use std::path::Path;

@@ -2,8 +2,8 @@
 //! as a real `deburr robot-sim` process, and a jerk-limited joint trajectory to stream.
 
 use deburr::kinematics::{Joints, RobotModel, JOINTS};
-use deburr::link::JointMove;
 use deburr::link::AxisLimits;
+use deburr::link::JointMove;
 use deburr::link::{CyclePosition, CycleSource};
 use std::io::{BufRead, BufReader};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};

@@ -14,11 +14,11 @@ mod load;
 
 use clap::{Parser, ValueEnum};
 use deburr::kinematics::{Joints, RobotModel, JOINTS};
-use deburr::link::JointMove;
-use deburr::link::{LinkOptions, RobotLink};
-use deburr::link::{serve_emulator, ServeOptions, Emulator, EmulatorConfig};
 use deburr::link::AxisLimits;
+use deburr::link::JointMove;
+use deburr::link::{serve_emulator, Emulator, EmulatorConfig, ServeOptions};
 use deburr::link::{CyclePosition, CycleSource};
+use deburr::link::{LinkOptions, RobotLink};
 use load::children::{self, WaitError};
 use load::stress::{self, LoadChoice};
 use load::{interrupt, machine, us};

@@ -500,7 +500,6 @@ pub(crate) fn reach_measured(
     }
 }
 
-
 mod freed;
 use freed::{free_spin_step, projected_task_step};
 #[cfg(test)]

@@ -4,11 +4,9 @@ use super::freed::*;
 use super::*;
 use crate::kinematics::model::JOINTS;
 
-
 #[test]
 fn solve6_matches_nalgebra_lu() {
-    let a =
-        Matrix6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 + if r == c { 5.0 } else { 0.0 });
+    let a = Matrix6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 + if r == c { 5.0 } else { 0.0 });
     let b = Vector6::new(1.0, -2.0, 3.0, 0.5, 0.25, -1.0);
     let (x, ratio) = solve6(a, b);
     let expected = a.lu().solve(&b).unwrap();
@@ -135,8 +133,7 @@ fn the_free_spin_step_is_the_weighted_least_norm_task_step() {
         let extra = first - step;
         assert!(extra.amax() <= MAX_LIMIT_STEP + 1e-12);
         assert!(
-            (extra.normalize().dot(&spin.normalize())).abs() > 1.0 - 1e-9
-                || extra.amax() < 1e-15
+            (extra.normalize().dot(&spin.normalize())).abs() > 1.0 - 1e-9 || extra.amax() < 1e-15
         );
         checked += 1;
     }

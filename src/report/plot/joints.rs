@@ -149,34 +149,17 @@ impl JointsPlot<'_> {
             (peak * 1.15).max(1.0)
         };
         let (y0, y1) = (-reach, reach * 1.6);
-        let x_area = if last { 58 } else { 6 };
         let (width, _) = strip.dim_in_pixel();
         let (main, side) = strip.split_horizontally(width - GAUGE);
-        let mut chart = ChartBuilder::on(&main)
-            .margin_top(6)
-            .margin_left(LEFT)
-            .margin_right(RIGHT)
-            .y_label_area_size(Y_LABELS)
-            .x_label_area_size(x_area)
-            .build_cartesian_2d(0f64..end, y0..y1)?;
-        let no_label = |_: &f64| String::new();
         let percent = |v: &f64| format!("{v:.0}%");
-        let mut mesh = chart.configure_mesh();
-        mesh.light_line_style(WHITE)
-            .disable_x_mesh()
-            .bold_line_style(RGBColor(235, 235, 235))
-            .y_labels(5)
-            .y_label_formatter(&percent)
-            .y_desc(format!("{what} (% of limit)"))
-            .axis_desc_style(text(style::LABEL, &INK))
-            .label_style(text(TICK, &INK))
-            .x_labels(17);
-        if last {
-            mesh.x_desc("time (s)");
-        } else {
-            mesh.x_label_formatter(&no_label);
-        }
-        mesh.draw()?;
+        let mut chart = strip_chart(
+            &main,
+            last,
+            end,
+            (y0, y1),
+            format!("{what} (% of limit)"),
+            &percent,
+        )?;
         for limit in [-100.0, 100.0] {
             if (y0..=y1).contains(&limit) {
                 chart.draw_series(LineSeries::new(
@@ -249,35 +232,18 @@ impl JointsPlot<'_> {
         let (y0, _) = style::padded(lo, hi, 0.08);
         let (_, y1) = style::padded(lo, hi, 0.40);
         let colour = style::series(j);
-        let x_area = if last { 58 } else { 6 };
         let (width, _) = strip.dim_in_pixel();
         let (main, gauge) = strip.split_horizontally(width - GAUGE);
 
-        let mut chart = ChartBuilder::on(&main)
-            .margin_top(6)
-            .margin_left(LEFT)
-            .margin_right(RIGHT)
-            .y_label_area_size(Y_LABELS)
-            .x_label_area_size(x_area)
-            .build_cartesian_2d(0f64..end, y0..y1)?;
-        let no_label = |_: &f64| String::new();
         let deg = |v: &f64| format!("{v:.0}°");
-        let mut mesh = chart.configure_mesh();
-        mesh.light_line_style(WHITE)
-            .disable_x_mesh()
-            .bold_line_style(RGBColor(235, 235, 235))
-            .y_labels(5)
-            .y_label_formatter(&deg)
-            .y_desc(format!("J{} (deg)", j + 1))
-            .axis_desc_style(text(style::LABEL, &INK))
-            .label_style(text(TICK, &INK))
-            .x_labels(17);
-        if last {
-            mesh.x_desc("time (s)");
-        } else {
-            mesh.x_label_formatter(&no_label);
-        }
-        mesh.draw()?;
+        let mut chart = strip_chart(
+            &main,
+            last,
+            end,
+            (y0, y1),
+            format!("J{} (deg)", j + 1),
+            &deg,
+        )?;
 
         // Forbidden zones, where they fall inside the strip.
         for (a, b) in [(y0, lim_lo.min(y1)), (lim_hi.max(y0), y1)] {
@@ -316,7 +282,7 @@ impl JointsPlot<'_> {
             .border_style(FAINT)
             .draw()?;
 
-        self.draw_gauge(&gauge, j, (lo, hi), (lim_lo, lim_hi), x_area)
+        self.draw_gauge(&gauge, j, (lo, hi), (lim_lo, lim_hi), time_label_area(last))
     }
 
     /// The joint's whole range: the limits, red zones beyond them and the band the job uses.
@@ -373,6 +339,58 @@ impl JointsPlot<'_> {
         ])?;
         Ok(())
     }
+}
+
+/// The height of a strip's time-label area: the labels are on the last strip only.
+fn time_label_area(last: bool) -> u32 {
+    if last {
+        58
+    } else {
+        6
+    }
+}
+
+/// One strip's chart over time `0..end` and `y0..y1`, its mesh drawn: the frame the joint
+/// strips and the derivative strips share (time labels on the last strip only).
+fn strip_chart<'a, DB: DrawingBackend>(
+    main: &'a DrawingArea<DB, Shift>,
+    last: bool,
+    end: f64,
+    (y0, y1): (f64, f64),
+    y_desc: String,
+    y_format: &dyn Fn(&f64) -> String,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    Box<dyn std::error::Error>,
+>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(main)
+        .margin_top(6)
+        .margin_left(LEFT)
+        .margin_right(RIGHT)
+        .y_label_area_size(Y_LABELS)
+        .x_label_area_size(time_label_area(last))
+        .build_cartesian_2d(0f64..end, y0..y1)?;
+    let no_label = |_: &f64| String::new();
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(WHITE)
+        .disable_x_mesh()
+        .bold_line_style(RGBColor(235, 235, 235))
+        .y_labels(5)
+        .y_label_formatter(y_format)
+        .y_desc(y_desc)
+        .axis_desc_style(text(style::LABEL, &INK))
+        .label_style(text(TICK, &INK))
+        .x_labels(17);
+    if last {
+        mesh.x_desc("time (s)");
+    } else {
+        mesh.x_label_formatter(&no_label);
+    }
+    mesh.draw()?;
+    Ok(chart)
 }
 
 /// The rows at which corners are reached and turns start: `(row, is_turn_start)`.
