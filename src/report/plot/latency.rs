@@ -165,6 +165,9 @@ fn percentile_label(x: f64) -> String {
 }
 
 impl LatencyPlot {
+    /// Default picture size in pixels.
+    pub const SIZE: (u32, u32) = (1600, 800);
+
     /// The histogram names to draw, in panel order.
     pub fn panels(&self) -> Result<Vec<String>, PlotError> {
         let mut names: Vec<String> = Vec::new();
@@ -393,9 +396,4 @@ mod tests {
         assert!((x_of(0.999, 1_000_000) - 3.0).abs() < 1e-9);
         assert_eq!(x_of(1.0, 1000), 3.0);
     }
-}
-
-impl LatencyPlot {
-    /// Default picture size in pixels.
-    pub const SIZE: (u32, u32) = (1600, 800);
 }
