@@ -181,15 +181,7 @@ impl JointsPlot<'_> {
                     PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .margin(6)
-            .legend_area_size(26)
-            .label_font(text(style::LABEL, &INK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(FAINT)
-            .draw()?;
+        draw_legend(&mut chart)?;
         for (i, line) in [
             format!("{what}:"),
             format!("largest {peak:.0}%"),
@@ -272,15 +264,7 @@ impl JointsPlot<'_> {
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
             });
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .margin(6)
-            .legend_area_size(26)
-            .label_font(text(style::LABEL, &INK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(FAINT)
-            .draw()?;
+        draw_legend(&mut chart)?;
 
         self.draw_gauge(&gauge, j, (lo, hi), (lim_lo, lim_hi), time_label_area(last))
     }
@@ -341,6 +325,24 @@ impl JointsPlot<'_> {
     }
 }
 
+/// A strip's legend: the series' labels in a light box at the upper left.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .margin(6)
+        .legend_area_size(26)
+        .label_font(text(style::LABEL, &INK))
+        .background_style(WHITE.mix(0.85))
+        .border_style(FAINT)
+        .draw()?;
+    Ok(())
+}
 /// The height of a strip's time-label area: the labels are on the last strip only.
 fn time_label_area(last: bool) -> u32 {
     if last {
