@@ -291,7 +291,12 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     assert_eq!(r["duplicates"], 0, "{r:#}");
     let planner = json(&w.path("planner.json"));
     assert_eq!(planner["controller_restarts"], 1, "{planner:#}");
-    let told = number_after(&perr, "continue at seq ").expect("the planner names the seq");
+    // "went away ...; waiting ... to continue at seq N" when the planner notices the death
+    // first, else only "a new controller took over ...; continuing at seq N" (a loaded host can
+    // start the successor before the planner's next look).
+    let told = number_after(&perr, "continuing at seq ")
+        .or_else(|| number_after(&perr, "continue at seq "))
+        .unwrap_or_else(|| panic!("the planner names the seq it continues at: {perr}"));
     assert_eq!(first_seq, told, "{perr}");
     let dead_last = dead.last_executed().unwrap();
     assert!(
