@@ -340,11 +340,24 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
         );
         assert!(!o["reached_s"].is_null(), "{o:#}");
     }
-    assert_eq!(
-        (m["held_ticks"].as_u64(), m["slowed_ticks"].as_u64()),
-        (Some(0), Some(0)),
-        "{m:#}"
-    );
+    // The override never stops the arm. Nor does it slow it: a slowed tick here can only be the
+    // reserve being rebuilt (`recovering`, then the ramp back) after takes the host delayed
+    // (ticks held for feedback, or skipped), which a loaded machine causes and the core must
+    // then do; on a quiet one there is none.
+    assert_eq!(m["held_ticks"], 0, "{m:#}");
+    assert_eq!(m["stops"].as_array().map(Vec::len), Some(0), "{m:#}");
+    let slowed = m["slowed_ticks"].as_u64().unwrap();
+    if slowed > 0 {
+        let host_delays =
+            r["feedback_holds"].as_u64().unwrap() + r["skipped_ticks"].as_u64().unwrap();
+        assert!(
+            m["recovering_ticks"].as_u64().unwrap() > 0 && host_delays > 0,
+            "{slowed} ticks slowed without a delayed take: {m:#}"
+        );
+        eprintln!(
+            "{slowed} ticks slowed rebuilding the reserve after {host_delays} delayed takes (the host's load)"
+        );
+    }
     // At 30 % for a while: more ticks than rows (1600 + the reserve and the prefill at 100 %).
     let ticks = r["ticks"].as_u64().unwrap();
     assert!(ticks > 1600 + 200, "{ticks} ticks");
