@@ -157,7 +157,13 @@ fn run_clean(model_file: Option<&str>, cycle_ms: &str, start_move: u8, drops: &[
         let dropped = report["statuses_dropped"].as_u64().unwrap();
         assert!(dropped > 0);
         assert_eq!(outcome.report.statuses_lost, dropped, "{report:#}");
-        assert_eq!(outcome.report.driver.catchup_commands, dropped);
+        // Each lost cycle refilled; a host stall that delays a status past the next one adds
+        // refills of its own (the runner answers only the newest status), never fewer.
+        let catchup = outcome.report.driver.catchup_commands;
+        assert!(
+            catchup >= dropped,
+            "{catchup} refills for {dropped} lost: {report:#}"
+        );
     }
     println!(
         "{cycle_ms} ms START_MOVE {start_move}: {} commands ({} approach), turnaround {:?}",
