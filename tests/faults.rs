@@ -273,10 +273,30 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     std::thread::sleep(Duration::from_millis(50));
     let dead = obs.poll().unwrap();
     let second = w.spawn(controller(&w, "second", &[]));
-    let second = second.wait(MINUTE);
     let p = p.wait(MINUTE);
+    let mut perr = no_panic("planner", &p);
+    // A kill in the microseconds between a take and its feedback (more than microseconds on a
+    // loaded host, whose feedback thread runs late) leaves that take unconfirmed: the planner
+    // then sends nothing to the successor and asks the operator for --resume-from. The test
+    // is that operator: it knows from the feedback what the arm executed last.
+    let resumed_by_operator = (!p.status.success()
+        && perr.contains("went away without confirming setpoints"))
+    .then(|| dead.last_executed().unwrap() + 1);
+    let p = match resumed_by_operator {
+        None => p,
+        Some(seq) => {
+            eprintln!(
+                "the kill left a take unconfirmed: the planner stopped; resuming at seq {seq}"
+            );
+            let resumed = w
+                .spawn(planner(&w, "planner", &["--resume-from", &seq.to_string()]))
+                .wait(MINUTE);
+            perr = no_panic("resumed planner", &resumed);
+            resumed
+        }
+    };
+    let second = second.wait(MINUTE);
     no_panic("second controller", &second);
-    let perr = no_panic("planner", &p);
     assert!(
         second.status.success(),
         "second controller: {}",
@@ -290,13 +310,18 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     assert_finished_in_order(&r, first_seq);
     assert_eq!(r["duplicates"], 0, "{r:#}");
     let planner = json(&w.path("planner.json"));
-    assert_eq!(planner["controller_restarts"], 1, "{planner:#}");
     // "went away ...; waiting ... to continue at seq N" when the planner notices the death
     // first, else only "a new controller took over ...; continuing at seq N" (a loaded host can
     // start the successor before the planner's next look).
-    let told = number_after(&perr, "continuing at seq ")
-        .or_else(|| number_after(&perr, "continue at seq "))
-        .unwrap_or_else(|| panic!("the planner names the seq it continues at: {perr}"));
+    let told = match resumed_by_operator {
+        Some(seq) => seq,
+        None => {
+            assert_eq!(planner["controller_restarts"], 1, "{planner:#}");
+            number_after(&perr, "continuing at seq ")
+                .or_else(|| number_after(&perr, "continue at seq "))
+                .unwrap_or_else(|| panic!("the planner names the seq it continues at: {perr}"))
+        }
+    };
     assert_eq!(first_seq, told, "{perr}");
     let dead_last = dead.last_executed().unwrap();
     assert!(
