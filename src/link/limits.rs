@@ -51,7 +51,7 @@ impl AxisLimits {
 }
 
 /// The largest measured / limit ratio of each derivative, with where it happened.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct MaxRatios {
     /// Largest |velocity| / limit over all axes and cycles.
     pub velocity: f64,

@@ -34,9 +34,11 @@ pub struct CyclePosition {
 }
 
 /// The job's motion at the robot's cycle: the tick asks it for job cycle 0, 1, 2, ... in order,
-/// once each. It must not allocate, lock, log or do I/O. While the job is stopped (an underrun, a
-/// feed override of 0) it keeps giving the held position, every cycle.
-pub trait CycleSource: Send {
+/// once each. It must not allocate, lock, log or do I/O beyond shared memory. While the job is
+/// stopped (an underrun, a feed override of 0) it keeps giving the held position, every cycle.
+/// (`Send` is needed only by [`super::client::RobotLink::run`], which runs it on a thread of
+/// its own; [`super::client::RobotLink::run_here`] runs it on the caller's.)
+pub trait CycleSource {
     /// The position for job cycle `k`.
     fn position(&mut self, k: u64) -> CyclePosition;
 }

@@ -7,7 +7,7 @@
 //! I/O beyond the shared memory.
 
 use super::controller_core::{
-    ControllerConfig, ControllerCore, Ending, ReserveInfo, TickInput, TickRecord,
+    ControllerConfig, ControllerCore, Ending, ReserveInfo, TickInput, TickOutput, TickRecord,
 };
 use super::feed::{FeedListener, FeedStats};
 use super::feedback::{delay_histogram, FeedbackRelay, FeedbackStats};
@@ -145,6 +145,39 @@ pub fn run(
     Ok(run)
 }
 
+/// One tick of `core` against the ring: begins it with `input`, answers what the core asks
+/// (whether the ring holds a setpoint; the ring's setpoints while it wants one) from
+/// `subscriber`, and ends it (`stop_requested`: a signal came). Returns the tick's output and
+/// when the taken setpoint was received (0: none). Allocation-free, no lock, no log; the
+/// only I/O is the shared memory. The controller's tick loop runs it on its ticker's
+/// deadlines, a robot link on the robot's cycles.
+pub fn run_tick(
+    core: &mut ControllerCore,
+    input: TickInput,
+    subscriber: &SetpointSubscriber,
+    stop_requested: bool,
+) -> (TickOutput, u64) {
+    core.begin_tick(input);
+    if core.wants_buffer_state() {
+        match subscriber.has_setpoints() {
+            Ok(has) => core.buffer_state(has),
+            Err(e) => core.transport_failed(e),
+        }
+    }
+    let mut took_at_ns = 0;
+    while core.wants_setpoint() {
+        match subscriber.receive() {
+            Ok(Some(sp)) => {
+                took_at_ns = monotonic_ns();
+                core.offer(&sp, took_at_ns)
+            }
+            Ok(None) => core.ring_empty(),
+            Err(e) => core.transport_failed(e),
+        }
+    }
+    (core.end_tick(stop_requested), took_at_ns)
+}
+
 /// The tick loop on the calling thread.
 fn run_tick_loop(
     model: &RobotModel,
@@ -186,7 +219,7 @@ fn run_tick_loop(
     let mut ticks_running = 0u64;
     let ending = loop {
         let tick = ticker.wait();
-        core.begin_tick(TickInput {
+        let input = TickInput {
             index: tick.index,
             time_ns: tick.deadline_ns,
             lateness_ns: tick.lateness_ns,
@@ -194,29 +227,12 @@ fn run_tick_loop(
             announced_consumed: relay.announced_consumed(),
             motion_time_ns: ticks_run.saturating_mul(motion_period_ns),
             feed_percent: feed.latest(),
-        });
+        };
         ticks_run += 1;
-        if core.wants_buffer_state() {
-            match subscriber.has_setpoints() {
-                Ok(has) => core.buffer_state(has),
-                Err(e) => core.transport_failed(e),
-            }
-        }
-        let mut took_at_ns = 0;
-        while core.wants_setpoint() {
-            match subscriber.receive() {
-                Ok(Some(sp)) => {
-                    took_at_ns = monotonic_ns();
-                    core.offer(&sp, took_at_ns)
-                }
-                Ok(None) => core.ring_empty(),
-                Err(e) => core.transport_failed(e),
-            }
-        }
-        let out = core.end_tick(signals::stop_requested());
+        let (out, took_at_ns) = run_tick(&mut core, input, subscriber, signals::stop_requested());
         // Announce first: the feedback says what the motion has reached before the arm is
-        // commanded past it. There is no robot link here yet (issue 12 wires one); the command
-        // (in the record, for `--record-commanded`) is what it would be told.
+        // commanded past it. Without a robot link (`app::link_controller` wires one) the
+        // command (in the record, for `--record-commanded`) is what it would be told.
         let took = out.record.consumed.map(|_| took_at_ns);
         relay.handoff(out.feedback, took);
         if records.push(out.record).is_err() {

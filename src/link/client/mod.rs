@@ -170,6 +170,7 @@ pub struct RobotLink {
     control: Option<mpsc::Sender<Control>>,
     thread: Option<JoinHandle<LinkThreadEnd>>,
     latest: Option<StatusEvent>,
+    approach_cycles: u64,
 }
 
 impl RobotLink {
@@ -262,6 +263,7 @@ impl RobotLink {
             thread: Some(thread),
             options,
             latest: None,
+            approach_cycles: 0,
         };
         link.cycle = link.measure_cycle()?;
         Ok(link)
@@ -408,7 +410,48 @@ impl RobotLink {
     /// per robot cycle, ending with last-data; or refuses (nothing commanded) when the robot is
     /// not ready or the arm is farther from the start than `max_approach_deg`. Returns when the
     /// robot executed the last position, or the link stopped (the outcome says which and why).
-    pub fn run<S: CycleSource + 'static>(mut self, source: S) -> Result<LinkOutcome, LinkError> {
+    /// The tick runs on a thread of its own.
+    pub fn run<S: CycleSource + Send + 'static>(
+        mut self,
+        source: S,
+    ) -> Result<LinkOutcome, LinkError> {
+        let session = self.begin(source)?;
+        let link_thread = self.thread.as_ref().expect("connected").thread().clone();
+        let tick = {
+            let shared = Arc::clone(&self.shared);
+            let silence = self.options.silence;
+            let rt = self.options.rt_priority;
+            thread::Builder::new()
+                .name("deburr-link-tick".into())
+                .spawn(move || tick_loop(session, &shared, link_thread, silence, rt))
+                .map_err(|e| LinkError::LinkThread(e.to_string()))?
+        };
+        self.stream();
+        let tick_end = tick
+            .join()
+            .map_err(|_| LinkError::LinkThread("the tick thread panicked".into()))?;
+        self.end(tick_end)
+    }
+
+    /// As [`RobotLink::run`], with the tick on the calling thread (a source that must stay on
+    /// the thread that made it, e.g. one holding iceoryx2 ports). SCHED_FIFO is asked for the
+    /// calling thread only when `rt_priority` is set in the options (else it keeps its own).
+    pub fn run_here<S: CycleSource>(mut self, source: S) -> Result<LinkOutcome, LinkError> {
+        let session = self.begin(source)?;
+        let link_thread = self.thread.as_ref().expect("connected").thread().clone();
+        self.stream();
+        let tick_end = tick_loop(
+            session,
+            &self.shared,
+            link_thread,
+            self.options.silence,
+            self.options.rt_priority,
+        );
+        self.end(tick_end)
+    }
+
+    /// The checks before anything is commanded, and the session.
+    fn begin<S: CycleSource>(&mut self, source: S) -> Result<Session<S>, LinkError> {
         let Some(status) = self.latest_status() else {
             self.shutdown();
             return Err(LinkError::LinkThread("no status from the robot".into()));
@@ -454,28 +497,27 @@ impl RobotLink {
                 return Err(LinkError::TooFar { max, distances });
             }
         }
-        let approach_cycles = session.approach().cycles();
-        let link_thread = self.thread.as_ref().expect("connected").thread().clone();
-        let tick = {
-            let shared = Arc::clone(&self.shared);
-            let silence = self.options.silence;
-            let rt = self.options.rt_priority;
-            thread::Builder::new()
-                .name("deburr-link-tick".into())
-                .spawn(move || tick_loop(session, &shared, link_thread, silence, rt))
-                .map_err(|e| LinkError::LinkThread(e.to_string()))?
-        };
+        self.approach_cycles = session.approach().cycles();
+        Ok(session)
+    }
+
+    /// Tells the link thread to stream.
+    fn stream(&self) {
         if let Some(control) = &self.control {
             let _ = control.send(Control::Stream);
         }
         self.thread.as_ref().expect("connected").thread().unpark();
-        let tick_end = tick.join();
+    }
+
+    /// Waits for the link thread and puts the outcome together.
+    fn end(mut self, tick_end: threads::TickEnd) -> Result<LinkOutcome, LinkError> {
         self.control.take();
-        let link = self.thread.take().expect("connected").join();
-        let (tick_end, link) = match (tick_end, link) {
-            (Ok(t), Ok(l)) => (t, l),
-            _ => return Err(LinkError::LinkThread("a link thread panicked".into())),
-        };
+        let link = self
+            .thread
+            .take()
+            .expect("connected")
+            .join()
+            .map_err(|_| LinkError::LinkThread("the link thread panicked".into()))?;
         let state = tick_end.state;
         let finished = state == SessionState::Finished && link.link_end.is_none();
         let ending = match (link.link_end, state) {
@@ -496,12 +538,13 @@ impl RobotLink {
             statuses_lost: counts.lost,
             statuses_stale: counts.stale,
             commands: counts.commands,
-            approach_cycles,
+            approach_cycles: self.approach_cycles,
             commands_sent: self.shared.telemetry.commands_sent.load(Ordering::Relaxed),
             driver: link.stats.into(),
             commanded_max_ratio: tick_end.ratios,
             turnaround_ns: link.turnaround.summary(),
             cycle_time_ns: link.cycle_time.summary(),
+            status_to_queued_ns: link.status_to_queued.summary(),
             tick_allocations: tick_end.allocations,
             rt_refused: tick_end.rt_refused.or(link.rt_refused),
             finished,
@@ -513,6 +556,7 @@ impl RobotLink {
             report,
             turnaround: link.turnaround,
             cycle_time: link.cycle_time,
+            status_to_queued: link.status_to_queued,
         })
     }
 }

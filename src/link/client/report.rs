@@ -34,7 +34,7 @@ impl std::fmt::Display for LinkEnd {
 }
 
 /// The link's counters and histograms, for the report.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct LinkReport {
     /// Stream Motion protocol version the robot reported.
     pub protocol_version: u32,
@@ -65,6 +65,11 @@ pub struct LinkReport {
     pub turnaround_ns: LatencySummary,
     /// Status inter-arrival (the robot's cycle as seen here), ns.
     pub cycle_time_ns: LatencySummary,
+    /// Status received to the command it made queued in the driver (the whole path through
+    /// the tick, its source (the controller core) and the link thread), ns. The command sent in
+    /// answer to a status was queued `lead` cycles before (`turnaround_ns`).
+    #[serde(default)]
+    pub status_to_queued_ns: LatencySummary,
     /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
     pub tick_allocations: Option<u64>,
     /// Why the tick's SCHED_FIFO was refused, if it was asked for and refused.
@@ -76,7 +81,7 @@ pub struct LinkReport {
 }
 
 /// `fanuc_ucl`'s driver counters that matter here.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct DriverCounts {
     /// Statuses it never received.
     pub lost_statuses: u64,
@@ -129,6 +134,8 @@ pub struct LinkOutcome {
     pub turnaround: Latencies,
     /// The status inter-arrival histogram.
     pub cycle_time: Latencies,
+    /// The status-to-queued histogram.
+    pub status_to_queued: Latencies,
 }
 
 impl LinkOutcome {

@@ -33,7 +33,9 @@ pub(super) enum FromLink {
 /// Shared between the tick, the link thread and the caller while streaming.
 pub(super) struct Shared {
     pub(super) telemetry: Arc<Telemetry>,
-    pub(super) positions: ArrayQueue<Command>,
+    /// Commands for the link thread, each with the receive time (ns since the Unix epoch) of the
+    /// status whose cycle produced it (0 for the lead produced before any status).
+    pub(super) positions: ArrayQueue<(Command, u64)>,
     pub(super) outcome: ArrayQueue<SessionState>,
     pub(super) abort: AtomicBool,
 }
@@ -45,6 +47,7 @@ pub(super) struct LinkThreadEnd {
     pub(super) stats: StmoStats,
     pub(super) turnaround: Latencies,
     pub(super) cycle_time: Latencies,
+    pub(super) status_to_queued: Latencies,
 }
 
 /// What the tick hands back.
@@ -68,8 +71,7 @@ pub(super) fn tick_loop<S: CycleSource>(
     let rt_refused = rt_priority.and_then(|p| fifo(p).err());
     let telemetry = &shared.telemetry;
     telemetry.set_tick(thread::current());
-    let mut push = |c: Command| shared.positions.push(c).is_ok();
-    let mut state = session.start(&mut push);
+    let mut state = session.start(&mut |c: Command| shared.positions.push((c, 0)).is_ok());
     link.unpark();
     let mut last_status = Instant::now();
     let mut seen = 0u64;
@@ -81,6 +83,7 @@ pub(super) fn tick_loop<S: CycleSource>(
             any = true;
             seen += 1;
             last_status = Instant::now();
+            let mut push = |c: Command| shared.positions.push((c, ev.received_ns)).is_ok();
             state = session.on_status(&ev.view, &mut push);
             if !running(state) {
                 break;
@@ -130,6 +133,7 @@ pub(super) fn link_thread(
         stats: StmoStats::default(),
         turnaround: Latencies::new(),
         cycle_time: Latencies::new(),
+        status_to_queued: Latencies::new(),
     };
     let mut driver = StreamMotionDriver::new_with_telemetry(
         addr,
@@ -209,9 +213,11 @@ pub(super) fn link_thread(
         }
     }
     let mut batch: Vec<MotionCommandPacket> = Vec::with_capacity(16);
+    let mut produced_for: Vec<u64> = Vec::with_capacity(16);
     let mut stream_over = false;
     loop {
-        while let Some(c) = shared.positions.pop() {
+        while let Some((c, status_ns)) = shared.positions.pop() {
+            produced_for.push(status_ns);
             let mut packet = MotionCommandPacket::try_from_joints(
                 JointFormat::FanucDeg,
                 JointTemplate::SIX,
@@ -227,7 +233,14 @@ pub(super) fn link_thread(
             if driver.command_motion_with(commands, !stream_over).is_err() {
                 end.link_end = Some(LinkEnd::DriverGone);
             }
+            // Status received to its cycle's command queued in the driver: the whole path
+            // through the tick (and what it runs: the controller core) and this thread.
+            let now = unix_ns();
+            for at in produced_for.drain(..).filter(|at| *at != 0) {
+                end.status_to_queued.record(now.saturating_sub(at));
+            }
         }
+        produced_for.clear();
         driver.refresh();
         while let Some(ns) = shared.telemetry.next_turnaround() {
             end.turnaround.record(ns);
@@ -258,6 +271,13 @@ pub(super) fn link_thread(
     driver.disconnect();
     end.stats = driver.stats();
     end
+}
+
+/// Now, ns since the Unix epoch (the telemetry's clock).
+fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// SCHED_FIFO at `priority` for the calling thread.
