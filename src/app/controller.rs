@@ -43,7 +43,7 @@ pub fn run_controller(
 }
 
 /// The report of a finished run.
-fn controller_report(
+pub(crate) fn controller_report(
     run: &ControllerRun,
     totals: &ReporterTotals,
     options: &ControllerOptions,
@@ -73,11 +73,12 @@ fn controller_report(
             age_ns: totals.age.report(),
         },
         motion: MotionReport::new(&totals.motion, &run.reserve, run.motion_dt_s, &run.feed),
+        link: None,
     }
 }
 
 /// How the run ended, in words (the report's `ending`).
-fn ending_text(ending: &Ending, totals: &ReporterTotals, options: &ControllerOptions) -> String {
+pub(crate) fn ending_text(ending: &Ending, totals: &ReporterTotals, options: &ControllerOptions) -> String {
     match ending {
         Ending::Finished => {
             "finished: the commanded motion reached the end-of-job setpoint".to_string()
@@ -101,6 +102,22 @@ fn ending_text(ending: &Ending, totals: &ReporterTotals, options: &ControllerOpt
         Ending::Ipc(e) => format!("transport failure: {e}"),
         Ending::Interrupted => "stopped by a signal".to_string(),
     }
+}
+
+/// Writes the robot link's histograms as HdrHistogram percentile-distribution files in `dir`.
+pub fn write_link_hgrm(
+    dir: &std::path::Path,
+    outcome: &crate::link::client::LinkOutcome,
+) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Directory {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for (name, h) in crate::report::link::link_histograms(outcome) {
+        let path = dir.join(format!("{name}.hgrm"));
+        write_atomically(&path, percentile_distribution(h.histogram()).as_bytes())?;
+    }
+    Ok(())
 }
 
 /// Where a controller run's outputs go (each optional).

@@ -1,11 +1,11 @@
-//! `deburr controller`: the controller-side client, one checked setpoint per period.
+//! `deburr controller`: the controller-side client, one checked setpoint per period; with
+//! `--robot-link`, streaming to a FANUC robot, one position per robot cycle.
 
-use super::common::load_model;
-use super::stream_args::{ControllerArgs, ServiceArgs};
+use super::common::{load_model, PlanArgs};
+use super::stream_args::{ControllerArgs, LinkArgs, ServiceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
-use deburr::job::JobConfig;
-use std::path::PathBuf;
+use deburr::app::link_controller::{run_linked_controller, LinkJob};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -16,26 +16,24 @@ pub struct ControllerCmd {
     service: ServiceArgs,
     #[command(flatten)]
     controller: ControllerArgs,
-    /// Robot model whose limits and speeds every setpoint is checked against.
-    #[arg(long, value_name = "FILE")]
-    robot: Option<PathBuf>,
+    /// The job (with --robot-link: the planner's job, planned here and checked against the
+    /// robot's limit tables before anything moves), its robot model (whose limits and speeds
+    /// every setpoint is checked against) and job config (its `[stream]` table; the flags
+    /// override it).
+    #[command(flatten)]
+    plan: PlanArgs,
     /// Check each step against the speed limits over this many ms instead of the period (a
     /// faster-than-real-time dry run of a plan made for a longer dt; never with a robot attached).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "MS", allow_negative_numbers = true, conflicts_with = "robot_link")]
     speed_check_period_ms: Option<f64>,
-    /// Job config TOML file: its robot model and `[stream]` table (the flags override it).
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    link: LinkArgs,
 }
 
 impl ControllerCmd {
     /// Runs the controller until the end of the job.
     pub fn run(self) -> Result<ExitCode> {
-        let cfg = JobConfig::load(self.config.as_deref())?;
-        let model = match &self.robot {
-            Some(path) => load_model(Some(path))?,
-            None => cfg.robot_model()?,
-        };
+        let cfg = self.plan.resolve_config()?;
         let speed_check = match self.speed_check_period_ms {
             Some(ms) if ms.is_finite() && ms > 0.0 => Some(Duration::from_secs_f64(ms / 1000.0)),
             Some(ms) => {
@@ -45,7 +43,25 @@ impl ControllerCmd {
         };
         let stream = self.service.stream(&cfg, self.controller.period_ms)?;
         let options = self.controller.options_for(&stream, speed_check)?;
-        let (report, totals) = deburr::app::controller::run_controller(&model, &options, true)?;
+        let (report, totals) = match self.link.options()? {
+            None => {
+                let model = load_model(cfg.robot.as_deref())?;
+                deburr::app::controller::run_controller(&model, &options, true)?
+            }
+            Some(link_options) => {
+                let (model, job) = self.plan.resolve()?;
+                let link = LinkJob {
+                    options: link_options,
+                    job,
+                };
+                let (report, totals, outcome) =
+                    run_linked_controller(&model, &options, &link, true)?;
+                if let (Some(dir), Some(outcome)) = (&self.controller.hgrm_dir, &outcome) {
+                    deburr::app::controller::write_link_hgrm(dir, outcome)?;
+                }
+                (report, totals)
+            }
+        };
         self.controller.outputs().write(&report, &totals)?;
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);

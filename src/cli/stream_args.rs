@@ -5,6 +5,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::controller::ControllerOutputs;
 use deburr::job::{JobConfig, StreamConfig, StreamOverrides};
+use deburr::link::client::{parse_robot_link, LinkOptions};
 use deburr::stream::controller::ControllerOptions;
 use deburr::stream::rt::RtRequest;
 use std::path::PathBuf;
@@ -126,6 +127,54 @@ impl ControllerArgs {
             record: self.record.clone(),
             record_commanded: self.record_commanded.clone(),
             hgrm_dir: self.hgrm_dir.clone(),
+        }
+    }
+}
+
+/// The robot link's options (shared by `controller`, `demo` and `soak`).
+#[derive(Args, Clone, Debug)]
+pub struct LinkArgs {
+    /// Stream the commanded motion to a FANUC robot over Stream Motion (J519, UDP port 60015):
+    /// stmo://ADDR, e.g. stmo://192.168.0.10. Its cycle drives the controller's tick.
+    #[arg(long, value_name = "stmo://ADDR")]
+    pub robot_link: Option<String>,
+    /// The robot controller's $STMO.$START_MOVE (1-10): commands it queues before it moves.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub start_move: u8,
+    /// Speed of the approach to the job's first position, % of the (tighter) limits.
+    #[arg(long, value_name = "PCT", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub approach_speed: f64,
+    /// Refuse to approach when a joint is farther than this from the job's first position
+    /// (controller degrees) [default: no limit].
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub max_approach_deg: Option<f64>,
+    /// SCHED_FIFO priority (1-99) for the link's threads (fanuc_ucl's I/O thread, the link
+    /// thread, the tick) [default: the normal scheduler].
+    #[arg(long, value_name = "P")]
+    pub link_rt_priority: Option<u8>,
+}
+
+impl LinkArgs {
+    /// The link's options for `robot` (the address), checked by `RobotLink::connect`.
+    pub fn options_for(&self, robot: std::net::IpAddr) -> LinkOptions {
+        LinkOptions {
+            start_move: self.start_move,
+            approach_pct: self.approach_speed,
+            max_approach_deg: self.max_approach_deg,
+            rt_priority: self.link_rt_priority,
+            ..LinkOptions::new(robot)
+        }
+    }
+
+    /// The link's options, when `--robot-link` is given.
+    pub fn options(&self) -> Result<Option<LinkOptions>> {
+        match &self.robot_link {
+            None => Ok(None),
+            Some(text) => {
+                let ip = parse_robot_link(text)
+                    .map_err(|e| anyhow::anyhow!("--robot-link {e}"))?;
+                Ok(Some(self.options_for(ip)))
+            }
         }
     }
 }

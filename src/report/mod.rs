@@ -2,6 +2,7 @@
 
 pub mod hgrm;
 pub mod latency;
+pub mod link;
 pub mod motion;
 pub mod plot;
 pub mod soak;

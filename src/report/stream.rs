@@ -337,6 +337,9 @@ pub struct ControllerReport {
     /// The commanded motion: the braking reserve, its ratios, the stops and the feed overrides.
     #[serde(default)]
     pub motion: MotionReport,
+    /// The robot link, when the controller streamed to a robot (`--robot-link`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<super::link::LinkSection>,
 }
 
 impl ControllerReport {
@@ -397,6 +400,9 @@ impl ControllerReport {
             self.tick_loop_allocations
                 .map_or("not counted".into(), |v| v.to_string())
         ));
+        if let Some(link) = &self.link {
+            s.push_str(&link.table());
+        }
         s
     }
 }

@@ -1,0 +1,364 @@
+//! The controller with a robot attached: the controller core's commanded motion streamed to a
+//! FANUC robot over Stream Motion (`link`), one position per robot cycle, the robot's cycle the
+//! clock.
+//!
+//! The order of a run, and why:
+//!
+//! 1. **The job, planned here.** The job the planner streams (the same job options) is planned
+//!    in this process and sampled at the robot's cycle the way the controller core commands it
+//!    at full feed (the setpoints' C2 interpolant, [`crate::motion::for_each_servo_sample`]),
+//!    and every row is checked against the controller's own stroke limits
+//!    (`convention.first_outside_limits`).
+//! 2. **The robot.** The link connects, reads the protocol version and the robot's limit tables
+//!    and measures its cycle; the sampled motion is checked against the tighter of the robot's
+//!    and the model's limits. A job that does not fit is refused here: nothing is commanded, and
+//!    the controller's ports are not even opened (no planner delivers it anything).
+//! 3. **The ports, and the first setpoint.** The controller core (with the tighter limits: its
+//!    gate and its stop's bounds) ticks at the robot's cycle until it has taken seq 0; seq 0
+//!    must be the checked job (its fingerprint and joints), else the run is refused before the
+//!    arm moves.
+//! 4. **Approach and stream.** The link approaches seq 0 (a jerk-limited joint move), then asks
+//!    the job's position for each robot cycle: each ask is one controller-core tick at that
+//!    cycle's motion time (so setpoints are consumed as the plan time advances, at the robot's
+//!    pace, whatever the drift between host and robot clocks), its command converted and queued
+//!    for the robot. While the core holds (an underrun, a feed override, a refusal's stop) its
+//!    held position is commanded every cycle. When the core's run ends (the job's end, or any
+//!    other ending once the arm is at rest) that position goes out with last-data.
+//! 5. **A robot that fails** (an e-stop, not-ready, silence, sends failing) ends the link: the
+//!    controller stops commanding, and the run ends with `ending_code` `robot_link` naming the
+//!    reason.
+//!
+//! The tick runs on the calling thread ([`RobotLink::run_here`]): each robot status wakes it;
+//! the core's tick, the conversion and the queue to the link thread allocate nothing.
+
+use super::controller::{controller_report, ending_text};
+use crate::job::JobSpec;
+use crate::kinematics::{Joints, RobotModel, JOINTS};
+use crate::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
+use crate::link::limits::AxisLimits;
+use crate::link::session::{CyclePosition, CycleSource};
+use crate::motion::for_each_servo_sample;
+use crate::offline::plan;
+use crate::report::motion::MotionLog;
+use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
+use crate::stream::controller::{open_ports, run_tick, ControllerOptions, ControllerRun};
+use crate::stream::controller_core::{
+    ControllerConfig, ControllerCore, Ending, TickInput, TickRecord,
+};
+use crate::stream::feed::FeedListener;
+use crate::stream::feedback::FeedbackRelay;
+use crate::stream::{rt, signals};
+use crossbeam::queue::ArrayQueue;
+use deburr_ipc::{monotonic_ns, IpcError, SetpointSubscriber, Ticker};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Tick records the reporter's queue holds (~33 s at 8 ms).
+const QUEUE_CAPACITY: usize = 4096;
+
+/// The robot a controller streams to, and the job it checks against the robot first.
+#[derive(Clone, Debug)]
+pub struct LinkJob {
+    /// How to connect (the robot's address, `$START_MOVE`, the approach).
+    pub options: LinkOptions,
+    /// The job the planner streams (the same job options), checked against the robot's tables
+    /// before anything moves.
+    pub job: JobSpec,
+}
+
+/// Why a controller with a robot did not run. Nothing was commanded in any of these.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkRunError {
+    /// The link did not start, or refused the job (too fast, too far, not ready).
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// The controller's ports could not be opened.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The job could not be planned here for the check.
+    #[error("the job could not be planned for the robot check: {0}")]
+    Plan(String),
+    /// A row of the job is outside the controller's stroke limits.
+    #[error("the job leaves the robot controller's joint stroke at row {row}: J{joint} at {value_deg:.3} deg (the model's [controller] limits); refused before the start, nothing was commanded")]
+    OutsideStroke {
+        /// The row.
+        row: usize,
+        /// The joint, 1-based.
+        joint: usize,
+        /// Its value in the controller's convention, degrees.
+        value_deg: f64,
+    },
+    /// The stream is not the job that was checked.
+    #[error("the planner streams another job than the one checked against the robot ({0}); start the controller with the planner's job options; refused before the start, nothing was commanded")]
+    NotTheJob(String),
+}
+
+/// The model with its speed, acceleration and jerk limits brought down to `limits` (per
+/// controller axis, joint i is axis i, as [`AxisLimits::of_model`] takes them).
+pub fn tightened_model(model: &RobotModel, limits: &AxisLimits) -> RobotModel {
+    let mut m = model.clone();
+    for (i, j) in m.joints.iter_mut().enumerate() {
+        j.max_speed = j.max_speed.min(limits.velocity[i].to_radians());
+        j.max_accel = j.max_accel.min(limits.acceleration[i].to_radians());
+        j.max_jerk = j.max_jerk.min(limits.jerk[i].to_radians());
+    }
+    m
+}
+
+/// The job's motion at the robot's cycle as the controller core commands it at full feed: the
+/// setpoints' C2 interpolant sampled every `cycle`, from rest at row 0 to rest at the end.
+pub fn motion_at_cycle(rows: &[Joints], dt: f64, cycle: Duration) -> Vec<Joints> {
+    let mut out = Vec::with_capacity((rows.len() as f64 * dt / cycle.as_secs_f64()) as usize + 2);
+    for_each_servo_sample(rows, dt, cycle.as_secs_f64(), |_, s| out.push(s.position));
+    out
+}
+
+/// What the tick keeps between robot cycles, read back after the run.
+struct TickState {
+    ending: Option<Ending>,
+    lost_records: u64,
+    ticks: u64,
+    last: [f64; JOINTS],
+}
+
+/// The controller core as the link's source of positions: one core tick per robot cycle.
+struct CoreSource<'a> {
+    core: &'a mut ControllerCore,
+    subscriber: &'a SetpointSubscriber,
+    relay: &'a FeedbackRelay,
+    feed: &'a FeedListener,
+    records: &'a ArrayQueue<TickRecord>,
+    cycle_ns: u64,
+    state: &'a mut TickState,
+}
+
+impl CoreSource<'_> {
+    /// One core tick at robot cycle `self.state.ticks`: the commanded position, and whether the
+    /// run ended.
+    fn tick(&mut self) -> CyclePosition {
+        let input = TickInput {
+            index: self.state.ticks,
+            time_ns: monotonic_ns(),
+            lateness_ns: 0,
+            skipped: 0,
+            announced_consumed: self.relay.announced_consumed(),
+            motion_time_ns: self.state.ticks.saturating_mul(self.cycle_ns),
+            feed_percent: self.feed.latest(),
+        };
+        self.state.ticks += 1;
+        let (out, took_at_ns) =
+            run_tick(self.core, input, self.subscriber, signals::stop_requested());
+        // Announced before the arm is commanded past it (the link sends it `lead` cycles on).
+        let took = out.record.consumed.map(|_| took_at_ns);
+        self.relay.handoff(out.feedback, took);
+        if self.records.push(out.record).is_err() {
+            self.state.lost_records += 1;
+        }
+        if let Some(c) = out.command {
+            self.state.last = c.joints;
+        }
+        if out.ending.is_some() {
+            self.state.ending = out.ending;
+        }
+        CyclePosition {
+            joints: Joints::from(self.state.last),
+            last: self.state.ending.is_some(),
+        }
+    }
+}
+
+impl CycleSource for CoreSource<'_> {
+    fn position(&mut self, k: u64) -> CyclePosition {
+        if k == 0 || self.state.ending.is_some() {
+            // Job cycle 0 is seq 0, where the core rests (taken before the approach); after the
+            // run's end nothing more is asked (the last position went out with last-data).
+            return CyclePosition {
+                joints: Joints::from(self.state.last),
+                last: self.state.ending.is_some(),
+            };
+        }
+        self.tick()
+    }
+}
+
+/// Runs a whole controller streaming to a robot (see the module docs). Returns the report
+/// (with its `link` section) and the reporter's totals; Err when the run was refused before
+/// anything was commanded.
+pub fn run_linked_controller(
+    model: &RobotModel,
+    options: &ControllerOptions,
+    link: &LinkJob,
+    status_line: bool,
+) -> Result<(ControllerReport, ReporterTotals, Option<LinkOutcome>), LinkRunError> {
+    // 1. The job, planned here.
+    let planned = plan(model, link.job, |_| {}).map_err(|e| LinkRunError::Plan(e.to_string()))?;
+    if let Some(failed) = &planned.failure {
+        return Err(LinkRunError::Plan(format!(
+            "the reach fails at row {}",
+            failed.row
+        )));
+    }
+    for (row, q) in planned.rows.iter().enumerate() {
+        if let Some((joint, value_deg)) = model.convention.first_outside_limits(q) {
+            return Err(LinkRunError::OutsideStroke {
+                row,
+                joint: joint + 1,
+                value_deg,
+            });
+        }
+    }
+    // 2. The robot: its tables, its cycle, the fit.
+    let robot = RobotLink::connect(model, link.options.clone())?;
+    let cycle = robot.cycle();
+    let motion = motion_at_cycle(&planned.rows, link.job.dt, cycle);
+    robot.check_fit(motion.iter().copied())?;
+    let tight = tightened_model(model, &robot.limits());
+    let fingerprint = link.job.fingerprint(model);
+    let first_row = planned.rows[0];
+    drop(motion);
+    drop(planned);
+
+    // 3. The ports, the reporter, the feedback and feed threads.
+    let ports = open_ports(options)?;
+    let cycle_ns = u64::try_from(cycle.as_nanos()).unwrap_or(u64::MAX).max(1);
+    let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
+    let tick_cpu = options.rt.map(rt::tick_cpu);
+    let motion_log = MotionLog::new(&tight, cycle.as_secs_f64(), options.keep_commanded);
+    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion_log);
+    let relay = match FeedbackRelay::spawn(ports.feedback, options.rt) {
+        Ok(r) => r,
+        Err(e) => {
+            reporter.finish();
+            return Err(LinkRunError::Ipc(IpcError::Service {
+                service: options.namespace.feedback(),
+                reason: format!("cannot start the feedback thread: {e}"),
+            }));
+        }
+    };
+    let feed = match FeedListener::spawn(ports.feed) {
+        Ok(f) => f,
+        Err(e) => {
+            relay.finish();
+            reporter.finish();
+            return Err(LinkRunError::Ipc(IpcError::Service {
+                service: options.namespace.feed(),
+                reason: format!("cannot start the feed thread: {e}"),
+            }));
+        }
+    };
+    let subscriber = ports.subscriber;
+    signals::install();
+    // SAFETY: prctl on the calling thread with an integer argument (see stream::controller).
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+    }
+    let rt_outcome = options.rt.map(rt::apply);
+    let mut core = ControllerCore::new(
+        &tight,
+        ControllerConfig {
+            period_ns: cycle_ns,
+            lookahead: options.lookahead,
+            speed_check_period_s: link.job.dt,
+            idle_timeout_ns: u64::try_from(options.idle_timeout.as_nanos()).unwrap_or(u64::MAX),
+            controller_id: std::process::id(),
+            feed_percent: options.feed_percent,
+        },
+    );
+    let mut state = TickState {
+        ending: None,
+        lost_records: 0,
+        ticks: 0,
+        last: first_row.into(),
+    };
+
+    // The first setpoint: core ticks at the robot's cycle (the arm not commanded yet).
+    let mut ticker = Ticker::new(cycle);
+    let mut refused: Option<LinkRunError> = None;
+    {
+        let mut source = CoreSource {
+            core: &mut core,
+            subscriber: &subscriber,
+            relay: &relay,
+            feed: &feed,
+            records: &queue,
+            cycle_ns,
+            state: &mut state,
+        };
+        while source.core.stage().command().is_none() && source.state.ending.is_none() {
+            ticker.wait();
+            source.tick();
+        }
+        if let Some(first) = source.core.stage().command() {
+            let got = Joints::from(first.joints);
+            let seen = source.core.feedback().job_fingerprint;
+            if seen != fingerprint {
+                refused = Some(LinkRunError::NotTheJob(format!(
+                    "job fingerprint {seen:#018x}, checked {fingerprint:#018x}"
+                )));
+            } else if (got - first_row).amax() > 1e-9 {
+                refused = Some(LinkRunError::NotTheJob(format!(
+                    "seq 0 is {:.3e} rad from the checked job's first row",
+                    (got - first_row).amax()
+                )));
+            }
+        }
+    }
+
+    // 4. Approach and stream (unless refused or the core ended before the first setpoint).
+    let outcome = if refused.is_none() && state.ending.is_none() {
+        let source = CoreSource {
+            core: &mut core,
+            subscriber: &subscriber,
+            relay: &relay,
+            feed: &feed,
+            records: &queue,
+            cycle_ns,
+            state: &mut state,
+        };
+        match robot.run_here(source) {
+            Ok(o) => Some(o),
+            Err(e) => {
+                refused = Some(e.into());
+                None
+            }
+        }
+    } else {
+        robot.close();
+        None
+    };
+    let feedback = relay.finish();
+    let feed_stats = feed.finish();
+    drop(subscriber);
+    drop(ports.node);
+    let totals = reporter.finish();
+    if let Some(e) = refused {
+        return Err(e);
+    }
+
+    // 5. The report.
+    let robot_failed = outcome.as_ref().is_some_and(|o| !o.finished());
+    let ending = state.ending.clone().unwrap_or(Ending::Interrupted);
+    let run = ControllerRun {
+        ending: ending.clone(),
+        rt: rt_outcome,
+        lost_records: state.lost_records,
+        tick_loop_allocations: outcome.as_ref().and_then(|o| o.report.tick_allocations),
+        period_ns: cycle_ns,
+        feedback,
+        feed: feed_stats,
+        reserve: core.stage().reserve(),
+        motion_dt_s: cycle.as_secs_f64(),
+    };
+    let mut report = controller_report(&run, &totals, options);
+    if let Some(o) = &outcome {
+        if robot_failed {
+            report.finished = false;
+            report.ending = format!("robot link: {}; the controller stopped commanding", o.report.ending);
+            report.ending_code = "robot_link".into();
+        } else if state.ending.is_none() {
+            report.ending = ending_text(&ending, &totals, options);
+        }
+        report.link = Some(crate::report::link::LinkSection::new(o));
+    }
+    Ok((report, totals, outcome))
+}
