@@ -78,7 +78,11 @@ pub(crate) fn controller_report(
 }
 
 /// How the run ended, in words (the report's `ending`).
-pub(crate) fn ending_text(ending: &Ending, totals: &ReporterTotals, options: &ControllerOptions) -> String {
+pub(crate) fn ending_text(
+    ending: &Ending,
+    totals: &ReporterTotals,
+    options: &ControllerOptions,
+) -> String {
     match ending {
         Ending::Finished => {
             "finished: the commanded motion reached the end-of-job setpoint".to_string()

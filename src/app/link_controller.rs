@@ -353,7 +353,10 @@ pub fn run_linked_controller(
     if let Some(o) = &outcome {
         if robot_failed {
             report.finished = false;
-            report.ending = format!("robot link: {}; the controller stopped commanding", o.report.ending);
+            report.ending = format!(
+                "robot link: {}; the controller stopped commanding",
+                o.report.ending
+            );
             report.ending_code = "robot_link".into();
         } else if state.ending.is_none() {
             report.ending = ending_text(&ending, &totals, options);

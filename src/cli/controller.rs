@@ -24,7 +24,12 @@ pub struct ControllerCmd {
     plan: PlanArgs,
     /// Check each step against the speed limits over this many ms instead of the period (a
     /// faster-than-real-time dry run of a plan made for a longer dt; never with a robot attached).
-    #[arg(long, value_name = "MS", allow_negative_numbers = true, conflicts_with = "robot_link")]
+    #[arg(
+        long,
+        value_name = "MS",
+        allow_negative_numbers = true,
+        conflicts_with = "robot_link"
+    )]
     speed_check_period_ms: Option<f64>,
     #[command(flatten)]
     link: LinkArgs,

@@ -142,7 +142,12 @@ pub struct LinkArgs {
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub start_move: u8,
     /// Speed of the approach to the job's first position, % of the (tighter) limits.
-    #[arg(long, value_name = "PCT", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "PCT",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     pub approach_speed: f64,
     /// Refuse to approach when a joint is farther than this from the job's first position
     /// (controller degrees) [default: no limit].
@@ -171,8 +176,7 @@ impl LinkArgs {
         match &self.robot_link {
             None => Ok(None),
             Some(text) => {
-                let ip = parse_robot_link(text)
-                    .map_err(|e| anyhow::anyhow!("--robot-link {e}"))?;
+                let ip = parse_robot_link(text).map_err(|e| anyhow::anyhow!("--robot-link {e}"))?;
                 Ok(Some(self.options_for(ip)))
             }
         }

@@ -1,0 +1,463 @@
+//! The controller with a robot attached (`deburr controller --robot-link`), as real processes:
+//! the planner and the controller over real iceoryx2 services, the controller and the robot
+//! emulator (`deburr robot-sim`) over real UDP on loopback. The robot's cycle drives the
+//! controller core's tick; these tests judge the robot's side: the emulator's faults (none:
+//! every cycle answered once, nothing over the limits), its record of executed positions by
+//! forward kinematics against the edge curves (within 1e-4 m), its ratios (<= 1), and the
+//! controller's report (finished, the link's counters, no allocation on the tick).
+//!
+//! CI runs one turn at 8 and 4 ms, the real M-16iB/20 at 8 ms, lost statuses, a plan too fast
+//! for the robot, an emulator killed mid-job; the four-turn runs are `#[ignore]`d for time
+//! (run them with `cargo test --test link_controller -- --ignored`).
+
+mod common;
+
+use common::stmo::{RobotSim, SimEnd};
+use common::{planner, serial, text, World};
+use deburr::job::{BlockPath, JobSpec};
+use deburr::kinematics::{forward, Joints, RobotModel};
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
+
+/// A job, as `deburr planner` and `deburr controller` both take it.
+#[derive(Clone, Copy)]
+struct Job<'a> {
+    turns: &'a str,
+    points: &'a str,
+    dt: &'a str,
+    robot: Option<&'a str>,
+}
+
+impl Job<'_> {
+    fn args(&self) -> Vec<String> {
+        let mut a = vec![
+            "--turns".to_string(),
+            self.turns.into(),
+            "--dt".into(),
+            self.dt.into(),
+            "--points-per-edge".into(),
+            self.points.into(),
+        ];
+        if let Some(r) = self.robot {
+            a.extend(["--robot".into(), r.into()]);
+        }
+        a
+    }
+
+    fn model(&self) -> RobotModel {
+        match self.robot {
+            Some(f) => RobotModel::from_toml_str(&std::fs::read_to_string(f).unwrap(), f).unwrap(),
+            None => RobotModel::m16ib(),
+        }
+    }
+}
+
+/// The first row of `deburr plan` of `job`.
+fn first_row(w: &World, job: &Job) -> Joints {
+    let out = w.path("plan.trj");
+    let run = w
+        .cmd("plan")
+        .args(job.args())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    deburr::trj::read_file(&out, None).unwrap().rows[0]
+}
+
+/// `q` in the controller's degrees plus `offset`, as `--start-deg` takes it.
+fn start_deg(model: &RobotModel, q: &Joints, offset: [f64; 6]) -> String {
+    let d = model.convention.to_controller_deg(q);
+    (0..6)
+        .map(|i| format!("{}", d[i] + offset[i]))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// What a run left.
+struct Run {
+    controller: Output,
+    report: serde_json::Value,
+    sim: SimEnd,
+    model: RobotModel,
+}
+
+/// How a run is set up.
+struct Setup<'a> {
+    name: &'a str,
+    job: Job<'a>,
+    cycle_ms: &'a str,
+    start_move: &'a str,
+    sim_extra: &'a [&'a str],
+    controller_extra: &'a [&'a str],
+}
+
+impl<'a> Setup<'a> {
+    fn new(name: &'a str, job: Job<'a>, cycle_ms: &'a str) -> Setup<'a> {
+        Setup {
+            name,
+            job,
+            cycle_ms,
+            start_move: "3",
+            sim_extra: &[],
+            controller_extra: &[],
+        }
+    }
+}
+
+/// The emulator, the planner and the controller for `s`; `during` runs while the controller
+/// does (with the emulator, the planner and the controller's start time).
+fn run_with(s: &Setup, during: impl FnOnce(&RobotSim, &common::Proc, Instant)) -> Run {
+    let w = World::new(s.name);
+    let model = s.job.model();
+    let q0 = first_row(&w, &s.job);
+    // A few degrees from the job's start: a short approach.
+    let start = start_deg(&model, &q0, [2.0, -1.5, 1.0, 3.0, -2.0, 4.0]);
+    let mut sim_args = vec![
+        "--cycle-ms",
+        s.cycle_ms,
+        "--start-move",
+        s.start_move,
+        "--start-deg",
+        &start,
+    ];
+    if let Some(r) = s.job.robot {
+        sim_args.extend(["--robot", r]);
+    }
+    sim_args.extend_from_slice(s.sim_extra);
+    let sim = RobotSim::start(&sim_args);
+    let job_args = s.job.args();
+    let planner = {
+        let mut p = planner(&w, "planner", &[]);
+        p.args(&job_args);
+        w.spawn(p)
+    };
+    let mut c = w.cmd("controller");
+    c.env("NO_COLOR", "1")
+        .arg("--report")
+        .arg(w.path("controller.json"))
+        .args(&job_args)
+        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+        .args(["--start-move", s.start_move])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .args(["--idle-timeout-s", "20"])
+        .args(s.controller_extra);
+    let started = Instant::now();
+    let controller = w.spawn(c);
+    during(&sim, &planner, started);
+    let controller = controller.wait(Duration::from_secs(300));
+    let report = std::fs::read_to_string(w.path("controller.json"))
+        .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+        .unwrap_or(serde_json::Value::Null);
+    let sim = sim.finish(Duration::from_secs(10));
+    drop(planner);
+    Run {
+        controller,
+        report,
+        sim,
+        model,
+    }
+}
+
+fn run(s: &Setup) -> Run {
+    run_with(s, |_, _, _| {})
+}
+
+/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
+/// sphere cut by the plane of one side of the square).
+fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
+    let [cx, cy, cz] = path.centre;
+    let h = path.half_width;
+    let rc = (path.radius * path.radius - h * h).sqrt();
+    let mut best = f64::INFINITY;
+    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
+        let (normal, a, b) = if axis == 0 {
+            (p.x - (cx + side), p.y - cy, p.z - cz)
+        } else {
+            (p.y - (cy + side), p.x - cx, p.z - cz)
+        };
+        let in_plane = (a * a + b * b).sqrt() - rc;
+        best = best.min((normal * normal + in_plane * in_plane).sqrt());
+    }
+    best
+}
+
+/// Every property of a clean run: the controller finished (exit 0) and says so, the robot saw
+/// no fault, executed every command once and finished, nothing over a limit, the record after
+/// the approach on the path; returns the worst distance from the path, m.
+fn assert_clean(r: &Run) -> f64 {
+    let c = &r.report;
+    let sim = &r.sim.report;
+    assert!(
+        r.controller.status.success(),
+        "{}\nsim: {sim:#}",
+        text(&r.controller)
+    );
+    assert_eq!(c["finished"], true, "{c:#}");
+    let link = &c["link"];
+    assert_eq!(link["finished"], true, "{link:#}");
+    assert_eq!(sim["faults"], serde_json::json!([]), "{sim:#}");
+    assert_eq!(sim["finished"], true, "{sim:#}");
+    // Every cycle answered once: what the link produced is what the robot executed.
+    let commands = link["commands"].as_u64().unwrap();
+    assert_eq!(sim["commands"].as_u64().unwrap(), commands, "{sim:#}");
+    assert_eq!(sim["executed"].as_u64().unwrap(), commands, "{sim:#}");
+    assert_eq!(link["driver"]["mid_stream_fillers"], 0, "{link:#}");
+    assert_eq!(c["consumed"], c["total_rows"], "{c:#}");
+    for what in ["velocity", "acceleration", "jerk"] {
+        let v = sim["max_ratio"][what].as_f64().unwrap();
+        assert!(v <= 1.0, "robot {what} ratio {v}: {sim:#}");
+        let v = link["commanded_max_ratio"][what].as_f64().unwrap();
+        assert!(v <= 1.0, "commanded {what} ratio {v}: {link:#}");
+    }
+    assert_eq!(c["tick_loop_allocations"], 0, "the tick allocated: {c:#}");
+    let record = r.sim.record.as_ref().expect("the emulator's record");
+    assert_eq!(record.rows.len() as u64, commands);
+    let approach = link["approach_cycles"].as_u64().unwrap() as usize;
+    let path = JobSpec::default().path;
+    let worst = record.rows[approach..]
+        .iter()
+        .map(|q| distance_to_path(&path, &forward(&r.model, q).position))
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-4, "an executed pose {worst} m off the path");
+    worst
+}
+
+/// The figures of a run, printed for the closing note.
+fn figures(label: &str, r: &Run, worst: f64) {
+    let link = &r.report["link"];
+    let h = &link["histograms"];
+    let us = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0) / 1000.0;
+    let line = |name: &str| {
+        let x = &h[name];
+        format!(
+            "{name} p50 {:.0} p99 {:.0} p99.9 {:.0} max {:.0} us (n {})",
+            us(&x["p50"]),
+            us(&x["p99"]),
+            us(&x["p999"]),
+            us(&x["max"]),
+            x["count"]
+        )
+    };
+    println!(
+        "{label}: {} robot cycles, {} commands ({} approach), lost {}, faults {}, FK worst {worst:.2e} m, robot ratios {}, {}; {}; {}",
+        link["robot_cycles"],
+        link["commands"],
+        link["approach_cycles"],
+        link["statuses_lost"],
+        r.sim.report["faults"],
+        r.sim.report["max_ratio"],
+        line("turnaround_ns"),
+        line("status_to_queued_ns"),
+        line("cycle_time_ns"),
+    );
+}
+
+fn clean(name: &str, job: Job, cycle_ms: &str) {
+    let _serial = serial();
+    let r = run(&Setup::new(name, job, cycle_ms));
+    let worst = assert_clean(&r);
+    figures(&format!("{name} {cycle_ms} ms"), &r, worst);
+}
+
+const ONE_TURN: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.04",
+    robot: None,
+};
+
+const FOUR_TURNS: Job = Job {
+    points: "100",
+    turns: "4",
+    dt: "0.04",
+    robot: None,
+};
+
+// At a 4 ms cycle the default job (100 rows per edge at 40 ms) is refused by the fit check:
+// its last row is one row before the closing corner, still decelerating (J2 0.46 deg/s,
+// about 11 deg/s^2), and the stream stops there, which is J2 jerk 1.43 x the limit at 4 ms
+// (0.36 at 8 ms), 4.3 x at 60 ms per row: the residual grows with the time per row (fewer
+// rows per ramp). At 30 ms per row it fits (the ramps are re-chosen for the dt, within
+// limits): the job a cell user would plan for a 4 ms robot until the end of a job is a stop
+// (see the closing note).
+const ONE_TURN_4MS: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.03",
+    robot: None,
+};
+
+const FOUR_TURNS_4MS: Job = Job {
+    turns: "4",
+    points: "100",
+    dt: "0.03",
+    robot: None,
+};
+
+// The real M-16iB/20 at 40 ms per row: J4's cruise is over the assumed jerk limit whatever the
+// ramps (motion's finding; `deburr plan` exits 1 on it). A cell would plan it at 60 ms per row,
+// which keeps the tool on the same path at 2/3 of the speed.
+const M16IB20_ONE_TURN: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.06",
+    robot: Some(M16IB20),
+};
+
+const M16IB20_FOUR_TURNS: Job = Job {
+    turns: "4",
+    points: "100",
+    dt: "0.06",
+    robot: Some(M16IB20),
+};
+
+#[test]
+fn one_turn_through_the_controller_to_the_emulator_at_8_ms() {
+    clean("link_ctl_8ms", ONE_TURN, "8");
+}
+
+#[test]
+fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
+    clean("link_ctl_4ms", ONE_TURN_4MS, "4");
+}
+
+#[test]
+fn the_real_m16ib20_one_turn_at_60_ms_rows_through_the_emulator_at_8_ms() {
+    clean("link_ctl_m20", M16IB20_ONE_TURN, "8");
+}
+
+#[test]
+#[ignore = "four turns take ~70 s each on two cores; run with --ignored (figures in the closing note)"]
+fn four_turns_through_the_controller_to_the_emulator_at_8_ms() {
+    clean("link_ctl_4t_8ms", FOUR_TURNS, "8");
+}
+
+#[test]
+#[ignore = "four turns take ~70 s each on two cores; run with --ignored (figures in the closing note)"]
+fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
+    clean("link_ctl_4t_4ms", FOUR_TURNS_4MS, "4");
+}
+
+#[test]
+#[ignore = "four turns take ~100 s on two cores; run with --ignored (figures in the closing note)"]
+fn the_real_m16ib20_four_turns_at_8_ms() {
+    clean("link_ctl_m20_4t_8", M16IB20_FOUR_TURNS, "8");
+}
+
+#[test]
+fn lost_statuses_single_and_in_bursts_of_up_to_4_do_not_fault_with_start_move_5() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_drops", ONE_TURN, "8");
+    s.start_move = "5";
+    s.sim_extra = &[
+        "--drop-status",
+        "97",
+        "--drop-status",
+        "700:4",
+        "--drop-status",
+        "1500:2",
+    ];
+    let r = run(&s);
+    let worst = assert_clean(&r);
+    let lost = r.report["link"]["statuses_lost"].as_u64().unwrap();
+    let dropped = r.sim.report["statuses_dropped"].as_u64().unwrap();
+    assert!(dropped > 6, "{:#}", r.sim.report);
+    assert_eq!(lost, dropped, "{:#}", r.report["link"]);
+    figures("drops 8 ms START_MOVE 5", &r, worst);
+}
+
+#[test]
+fn a_plan_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
+    let _serial = serial();
+    // 25 rows per edge at 40 ms: the default path four times faster, far over the
+    // acceleration limits.
+    let w = World::new("link_ctl_fast");
+    let sim = RobotSim::start(&["--cycle-ms", "8", "--start-move", "3"]);
+    let out = w
+        .cmd("controller")
+        .args(["--points-per-edge", "25", "--turns", "1"])
+        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+        .args(["--start-move", "3"])
+        .output()
+        .unwrap();
+    sim.signal(libc::SIGTERM);
+    let end = sim.finish(Duration::from_secs(10));
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("too fast for this robot") && err.contains("nothing was commanded"),
+        "{err}"
+    );
+    assert!(
+        err.contains("acceleration") || err.contains("jerk"),
+        "{err}"
+    );
+    assert_eq!(end.report["commands"], 0, "{:#}", end.report);
+    assert_eq!(
+        end.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        end.report
+    );
+}
+
+#[test]
+fn an_emulator_killed_mid_job_ends_the_controller_with_a_clear_message_and_exit_1() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_kill", ONE_TURN, "8");
+    let mut killed_at = None;
+    let r = run_with(&s, |sim, _, _| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        // Well into the job (past the approach and the reserve's filling).
+        std::thread::sleep(Duration::from_secs(4));
+        sim.signal(libc::SIGKILL);
+        killed_at = Some(Instant::now());
+    });
+    let ended = killed_at.unwrap().elapsed();
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("robot link") && (err.contains("silent") || err.contains("could not be sent")),
+        "{err}"
+    );
+    let c = &r.report;
+    assert_eq!(c["finished"], false, "{c:#}");
+    assert_eq!(c["ending_code"], "robot_link", "{c:#}");
+    println!(
+        "emulator SIGKILLed: the controller process ended {:.0} ms later (including its report and exit): {}",
+        ended.as_secs_f64() * 1e3,
+        c["ending"]
+    );
+}
+
+#[test]
+fn controller_link_flags_are_checked() {
+    let w = World::new("link_ctl_flags");
+    let out = w
+        .cmd("controller")
+        .args(["--robot-link", "udp://127.0.0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--robot-link") && err.contains("stmo://ADDR"),
+        "{err}"
+    );
+    let out = w
+        .cmd("controller")
+        .args(["--robot-link", "stmo://127.0.0.1:60016"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("60015"));
+}
