@@ -10,6 +10,8 @@
 //!   replaying a checked file.
 //! - [`two_process`](crate::app::two_process): the planner as a child process and the controller
 //!   here, as `deburr demo` and `deburr soak` run them.
+//! - [`robot_sim_child`](crate::app::robot_sim_child): the robot emulator as a child process
+//!   (`demo --robot-sim`, `soak --robot-sim`).
 //! - [`files`](crate::app::files): output files written atomically.
 //!
 //! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
@@ -19,4 +21,5 @@ pub mod controller;
 pub mod files;
 pub mod link_controller;
 pub mod planner;
+pub mod robot_sim_child;
 pub mod two_process;

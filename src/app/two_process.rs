@@ -64,6 +64,43 @@ pub enum TwoProcessError {
     /// The controller's services could not be opened or failed.
     #[error(transparent)]
     Ipc(#[from] deburr_ipc::IpcError),
+    /// The controller with a robot refused to start (nothing was commanded).
+    #[error(transparent)]
+    Link(#[from] super::link_controller::LinkRunError),
+}
+
+/// As [`run_both`], the controller streaming to a robot (`link`); the link's outcome too.
+pub fn run_both_linked(
+    planner: &PlannerChild,
+    stream: &StreamConfig,
+    model: &RobotModel,
+    options: &ControllerOptions,
+    link: &super::link_controller::LinkJob,
+) -> Result<(TwoProcessRun, Option<crate::link::client::LinkOutcome>), TwoProcessError> {
+    let mut child = planner
+        .command(stream)
+        .spawn()
+        .map_err(|source| TwoProcessError::Spawn {
+            exe: planner.exe.clone(),
+            source,
+        })?;
+    let result = super::link_controller::run_linked_controller(model, options, link, true);
+    let planner_exit = match &result {
+        Ok((report, _, _)) if report.finished => wait_for_planner(&mut child),
+        _ => {
+            stop_child(&mut child);
+            PlannerExit::Failed("was stopped: the controller did not finish the job".into())
+        }
+    };
+    let (report, totals, outcome) = result?;
+    Ok((
+        TwoProcessRun {
+            report,
+            totals,
+            planner: planner_exit,
+        },
+        outcome,
+    ))
 }
 
 /// Starts the planner child, runs the controller in this process for the whole job, then waits

@@ -4,12 +4,16 @@
 //! reach solved offline in this process right after the stream.
 
 use super::common::PlanArgs;
-use super::stream_args::{ControllerArgs, ServiceArgs};
+use super::stream_args::{ControllerArgs, LinkArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use deburr::app::link_controller::LinkJob;
+use deburr::app::robot_sim_child::{SimChild, SimEnd, SimSetup};
 use deburr::app::two_process::{self, PlannerChild, TwoProcessRun};
+use deburr::job::Planner;
 use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
+use deburr::link::client::LinkOutcome;
 use deburr::offline;
 use deburr::report::soak::PlannerExit;
 use deburr::report::stream::ControllerReport;
@@ -31,6 +35,92 @@ pub struct DemoCmd {
     /// sent (`deburr planner --refill-below`) [default: half the lookahead].
     #[arg(long, value_name = "N")]
     refill_below: Option<usize>,
+    #[command(flatten)]
+    robot: RobotArgs,
+}
+
+/// The robot of `demo` and `soak`: none, the emulator as a third process, or a robot's link.
+#[derive(Args, Clone, Debug)]
+pub struct RobotArgs {
+    /// Stream to the robot emulator (`deburr robot-sim`), started as a third process on a
+    /// loopback address; its cycle drives the controller's tick.
+    #[arg(long, conflicts_with = "robot_link")]
+    pub robot_sim: bool,
+    /// The emulator's cycle with --robot-sim, ms.
+    #[arg(long, value_name = "MS", default_value_t = 8.0)]
+    pub sim_cycle_ms: f64,
+    #[command(flatten)]
+    pub link: LinkArgs,
+}
+
+/// What a run with a robot left besides the controller's report.
+pub struct RobotEnd {
+    /// The link's outcome (None: refused before the stream).
+    pub outcome: Option<LinkOutcome>,
+    /// The emulator's report and record, with --robot-sim.
+    pub sim: Option<SimEnd>,
+}
+
+/// Runs planner and controller, streaming to the robot `robot` says (None: no robot).
+pub fn run_two_process(
+    plan: &PlanArgs,
+    child: &PlannerChild,
+    tp: &TwoProcessJob,
+    robot: &RobotArgs,
+) -> Result<(TwoProcessRun, Option<RobotEnd>)> {
+    if !robot.robot_sim && robot.link.robot_link.is_none() {
+        let run = two_process::run_both(child, &tp.stream, &tp.model, &tp.options)?;
+        return Ok((run, None));
+    }
+    let dir = std::env::temp_dir().join(format!("deburr-robot-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("a directory for the emulator's files: {}", dir.display()))?;
+    let sim = if robot.robot_sim {
+        if !(robot.sim_cycle_ms.is_finite() && robot.sim_cycle_ms >= 1.0) {
+            bail!(
+                "--sim-cycle-ms {}: accepted a cycle of 1 ms or more (a FANUC controller: 8, 4 or 2)",
+                robot.sim_cycle_ms
+            );
+        }
+        let first = Planner::new(&tp.model, tp.job)
+            .next()
+            .context("the job has no row")?
+            .outcome
+            .joints;
+        let setup = SimSetup {
+            exe: child.exe.clone(),
+            robot: plan.resolve_config()?.robot,
+            cycle_ms: robot.sim_cycle_ms,
+            start_move: robot.link.start_move,
+            start_deg: tp.model.convention.to_controller_deg(&first),
+            dir: dir.clone(),
+        };
+        Some(SimChild::start(&setup).map_err(|e| anyhow::anyhow!(e))?)
+    } else {
+        None
+    };
+    let options = match &sim {
+        Some(s) => robot.link.options_for(s.addr),
+        None => robot.link.options()?.expect("--robot-link given"),
+    };
+    let link = LinkJob {
+        options,
+        job: tp.job,
+    };
+    let result = two_process::run_both_linked(child, &tp.stream, &tp.model, &tp.options, &link);
+    let sim_end = sim.map(|s| s.finish(Duration::from_secs(5)));
+    if let Some(end) = &sim_end {
+        eprintln!("{}", end.summary);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let (run, outcome) = result?;
+    Ok((
+        run,
+        Some(RobotEnd {
+            outcome,
+            sim: sim_end,
+        }),
+    ))
 }
 
 /// The planner child for these plan options: this executable, the options as given.
@@ -192,17 +282,32 @@ impl DemoCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let TwoProcessRun {
-            report,
-            totals,
-            planner: planner_exit,
-        } = two_process::run_both(&child, &stream, &model, &options)?;
+        let tp = TwoProcessJob {
+            model,
+            job,
+            stream,
+            options,
+        };
+        let (
+            TwoProcessRun {
+                report,
+                totals,
+                planner: planner_exit,
+            },
+            robot,
+        ) = run_two_process(&self.plan, &child, &tp, &self.robot)?;
         self.controller.outputs().write(&report, &totals)?;
+        if let (Some(dir), Some(Some(outcome))) = (
+            &self.controller.hgrm_dir,
+            robot.as_ref().map(|r| r.outcome.as_ref()),
+        ) {
+            deburr::app::controller::write_link_hgrm(dir, outcome)?;
+        }
         if let Some(line) = planner_bursts(&planner_report) {
             println!("{line}");
         }
         let _ = std::fs::remove_file(&planner_report);
-        println!("{}", offline_beside_streamed(&model, job, &report));
+        println!("{}", offline_beside_streamed(&tp.model, tp.job, &report));
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);
         }

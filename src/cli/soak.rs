@@ -5,13 +5,13 @@
 //! verdict table and exits non-zero on any failure.
 
 use super::common::PlanArgs;
-use super::demo::{planner_child, two_process_job, TwoProcessJob};
+use super::demo::{planner_child, run_two_process, two_process_job, RobotArgs, TwoProcessJob};
 use super::stream_args::{ControllerArgs, ServiceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::files::write_atomically;
-use deburr::app::two_process::{run_both, TwoProcessRun};
-use deburr::report::soak::{judge, PlannerExit, SoakReport};
+use deburr::app::two_process::TwoProcessRun;
+use deburr::report::soak::{judge, robot_checks, PlannerExit, SoakReport};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -24,6 +24,8 @@ pub struct SoakCmd {
     service: ServiceArgs,
     #[command(flatten)]
     controller: ControllerArgs,
+    #[command(flatten)]
+    robot: RobotArgs,
 }
 
 impl SoakCmd {
@@ -57,13 +59,38 @@ impl SoakCmd {
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()
         );
-        let TwoProcessRun {
-            report,
-            totals,
-            planner: planner_exit,
-        } = run_both(&planner_child(&self.plan)?, &stream, &model, &options)?;
+        let tp = TwoProcessJob {
+            model,
+            job,
+            stream,
+            options,
+        };
+        let (
+            TwoProcessRun {
+                report,
+                totals,
+                planner: planner_exit,
+            },
+            robot,
+        ) = run_two_process(&self.plan, &planner_child(&self.plan)?, &tp, &self.robot)?;
+        let (model, job) = (tp.model, tp.job);
         outputs.outputs().write(&report, &totals)?;
-        let verdict = judge(&model, &job, &report, &totals, &planner_exit);
+        let mut verdict = judge(&model, &job, &report, &totals, &planner_exit);
+        if let Some(sim) = robot.as_ref().and_then(|r| r.sim.as_ref()) {
+            let outcome = robot.as_ref().and_then(|r| r.outcome.as_ref());
+            let approach = outcome.map_or(0, |o| o.report.approach_cycles as usize);
+            let finished = outcome.is_some_and(|o| o.finished());
+            let record = sim.record.as_ref().map(|t| t.rows.as_slice());
+            verdict.checks.extend(robot_checks(
+                &model,
+                &job,
+                &sim.report,
+                record,
+                approach,
+                finished,
+            ));
+            verdict.passed = verdict.checks.iter().all(|c| c.passed);
+        }
         print!("{}", verdict.table());
         if let Some(path) = &soak_report {
             let planner_words = match &planner_exit {

@@ -368,3 +368,78 @@ mod tests {
         );
     }
 }
+
+/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
+/// sphere cut by the plane of one side of the square), m.
+pub fn distance_to_edges(path: &crate::job::BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
+    let [cx, cy, cz] = path.centre;
+    let h = path.half_width;
+    let rc = (path.radius * path.radius - h * h).sqrt();
+    let mut best = f64::INFINITY;
+    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
+        let (normal, a, b) = if axis == 0 {
+            (p.x - (cx + side), p.y - cy, p.z - cz)
+        } else {
+            (p.y - (cy + side), p.x - cx, p.z - cz)
+        };
+        let in_plane = (a * a + b * b).sqrt() - rc;
+        best = best.min((normal * normal + in_plane * in_plane).sqrt());
+    }
+    best
+}
+
+/// The robot checks of `soak --robot-sim`, from the emulator's report and record (`approach`:
+/// the link's approach cycles, at the start of the record) and the link's own ending.
+pub fn robot_checks(
+    model: &RobotModel,
+    job: &JobSpec,
+    sim_report: &serde_json::Value,
+    record: Option<&[crate::kinematics::Joints]>,
+    approach: usize,
+    link_finished: bool,
+) -> Vec<SoakCheck> {
+    let faults = sim_report["faults"]
+        .as_array()
+        .map_or(usize::MAX, |f| f.len());
+    let mut checks = vec![SoakCheck {
+        name: "robot: no fault".into(),
+        passed: faults == 0,
+        figure: format!("faults {}", sim_report["faults"]),
+    }];
+    let worst = record.map(|rows| {
+        rows.iter()
+            .skip(approach)
+            .map(|q| distance_to_edges(&job.path, &crate::kinematics::forward(model, q).position))
+            .fold(0.0, f64::max)
+    });
+    checks.push(SoakCheck {
+        name: "robot: on the path".into(),
+        passed: worst.is_some_and(|w| w <= 1e-4),
+        figure: match worst {
+            Some(w) => format!("every executed pose within {w:.2e} m of the edges (limit 1e-4 m)"),
+            None => "no record from the emulator".into(),
+        },
+    });
+    let ratios: Vec<f64> = ["velocity", "acceleration", "jerk"]
+        .iter()
+        .map(|k| sim_report["max_ratio"][k].as_f64().unwrap_or(f64::INFINITY))
+        .collect();
+    checks.push(SoakCheck {
+        name: "robot: within limits".into(),
+        passed: ratios.iter().all(|r| *r <= 1.0),
+        figure: format!(
+            "max ratio velocity {:.3} acceleration {:.3} jerk {:.3}",
+            ratios[0], ratios[1], ratios[2]
+        ),
+    });
+    let finished = sim_report["finished"] == true && link_finished;
+    checks.push(SoakCheck {
+        name: "robot: job finished".into(),
+        passed: finished,
+        figure: format!(
+            "robot executed {} of {} commands, last-data {}",
+            sim_report["executed"], sim_report["commands"], sim_report["finished"]
+        ),
+    });
+    checks
+}
