@@ -461,3 +461,38 @@ fn controller_link_flags_are_checked() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(String::from_utf8_lossy(&out.stderr).contains("60015"));
 }
+
+#[test]
+fn soak_with_the_robot_emulator_passes_every_check_including_the_robots() {
+    let _serial = serial();
+    let w = World::new("link_ctl_soak");
+    let out = w
+        .cmd("soak")
+        .env("NO_COLOR", "1")
+        .args(["--robot-sim", "--turns", "2", "--start-move", "3"])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .arg("--report")
+        .arg(w.path("soak.json"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out));
+    for check in [
+        "robot: no fault",
+        "robot: on the path",
+        "robot: within limits",
+        "robot: job finished",
+    ] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(check))
+            .unwrap_or_else(|| panic!("no `{check}` line: {stdout}"));
+        assert!(line.contains("PASS"), "{line}");
+    }
+    assert!(stdout.contains("soak verdict: PASS"), "{stdout}");
+    let report = common::json(&w.path("soak.json"));
+    assert!(
+        report.to_string().contains("robot: on the path"),
+        "{report:#}"
+    );
+}
