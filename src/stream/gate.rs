@@ -4,7 +4,7 @@
 //! differences are taken over the speed-check period (normally the tick period; the plan's dt in
 //! a dry run faster than real time). Allocation-free: it runs inside the tick.
 
-use crate::kinematics::{RobotModel, JOINTS};
+use crate::kinematics::{JointConvention, Joints, RobotModel, JOINTS};
 use deburr_ipc::{ReachStatusCode, Setpoint};
 
 /// Why a setpoint was refused.
@@ -58,6 +58,14 @@ pub enum Rejection {
         /// The largest allowed (max acceleration x period^2) in radians.
         limit: f64,
     },
+    /// A joint is outside the robot controller's own stroke (the model's `[controller]`
+    /// `min_deg`/`max_deg`, in the controller's convention).
+    OutsideStroke {
+        /// 0-based controller joint.
+        joint: usize,
+        /// The controller's angle, degrees.
+        value_deg: f64,
+    },
 }
 
 impl std::fmt::Display for Rejection {
@@ -89,6 +97,11 @@ impl std::fmt::Display for Rejection {
                 "joint {} changes its step by {second_difference:.6} rad from one tick to the next, above its limit of {limit:.6} rad (max acceleration x period^2)",
                 joint + 1
             ),
+            Rejection::OutsideStroke { joint, value_deg } => write!(
+                f,
+                "controller joint J{} = {value_deg:.3} deg is outside the robot controller's stroke (the model's [controller] limits)",
+                joint + 1
+            ),
         }
     }
 }
@@ -107,6 +120,7 @@ pub enum Verdict {
 
 /// The controller's memory of the stream: what comes next and where the arm is.
 pub struct SetpointGate {
+    convention: JointConvention,
     min: [f64; JOINTS],
     max: [f64; JOINTS],
     max_step: [f64; JOINTS],
@@ -123,6 +137,7 @@ impl SetpointGate {
     pub fn new(model: &RobotModel, speed_check_period_s: f64) -> Self {
         let p = speed_check_period_s;
         SetpointGate {
+            convention: model.convention,
             min: std::array::from_fn(|i| model.joints[i].min),
             max: std::array::from_fn(|i| model.joints[i].max),
             max_step: std::array::from_fn(|i| model.joints[i].max_speed * p),
@@ -198,6 +213,12 @@ impl SetpointGate {
                     }
                 }
             }
+        }
+        if let Some((joint, value_deg)) = self
+            .convention
+            .first_outside_limits(&Joints::from(sp.joints))
+        {
+            return Verdict::Reject(Rejection::OutsideStroke { joint, value_deg });
         }
         Verdict::Accept
     }
@@ -316,5 +337,36 @@ mod tests {
             slow.check(&at(2, 0.2 + 17.0 * limit)),
             Verdict::Reject(Rejection::AccelerationTooHigh { .. })
         ));
+    }
+
+    #[test]
+    fn a_setpoint_outside_the_robot_controllers_stroke_is_refused() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
+        let model =
+            RobotModel::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+        let inside = [1.8642, -0.7073, 0.0285, -0.6933, -1.6816, -0.9122];
+        let gate = SetpointGate::new(&model, 0.04);
+        let mut sp = setpoint(0, true);
+        sp.joints = inside;
+        assert_eq!(gate.check(&sp), Verdict::Accept);
+        // A J3 inside its DH limits whose controller angle (from the ground) is past the stroke.
+        let j = model.joints[2];
+        let theta3 = (0..=1000)
+            .map(|k| j.min + (j.max - j.min) * k as f64 / 1000.0)
+            .find(|t| {
+                let mut q = inside;
+                q[2] = *t;
+                model.convention.first_outside_limits(&Joints::from(q)).is_some()
+            })
+            .expect("a J3 past the controller's stroke within the DH limits");
+        sp.joints[2] = theta3;
+        match gate.check(&sp) {
+            Verdict::Reject(Rejection::OutsideStroke { joint, value_deg }) => {
+                assert_eq!(joint, 2);
+                let why = Rejection::OutsideStroke { joint, value_deg }.to_string();
+                assert!(why.contains("J3") && why.contains("stroke"), "{why}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }
