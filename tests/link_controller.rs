@@ -109,8 +109,8 @@ impl<'a> Setup<'a> {
 }
 
 /// The emulator, the planner and the controller for `s`; `during` runs while the controller
-/// does (with the emulator, the planner and the controller's start time).
-fn run_with(s: &Setup, during: impl FnOnce(&RobotSim, &common::Proc, Instant)) -> Run {
+/// does (with the world, the emulator and the planner, which it may replace).
+fn run_with(s: &Setup, during: impl FnOnce(&World, &RobotSim, &mut common::Proc)) -> Run {
     let w = World::new(s.name);
     let model = s.job.model();
     let q0 = first_row(&w, &s.job);
@@ -130,7 +130,7 @@ fn run_with(s: &Setup, during: impl FnOnce(&RobotSim, &common::Proc, Instant)) -
     sim_args.extend_from_slice(s.sim_extra);
     let sim = RobotSim::start(&sim_args);
     let job_args = s.job.args();
-    let planner = {
+    let mut planner = {
         let mut p = planner(&w, "planner", &[]);
         p.args(&job_args);
         w.spawn(p)
@@ -145,9 +145,8 @@ fn run_with(s: &Setup, during: impl FnOnce(&RobotSim, &common::Proc, Instant)) -
         .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
         .args(["--idle-timeout-s", "20"])
         .args(s.controller_extra);
-    let started = Instant::now();
     let controller = w.spawn(c);
-    during(&sim, &planner, started);
+    during(&w, &sim, &mut planner);
     let controller = controller.wait(Duration::from_secs(300));
     let report = std::fs::read_to_string(w.path("controller.json"))
         .map(|t| serde_json::from_str(&t).expect("valid JSON"))
@@ -189,6 +188,12 @@ fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
 /// no fault, executed every command once and finished, nothing over a limit, the record after
 /// the approach on the path; returns the worst distance from the path, m.
 fn assert_clean(r: &Run) -> f64 {
+    assert_clean_with(r, true)
+}
+
+/// [`assert_clean`], the tick's allocations checked only when `alloc_free` (after a planner
+/// restart, iceoryx2's reconnection in `receive` allocates on the tick thread once).
+fn assert_clean_with(r: &Run, alloc_free: bool) -> f64 {
     let c = &r.report;
     let sim = &r.sim.report;
     assert!(
@@ -213,7 +218,9 @@ fn assert_clean(r: &Run) -> f64 {
         let v = link["commanded_max_ratio"][what].as_f64().unwrap();
         assert!(v <= 1.0, "commanded {what} ratio {v}: {link:#}");
     }
-    assert_eq!(c["tick_loop_allocations"], 0, "the tick allocated: {c:#}");
+    if alloc_free {
+        assert_eq!(c["tick_loop_allocations"], 0, "the tick allocated: {c:#}");
+    }
     let record = r.sim.record.as_ref().expect("the emulator's record");
     assert_eq!(record.rows.len() as u64, commands);
     let approach = link["approach_cycles"].as_u64().unwrap() as usize;
@@ -410,7 +417,7 @@ fn an_emulator_killed_mid_job_ends_the_controller_with_a_clear_message_and_exit_
     let _serial = serial();
     let s = Setup::new("link_ctl_kill", ONE_TURN, "8");
     let mut killed_at = None;
-    let r = run_with(&s, |sim, _, _| {
+    let r = run_with(&s, |_, sim, _| {
         sim.wait_line("robot-sim: client ", Duration::from_secs(20));
         // Well into the job (past the approach and the reserve's filling).
         std::thread::sleep(Duration::from_secs(4));
@@ -494,5 +501,105 @@ fn soak_with_the_robot_emulator_passes_every_check_including_the_robots() {
     assert!(
         report.to_string().contains("robot: on the path"),
         "{report:#}"
+    );
+}
+
+/// The arm came to rest and resumed: held ticks and a stop for a dry stream in the report.
+fn assert_rested_and_resumed(r: &Run) {
+    let m = &r.report["motion"];
+    assert!(m["held_ticks"].as_u64().unwrap() > 0, "never held: {m:#}");
+    let stops = m["stops"].as_array().expect("stops");
+    assert!(!stops.is_empty(), "{m:#}");
+    assert!(r.report["underruns"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn the_planner_sigstopped_past_ring_and_reserve_the_arm_rests_on_the_path_and_resumes() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_sigstop", ONE_TURN, "8");
+    let r = run_with(&s, |_, sim, planner| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        std::thread::sleep(Duration::from_secs(4));
+        // The ring (64 setpoints, 2.56 s) and the reserve (35, 1.4 s) run dry well before 6 s.
+        planner.signal(libc::SIGSTOP);
+        std::thread::sleep(Duration::from_secs(6));
+        planner.signal(libc::SIGCONT);
+    });
+    let worst = assert_clean(&r);
+    assert_rested_and_resumed(&r);
+    figures("planner SIGSTOPped 6 s, 8 ms", &r, worst);
+}
+
+#[test]
+fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_sigkill", ONE_TURN, "8");
+    let job_args = s.job.args();
+    let r = run_with(&s, |w, sim, planner| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        std::thread::sleep(Duration::from_secs(4));
+        planner.signal(libc::SIGKILL);
+        std::thread::sleep(Duration::from_secs(5));
+        let mut p = common::planner(w, "planner2", &[]);
+        p.args(&job_args);
+        *planner = w.spawn(p);
+    });
+    let worst = assert_clean_with(&r, false);
+    assert_rested_and_resumed(&r);
+    figures("planner SIGKILLed, restarted 5 s later, 8 ms", &r, worst);
+}
+
+#[test]
+fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffected() {
+    use fanuc_ucl::stmo::proto::{RobotStatusPacket, RxPackets};
+    use std::net::UdpSocket;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let _serial = serial();
+    let s = Setup::new("link_ctl_foreign", ONE_TURN, "8");
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut sent = 0u64;
+    let r = run_with(&s, |_, sim, _| {
+        let client = sim.client();
+        let addr = sim.addr;
+        let stop2 = Arc::clone(&stop);
+        // Another socket on loopback: well-formed statuses to the controller's port and to the
+        // emulator, every 2 ms while the job runs.
+        let intruder = std::thread::spawn(move || {
+            let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let mut buf = [0u8; 512];
+            let (mut sent, mut seq) = (0u64, 1_000_000u32);
+            while !stop2.load(Ordering::Relaxed) {
+                seq += 1;
+                let status = RobotStatusPacket::new(seq, 0b0111, 0, [5.0; 9]);
+                let n = RxPackets::RobotStatus(status)
+                    .encode_into(2, &mut buf)
+                    .unwrap();
+                let _ = socket.send_to(&buf[..n], client);
+                let _ = socket.send_to(&buf[..n], (addr, 60015));
+                sent += 1;
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            sent
+        });
+        sim.wait_line("robot-sim: ", Duration::from_secs(1));
+        std::thread::sleep(Duration::from_secs(8));
+        stop.store(true, Ordering::Relaxed);
+        sent = intruder.join().unwrap();
+    });
+    let worst = assert_clean(&r);
+    // The emulator counted the intruder's packets and ignored them; the controller's socket
+    // never let them through (its link saw no stale or lost status, its driver neither).
+    let foreign = r.sim.report["foreign_packets"].as_u64().unwrap();
+    assert!(foreign > 0 && foreign <= sent, "{foreign} of {sent}");
+    let link = &r.report["link"];
+    assert_eq!(link["statuses_stale"], 0, "{link:#}");
+    assert_eq!(link["statuses_lost"], 0, "{link:#}");
+    assert_eq!(link["driver"]["stale_statuses"], 0, "{link:#}");
+    assert_eq!(link["driver"]["lost_statuses"], 0, "{link:#}");
+    figures(
+        &format!("foreign sender ({sent} packets sent), 8 ms"),
+        &r,
+        worst,
     );
 }

@@ -356,7 +356,10 @@ mod tests {
             .find(|t| {
                 let mut q = inside;
                 q[2] = *t;
-                model.convention.first_outside_limits(&Joints::from(q)).is_some()
+                model
+                    .convention
+                    .first_outside_limits(&Joints::from(q))
+                    .is_some()
             })
             .expect("a J3 past the controller's stroke within the DH limits");
         sp.joints[2] = theta3;
