@@ -381,14 +381,22 @@ fn lost_statuses_single_and_in_bursts_of_up_to_4_do_not_fault_with_start_move_5(
 fn a_plan_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
     let _serial = serial();
     // 25 rows per edge at 40 ms: the default path four times faster, far over the
-    // acceleration limits.
+    // acceleration limits. The robot is named in the job config's [robot_link] table.
     let w = World::new("link_ctl_fast");
     let sim = RobotSim::start(&["--cycle-ms", "8", "--start-move", "3"]);
+    let config = w.path("job.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
+            sim.addr
+        ),
+    )
+    .unwrap();
     let out = w
         .cmd("controller")
-        .args(["--points-per-edge", "25", "--turns", "1"])
-        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
-        .args(["--start-move", "3"])
+        .arg("--config")
+        .arg(&config)
         .output()
         .unwrap();
     sim.signal(libc::SIGTERM);
@@ -602,4 +610,52 @@ fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffec
         &r,
         worst,
     );
+}
+
+#[test]
+fn an_estop_mid_job_stops_the_controller_commanding_and_says_so_exit_1() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_estop", ONE_TURN, "8");
+    s.sim_extra = &["--estop-at", "700"];
+    let r = run(&s);
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("robot link") && err.contains("e-stop"),
+        "{err}"
+    );
+    assert_eq!(r.report["ending_code"], "robot_link", "{:#}", r.report);
+    assert_eq!(r.sim.report["estop_cycle"], 700, "{:#}", r.sim.report);
+    assert_eq!(
+        r.sim.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        r.sim.report
+    );
+}
+
+#[test]
+fn an_arm_farther_than_max_approach_deg_is_refused_naming_each_joint_nothing_commanded() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_far", ONE_TURN, "8");
+    // The emulator starts 1-4 degrees off the job's first position.
+    s.controller_extra = &["--max-approach-deg", "1.5"];
+    let r = run(&s);
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("too far") && err.contains("J4") && err.contains("nothing was commanded"),
+        "{err}"
+    );
+    assert_eq!(r.sim.report["commands"], 0, "{:#}", r.sim.report);
 }

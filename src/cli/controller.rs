@@ -48,7 +48,7 @@ impl ControllerCmd {
         };
         let stream = self.service.stream(&cfg, self.controller.period_ms)?;
         let options = self.controller.options_for(&stream, speed_check)?;
-        let (report, totals) = match self.link.options()? {
+        let (report, totals) = match self.link.options(&cfg)? {
             None => {
                 let model = load_model(cfg.robot.as_deref())?;
                 deburr::app::controller::run_controller(&model, &options, true)?

@@ -68,7 +68,8 @@ pub fn run_two_process(
     tp: &TwoProcessJob,
     robot: &RobotArgs,
 ) -> Result<(TwoProcessRun, Option<RobotEnd>)> {
-    if !robot.robot_sim && robot.link.robot_link.is_none() {
+    let cfg = plan.resolve_config()?;
+    if !robot.robot_sim && robot.link.options(&cfg)?.is_none() {
         let run = two_process::run_both(child, &tp.stream, &tp.model, &tp.options)?;
         return Ok((run, None));
     }
@@ -89,9 +90,9 @@ pub fn run_two_process(
             .joints;
         let setup = SimSetup {
             exe: child.exe.clone(),
-            robot: plan.resolve_config()?.robot,
+            robot: cfg.robot.clone(),
             cycle_ms: robot.sim_cycle_ms,
-            start_move: robot.link.start_move,
+            start_move: robot.link.start_move(&cfg),
             start_deg: tp.model.convention.to_controller_deg(&first),
             dir: dir.clone(),
         };
@@ -100,8 +101,11 @@ pub fn run_two_process(
         None
     };
     let options = match &sim {
-        Some(s) => robot.link.options_for(s.addr),
-        None => robot.link.options()?.expect("--robot-link given"),
+        Some(s) => robot.link.options_for(&cfg, s.addr),
+        None => robot
+            .link
+            .options(&cfg)?
+            .expect("a robot link given (checked above)"),
     };
     let link = LinkJob {
         options,

@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::controller::ControllerOutputs;
-use deburr::job::{JobConfig, StreamConfig, StreamOverrides};
+use deburr::job::{JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides};
 use deburr::link::client::{parse_robot_link, LinkOptions};
 use deburr::stream::controller::ControllerOptions;
 use deburr::stream::rt::RtRequest;
@@ -138,17 +138,14 @@ pub struct LinkArgs {
     /// stmo://ADDR, e.g. stmo://192.168.0.10. Its cycle drives the controller's tick.
     #[arg(long, value_name = "stmo://ADDR")]
     pub robot_link: Option<String>,
-    /// The robot controller's $STMO.$START_MOVE (1-10): commands it queues before it moves.
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    pub start_move: u8,
-    /// Speed of the approach to the job's first position, % of the (tighter) limits.
-    #[arg(
-        long,
-        value_name = "PCT",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
-    pub approach_speed: f64,
+    /// The robot controller's $STMO.$START_MOVE (1-10): commands it queues before it moves
+    /// [default: 1].
+    #[arg(long, value_name = "N")]
+    pub start_move: Option<u8>,
+    /// Speed of the approach to the job's first position, % of the (tighter) limits
+    /// [default: 10].
+    #[arg(long, value_name = "PCT", allow_negative_numbers = true)]
+    pub approach_speed: Option<f64>,
     /// Refuse to approach when a joint is farther than this from the job's first position
     /// (controller degrees) [default: no limit].
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
@@ -160,25 +157,53 @@ pub struct LinkArgs {
 }
 
 impl LinkArgs {
+    /// The `[robot_link]` settings: the job config's, with each flag given replacing its value.
+    /// Precedence: flag > file > default.
+    pub fn settings(&self, cfg: &JobConfig) -> RobotLinkConfig {
+        let mut link = cfg.robot_link.clone();
+        if let Some(a) = &self.robot_link {
+            link.address = Some(a.clone());
+        }
+        if let Some(n) = self.start_move {
+            link.start_move = n;
+        }
+        if let Some(p) = self.approach_speed {
+            link.approach_speed_pct = p;
+        }
+        if let Some(d) = self.max_approach_deg {
+            link.max_approach_deg = Some(d);
+        }
+        link
+    }
+
     /// The link's options for `robot` (the address), checked by `RobotLink::connect`.
-    pub fn options_for(&self, robot: std::net::IpAddr) -> LinkOptions {
+    pub fn options_for(&self, cfg: &JobConfig, robot: std::net::IpAddr) -> LinkOptions {
+        let link = self.settings(cfg);
         LinkOptions {
-            start_move: self.start_move,
-            approach_pct: self.approach_speed,
-            max_approach_deg: self.max_approach_deg,
+            start_move: link.start_move,
+            approach_pct: link.approach_speed_pct,
+            max_approach_deg: link.max_approach_deg,
             rt_priority: self.link_rt_priority,
             ..LinkOptions::new(robot)
         }
     }
 
-    /// The link's options, when `--robot-link` is given.
-    pub fn options(&self) -> Result<Option<LinkOptions>> {
-        match &self.robot_link {
+    /// The link's options, when `--robot-link` or the config's `robot_link.address` is given.
+    pub fn options(&self, cfg: &JobConfig) -> Result<Option<LinkOptions>> {
+        match &self.settings(cfg).address {
             None => Ok(None),
             Some(text) => {
-                let ip = parse_robot_link(text).map_err(|e| anyhow::anyhow!("--robot-link {e}"))?;
-                Ok(Some(self.options_for(ip)))
+                let ip = parse_robot_link(text).map_err(|e| match &self.robot_link {
+                    Some(_) => anyhow::anyhow!("--robot-link {e}"),
+                    None => anyhow::anyhow!("robot_link.address {e}"),
+                })?;
+                Ok(Some(self.options_for(cfg, ip)))
             }
         }
+    }
+
+    /// The robot's `$START_MOVE` these settings give.
+    pub fn start_move(&self, cfg: &JobConfig) -> u8 {
+        self.settings(cfg).start_move
     }
 }

@@ -14,7 +14,7 @@ pub use check::{
     spin_about_tool_axis, trajectory_stats, whole_turns, PathCheck, PoseError, SpinTrack, SpinUsed,
     Tolerances, TrajectoryStats,
 };
-pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
+pub use config::{ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides};
 pub use path::{BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
 pub use planner::{ClosedTurn, JobSpec, PlannedRow, Planner, Profile, SEED_GUESS};
 pub use setting::InvalidValue;

@@ -24,6 +24,6 @@ mod tests;
 mod write;
 
 pub use schema::{
-    ConfigError, JobConfig, StreamConfig, StreamOverrides, DEFAULT_PERIOD_MS, MAX_PERIOD_MS,
-    MIN_PERIOD_MS,
+    parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
+    DEFAULT_PERIOD_MS, MAX_PERIOD_MS, MIN_PERIOD_MS, STREAM_MOTION_PORT,
 };

@@ -3,7 +3,7 @@
 //! toml's own messages are passed on only for syntax errors; unknown keys, wrong types and
 //! refused values are this module's own typed errors.
 
-use super::schema::{ConfigError, JobConfig, PATH_KEYS, STREAM_KEYS, TOP_KEYS};
+use super::schema::{ConfigError, JobConfig, PATH_KEYS, ROBOT_LINK_KEYS, STREAM_KEYS, TOP_KEYS};
 use crate::job::planner::Profile;
 use crate::job::setting::InvalidValue;
 use crate::job::timing::Timing;
@@ -106,6 +106,15 @@ struct RawConfig {
     timing: Leaf,
     path: Option<RawPath>,
     stream: Option<RawStream>,
+    robot_link: Option<RawRobotLink>,
+}
+
+#[derive(Deserialize)]
+struct RawRobotLink {
+    address: Leaf,
+    start_move: Leaf,
+    approach_speed_pct: Leaf,
+    max_approach_deg: Leaf,
 }
 
 #[derive(Deserialize)]
@@ -191,6 +200,24 @@ impl Parser<'_> {
                 stream.iox_config = Some(self.path_value("stream.iox_config", v)?);
             }
         }
+        if let Some(r) = &raw.robot_link {
+            let link = &mut cfg.robot_link;
+            if let Some(v) = &r.address {
+                link.address = Some(self.string("robot_link.address", v)?);
+            }
+            if let Some(v) = &r.start_move {
+                let n = self.whole("robot_link.start_move", v, "commands")?;
+                link.start_move = u8::try_from(n).unwrap_or(u8::MAX);
+            }
+            if let Some(v) = &r.approach_speed_pct {
+                link.approach_speed_pct =
+                    self.number("robot_link.approach_speed_pct", v, "percent")?;
+            }
+            if let Some(v) = &r.max_approach_deg {
+                link.max_approach_deg =
+                    Some(self.number("robot_link.max_approach_deg", v, "degrees")?);
+            }
+        }
         // A refused value is placed at its line; one refused only through another key's value
         // (half_width left at its default, radius made smaller) has no line of its own.
         cfg.validate().map_err(|e| match self.spans.get(e.key) {
@@ -211,6 +238,7 @@ impl Parser<'_> {
             let (table, keys): (&str, &[&str]) = match *known {
                 "path" => ("path", &PATH_KEYS),
                 "stream" => ("stream", &STREAM_KEYS),
+                "robot_link" => ("robot_link", &ROBOT_LINK_KEYS),
                 _ => continue,
             };
             let DeValue::Table(entries) = value.get_ref() else {

@@ -19,8 +19,16 @@ pub const MIN_PERIOD_MS: f64 = 0.1;
 pub const MAX_PERIOD_MS: f64 = 10_000.0;
 
 /// The keys of the top level, in the order they are written.
-pub(super) const TOP_KEYS: [&str; 7] =
-    ["robot", "dt", "task", "profile", "timing", "path", "stream"];
+pub(super) const TOP_KEYS: [&str; 8] = [
+    "robot",
+    "dt",
+    "task",
+    "profile",
+    "timing",
+    "path",
+    "stream",
+    "robot_link",
+];
 /// The keys of the `[path]` table.
 pub(super) const PATH_KEYS: [&str; 6] = [
     "centre",
@@ -32,6 +40,15 @@ pub(super) const PATH_KEYS: [&str; 6] = [
 ];
 /// The keys of the `[stream]` table.
 pub(super) const STREAM_KEYS: [&str; 4] = ["period_ms", "lookahead", "service", "iox_config"];
+/// The keys of the `[robot_link]` table.
+pub(super) const ROBOT_LINK_KEYS: [&str; 4] = [
+    "address",
+    "start_move",
+    "approach_speed_pct",
+    "max_approach_deg",
+];
+/// The only port FANUC's Stream Motion (and fanuc_ucl's client) uses.
+pub const STREAM_MOTION_PORT: u16 = 60015;
 
 /// A whole job config: everything `deburr plan|planner|controller|demo|soak` need to agree on.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,6 +68,91 @@ pub struct JobConfig {
     pub timing: Timing,
     /// How the setpoint stream runs.
     pub stream: StreamConfig,
+    /// The robot the controller streams to, if any.
+    pub robot_link: RobotLinkConfig,
+}
+
+/// The `[robot_link]` table: the FANUC robot the controller streams to over Stream Motion
+/// (J519). The command line's `--robot-link`, `--start-move`, `--approach-speed` and
+/// `--max-approach-deg` override it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotLinkConfig {
+    /// `stmo://ADDR` (an IP address, port 60015 only); `None`: no robot.
+    pub address: Option<String>,
+    /// The robot's `$STMO.$START_MOVE`, 1 to 10.
+    pub start_move: u8,
+    /// The approach's speed, percent of the limits, above 0 and up to 100.
+    pub approach_speed_pct: f64,
+    /// Refuse to approach from farther than this (degrees per joint); `None`: no limit.
+    pub max_approach_deg: Option<f64>,
+}
+
+impl Default for RobotLinkConfig {
+    fn default() -> Self {
+        RobotLinkConfig {
+            address: None,
+            start_move: 1,
+            approach_speed_pct: 10.0,
+            max_approach_deg: None,
+        }
+    }
+}
+
+impl RobotLinkConfig {
+    /// Checks every value; the error names the key (`robot_link.start_move`, ...).
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        if let Some(a) = &self.address {
+            parse_stmo_address(a)
+                .map_err(|why| InvalidValue::new("robot_link.address", format!("{a:?}"), why))?;
+        }
+        if !(1..=10).contains(&self.start_move) {
+            return Err(InvalidValue::new(
+                "robot_link.start_move",
+                self.start_move,
+                "must be the robot's $STMO.$START_MOVE, a whole number from 1 to 10",
+            ));
+        }
+        let v = self.approach_speed_pct;
+        if !(v.is_finite() && v > 0.0 && v <= 100.0) {
+            return Err(InvalidValue::new(
+                "robot_link.approach_speed_pct",
+                v,
+                "must be a percentage of the limits above 0 and up to 100",
+            ));
+        }
+        if let Some(d) = self.max_approach_deg {
+            if !(d.is_finite() && d >= 0.0) {
+                return Err(InvalidValue::new(
+                    "robot_link.max_approach_deg",
+                    d,
+                    "must be a number of degrees of 0 or more, or left out (no limit)",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Parses `stmo://ADDR` or `stmo://ADDR:60015` (ADDR an IP address) into the robot's address;
+/// Err says what is accepted.
+pub fn parse_stmo_address(text: &str) -> Result<std::net::IpAddr, String> {
+    let accepted = "accepted: stmo://ADDR or stmo://ADDR:60015 with ADDR an IP address, e.g. stmo://192.168.0.10";
+    let rest = text
+        .strip_prefix("stmo://")
+        .ok_or_else(|| format!("`{text}` is not a robot link; {accepted}"))?;
+    if let Ok(ip) = rest.parse::<std::net::IpAddr>() {
+        return Ok(ip);
+    }
+    let addr = rest
+        .parse::<std::net::SocketAddr>()
+        .map_err(|_| format!("`{text}`: `{rest}` is not an IP address; {accepted}"))?;
+    if addr.port() != STREAM_MOTION_PORT {
+        return Err(format!(
+            "`{text}`: port {} is not the Stream Motion port {STREAM_MOTION_PORT}, the only one fanuc_ucl's client sends to; {accepted}",
+            addr.port()
+        ));
+    }
+    Ok(addr.ip())
 }
 
 /// The `[stream]` table: how the planner and the controller talk over iceoryx2.
@@ -151,6 +253,7 @@ impl Default for JobConfig {
             profile: job.profile,
             timing: job.timing,
             stream: StreamConfig::default(),
+            robot_link: RobotLinkConfig::default(),
         }
     }
 }
@@ -267,10 +370,11 @@ impl JobConfig {
         }
     }
 
-    /// Checks every value (the job through `JobSpec::validate`, then `[stream]`); the error
-    /// names the key (`path.radius`, `dt`, `stream.lookahead`, ...).
+    /// Checks every value (the job through `JobSpec::validate`, then `[stream]` and
+    /// `[robot_link]`); the error names the key (`path.radius`, `dt`, `stream.lookahead`, ...).
     pub fn validate(&self) -> Result<(), InvalidValue> {
         self.job_spec().validate()?;
-        self.stream.validate()
+        self.stream.validate()?;
+        self.robot_link.validate()
     }
 }

@@ -45,6 +45,12 @@ fn every_value_round_trips_through_the_commented_text() {
             service: "cell/a-1".into(),
             iox_config: Some("/cell/etc/iox.toml".into()),
         },
+        robot_link: RobotLinkConfig {
+            address: Some("stmo://192.168.0.10".into()),
+            start_move: 5,
+            approach_speed_pct: 25.0,
+            max_approach_deg: Some(2.5),
+        },
     };
     let text = cfg.to_commented_toml();
     assert_eq!(parse(&text).unwrap(), cfg, "{text}");
@@ -94,6 +100,38 @@ fn errors_name_the_key_and_line() {
         ("[stream]\nlookahead = 0\n", "stream.lookahead", 2),
         ("[stream]\nservice = \"/bad\"\n", "stream.service", 2),
         ("robot = 3\n", "robot", 1),
+        ("[robot_link]\nadress = 1\n", "robot_link.adress", 2),
+        (
+            "[robot_link]\naddress = \"udp://1.2.3.4\"\n",
+            "robot_link.address",
+            2,
+        ),
+        (
+            "[robot_link]\naddress = \"stmo://1.2.3.4:60016\"\n",
+            "robot_link.address",
+            2,
+        ),
+        ("[robot_link]\nstart_move = 0\n", "robot_link.start_move", 2),
+        (
+            "[robot_link]\nstart_move = 11\n",
+            "robot_link.start_move",
+            2,
+        ),
+        (
+            "[robot_link]\napproach_speed_pct = 0\n",
+            "robot_link.approach_speed_pct",
+            2,
+        ),
+        (
+            "[robot_link]\napproach_speed_pct = 101\n",
+            "robot_link.approach_speed_pct",
+            2,
+        ),
+        (
+            "[robot_link]\nmax_approach_deg = -1\n",
+            "robot_link.max_approach_deg",
+            2,
+        ),
         ("path = 3\n", "path", 1),
     ];
     for (text, key, line) in cases {

@@ -80,6 +80,20 @@ service = {service}
 # iceoryx2 config file (prefix, root path), the same for both processes. Left out:
 # iceoryx2's built-in defaults (prefix iox2_, root /tmp/iceoryx2/).
 {iox_config}
+
+# The FANUC robot `deburr controller` (and `demo`, `soak`) streams to over Stream Motion
+# (J519, UDP port 60015): its cycle drives the controller's tick. `--robot-link`,
+# `--start-move`, `--approach-speed` and `--max-approach-deg` override these.
+[robot_link]
+# stmo://ADDR, ADDR the robot controller's IP address. Left out: no robot.
+{address}
+# The robot's $STMO.$START_MOVE: commands it queues before it moves, 1 to 10.
+start_move = {start_move}
+# Speed of the approach to the job's first position, percent of the limits (above 0, up to 100).
+approach_speed_pct = {approach_speed_pct}
+# Refuse to approach when a joint is farther than this from the job's first position,
+# degrees (0 or more). Left out: no limit.
+{max_approach_deg}
 "#,
             robot = optional_path("robot", &self.robot, "robots/m16ib.toml"),
             dt = f(self.dt),
@@ -102,6 +116,16 @@ service = {service}
             lookahead = st.lookahead,
             service = s(&st.service),
             iox_config = optional_path("iox_config", &st.iox_config, "iceoryx2.toml"),
+            address = match &self.robot_link.address {
+                Some(a) => format!("address = {}", s(a)),
+                None => format!("# address = {}", s("stmo://192.168.0.10")),
+            },
+            start_move = self.robot_link.start_move,
+            approach_speed_pct = f(self.robot_link.approach_speed_pct),
+            max_approach_deg = match self.robot_link.max_approach_deg {
+                Some(d) => format!("max_approach_deg = {}", f(d)),
+                None => format!("# max_approach_deg = {}", f(5.0)),
+            },
         )
     }
 }
