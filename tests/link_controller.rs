@@ -659,3 +659,49 @@ fn an_arm_farther_than_max_approach_deg_is_refused_naming_each_joint_nothing_com
     );
     assert_eq!(r.sim.report["commands"], 0, "{:#}", r.sim.report);
 }
+
+#[test]
+fn demo_with_robot_link_streams_one_turn_to_an_external_emulator() {
+    let _serial = serial();
+    let w = World::new("link_ctl_demo");
+    let job = ONE_TURN;
+    let model = job.model();
+    let q0 = first_row(&w, &job);
+    let start = start_deg(&model, &q0, [0.5, -0.5, 0.5, 0.5, -0.5, 0.5]);
+    let sim = RobotSim::start(&[
+        "--cycle-ms",
+        "8",
+        "--start-move",
+        "3",
+        "--start-deg",
+        &start,
+    ]);
+    let out = w
+        .cmd("demo")
+        .env("NO_COLOR", "1")
+        .args(job.args())
+        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+        .args(["--start-move", "3"])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .arg("--report")
+        .arg(w.path("demo.json"))
+        .output()
+        .unwrap();
+    let end = sim.finish(Duration::from_secs(10));
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("robot link: protocol v2"), "{stdout}");
+    assert!(stdout.contains("robot link ending: finished"), "{stdout}");
+    assert_eq!(
+        end.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        end.report
+    );
+    assert_eq!(end.report["finished"], true, "{:#}", end.report);
+    let report = common::json(&w.path("demo.json"));
+    assert_eq!(
+        report["link"]["commands"], end.report["executed"],
+        "{report:#}"
+    );
+}
