@@ -365,3 +365,36 @@ pub fn run_linked_controller(
     }
     Ok((report, totals, outcome))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tighter_limits_come_down_and_never_up() {
+        let model = RobotModel::m16ib();
+        let mut robot = AxisLimits::of_model(&model);
+        robot.velocity[3] /= 2.0;
+        robot.jerk[0] *= 3.0;
+        let tight = tightened_model(&model, &robot);
+        assert!((tight.joints[3].max_speed - model.joints[3].max_speed / 2.0).abs() < 1e-12);
+        assert_eq!(tight.joints[0].max_jerk, model.joints[0].max_jerk);
+        assert_eq!(tight.joints[1].max_accel, model.joints[1].max_accel);
+    }
+
+    #[test]
+    fn the_motion_at_the_robots_cycle_runs_from_the_first_row_to_the_last() {
+        let rows: Vec<Joints> = (0..11)
+            .map(|k| Joints::from_element(k as f64 * 0.01))
+            .collect();
+        let m = motion_at_cycle(&rows, 0.04, Duration::from_millis(8));
+        // 10 periods of 40 ms at 8 ms: 50 cycles, both ends included.
+        assert_eq!(m.len(), 51);
+        assert!((m[0] - rows[0]).amax() < 1e-12);
+        assert!((m[50] - rows[10]).amax() < 1e-12);
+        assert!(
+            (m[25] - rows[5]).amax() < 1e-12,
+            "a knot is sampled exactly"
+        );
+    }
+}

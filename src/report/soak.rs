@@ -319,56 +319,6 @@ fn check_memory(report: &ControllerReport) -> SoakCheck {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn in_order_names_the_first_wrong_setpoint() {
-        assert!(check_in_order(3, &[0, 1, 2]).passed);
-        let c = check_in_order(4, &[0, 1, 3]);
-        assert!(!c.passed);
-        assert!(c.figure.contains("#2 consumed was seq 3"), "{}", c.figure);
-        let c = check_in_order(4, &[0, 1]);
-        assert!(
-            !c.passed && c.figure.contains("seq 2 .. 3 were never consumed"),
-            "{}",
-            c.figure
-        );
-        let c = check_in_order(2, &[0, 0]);
-        assert!(!c.passed, "{}", c.figure);
-    }
-
-    #[test]
-    fn memory_check_needs_a_sample_and_flatness() {
-        let mut r = ControllerReport::default();
-        assert!(!check_memory(&r).passed);
-        r.rss_bytes.after_first_turn = Some(10 << 20);
-        r.rss_bytes.at_end = (10 << 20) + RSS_FLAT_BYTES;
-        assert!(check_memory(&r).passed);
-        r.rss_bytes.at_end += 1;
-        let c = check_memory(&r);
-        assert!(!c.passed, "{}", c.figure);
-    }
-
-    #[test]
-    fn the_table_says_fail_when_one_check_fails() {
-        let v = SoakVerdict {
-            passed: false,
-            checks: vec![
-                check("a", true, "fine".into()),
-                check("bbb", false, "3 underruns".into()),
-            ],
-        };
-        let t = v.table();
-        assert!(t.contains("bbb    FAIL   3 underruns"), "{t}");
-        assert!(
-            t.contains("soak verdict: FAIL (1 of 2 checks failed)"),
-            "{t}"
-        );
-    }
-}
-
 /// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
 /// sphere cut by the plane of one side of the square), m.
 pub fn distance_to_edges(path: &crate::job::BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
@@ -442,4 +392,83 @@ pub fn robot_checks(
         ),
     });
     checks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_order_names_the_first_wrong_setpoint() {
+        assert!(check_in_order(3, &[0, 1, 2]).passed);
+        let c = check_in_order(4, &[0, 1, 3]);
+        assert!(!c.passed);
+        assert!(c.figure.contains("#2 consumed was seq 3"), "{}", c.figure);
+        let c = check_in_order(4, &[0, 1]);
+        assert!(
+            !c.passed && c.figure.contains("seq 2 .. 3 were never consumed"),
+            "{}",
+            c.figure
+        );
+        let c = check_in_order(2, &[0, 0]);
+        assert!(!c.passed, "{}", c.figure);
+    }
+
+    #[test]
+    fn memory_check_needs_a_sample_and_flatness() {
+        let mut r = ControllerReport::default();
+        assert!(!check_memory(&r).passed);
+        r.rss_bytes.after_first_turn = Some(10 << 20);
+        r.rss_bytes.at_end = (10 << 20) + RSS_FLAT_BYTES;
+        assert!(check_memory(&r).passed);
+        r.rss_bytes.at_end += 1;
+        let c = check_memory(&r);
+        assert!(!c.passed, "{}", c.figure);
+    }
+
+    #[test]
+    fn the_table_says_fail_when_one_check_fails() {
+        let v = SoakVerdict {
+            passed: false,
+            checks: vec![
+                check("a", true, "fine".into()),
+                check("bbb", false, "3 underruns".into()),
+            ],
+        };
+        let t = v.table();
+        assert!(t.contains("bbb    FAIL   3 underruns"), "{t}");
+        assert!(
+            t.contains("soak verdict: FAIL (1 of 2 checks failed)"),
+            "{t}"
+        );
+    }
+
+    #[test]
+    fn the_robot_checks_fail_on_a_fault_a_pose_off_the_path_a_ratio_over_one_or_no_finish() {
+        let model = RobotModel::m16ib();
+        let job = JobSpec::default();
+        let rows: Vec<crate::kinematics::Joints> = crate::job::Planner::new(&model, job)
+            .take(50)
+            .map(|r| r.outcome.joints)
+            .collect();
+        let good = serde_json::json!({
+            "faults": [], "finished": true, "executed": 50, "commands": 50,
+            "max_ratio": {"velocity": 0.2, "acceleration": 0.3, "jerk": 0.5}
+        });
+        let checks = robot_checks(&model, &job, &good, Some(&rows), 0, true);
+        assert!(checks.iter().all(|c| c.passed), "{checks:?}");
+        let mut bad = good.clone();
+        bad["faults"] = serde_json::json!([{"code": "MOTN-611", "cycle": 3, "detail": "J4"}]);
+        bad["max_ratio"]["jerk"] = serde_json::json!(1.2);
+        bad["finished"] = serde_json::json!(false);
+        let mut off = rows.clone();
+        off[10][1] += 0.01;
+        let checks = robot_checks(&model, &job, &bad, Some(&off), 0, true);
+        assert_eq!(checks.iter().filter(|c| !c.passed).count(), 4, "{checks:?}");
+        // The approach at the start of the record is not on the path and is skipped.
+        let checks = robot_checks(&model, &job, &good, Some(&off), 11, true);
+        assert!(checks[1].passed, "{checks:?}");
+        let checks = robot_checks(&model, &job, &good, None, 0, false);
+        assert!(!checks[1].passed && !checks[3].passed, "{checks:?}");
+    }
 }
