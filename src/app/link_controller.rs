@@ -113,8 +113,17 @@ pub fn motion_at_cycle(rows: &[Joints], dt: f64, cycle: Duration) -> Vec<Joints>
     out
 }
 
+/// Now, ns since the Unix epoch (the link's receive times are on that clock).
+fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
 /// What the tick keeps between robot cycles, read back after the run.
 struct TickState {
+    /// When the status that asks for the next ticks arrived (ns since the Unix epoch).
+    status_unix_ns: u64,
     ending: Option<Ending>,
     lost_records: u64,
     ticks: u64,
@@ -139,7 +148,11 @@ impl CoreSource<'_> {
         let input = TickInput {
             index: self.state.ticks,
             time_ns: monotonic_ns(),
-            lateness_ns: 0,
+            // The tick's lateness: the robot's status received to this tick run.
+            lateness_ns: match self.state.status_unix_ns {
+                0 => 0,
+                at => unix_ns().saturating_sub(at),
+            },
             skipped: 0,
             announced_consumed: self.relay.announced_consumed(),
             motion_time_ns: self.state.ticks.saturating_mul(self.cycle_ns),
@@ -168,6 +181,10 @@ impl CoreSource<'_> {
 }
 
 impl CycleSource for CoreSource<'_> {
+    fn status_received(&mut self, received_unix_ns: u64) {
+        self.state.status_unix_ns = received_unix_ns;
+    }
+
     fn position(&mut self, k: u64) -> CyclePosition {
         if k == 0 || self.state.ending.is_some() {
             // Job cycle 0 is seq 0, where the core rests (taken before the approach); after the
@@ -265,6 +282,7 @@ pub fn run_linked_controller(
         },
     );
     let mut state = TickState {
+        status_unix_ns: 0,
         ending: None,
         lost_records: 0,
         ticks: 0,

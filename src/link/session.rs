@@ -41,6 +41,12 @@ pub struct CyclePosition {
 pub trait CycleSource {
     /// The position for job cycle `k`.
     fn position(&mut self, k: u64) -> CyclePosition;
+
+    /// A robot status arrived at `received_unix_ns` (ns since the Unix epoch, the driver's
+    /// receive time); the positions it asks for follow. The default ignores it.
+    fn status_received(&mut self, received_unix_ns: u64) {
+        let _ = received_unix_ns;
+    }
 }
 
 /// A robot status as the session needs it.
@@ -202,6 +208,11 @@ impl<S: CycleSource> Session<S> {
             check: MotionCheck::new(limits, dt, status.joints_deg),
         };
         (session, first)
+    }
+
+    /// The job's source (e.g. to tell it when a status arrived).
+    pub fn source_mut(&mut self) -> &mut S {
+        &mut self.source
     }
 
     /// The approach move planned.

@@ -83,6 +83,7 @@ pub(super) fn tick_loop<S: CycleSource>(
             any = true;
             seen += 1;
             last_status = Instant::now();
+            session.source_mut().status_received(ev.received_ns);
             let mut push = |c: Command| shared.positions.push((c, ev.received_ns)).is_ok();
             state = session.on_status(&ev.view, &mut push);
             if !running(state) {
