@@ -373,7 +373,19 @@ fn lost_statuses_single_and_in_bursts_of_up_to_4_do_not_fault_with_start_move_5(
     let lost = r.report["link"]["statuses_lost"].as_u64().unwrap();
     let dropped = r.sim.report["statuses_dropped"].as_u64().unwrap();
     assert!(dropped > 6, "{:#}", r.sim.report);
-    assert_eq!(lost, dropped, "{:#}", r.report["link"]);
+    // Every dropped status is seen as lost by the link's driver (which reads statuses from the
+    // connect on) and its cycle refilled; the session counts those after its start (the core's
+    // seq 0), so at most as many. The robot saw every cycle answered: no fault, above.
+    let link = &r.report["link"];
+    assert_eq!(link["driver"]["lost_statuses"], dropped, "{link:#}");
+    assert!(
+        link["driver"]["catchup_commands"].as_u64().unwrap() >= lost,
+        "{link:#}"
+    );
+    assert!(
+        lost > 0 && lost <= dropped,
+        "lost {lost}, dropped {dropped}: {link:#}"
+    );
     figures("drops 8 ms START_MOVE 5", &r, worst);
 }
 
@@ -688,7 +700,12 @@ fn demo_with_robot_link_streams_one_turn_to_an_external_emulator() {
         .output()
         .unwrap();
     let end = sim.finish(Duration::from_secs(10));
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        out.status.success(),
+        "{}\nrobot-sim: {:#}",
+        text(&out),
+        end.report
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("robot link: protocol v2"), "{stdout}");
     assert!(stdout.contains("robot link ending: finished"), "{stdout}");
