@@ -22,7 +22,7 @@
 //! | [`report`] | histograms, JSON reports, `.hgrm`, the reporter thread, the soak verdict, pictures ([`report::plot`]) |
 //! | [`link`] | the robot side: FANUC Stream Motion over UDP (fanuc_ucl), its sans-I/O session, the robot emulator |
 //! | [`offline`] | the offline pipelines: a whole job planned into a `.trj` with its summary; any `.trj` checked |
-//! | [`app`] | the process runners that wire `stream`, `report` and the I/O: controller, streaming planner, the two-process run |
+//! | [`app`] | the process runners that wire `stream`, `report`, `link` and the I/O: controller (with or without a robot link), streaming planner, the two-process run, the emulator child |
 //!
 //! The arrows (`a -> b`: `a` imports `b`), all one way; `tests/architecture.rs` checks them:
 //!
@@ -35,7 +35,7 @@
 //! report       -> stream, job, kinematics, motion, trj
 //! link         -> report, kinematics, alloc_count                 (never iceoryx2 / deburr-ipc)
 //! offline      -> job, report, kinematics, motion, trj
-//! app          -> stream, report, job, kinematics, trj
+//! app          -> stream, report, link, job, kinematics, motion, trj
 //! ```
 //!
 //! Nothing in the library imports `app`, `offline` or the command line; `deburr-ipc` knows
@@ -47,7 +47,8 @@
 //! ([`stream::ControllerCore`] with the setpoint gate and its command stage, run by the tick
 //! loop in `stream::controller`), the interpolator ([`motion::ServoInterpolator`]) and the time
 //! scale ([`motion::TimeScale`]), and the link's tick (the [`link::Session`] run by
-//! [`link::RobotLink`]'s tick thread).
+//! [`link::RobotLink`]'s tick, which with `--robot-link` runs the controller core's tick for
+//! each robot cycle: [`app::run_linked_controller`]).
 //!
 //! **How a setpoint travels**: [`job::BlockPath`] gives row `i`'s target and its timing law the
 //! row's place; [`job::Planner`] reaches it from the previous row's joints (warm started) into a
@@ -56,8 +57,9 @@
 //! iceoryx2 ring (the lookahead). In the controller process the tick loop hands what arrived to
 //! [`stream::ControllerCore`]: the gate checks each setpoint (sequence, limits, speed), the
 //! command stage keeps a braking reserve and runs the plan on the time scale (feed override,
-//! controlled stop), and the command goes to the robot (through [`link`], where the
-//! interpolator fills the robot's servo cycles). What each tick did goes, as a
+//! controlled stop), and with a robot attached (`--robot-link`) the core ticks once per robot
+//! cycle, its command (the interpolant at the cycle's plan time) going to the robot through
+//! [`link`] ([`app::run_linked_controller`]). What each tick did goes, as a
 //! [`stream::TickRecord`], through a lock-free queue to the reporter thread
 //! ([`report::ControllerReport`]); the feedback (last consumed setpoint) goes back to the planner
 //! from the tick's side over its own iceoryx2 service, so a restarted planner resumes after it.

@@ -8,19 +8,29 @@
 //!   replaying a checked file.
 //! - [`run_both`] (`two_process`): the planner as a child process and the controller here, as
 //!   `deburr demo` and `deburr soak` run them.
+//! - [`run_linked_controller`] (`link_controller`): the controller with a robot attached over
+//!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
+//! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
+//!   --robot-sim`, `soak --robot-sim`).
 //! - [`write_atomically`] (`files`): output files written atomically.
 //!
-//! Arrows: `app` imports `stream`, `report`, `job`, `kinematics` and `trj`; nothing in the
+//! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
 //! library imports `app` (the command line does).
 
 pub(crate) mod controller;
 pub(crate) mod files;
+pub(crate) mod link_controller;
 pub(crate) mod planner;
+pub(crate) mod robot_sim_child;
 pub(crate) mod two_process;
 
-pub use controller::{run_controller, ControllerOutputs};
+pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
+pub use link_controller::{
+    motion_at_cycle, run_linked_controller, tightened_model, LinkJob, LinkRunError,
+};
 pub use planner::{run_streaming_planner, PlannerInput, PlannerRunError};
+pub use robot_sim_child::{free_loopback_address, SimChild, SimEnd, SimSetup};
 pub use two_process::{
-    dry_run_speed_check, run_both, PlannerChild, TwoProcessError, TwoProcessRun,
+    dry_run_speed_check, run_both, run_both_linked, PlannerChild, TwoProcessError, TwoProcessRun,
 };

@@ -16,7 +16,10 @@ pub use check::{
     Tolerances, TrajectoryStats,
 };
 pub use closed_turn::ClosedTurn;
-pub use config::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
+pub use config::{
+    parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
+    STREAM_MOTION_PORT,
+};
 pub use path::{smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
 pub use planner::{warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS};
 pub use setting::InvalidValue;

@@ -50,16 +50,8 @@ impl AxisLimits {
     }
 }
 
-/// The largest measured / limit ratio of each derivative, with where it happened.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct MaxRatios {
-    /// Largest |velocity| / limit over all axes and cycles.
-    pub velocity: f64,
-    /// Largest |acceleration| / limit.
-    pub acceleration: f64,
-    /// Largest |jerk| / limit.
-    pub jerk: f64,
-}
+/// The largest ratios (defined with the report, which carries them).
+pub use crate::report::MaxRatios;
 
 /// One cycle's ratios: per derivative, the largest over the axes and the axis (0-based).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -34,11 +34,19 @@ pub struct CyclePosition {
 }
 
 /// The job's motion at the robot's cycle: the tick asks it for job cycle 0, 1, 2, ... in order,
-/// once each. It must not allocate, lock, log or do I/O. While the job is stopped (an underrun, a
-/// feed override of 0) it keeps giving the held position, every cycle.
-pub trait CycleSource: Send {
+/// once each. It must not allocate, lock, log or do I/O beyond shared memory. While the job is
+/// stopped (an underrun, a feed override of 0) it keeps giving the held position, every cycle.
+/// (`Send` is needed only by [`super::client::RobotLink::run`], which runs it on a thread of
+/// its own; [`super::client::RobotLink::run_here`] runs it on the caller's.)
+pub trait CycleSource {
     /// The position for job cycle `k`.
     fn position(&mut self, k: u64) -> CyclePosition;
+
+    /// A robot status arrived at `received_unix_ns` (ns since the Unix epoch, the driver's
+    /// receive time); the positions it asks for follow. The default ignores it.
+    fn status_received(&mut self, received_unix_ns: u64) {
+        let _ = received_unix_ns;
+    }
 }
 
 /// A robot status as the session needs it.
@@ -200,6 +208,11 @@ impl<S: CycleSource> Session<S> {
             check: MotionCheck::new(limits, dt, status.joints_deg),
         };
         (session, first)
+    }
+
+    /// The job's source (e.g. to tell it when a status arrived).
+    pub fn source_mut(&mut self) -> &mut S {
+        &mut self.source
     }
 
     /// The approach move planned.

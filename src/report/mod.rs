@@ -10,11 +10,15 @@
 
 pub(crate) mod hgrm;
 pub(crate) mod latency;
+pub(crate) mod link;
 pub(crate) mod motion;
 pub mod plot;
 pub(crate) mod soak;
 pub(crate) mod stream;
 
 pub use latency::{HistogramReport, Latencies, LatencySummary};
-pub use soak::{judge, PlannerExit, SoakReport, SoakVerdict};
+pub use link::{DriverCounts, LinkHistograms, LinkReport, LinkSection, MaxRatios};
+pub use soak::{
+    distance_to_edges, judge, robot_checks, PlannerExit, SoakCheck, SoakReport, SoakVerdict,
+};
 pub use stream::ControllerReport;

@@ -23,4 +23,7 @@ mod schema;
 mod tests;
 mod write;
 
-pub use schema::{ConfigError, JobConfig, StreamConfig, StreamOverrides};
+pub use schema::{
+    parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
+    STREAM_MOTION_PORT,
+};

@@ -1,0 +1,724 @@
+//! The controller with a robot attached (`deburr controller --robot-link`), as real processes:
+//! the planner and the controller over real iceoryx2 services, the controller and the robot
+//! emulator (`deburr robot-sim`) over real UDP on loopback. The robot's cycle drives the
+//! controller core's tick; these tests judge the robot's side: the emulator's faults (none:
+//! every cycle answered once, nothing over the limits), its record of executed positions by
+//! forward kinematics against the edge curves (within 1e-4 m), its ratios (<= 1), and the
+//! controller's report (finished, the link's counters, no allocation on the tick).
+//!
+//! CI runs one turn at 8 and 4 ms, the real M-16iB/20 at 8 ms, lost statuses, a plan too fast
+//! for the robot, an emulator killed mid-job; the four-turn runs are `#[ignore]`d for time
+//! (run them with `cargo test --test link_controller -- --ignored`).
+
+mod common;
+
+use common::stmo::{RobotSim, SimEnd};
+use common::{planner, serial, text, World};
+use deburr::job::{BlockPath, JobSpec};
+use deburr::kinematics::{forward, Joints, RobotModel};
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
+
+/// A job, as `deburr planner` and `deburr controller` both take it.
+#[derive(Clone, Copy)]
+struct Job<'a> {
+    turns: &'a str,
+    points: &'a str,
+    dt: &'a str,
+    robot: Option<&'a str>,
+}
+
+impl Job<'_> {
+    fn args(&self) -> Vec<String> {
+        let mut a = vec![
+            "--turns".to_string(),
+            self.turns.into(),
+            "--dt".into(),
+            self.dt.into(),
+            "--points-per-edge".into(),
+            self.points.into(),
+        ];
+        if let Some(r) = self.robot {
+            a.extend(["--robot".into(), r.into()]);
+        }
+        a
+    }
+
+    fn model(&self) -> RobotModel {
+        match self.robot {
+            Some(f) => RobotModel::from_toml_str(&std::fs::read_to_string(f).unwrap(), f).unwrap(),
+            None => RobotModel::m16ib(),
+        }
+    }
+}
+
+/// The first row of `deburr plan` of `job`.
+fn first_row(w: &World, job: &Job) -> Joints {
+    let out = w.path("plan.trj");
+    let run = w
+        .cmd("plan")
+        .args(job.args())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    deburr::trj::read_file(&out, None).unwrap().rows[0]
+}
+
+/// `q` in the controller's degrees plus `offset`, as `--start-deg` takes it.
+fn start_deg(model: &RobotModel, q: &Joints, offset: [f64; 6]) -> String {
+    let d = model.convention.to_controller_deg(q);
+    (0..6)
+        .map(|i| format!("{}", d[i] + offset[i]))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// What a run left.
+struct Run {
+    controller: Output,
+    report: serde_json::Value,
+    sim: SimEnd,
+    model: RobotModel,
+}
+
+/// How a run is set up.
+struct Setup<'a> {
+    name: &'a str,
+    job: Job<'a>,
+    cycle_ms: &'a str,
+    start_move: &'a str,
+    sim_extra: &'a [&'a str],
+    controller_extra: &'a [&'a str],
+}
+
+impl<'a> Setup<'a> {
+    fn new(name: &'a str, job: Job<'a>, cycle_ms: &'a str) -> Setup<'a> {
+        Setup {
+            name,
+            job,
+            cycle_ms,
+            start_move: "3",
+            sim_extra: &[],
+            controller_extra: &[],
+        }
+    }
+}
+
+/// The emulator, the planner and the controller for `s`; `during` runs while the controller
+/// does (with the world, the emulator and the planner, which it may replace).
+fn run_with(s: &Setup, during: impl FnOnce(&World, &RobotSim, &mut common::Proc)) -> Run {
+    let w = World::new(s.name);
+    let model = s.job.model();
+    let q0 = first_row(&w, &s.job);
+    // A few degrees from the job's start: a short approach.
+    let start = start_deg(&model, &q0, [2.0, -1.5, 1.0, 3.0, -2.0, 4.0]);
+    let mut sim_args = vec![
+        "--cycle-ms",
+        s.cycle_ms,
+        "--start-move",
+        s.start_move,
+        "--start-deg",
+        &start,
+    ];
+    if let Some(r) = s.job.robot {
+        sim_args.extend(["--robot", r]);
+    }
+    sim_args.extend_from_slice(s.sim_extra);
+    let sim = RobotSim::start(&sim_args);
+    let job_args = s.job.args();
+    let mut planner = {
+        let mut p = planner(&w, "planner", &[]);
+        p.args(&job_args);
+        w.spawn(p)
+    };
+    let mut c = w.cmd("controller");
+    c.env("NO_COLOR", "1")
+        .arg("--report")
+        .arg(w.path("controller.json"))
+        .args(&job_args)
+        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+        .args(["--start-move", s.start_move])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .args(["--idle-timeout-s", "20"])
+        .args(s.controller_extra);
+    let controller = w.spawn(c);
+    during(&w, &sim, &mut planner);
+    let controller = controller.wait(Duration::from_secs(300));
+    let report = std::fs::read_to_string(w.path("controller.json"))
+        .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+        .unwrap_or(serde_json::Value::Null);
+    let sim = sim.finish(Duration::from_secs(10));
+    drop(planner);
+    Run {
+        controller,
+        report,
+        sim,
+        model,
+    }
+}
+
+fn run(s: &Setup) -> Run {
+    run_with(s, |_, _, _| {})
+}
+
+/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
+/// sphere cut by the plane of one side of the square).
+fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
+    let [cx, cy, cz] = path.centre;
+    let h = path.half_width;
+    let rc = (path.radius * path.radius - h * h).sqrt();
+    let mut best = f64::INFINITY;
+    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
+        let (normal, a, b) = if axis == 0 {
+            (p.x - (cx + side), p.y - cy, p.z - cz)
+        } else {
+            (p.y - (cy + side), p.x - cx, p.z - cz)
+        };
+        let in_plane = (a * a + b * b).sqrt() - rc;
+        best = best.min((normal * normal + in_plane * in_plane).sqrt());
+    }
+    best
+}
+
+/// Every property of a clean run: the controller finished (exit 0) and says so, the robot saw
+/// no fault, executed every command once and finished, nothing over a limit, the record after
+/// the approach on the path; returns the worst distance from the path, m.
+fn assert_clean(r: &Run) -> f64 {
+    assert_clean_with(r, true)
+}
+
+/// [`assert_clean`], the tick's allocations checked only when `alloc_free` (after a planner
+/// restart, iceoryx2's reconnection in `receive` allocates on the tick thread once).
+fn assert_clean_with(r: &Run, alloc_free: bool) -> f64 {
+    let c = &r.report;
+    let sim = &r.sim.report;
+    assert!(
+        r.controller.status.success(),
+        "{}\nsim: {sim:#}",
+        text(&r.controller)
+    );
+    assert_eq!(c["finished"], true, "{c:#}");
+    let link = &c["link"];
+    assert_eq!(link["finished"], true, "{link:#}");
+    assert_eq!(sim["faults"], serde_json::json!([]), "{sim:#}");
+    assert_eq!(sim["finished"], true, "{sim:#}");
+    // Every cycle answered once: what the link produced is what the robot executed.
+    let commands = link["commands"].as_u64().unwrap();
+    assert_eq!(sim["commands"].as_u64().unwrap(), commands, "{sim:#}");
+    assert_eq!(sim["executed"].as_u64().unwrap(), commands, "{sim:#}");
+    assert_eq!(link["driver"]["mid_stream_fillers"], 0, "{link:#}");
+    assert_eq!(c["consumed"], c["total_rows"], "{c:#}");
+    for what in ["velocity", "acceleration", "jerk"] {
+        let v = sim["max_ratio"][what].as_f64().unwrap();
+        assert!(v <= 1.0, "robot {what} ratio {v}: {sim:#}");
+        let v = link["commanded_max_ratio"][what].as_f64().unwrap();
+        assert!(v <= 1.0, "commanded {what} ratio {v}: {link:#}");
+    }
+    if alloc_free {
+        assert_eq!(c["tick_loop_allocations"], 0, "the tick allocated: {c:#}");
+    }
+    let record = r.sim.record.as_ref().expect("the emulator's record");
+    assert_eq!(record.rows.len() as u64, commands);
+    let approach = link["approach_cycles"].as_u64().unwrap() as usize;
+    let path = JobSpec::default().path;
+    let worst = record.rows[approach..]
+        .iter()
+        .map(|q| distance_to_path(&path, &forward(&r.model, q).position))
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-4, "an executed pose {worst} m off the path");
+    worst
+}
+
+/// The figures of a run, printed for the closing note.
+fn figures(label: &str, r: &Run, worst: f64) {
+    let link = &r.report["link"];
+    let h = &link["histograms"];
+    let us = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0) / 1000.0;
+    let line = |name: &str| {
+        let x = &h[name];
+        format!(
+            "{name} p50 {:.0} p99 {:.0} p99.9 {:.0} max {:.0} us (n {})",
+            us(&x["p50"]),
+            us(&x["p99"]),
+            us(&x["p999"]),
+            us(&x["max"]),
+            x["count"]
+        )
+    };
+    println!(
+        "{label}: {} robot cycles, {} commands ({} approach), lost {}, faults {}, FK worst {worst:.2e} m, robot ratios {}, {}; {}; {}",
+        link["robot_cycles"],
+        link["commands"],
+        link["approach_cycles"],
+        link["statuses_lost"],
+        r.sim.report["faults"],
+        r.sim.report["max_ratio"],
+        line("turnaround_ns"),
+        line("status_to_queued_ns"),
+        line("cycle_time_ns"),
+    );
+}
+
+fn clean(name: &str, job: Job, cycle_ms: &str) {
+    let _serial = serial();
+    let r = run(&Setup::new(name, job, cycle_ms));
+    let worst = assert_clean(&r);
+    figures(&format!("{name} {cycle_ms} ms"), &r, worst);
+}
+
+const ONE_TURN: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.04",
+    robot: None,
+};
+
+const FOUR_TURNS: Job = Job {
+    points: "100",
+    turns: "4",
+    dt: "0.04",
+    robot: None,
+};
+
+// At a 4 ms cycle the default job (100 rows per edge at 40 ms) is refused by the fit check:
+// its last row is one row before the closing corner, still decelerating (J2 0.46 deg/s,
+// about 11 deg/s^2), and the stream stops there, which is J2 jerk 1.43 x the limit at 4 ms
+// (0.36 at 8 ms), 4.3 x at 60 ms per row: the residual grows with the time per row (fewer
+// rows per ramp). At 30 ms per row it fits (the ramps are re-chosen for the dt, within
+// limits): the job a cell user would plan for a 4 ms robot until the end of a job is a stop
+// (see the closing note).
+const ONE_TURN_4MS: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.03",
+    robot: None,
+};
+
+const FOUR_TURNS_4MS: Job = Job {
+    turns: "4",
+    points: "100",
+    dt: "0.03",
+    robot: None,
+};
+
+// The real M-16iB/20 at 40 ms per row: J4's cruise is over the assumed jerk limit whatever the
+// ramps (motion's finding; `deburr plan` exits 1 on it). A cell would plan it at 60 ms per row,
+// which keeps the tool on the same path at 2/3 of the speed.
+const M16IB20_ONE_TURN: Job = Job {
+    turns: "1",
+    points: "100",
+    dt: "0.06",
+    robot: Some(M16IB20),
+};
+
+const M16IB20_FOUR_TURNS: Job = Job {
+    turns: "4",
+    points: "100",
+    dt: "0.06",
+    robot: Some(M16IB20),
+};
+
+#[test]
+fn one_turn_through_the_controller_to_the_emulator_at_8_ms() {
+    clean("link_ctl_8ms", ONE_TURN, "8");
+}
+
+#[test]
+fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
+    clean("link_ctl_4ms", ONE_TURN_4MS, "4");
+}
+
+#[test]
+fn the_real_m16ib20_one_turn_at_60_ms_rows_through_the_emulator_at_8_ms() {
+    clean("link_ctl_m20", M16IB20_ONE_TURN, "8");
+}
+
+#[test]
+#[ignore = "four turns take ~70 s each on two cores; run with --ignored (figures in the closing note)"]
+fn four_turns_through_the_controller_to_the_emulator_at_8_ms() {
+    clean("link_ctl_4t_8ms", FOUR_TURNS, "8");
+}
+
+#[test]
+#[ignore = "four turns take ~70 s each on two cores; run with --ignored (figures in the closing note)"]
+fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
+    clean("link_ctl_4t_4ms", FOUR_TURNS_4MS, "4");
+}
+
+#[test]
+#[ignore = "four turns take ~100 s on two cores; run with --ignored (figures in the closing note)"]
+fn the_real_m16ib20_four_turns_at_8_ms() {
+    clean("link_ctl_m20_4t_8", M16IB20_FOUR_TURNS, "8");
+}
+
+#[test]
+fn lost_statuses_single_and_in_bursts_of_up_to_4_do_not_fault_with_start_move_5() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_drops", ONE_TURN, "8");
+    s.start_move = "5";
+    s.sim_extra = &[
+        "--drop-status",
+        "97",
+        "--drop-status",
+        "700:4",
+        "--drop-status",
+        "1500:2",
+    ];
+    let r = run(&s);
+    let worst = assert_clean(&r);
+    let lost = r.report["link"]["statuses_lost"].as_u64().unwrap();
+    let dropped = r.sim.report["statuses_dropped"].as_u64().unwrap();
+    assert!(dropped > 6, "{:#}", r.sim.report);
+    // Every dropped status is seen as lost by the link's driver (which reads statuses from the
+    // connect on) and its cycle refilled; the session counts those after its start (the core's
+    // seq 0), so at most as many. The robot saw every cycle answered: no fault, above.
+    let link = &r.report["link"];
+    assert_eq!(link["driver"]["lost_statuses"], dropped, "{link:#}");
+    assert!(
+        link["driver"]["catchup_commands"].as_u64().unwrap() >= lost,
+        "{link:#}"
+    );
+    assert!(
+        lost > 0 && lost <= dropped,
+        "lost {lost}, dropped {dropped}: {link:#}"
+    );
+    figures("drops 8 ms START_MOVE 5", &r, worst);
+}
+
+#[test]
+fn a_plan_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
+    let _serial = serial();
+    // 25 rows per edge at 40 ms: the default path four times faster, far over the
+    // acceleration limits. The robot is named in the job config's [robot_link] table.
+    let w = World::new("link_ctl_fast");
+    let sim = RobotSim::start(&["--cycle-ms", "8", "--start-move", "3"]);
+    let config = w.path("job.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
+            sim.addr
+        ),
+    )
+    .unwrap();
+    let out = w
+        .cmd("controller")
+        .arg("--config")
+        .arg(&config)
+        .output()
+        .unwrap();
+    sim.signal(libc::SIGTERM);
+    let end = sim.finish(Duration::from_secs(10));
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("too fast for this robot") && err.contains("nothing was commanded"),
+        "{err}"
+    );
+    assert!(
+        err.contains("acceleration") || err.contains("jerk"),
+        "{err}"
+    );
+    assert_eq!(end.report["commands"], 0, "{:#}", end.report);
+    assert_eq!(
+        end.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        end.report
+    );
+}
+
+#[test]
+fn an_emulator_killed_mid_job_ends_the_controller_with_a_clear_message_and_exit_1() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_kill", ONE_TURN, "8");
+    let mut killed_at = None;
+    let r = run_with(&s, |_, sim, _| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        // Well into the job (past the approach and the reserve's filling).
+        std::thread::sleep(Duration::from_secs(4));
+        sim.signal(libc::SIGKILL);
+        killed_at = Some(Instant::now());
+    });
+    let ended = killed_at.unwrap().elapsed();
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("robot link") && (err.contains("silent") || err.contains("could not be sent")),
+        "{err}"
+    );
+    let c = &r.report;
+    assert_eq!(c["finished"], false, "{c:#}");
+    assert_eq!(c["ending_code"], "robot_link", "{c:#}");
+    println!(
+        "emulator SIGKILLed: the controller process ended {:.0} ms later (including its report and exit): {}",
+        ended.as_secs_f64() * 1e3,
+        c["ending"]
+    );
+}
+
+#[test]
+fn controller_link_flags_are_checked() {
+    let w = World::new("link_ctl_flags");
+    let out = w
+        .cmd("controller")
+        .args(["--robot-link", "udp://127.0.0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--robot-link") && err.contains("stmo://ADDR"),
+        "{err}"
+    );
+    let out = w
+        .cmd("controller")
+        .args(["--robot-link", "stmo://127.0.0.1:60016"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("60015"));
+}
+
+#[test]
+fn soak_with_the_robot_emulator_passes_every_check_including_the_robots() {
+    let _serial = serial();
+    let w = World::new("link_ctl_soak");
+    let out = w
+        .cmd("soak")
+        .env("NO_COLOR", "1")
+        .args(["--robot-sim", "--turns", "2", "--start-move", "3"])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .arg("--report")
+        .arg(w.path("soak.json"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out));
+    for check in [
+        "robot: no fault",
+        "robot: on the path",
+        "robot: within limits",
+        "robot: job finished",
+    ] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(check))
+            .unwrap_or_else(|| panic!("no `{check}` line: {stdout}"));
+        assert!(line.contains("PASS"), "{line}");
+    }
+    assert!(stdout.contains("soak verdict: PASS"), "{stdout}");
+    let report = common::json(&w.path("soak.json"));
+    assert!(
+        report.to_string().contains("robot: on the path"),
+        "{report:#}"
+    );
+}
+
+/// The arm came to rest and resumed: held ticks and a stop for a dry stream in the report.
+fn assert_rested_and_resumed(r: &Run) {
+    let m = &r.report["motion"];
+    assert!(m["held_ticks"].as_u64().unwrap() > 0, "never held: {m:#}");
+    let stops = m["stops"].as_array().expect("stops");
+    assert!(!stops.is_empty(), "{m:#}");
+    assert!(r.report["underruns"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn the_planner_sigstopped_past_ring_and_reserve_the_arm_rests_on_the_path_and_resumes() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_sigstop", ONE_TURN, "8");
+    let r = run_with(&s, |_, sim, planner| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        std::thread::sleep(Duration::from_secs(4));
+        // The ring (64 setpoints, 2.56 s) and the reserve (35, 1.4 s) run dry well before 6 s.
+        planner.signal(libc::SIGSTOP);
+        std::thread::sleep(Duration::from_secs(6));
+        planner.signal(libc::SIGCONT);
+    });
+    let worst = assert_clean(&r);
+    assert_rested_and_resumed(&r);
+    figures("planner SIGSTOPped 6 s, 8 ms", &r, worst);
+}
+
+#[test]
+fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
+    let _serial = serial();
+    let s = Setup::new("link_ctl_sigkill", ONE_TURN, "8");
+    let job_args = s.job.args();
+    let r = run_with(&s, |w, sim, planner| {
+        sim.wait_line("robot-sim: client ", Duration::from_secs(20));
+        std::thread::sleep(Duration::from_secs(4));
+        planner.signal(libc::SIGKILL);
+        std::thread::sleep(Duration::from_secs(5));
+        let mut p = common::planner(w, "planner2", &[]);
+        p.args(&job_args);
+        *planner = w.spawn(p);
+    });
+    let worst = assert_clean_with(&r, false);
+    assert_rested_and_resumed(&r);
+    figures("planner SIGKILLed, restarted 5 s later, 8 ms", &r, worst);
+}
+
+#[test]
+fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffected() {
+    use fanuc_ucl::stmo::proto::{RobotStatusPacket, RxPackets};
+    use std::net::UdpSocket;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let _serial = serial();
+    let s = Setup::new("link_ctl_foreign", ONE_TURN, "8");
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut sent = 0u64;
+    let r = run_with(&s, |_, sim, _| {
+        let client = sim.client();
+        let addr = sim.addr;
+        let stop2 = Arc::clone(&stop);
+        // Another socket on loopback: well-formed statuses to the controller's port and to the
+        // emulator, every 2 ms while the job runs.
+        let intruder = std::thread::spawn(move || {
+            let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let mut buf = [0u8; 512];
+            let (mut sent, mut seq) = (0u64, 1_000_000u32);
+            while !stop2.load(Ordering::Relaxed) {
+                seq += 1;
+                let status = RobotStatusPacket::new(seq, 0b0111, 0, [5.0; 9]);
+                let n = RxPackets::RobotStatus(status)
+                    .encode_into(2, &mut buf)
+                    .unwrap();
+                let _ = socket.send_to(&buf[..n], client);
+                let _ = socket.send_to(&buf[..n], (addr, 60015));
+                sent += 1;
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            sent
+        });
+        sim.wait_line("robot-sim: ", Duration::from_secs(1));
+        std::thread::sleep(Duration::from_secs(8));
+        stop.store(true, Ordering::Relaxed);
+        sent = intruder.join().unwrap();
+    });
+    let worst = assert_clean(&r);
+    // The emulator counted the intruder's packets and ignored them; the controller's socket
+    // never let them through (its link saw no stale or lost status, its driver neither).
+    let foreign = r.sim.report["foreign_packets"].as_u64().unwrap();
+    assert!(foreign > 0 && foreign <= sent, "{foreign} of {sent}");
+    let link = &r.report["link"];
+    assert_eq!(link["statuses_stale"], 0, "{link:#}");
+    assert_eq!(link["statuses_lost"], 0, "{link:#}");
+    assert_eq!(link["driver"]["stale_statuses"], 0, "{link:#}");
+    assert_eq!(link["driver"]["lost_statuses"], 0, "{link:#}");
+    figures(
+        &format!("foreign sender ({sent} packets sent), 8 ms"),
+        &r,
+        worst,
+    );
+}
+
+#[test]
+fn an_estop_mid_job_stops_the_controller_commanding_and_says_so_exit_1() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_estop", ONE_TURN, "8");
+    s.sim_extra = &["--estop-at", "700"];
+    let r = run(&s);
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("robot link") && err.contains("e-stop"),
+        "{err}"
+    );
+    assert_eq!(r.report["ending_code"], "robot_link", "{:#}", r.report);
+    assert_eq!(r.sim.report["estop_cycle"], 700, "{:#}", r.sim.report);
+    assert_eq!(
+        r.sim.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        r.sim.report
+    );
+}
+
+#[test]
+fn an_arm_farther_than_max_approach_deg_is_refused_naming_each_joint_nothing_commanded() {
+    let _serial = serial();
+    let mut s = Setup::new("link_ctl_far", ONE_TURN, "8");
+    // The emulator starts 1-4 degrees off the job's first position.
+    s.controller_extra = &["--max-approach-deg", "1.5"];
+    let r = run(&s);
+    assert_eq!(
+        r.controller.status.code(),
+        Some(1),
+        "{}",
+        text(&r.controller)
+    );
+    let err = String::from_utf8_lossy(&r.controller.stderr);
+    assert!(
+        err.contains("too far") && err.contains("J4") && err.contains("nothing was commanded"),
+        "{err}"
+    );
+    assert_eq!(r.sim.report["commands"], 0, "{:#}", r.sim.report);
+}
+
+#[test]
+fn demo_with_robot_link_streams_one_turn_to_an_external_emulator() {
+    let _serial = serial();
+    let w = World::new("link_ctl_demo");
+    let job = ONE_TURN;
+    let model = job.model();
+    let q0 = first_row(&w, &job);
+    let start = start_deg(&model, &q0, [0.5, -0.5, 0.5, 0.5, -0.5, 0.5]);
+    let sim = RobotSim::start(&[
+        "--cycle-ms",
+        "8",
+        "--start-move",
+        "3",
+        "--start-deg",
+        &start,
+    ]);
+    let out = w
+        .cmd("demo")
+        .env("NO_COLOR", "1")
+        .args(job.args())
+        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+        .args(["--start-move", "3"])
+        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+        .arg("--report")
+        .arg(w.path("demo.json"))
+        .output()
+        .unwrap();
+    let end = sim.finish(Duration::from_secs(10));
+    assert!(
+        out.status.success(),
+        "{}\nrobot-sim: {:#}",
+        text(&out),
+        end.report
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("robot link: protocol v2"), "{stdout}");
+    assert!(stdout.contains("robot link ending: finished"), "{stdout}");
+    assert_eq!(
+        end.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        end.report
+    );
+    assert_eq!(end.report["finished"], true, "{:#}", end.report);
+    let report = common::json(&w.path("demo.json"));
+    assert_eq!(
+        report["link"]["commands"], end.report["executed"],
+        "{report:#}"
+    );
+}
