@@ -12,9 +12,10 @@
 
 mod common;
 
+use common::path::distance_to_path;
 use common::stmo::{RobotSim, SimEnd};
 use common::{planner, serial, text, World};
-use deburr::job::{BlockPath, JobSpec};
+use deburr::job::JobSpec;
 use deburr::kinematics::{forward, Joints, RobotModel};
 use std::process::Output;
 use std::time::{Duration, Instant};
@@ -163,25 +164,6 @@ fn run_with(s: &Setup, during: impl FnOnce(&World, &RobotSim, &mut common::Proc)
 
 fn run(s: &Setup) -> Run {
     run_with(s, |_, _, _| {})
-}
-
-/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
-/// sphere cut by the plane of one side of the square).
-fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
-    let [cx, cy, cz] = path.centre;
-    let h = path.half_width;
-    let rc = (path.radius * path.radius - h * h).sqrt();
-    let mut best = f64::INFINITY;
-    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
-        let (normal, a, b) = if axis == 0 {
-            (p.x - (cx + side), p.y - cy, p.z - cz)
-        } else {
-            (p.y - (cy + side), p.x - cx, p.z - cz)
-        };
-        let in_plane = (a * a + b * b).sqrt() - rc;
-        best = best.min((normal * normal + in_plane * in_plane).sqrt());
-    }
-    best
 }
 
 /// Every property of a clean run: the controller finished (exit 0) and says so, the robot saw

@@ -12,8 +12,9 @@
 mod common;
 
 use common::observer::Observer;
+use common::path::distance_to_path;
 use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
-use deburr::job::{BlockPath, JobSpec};
+use deburr::job::JobSpec;
 use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
 use deburr::stream::{setpoint_of, PlanSource, SetpointSource};
@@ -80,25 +81,6 @@ fn assert_within_limits(label: &str, rows: &[Joints], dt: f64) -> String {
         assert!(r.within_limits(), "{label}: {words}");
     }
     words
-}
-
-/// The distance from `p` to the nearest of the path's four edge curves (each a circle: the
-/// sphere cut by the plane of one side of the square).
-fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
-    let [cx, cy, cz] = path.centre;
-    let h = path.half_width;
-    let rc = (path.radius * path.radius - h * h).sqrt();
-    let mut best = f64::INFINITY;
-    for (axis, side) in [(0, -h), (0, h), (1, -h), (1, h)] {
-        let (normal, a, b) = if axis == 0 {
-            (p.x - (cx + side), p.y - cy, p.z - cz)
-        } else {
-            (p.y - (cy + side), p.x - cx, p.z - cz)
-        };
-        let in_plane = (a * a + b * b).sqrt() - rc;
-        best = best.min((normal * normal + in_plane * in_plane).sqrt());
-    }
-    best
 }
 
 /// Every commanded pose within 1e-4 m of the path; returns the worst.

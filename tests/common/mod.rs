@@ -9,6 +9,7 @@
 pub mod alloc;
 pub mod bad_input;
 pub mod observer;
+pub mod path;
 pub mod stmo;
 
 use std::path::{Path, PathBuf};
