@@ -255,8 +255,10 @@ fn an_emulator_killed_mid_stream_ends_the_link_with_a_clear_reason() {
     let waypoints = corner_waypoints(&model);
     let job = WaypointJob::new(&model, &waypoints, 0.5, 0.008);
     let start = start_deg(&model, &waypoints[0], [0.0; 6]);
-    let sim = RobotSim::start(&["--start-deg", &start]);
-    let link = RobotLink::connect(&model, options(&sim, 1)).unwrap();
+    // START_MOVE 3, as the other streams here: with 1, one host stall of a cycle runs the
+    // robot's queue dry and it faults (not ready) before the kill this test is about.
+    let sim = RobotSim::start(&["--start-deg", &start, "--start-move", "3"]);
+    let link = RobotLink::connect(&model, options(&sim, 3)).unwrap();
     let runner = std::thread::spawn(move || {
         let outcome = link.run(job).unwrap();
         (outcome, Instant::now())
