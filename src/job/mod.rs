@@ -10,6 +10,7 @@ pub(crate) mod path;
 pub(crate) mod planner;
 pub(crate) mod setting;
 pub(crate) mod timing;
+mod turn_table;
 
 pub use check::{
     spin_about_tool_axis, trajectory_stats, whole_turns, PathCheck, PoseError, SpinTrack, SpinUsed,

@@ -347,9 +347,16 @@ impl BlockPath {
     /// The point of edge `e` at fraction `u` of its arc length (u may lie a little outside
     /// [0, 1]: the same circle continued past the corner).
     pub fn point_on_edge(&self, e: u32, u: f64) -> Vector3<f64> {
+        self.point_on_arc(e, u, || self.edge_arc(e))
+    }
+
+    /// [`BlockPath::point_on_edge`] with edge `e`'s arc from `arc` (called only where `u` is not
+    /// 0), so that a caller walking a whole edge computes it once: the same values to the bit.
+    #[inline(always)]
+    fn point_on_arc(&self, e: u32, u: f64, arc: impl FnOnce() -> EdgeArc) -> Vector3<f64> {
         let mut xy = self.corner_xy(e);
         if u != 0.0 {
-            let arc = self.edge_arc(e);
+            let arc = arc();
             let phi = arc.phi_start + u * (arc.phi_end - arc.phi_start);
             xy[arc.moving] = self.centre[arc.moving] + arc.rho * phi.sin();
         }
@@ -369,19 +376,40 @@ impl BlockPath {
     /// law's fraction of the arc).
     pub fn target(&self, row: u64) -> Target {
         let place = self.place(row);
-        let f = place.index_in_edge as f64 / self.points_per_edge as f64;
+        self.target_in_edge(place.edge, place.index_in_edge, || self.edge_arc(place.edge))
+    }
+
+    /// The targets of one turn's rows in order (rows `0..rows_per_turn()`, which every turn
+    /// repeats): [`BlockPath::target`]'s values to the bit, each edge's arc computed once.
+    pub fn turn_targets(&self) -> impl Iterator<Item = Target> + '_ {
+        (0..4u32).flat_map(move |edge| {
+            let arc = self.edge_arc(edge);
+            (0..self.points_per_edge).map(move |k| self.target_in_edge(edge, k, || arc))
+        })
+    }
+
+    /// The target of the row `index_in_edge` steps along edge `edge`, the edge's arc from `arc`.
+    #[inline(always)]
+    fn target_in_edge(
+        &self,
+        edge: u32,
+        index_in_edge: u32,
+        arc: impl FnOnce() -> EdgeArc,
+    ) -> Target {
+        let f = index_in_edge as f64 / self.points_per_edge as f64;
         match self.spacing {
             Spacing::Uniform => {
-                let a = self.corner_xy(place.edge);
-                let b = self.corner_xy(place.edge + 1);
+                let a = self.corner_xy(edge);
+                let b = self.corner_xy(edge + 1);
                 let p = self.lift(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
                 Target {
                     position: p,
                     rotation: self.orientation_at(&p),
                 }
             }
-            Spacing::Smooth { ramp_fraction } => self
-                .target_at(self.point_on_edge(place.edge, smooth_arc_fraction(f, ramp_fraction))),
+            Spacing::Smooth { ramp_fraction } => {
+                self.target_at(self.point_on_arc(edge, smooth_arc_fraction(f, ramp_fraction), arc))
+            }
         }
     }
 }

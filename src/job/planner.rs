@@ -7,6 +7,7 @@ use super::fingerprint::Fnv1a;
 use super::path::{BlockPath, PathKey, RowPlace, Spacing};
 use super::setting::InvalidValue;
 use super::timing::Timing;
+use super::turn_table::TurnTargets;
 use crate::kinematics::reach::{reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
@@ -336,6 +337,8 @@ pub struct Planner<'m> {
     closed_turn: Option<ClosedTurn>,
     /// The polish of the smooth timing ([`JobSpec::polish`]); `None` otherwise.
     polish: Option<ReachConfig>,
+    /// The exact profile's targets of one turn, which every turn repeats (shared by copies).
+    targets: TurnTargets,
 }
 
 impl<'m> Planner<'m> {
@@ -353,6 +356,8 @@ impl<'m> Planner<'m> {
             seed_point: Vector3::zeros(),
             closed_turn: None,
             polish: job.polish(),
+            // The seed profile walks its own targets (`seed_row`).
+            targets: TurnTargets::new(&job.path, job.profile == Profile::Exact),
         }
         .with_closed_turn()
     }
@@ -428,7 +433,7 @@ impl<'m> Planner<'m> {
     }
 
     fn exact_row(&mut self, row: u64) -> PlannedRow {
-        let target = self.job.path.target(row);
+        let target = self.targets.target(&self.job.path, row);
         let started = Instant::now();
         let (outcome, polish_iterations) =
             self.warm
