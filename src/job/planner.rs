@@ -339,6 +339,8 @@ pub struct Planner<'m> {
     polish: Option<ReachConfig>,
     /// The exact profile's targets of one turn, which every turn repeats (shared by copies).
     targets: TurnTargets,
+    /// Times each row's reach (see [`PlannedRow::solve_ns`]).
+    clock: quanta::Clock,
 }
 
 impl<'m> Planner<'m> {
@@ -358,6 +360,8 @@ impl<'m> Planner<'m> {
             polish: job.polish(),
             // The seed profile walks its own targets (`seed_row`).
             targets: TurnTargets::new(&job.path, job.profile == Profile::Exact),
+            // Calibrated against the monotonic clock once per process, at the first planner.
+            clock: quanta::Clock::new(),
         }
         .with_closed_turn()
     }
@@ -434,11 +438,11 @@ impl<'m> Planner<'m> {
 
     fn exact_row(&mut self, row: u64) -> PlannedRow {
         let target = self.targets.target(&self.job.path, row);
-        let started = Instant::now();
+        let started = self.clock.raw();
         let (outcome, polish_iterations) =
             self.warm
                 .reach(self.model, &self.job.reach, self.polish.as_ref(), &target);
-        let solve_ns = started.elapsed().as_nanos() as u64;
+        let solve_ns = self.clock.delta_as_nanos(started, self.clock.raw());
         PlannedRow {
             row,
             place: self.job.path.place(row),
@@ -505,9 +509,9 @@ impl<'m> Planner<'m> {
             }
             return PlannedRow::given(row, place, target, joints, errors);
         }
-        let started = Instant::now();
+        let started = self.clock.raw();
         let outcome = seed_reach(self.model, &target, &self.joints, self.job.reach.gain);
-        let solve_ns = started.elapsed().as_nanos() as u64;
+        let solve_ns = self.clock.delta_as_nanos(started, self.clock.raw());
         PlannedRow {
             row,
             place,
