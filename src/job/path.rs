@@ -376,7 +376,9 @@ impl BlockPath {
     /// law's fraction of the arc).
     pub fn target(&self, row: u64) -> Target {
         let place = self.place(row);
-        self.target_in_edge(place.edge, place.index_in_edge, || self.edge_arc(place.edge))
+        self.target_in_edge(place.edge, place.index_in_edge, || {
+            self.edge_arc(place.edge)
+        })
     }
 
     /// The targets of one turn's rows in order (rows `0..rows_per_turn()`, which every turn
