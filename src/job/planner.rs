@@ -239,7 +239,8 @@ pub struct PlannedRow {
     /// The reach result (for the seed's unsolved rows: the carried-over joints, 0 iterations).
     pub outcome: ReachOutcome,
     /// Wall time of the reach call in nanoseconds (0 for rows the seed does not solve), the
-    /// polish included.
+    /// polish included: two reads of the TSC around it, scaled by quanta's calibration (the
+    /// monotonic clock where the CPU has no invariant TSC).
     pub solve_ns: u64,
     /// Newton iterations that polished the converged reach (smooth timing only; see
     /// [`POLISH`]), beyond `outcome.iterations`.
