@@ -299,8 +299,9 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     no_panic("second controller", &second);
     assert!(
         second.status.success(),
-        "second controller: {}",
-        text(&second)
+        "second controller: {}\nthe planner (after the kill): {}",
+        text(&second),
+        text(&p)
     );
     assert!(p.status.success(), "planner: {}", text(&p));
 
