@@ -5,6 +5,11 @@
 //! reported; and a stop from full scale, driven by the jerk-limited time scale through the
 //! servo-rate interpolator, stays within the limits and on the path, allocating nothing.
 
+mod common;
+
+use common::alloc::allocations_in;
+use common::path::rotation_angle;
+use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner, Spacing};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::motion::{
@@ -13,45 +18,11 @@ use deburr::motion::{
 };
 use deburr::trj;
 use serde_json::Value;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting allocations of threads that switched counting on.
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-// SAFETY: every call is forwarded unchanged to `System`; the bookkeeping only reads a
-// const-initialised thread-local and bumps an atomic.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.try_with(Cell::get).unwrap_or(false) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.try_with(Cell::get).unwrap_or(false) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 const DEBURR: &str = env!("CARGO_BIN_EXE_deburr");
 const DT: f64 = 0.04;
@@ -135,18 +106,6 @@ fn servo_positions(rows: &[Joints], cycle: f64) -> Vec<Joints> {
         }
         m += 1;
     }
-}
-
-/// The angle of a rotation matrix, robust near the identity.
-fn rotation_angle(m: &nalgebra::Matrix3<f64>) -> f64 {
-    let sin = 0.5
-        * nalgebra::Vector3::new(
-            m[(2, 1)] - m[(1, 2)],
-            m[(0, 2)] - m[(2, 0)],
-            m[(1, 0)] - m[(0, 1)],
-        )
-        .norm();
-    sin.atan2((m.trace() - 1.0) / 2.0)
 }
 
 /// How far the tool is from edge `e`: the nearest point of the edge curve (in the edge's plane,
@@ -439,40 +398,39 @@ fn a_stop_from_full_scale_keeps_within_the_limits_on_the_default_plan() {
         let mut cycles = 0u64;
         // From just before the stop on (allocated before counting starts).
         let mut samples: Vec<(f64, Joints)> = Vec::with_capacity(8192);
-        let allocations_before = ALLOCATIONS.load(Ordering::SeqCst);
-        COUNTING.with(|c| c.set(true));
-        while t < stop_at + 4.0 {
-            if predicted.is_none() && t >= stop_at {
-                predicted = Some(ts.braking_distance());
-                tau_at_stop = tau;
-                ts.set_target(0.0);
-            }
-            if tau_at_rest.is_some() && resumed_at.is_none() && ts.settled() {
-                resumed_at = Some(t);
-                ts.set_target(1.0);
-            }
-            let step = ts.step(cycle);
-            tau += step.plan_advance;
-            t += cycle;
-            cycles += 1;
-            if predicted.is_some() && tau_at_rest.is_none() && ts.settled() && ts.scale() == 0.0 {
-                tau_at_rest = Some(tau);
-            }
-            while interpolator.newest() < (tau / DT).floor() as i64 + LEAD {
-                match rows.get(pushed) {
-                    Some(q) => interpolator.push(*q),
-                    None => interpolator.hold(),
+        let allocations = allocations_in(|| {
+            while t < stop_at + 4.0 {
+                if predicted.is_none() && t >= stop_at {
+                    predicted = Some(ts.braking_distance());
+                    tau_at_stop = tau;
+                    ts.set_target(0.0);
                 }
-                pushed += 1;
+                if tau_at_rest.is_some() && resumed_at.is_none() && ts.settled() {
+                    resumed_at = Some(t);
+                    ts.set_target(1.0);
+                }
+                let step = ts.step(cycle);
+                tau += step.plan_advance;
+                t += cycle;
+                cycles += 1;
+                if predicted.is_some() && tau_at_rest.is_none() && ts.settled() && ts.scale() == 0.0
+                {
+                    tau_at_rest = Some(tau);
+                }
+                while interpolator.newest() < (tau / DT).floor() as i64 + LEAD {
+                    match rows.get(pushed) {
+                        Some(q) => interpolator.push(*q),
+                        None => interpolator.hold(),
+                    }
+                    pushed += 1;
+                }
+                let q = interpolator.sample(tau).unwrap().position;
+                meter.push(&q);
+                if t >= stop_at - 0.2 && samples.len() < samples.capacity() {
+                    samples.push((tau, q));
+                }
             }
-            let q = interpolator.sample(tau).unwrap().position;
-            meter.push(&q);
-            if t >= stop_at - 0.2 && samples.len() < samples.capacity() {
-                samples.push((tau, q));
-            }
-        }
-        COUNTING.with(|c| c.set(false));
-        let allocations = ALLOCATIONS.load(Ordering::SeqCst) - allocations_before;
+        });
         assert_eq!(
             allocations, 0,
             "{allocations} allocations in {cycles} cycles"

@@ -4,6 +4,9 @@
 //! profile equals the MATLAB/Octave output byte for byte; a failing plan says which row failed and
 //! keeps the good rows; the `.trj` writer and reader round-trip.
 
+mod common;
+
+use common::path::rotation_angle;
 use deburr::job::{trajectory_stats, BlockPath, JobSpec, PathCheck, Tolerances};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::trj;
@@ -54,19 +57,6 @@ fn number(report: &Value, path: &str) -> f64 {
     }
     v.as_f64()
         .unwrap_or_else(|| panic!("report `{path}` is not a number: {v}"))
-}
-
-/// The angle of a rotation matrix, from both its sine and its cosine (the cosine alone,
-/// `acos((trace - 1) / 2)`, is NaN when rounding puts the trace of a near-identity above 3).
-fn rotation_angle(m: &nalgebra::Matrix3<f64>) -> f64 {
-    let sin = 0.5
-        * nalgebra::Vector3::new(
-            m[(2, 1)] - m[(1, 2)],
-            m[(0, 2)] - m[(2, 0)],
-            m[(1, 0)] - m[(0, 1)],
-        )
-        .norm();
-    sin.atan2((m.trace() - 1.0) / 2.0)
 }
 
 /// Plans with `extra` arguments and checks the file and report against the demands:

@@ -1,5 +1,5 @@
-//! The tests' own geometry of the default path, written apart from the library's so that a
-//! test judging commanded poses does not judge the library with itself.
+//! The tests' own geometry (the default path's edge curves, a rotation's angle), written apart
+//! from the library's so that a test judging poses does not judge the library with itself.
 
 use deburr::job::BlockPath;
 
@@ -20,4 +20,17 @@ pub fn distance_to_path(path: &BlockPath, p: &nalgebra::Vector3<f64>) -> f64 {
         best = best.min((normal * normal + in_plane * in_plane).sqrt());
     }
     best
+}
+
+/// The angle of a rotation matrix, from both its sine and its cosine (the cosine alone,
+/// `acos((trace - 1) / 2)`, is NaN when rounding puts the trace of a near-identity above 3).
+pub fn rotation_angle(m: &nalgebra::Matrix3<f64>) -> f64 {
+    let sin = 0.5
+        * nalgebra::Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        )
+        .norm();
+    sin.atan2((m.trace() - 1.0) / 2.0)
 }
