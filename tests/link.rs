@@ -211,27 +211,7 @@ fn a_second_sender_on_loopback_is_ignored_and_counted() {
     // Another process's socket on loopback: well-formed statuses to the client's port, and
     // well-formed statuses to the emulator, every 2 ms while the job runs.
     let stop = Arc::new(AtomicBool::new(false));
-    let intruder = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
-            let mut buf = [0u8; 512];
-            let mut sent = 0u64;
-            let mut seq = 1_000_000u32;
-            while !stop.load(Ordering::Relaxed) {
-                seq += 1;
-                let status = RobotStatusPacket::new(seq, 0b0111, 0, [5.0; 9]);
-                let n = RxPackets::RobotStatus(status)
-                    .encode_into(2, &mut buf)
-                    .unwrap();
-                let _ = socket.send_to(&buf[..n], client);
-                let _ = socket.send_to(&buf[..n], (addr, 60015));
-                sent += 1;
-                std::thread::sleep(Duration::from_millis(2));
-            }
-            sent
-        })
-    };
+    let intruder = common::stmo::foreign_sender(client, addr, Arc::clone(&stop));
     let outcome = link.run(job.clone()).unwrap();
     stop.store(true, Ordering::Relaxed);
     let sent = intruder.join().unwrap();

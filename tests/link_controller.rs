@@ -553,8 +553,6 @@ fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
 
 #[test]
 fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffected() {
-    use fanuc_ucl::stmo::proto::{RobotStatusPacket, RxPackets};
-    use std::net::UdpSocket;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let _serial = serial();
@@ -567,23 +565,7 @@ fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffec
         let stop2 = Arc::clone(&stop);
         // Another socket on loopback: well-formed statuses to the controller's port and to the
         // emulator, every 2 ms while the job runs.
-        let intruder = std::thread::spawn(move || {
-            let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
-            let mut buf = [0u8; 512];
-            let (mut sent, mut seq) = (0u64, 1_000_000u32);
-            while !stop2.load(Ordering::Relaxed) {
-                seq += 1;
-                let status = RobotStatusPacket::new(seq, 0b0111, 0, [5.0; 9]);
-                let n = RxPackets::RobotStatus(status)
-                    .encode_into(2, &mut buf)
-                    .unwrap();
-                let _ = socket.send_to(&buf[..n], client);
-                let _ = socket.send_to(&buf[..n], (addr, 60015));
-                sent += 1;
-                std::thread::sleep(Duration::from_millis(2));
-            }
-            sent
-        });
+        let intruder = common::stmo::foreign_sender(client, addr, stop2);
         sim.wait_line("robot-sim: ", Duration::from_secs(1));
         std::thread::sleep(Duration::from_secs(8));
         stop.store(true, Ordering::Relaxed);

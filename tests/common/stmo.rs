@@ -9,7 +9,7 @@ use std::io::{BufRead, BufReader};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
 use std::path::PathBuf;
 use std::process::{Child, Command, Output, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -237,4 +237,31 @@ impl CycleSource for WaypointJob {
             last: i == last,
         }
     }
+}
+
+/// Another sender on loopback: well-formed robot statuses to the link's `client` port and to
+/// the robot's, every 2 ms until `stop`; returns how many of each it sent.
+pub fn foreign_sender(
+    client: SocketAddr,
+    robot: IpAddr,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<u64> {
+    use fanuc_ucl::stmo::proto::{RobotStatusPacket, RxPackets};
+    std::thread::spawn(move || {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut buf = [0u8; 512];
+        let (mut sent, mut seq) = (0u64, 1_000_000u32);
+        while !stop.load(Ordering::Relaxed) {
+            seq += 1;
+            let status = RobotStatusPacket::new(seq, 0b0111, 0, [5.0; 9]);
+            let n = RxPackets::RobotStatus(status)
+                .encode_into(2, &mut buf)
+                .unwrap();
+            let _ = socket.send_to(&buf[..n], client);
+            let _ = socket.send_to(&buf[..n], (robot, 60015));
+            sent += 1;
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        sent
+    })
 }
