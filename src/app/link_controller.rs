@@ -295,47 +295,36 @@ pub fn run_linked_controller(
     // The first setpoint: core ticks at the robot's cycle (the arm not commanded yet).
     let mut ticker = Ticker::new(cycle);
     let mut refused: Option<LinkRunError> = None;
-    {
-        let mut source = CoreSource {
-            core: &mut core,
-            subscriber: &subscriber,
-            relay: &relay,
-            feed: &feed,
-            records: &queue,
-            cycle_ns,
-            state: &mut state,
-        };
-        while source.core.stage().command().is_none() && source.state.ending.is_none() {
-            ticker.wait();
-            source.tick();
-        }
-        if let Some(first) = source.core.stage().command() {
-            let got = Joints::from(first.joints);
-            let seen = source.core.feedback().job_fingerprint;
-            if seen != fingerprint {
-                refused = Some(LinkRunError::NotTheJob(format!(
-                    "job fingerprint {seen:#018x}, checked {fingerprint:#018x}"
-                )));
-            } else if (got - first_row).amax() > 1e-9 {
-                refused = Some(LinkRunError::NotTheJob(format!(
-                    "seq 0 is {:.3e} rad from the checked job's first row",
-                    (got - first_row).amax()
-                )));
-            }
+    let mut source = CoreSource {
+        core: &mut core,
+        subscriber: &subscriber,
+        relay: &relay,
+        feed: &feed,
+        records: &queue,
+        cycle_ns,
+        state: &mut state,
+    };
+    while source.core.stage().command().is_none() && source.state.ending.is_none() {
+        ticker.wait();
+        source.tick();
+    }
+    if let Some(first) = source.core.stage().command() {
+        let got = Joints::from(first.joints);
+        let seen = source.core.feedback().job_fingerprint;
+        if seen != fingerprint {
+            refused = Some(LinkRunError::NotTheJob(format!(
+                "job fingerprint {seen:#018x}, checked {fingerprint:#018x}"
+            )));
+        } else if (got - first_row).amax() > 1e-9 {
+            refused = Some(LinkRunError::NotTheJob(format!(
+                "seq 0 is {:.3e} rad from the checked job's first row",
+                (got - first_row).amax()
+            )));
         }
     }
 
     // 4. Approach and stream (unless refused or the core ended before the first setpoint).
-    let outcome = if refused.is_none() && state.ending.is_none() {
-        let source = CoreSource {
-            core: &mut core,
-            subscriber: &subscriber,
-            relay: &relay,
-            feed: &feed,
-            records: &queue,
-            cycle_ns,
-            state: &mut state,
-        };
+    let outcome = if refused.is_none() && source.state.ending.is_none() {
         match robot.run_here(source) {
             Ok(o) => Some(o),
             Err(e) => {
