@@ -109,10 +109,14 @@ impl<'a> Setup<'a> {
     }
 }
 
-/// The emulator, the planner and the controller for `s`; `during` runs while the controller
-/// does (with the world, the emulator and the planner, which it may replace).
-fn run_with(s: &Setup, during: impl FnOnce(&World, &RobotSim, &mut common::Proc)) -> Run {
-    let w = World::new(s.name);
+/// What `run_with` calls while the controller runs.
+type During<'d> = dyn FnMut(&World, &RobotSim, &mut common::Proc) + 'd;
+
+/// The emulator, the planner and the controller for `s` (in a world of its own per `attempt`);
+/// `during` runs while the controller does (with the world, the emulator and the planner,
+/// which it may replace).
+fn run_with(s: &Setup, attempt: usize, during: &mut During) -> Run {
+    let w = World::new(&format!("{}{attempt}", s.name));
     let model = s.job.model();
     let q0 = first_row(&w, &s.job);
     // A few degrees from the job's start: a short approach.
@@ -163,18 +167,90 @@ fn run_with(s: &Setup, during: impl FnOnce(&World, &RobotSim, &mut common::Proc)
 }
 
 fn run(s: &Setup) -> Run {
-    run_with(s, |_, _, _| {})
+    run_with(s, 1, &mut |_, _, _| {})
+}
+
+/// How many times a run that a host stall failed is tried in all.
+const ATTEMPTS: usize = 3;
+
+/// What says that the host, not the link, failed a run on the robot's clock: the emulator's
+/// cycle loop started late (a robot's cycle never does), the controller's tick woke more
+/// than a cycle late, or its link's tick went unscheduled for longer than it ever waits. The robot's queue of `$START_MOVE` commands absorbs a few cycles of a
+/// slow client; a shared machine that pauses a process for tens of ms (seen on CI: the
+/// emulator late 3 times, a tick 43 ms late) makes a real robot fault too, and says nothing of
+/// the link. `None` when neither was seen.
+fn host_stall(
+    sim: &serde_json::Value,
+    controller: &serde_json::Value,
+    cycle_ms: &str,
+) -> Option<String> {
+    let cycle_ns = cycle_ms.parse::<f64>().expect("a cycle in ms") * 1e6;
+    let late = sim["late_cycles"].as_u64().unwrap_or(0);
+    let tick_ns = controller["histograms"]["tick_lateness_ns"]["max"]
+        .as_f64()
+        .unwrap_or(0.0);
+    let paused_us = controller["link"]["tick_longest_pause_us"]
+        .as_u64()
+        .unwrap_or(0);
+    let mut seen = Vec::new();
+    // The link's tick waits for a status at most 12.5 ms (an eighth of its 100 ms silence).
+    if paused_us > 25_000 {
+        seen.push(format!(
+            "the controller's tick was not run for {:.1} ms",
+            paused_us as f64 / 1e3
+        ));
+    }
+    if late > 0 {
+        seen.push(format!("the emulator's cycle started late {late} times"));
+    }
+    if tick_ns > cycle_ns {
+        seen.push(format!(
+            "a controller tick woke {:.1} ms late (the cycle is {cycle_ms} ms)",
+            tick_ns / 1e6
+        ));
+    }
+    (!seen.is_empty()).then(|| seen.join(", "))
+}
+
+/// Runs `attempt` (given its number) and `check` of what it left, until `check` passes, at
+/// most [`ATTEMPTS`] times. A failed check is tried again only when `stall` of the attempt
+/// names a host stall (printed with the attempt); any other failure fails the test at once,
+/// as does a stall on the last attempt.
+fn until_clean<R, T>(
+    mut attempt: impl FnMut(usize) -> R,
+    stall: impl Fn(&R) -> Option<String>,
+    check: impl Fn(&R) -> T,
+) -> (R, T) {
+    for n in 1..=ATTEMPTS {
+        let r = attempt(n);
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check(&r))) {
+            Ok(t) => return (r, t),
+            Err(failure) => match stall(&r) {
+                Some(why) if n < ATTEMPTS => {
+                    println!("attempt {n} of {ATTEMPTS} failed (above) with a host stall: {why}; trying again");
+                }
+                _ => std::panic::resume_unwind(failure),
+            },
+        }
+    }
+    unreachable!("the last attempt returns or fails")
+}
+
+/// A run of `s` that [`assert_clean_with`] passes (its worst distance from the path), tried
+/// again when a host stall failed it (see [`until_clean`]).
+fn clean_run(s: &Setup, alloc_free: bool, during: &mut During) -> (Run, f64) {
+    until_clean(
+        |n| run_with(s, n, during),
+        |r| host_stall(&r.sim.report, &r.report, s.cycle_ms),
+        |r| assert_clean_with(r, alloc_free),
+    )
 }
 
 /// Every property of a clean run: the controller finished (exit 0) and says so, the robot saw
 /// no fault, executed every command once and finished, nothing over a limit, the record after
-/// the approach on the path; returns the worst distance from the path, m.
-fn assert_clean(r: &Run) -> f64 {
-    assert_clean_with(r, true)
-}
-
-/// [`assert_clean`], the tick's allocations checked only when `alloc_free` (after a planner
-/// restart, iceoryx2's reconnection in `receive` allocates on the tick thread once).
+/// the approach on the path, and the tick allocation-free unless not `alloc_free` (after a
+/// planner restart, iceoryx2's reconnection in `receive` allocates on the tick thread once);
+/// returns the worst distance from the path, m.
 fn assert_clean_with(r: &Run, alloc_free: bool) -> f64 {
     let c = &r.report;
     let sim = &r.sim.report;
@@ -247,8 +323,7 @@ fn figures(label: &str, r: &Run, worst: f64) {
 
 fn clean(name: &str, job: Job, cycle_ms: &str) {
     let _serial = serial();
-    let r = run(&Setup::new(name, job, cycle_ms));
-    let worst = assert_clean(&r);
+    let (r, worst) = clean_run(&Setup::new(name, job, cycle_ms), true, &mut |_, _, _| {});
     figures(&format!("{name} {cycle_ms} ms"), &r, worst);
 }
 
@@ -350,8 +425,7 @@ fn lost_statuses_single_and_in_bursts_of_up_to_4_do_not_fault_with_start_move_5(
         "--drop-status",
         "1500:2",
     ];
-    let r = run(&s);
-    let worst = assert_clean(&r);
+    let (r, worst) = clean_run(&s, true, &mut |_, _, _| {});
     let lost = r.report["link"]["statuses_lost"].as_u64().unwrap();
     let dropped = r.sim.report["statuses_dropped"].as_u64().unwrap();
     assert!(dropped > 6, "{:#}", r.sim.report);
@@ -419,7 +493,7 @@ fn an_emulator_killed_mid_job_ends_the_controller_with_a_clear_message_and_exit_
     let _serial = serial();
     let s = Setup::new("link_ctl_kill", ONE_TURN, "8");
     let mut killed_at = None;
-    let r = run_with(&s, |_, sim, _| {
+    let r = run_with(&s, 1, &mut |_, sim, _| {
         sim.wait_line("robot-sim: client ", Duration::from_secs(20));
         // Well into the job (past the approach and the reserve's filling).
         std::thread::sleep(Duration::from_secs(4));
@@ -474,36 +548,47 @@ fn controller_link_flags_are_checked() {
 #[test]
 fn soak_with_the_robot_emulator_passes_every_check_including_the_robots() {
     let _serial = serial();
-    let w = World::new("link_ctl_soak");
-    let out = w
-        .cmd("soak")
-        .env("NO_COLOR", "1")
-        .args(["--robot-sim", "--turns", "2", "--start-move", "3"])
-        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
-        .arg("--report")
-        .arg(w.path("soak.json"))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", text(&out));
-    for check in [
-        "robot: no fault",
-        "robot: on the path",
-        "robot: within limits",
-        "robot: job finished",
-    ] {
-        let line = stdout
-            .lines()
-            .find(|l| l.starts_with(check))
-            .unwrap_or_else(|| panic!("no `{check}` line: {stdout}"));
-        assert!(line.contains("PASS"), "{line}");
-    }
-    assert!(stdout.contains("soak verdict: PASS"), "{stdout}");
-    let report = common::json(&w.path("soak.json"));
-    assert!(
-        report.to_string().contains("robot: on the path"),
-        "{report:#}"
-    );
+    let attempt = |n: usize| {
+        let w = World::new(&format!("link_ctl_soak{n}"));
+        let out = w
+            .cmd("soak")
+            .env("NO_COLOR", "1")
+            .args(["--robot-sim", "--turns", "2", "--start-move", "3"])
+            .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+            .arg("--report")
+            .arg(w.path("soak.json"))
+            .output()
+            .unwrap();
+        let report = std::fs::read_to_string(w.path("soak.json"))
+            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+            .unwrap_or(serde_json::Value::Null);
+        (out, report)
+    };
+    // The emulator runs inside the soak: the controller's side of a host stall is what shows.
+    let stall = |(_, report): &(Output, serde_json::Value)| {
+        host_stall(&serde_json::Value::Null, &report["controller"], "8")
+    };
+    until_clean(attempt, stall, |(out, report)| {
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}", text(out));
+        for check in [
+            "robot: no fault",
+            "robot: on the path",
+            "robot: within limits",
+            "robot: job finished",
+        ] {
+            let line = stdout
+                .lines()
+                .find(|l| l.starts_with(check))
+                .unwrap_or_else(|| panic!("no `{check}` line: {stdout}"));
+            assert!(line.contains("PASS"), "{line}");
+        }
+        assert!(stdout.contains("soak verdict: PASS"), "{stdout}");
+        assert!(
+            report.to_string().contains("robot: on the path"),
+            "{report:#}"
+        );
+    });
 }
 
 /// The arm came to rest and resumed: held ticks and a stop for a dry stream in the report.
@@ -519,7 +604,7 @@ fn assert_rested_and_resumed(r: &Run) {
 fn the_planner_sigstopped_past_ring_and_reserve_the_arm_rests_on_the_path_and_resumes() {
     let _serial = serial();
     let s = Setup::new("link_ctl_sigstop", ONE_TURN, "8");
-    let r = run_with(&s, |_, sim, planner| {
+    let (r, worst) = clean_run(&s, true, &mut |_, sim, planner| {
         sim.wait_line("robot-sim: client ", Duration::from_secs(20));
         std::thread::sleep(Duration::from_secs(4));
         // The ring (64 setpoints, 2.56 s) and the reserve (35, 1.4 s) run dry well before 6 s.
@@ -527,7 +612,6 @@ fn the_planner_sigstopped_past_ring_and_reserve_the_arm_rests_on_the_path_and_re
         std::thread::sleep(Duration::from_secs(6));
         planner.signal(libc::SIGCONT);
     });
-    let worst = assert_clean(&r);
     assert_rested_and_resumed(&r);
     figures("planner SIGSTOPped 6 s, 8 ms", &r, worst);
 }
@@ -537,7 +621,7 @@ fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
     let _serial = serial();
     let s = Setup::new("link_ctl_sigkill", ONE_TURN, "8");
     let job_args = s.job.args();
-    let r = run_with(&s, |w, sim, planner| {
+    let (r, worst) = clean_run(&s, false, &mut |w, sim, planner| {
         sim.wait_line("robot-sim: client ", Duration::from_secs(20));
         std::thread::sleep(Duration::from_secs(4));
         planner.signal(libc::SIGKILL);
@@ -546,7 +630,6 @@ fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
         p.args(&job_args);
         *planner = w.spawn(p);
     });
-    let worst = assert_clean_with(&r, false);
     assert_rested_and_resumed(&r);
     figures("planner SIGKILLed, restarted 5 s later, 8 ms", &r, worst);
 }
@@ -557,11 +640,11 @@ fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffec
     use std::sync::Arc;
     let _serial = serial();
     let s = Setup::new("link_ctl_foreign", ONE_TURN, "8");
-    let stop = Arc::new(AtomicBool::new(false));
     let mut sent = 0u64;
-    let r = run_with(&s, |_, sim, _| {
+    let (r, worst) = clean_run(&s, true, &mut |_, sim, _| {
         let client = sim.client();
         let addr = sim.addr;
+        let stop = Arc::new(AtomicBool::new(false));
         let stop2 = Arc::clone(&stop);
         // Another socket on loopback: well-formed statuses to the controller's port and to the
         // emulator, every 2 ms while the job runs.
@@ -571,7 +654,6 @@ fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffec
         stop.store(true, Ordering::Relaxed);
         sent = intruder.join().unwrap();
     });
-    let worst = assert_clean(&r);
     // The emulator counted the intruder's packets and ignored them; the controller's socket
     // never let them through (its link saw no stale or lost status, its driver neither).
     let foreign = r.sim.report["foreign_packets"].as_u64().unwrap();
@@ -639,50 +721,61 @@ fn an_arm_farther_than_max_approach_deg_is_refused_naming_each_joint_nothing_com
 #[test]
 fn demo_with_robot_link_streams_one_turn_to_an_external_emulator() {
     let _serial = serial();
-    let w = World::new("link_ctl_demo");
     let job = ONE_TURN;
     let model = job.model();
-    let q0 = first_row(&w, &job);
-    let start = start_deg(&model, &q0, [0.5, -0.5, 0.5, 0.5, -0.5, 0.5]);
-    let sim = RobotSim::start(&[
-        "--cycle-ms",
-        "8",
-        "--start-move",
-        "3",
-        "--start-deg",
-        &start,
-    ]);
-    let out = w
-        .cmd("demo")
-        .env("NO_COLOR", "1")
-        .args(job.args())
-        .args(["--robot-link", &format!("stmo://{}", sim.addr)])
-        .args(["--start-move", "3"])
-        .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
-        .arg("--report")
-        .arg(w.path("demo.json"))
-        .output()
-        .unwrap();
-    let end = sim.finish(Duration::from_secs(10));
-    assert!(
-        out.status.success(),
-        "{}\nrobot-sim: {:#}",
-        text(&out),
-        end.report
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("robot link: protocol v2"), "{stdout}");
-    assert!(stdout.contains("robot link ending: finished"), "{stdout}");
-    assert_eq!(
-        end.report["faults"],
-        serde_json::json!([]),
-        "{:#}",
-        end.report
-    );
-    assert_eq!(end.report["finished"], true, "{:#}", end.report);
-    let report = common::json(&w.path("demo.json"));
-    assert_eq!(
-        report["link"]["commands"], end.report["executed"],
-        "{report:#}"
+    let attempt = |n: usize| {
+        let w = World::new(&format!("link_ctl_demo{n}"));
+        let q0 = first_row(&w, &job);
+        let start = start_deg(&model, &q0, [0.5, -0.5, 0.5, 0.5, -0.5, 0.5]);
+        let sim = RobotSim::start(&[
+            "--cycle-ms",
+            "8",
+            "--start-move",
+            "3",
+            "--start-deg",
+            &start,
+        ]);
+        let out = w
+            .cmd("demo")
+            .env("NO_COLOR", "1")
+            .args(job.args())
+            .args(["--robot-link", &format!("stmo://{}", sim.addr)])
+            .args(["--start-move", "3"])
+            .args(["--link-rt-priority", common::stmo::RT_PRIORITY])
+            .arg("--report")
+            .arg(w.path("demo.json"))
+            .output()
+            .unwrap();
+        let end = sim.finish(Duration::from_secs(10));
+        let report = std::fs::read_to_string(w.path("demo.json"))
+            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+            .unwrap_or(serde_json::Value::Null);
+        (out, end, report)
+    };
+    until_clean(
+        attempt,
+        |(_, end, report)| host_stall(&end.report, report, "8"),
+        |(out, end, report)| {
+            assert!(
+                out.status.success(),
+                "{}\nrobot-sim: {:#}",
+                text(out),
+                end.report
+            );
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert!(stdout.contains("robot link: protocol v2"), "{stdout}");
+            assert!(stdout.contains("robot link ending: finished"), "{stdout}");
+            assert_eq!(
+                end.report["faults"],
+                serde_json::json!([]),
+                "{:#}",
+                end.report
+            );
+            assert_eq!(end.report["finished"], true, "{:#}", end.report);
+            assert_eq!(
+                report["link"]["commands"], end.report["executed"],
+                "{report:#}"
+            );
+        },
     );
 }

@@ -59,6 +59,11 @@ pub struct LinkReport {
     pub status_to_queued_ns: LatencySummary,
     /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
     pub tick_allocations: Option<u64>,
+    /// The longest the tick thread went between two wake-ups, microseconds: at most a cycle or
+    /// an eighth of the silence timeout when the host runs it; tens of ms when the host paused
+    /// the process (a robot then faults: its queue holds START_MOVE cycles).
+    #[serde(default)]
+    pub tick_longest_pause_us: u64,
     /// Why the tick's SCHED_FIFO was refused, if it was asked for and refused.
     pub rt_refused: Option<String>,
     /// The job's last position was executed.

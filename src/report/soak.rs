@@ -354,7 +354,11 @@ pub fn robot_checks(
     let mut checks = vec![SoakCheck {
         name: "robot: no fault".into(),
         passed: faults == 0,
-        figure: format!("faults {}", sim_report["faults"]),
+        // A late cycle is the host's, not the robot's: it explains a fault without being one.
+        figure: format!(
+            "faults {}; emulator cycles started late {}",
+            sim_report["faults"], sim_report["late_cycles"]
+        ),
     }];
     let worst = record.map(|rows| {
         rows.iter()

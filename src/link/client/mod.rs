@@ -512,6 +512,20 @@ impl RobotLink {
             (None, SessionState::Stopped(why)) => why.to_string(),
             (None, other) => format!("ended while {other:?}"),
         };
+        // A pause of the tick past what the robot's queue holds explains an unfinished job
+        // better than the robot's words for it.
+        let queue_lasts = self.cycle * u32::from(self.options.start_move);
+        let ending = if !finished
+            && tick_end.longest_pause > queue_lasts.max(self.options.silence / 4)
+        {
+            format!(
+                "{ending} (the host did not run this process for {} ms during the job, longer than the robot's queue of START_MOVE {} cycles lasts: a host stall)",
+                tick_end.longest_pause.as_millis(),
+                self.options.start_move
+            )
+        } else {
+            ending
+        };
         let counts = tick_end.counts;
         let report = LinkReport {
             protocol_version: self.version,
@@ -530,6 +544,7 @@ impl RobotLink {
             cycle_time_ns: link.cycle_time.summary(),
             status_to_queued_ns: link.status_to_queued.summary(),
             tick_allocations: tick_end.allocations,
+            tick_longest_pause_us: tick_end.longest_pause.as_micros() as u64,
             rt_refused: tick_end.rt_refused.or(link.rt_refused),
             finished,
             ending,

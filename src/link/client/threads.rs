@@ -57,6 +57,8 @@ pub(super) struct TickEnd {
     pub(super) counts: SessionCounts,
     pub(super) ratios: MaxRatios,
     pub(super) allocations: Option<u64>,
+    /// The longest the tick went between two wake-ups (it waits at most `silence / 8`).
+    pub(super) longest_pause: Duration,
 }
 
 /// The tick: woken by each robot status (the driver's thread unparks it), runs the session and
@@ -77,7 +79,19 @@ pub(super) fn tick_loop<S: CycleSource>(
     let mut seen = 0u64;
     let mut counted_from: Option<u64> = None;
     let running = |s: SessionState| matches!(s, SessionState::Running | SessionState::Ending);
+    let mut last_wake = Instant::now();
+    let mut longest_pause = Duration::ZERO;
     while running(state) {
+        let woke = Instant::now();
+        let pause = woke - last_wake;
+        last_wake = woke;
+        longest_pause = longest_pause.max(pause);
+        if pause > silence / 2 {
+            // This thread was not run for longer than it ever waits: the host paused the
+            // process (the driver's thread with it, which holds the statuses that came
+            // meanwhile). Not the robot's silence: count silence from now.
+            last_status = woke;
+        }
         let mut any = false;
         while let Some(ev) = telemetry.next_status() {
             any = true;
@@ -115,6 +129,7 @@ pub(super) fn tick_loop<S: CycleSource>(
         counts: session.counts(),
         ratios: session.commanded_ratios(),
         allocations,
+        longest_pause,
     }
 }
 
