@@ -6,9 +6,9 @@
 //! forward kinematics against the edge curves (within 1e-4 m), its ratios (<= 1), and the
 //! controller's report (finished, the link's counters, no allocation on the tick).
 //!
-//! CI runs one turn at 8 and 4 ms, the real M-16iB/20 at 8 ms, lost statuses, a plan too fast
-//! for the robot, an emulator killed mid-job; the four-turn runs are `#[ignore]`d for time
-//! (run them with `cargo test --test link_controller -- --ignored`).
+//! CI runs one turn at 8 and 4 ms, the real M-16iB/20 at 8 and 4 ms, lost statuses, a plan
+//! too fast for the robot, an emulator killed mid-job; the four-turn runs are `#[ignore]`d for
+//! time (run them with `cargo test --test link_controller -- --ignored`).
 
 mod common;
 
@@ -341,27 +341,6 @@ const FOUR_TURNS: Job = Job {
     robot: None,
 };
 
-// At a 4 ms cycle the default job (100 rows per edge at 40 ms) is refused by the fit check:
-// its last row is one row before the closing corner, still decelerating (J2 0.46 deg/s,
-// about 11 deg/s^2), and the stream stops there, which is J2 jerk 1.43 x the limit at 4 ms
-// (0.36 at 8 ms), 4.3 x at 60 ms per row: the residual grows with the time per row (fewer
-// rows per ramp). At 30 ms per row it fits (the ramps are re-chosen for the dt, within
-// limits): the job a cell user would plan for a 4 ms robot until the end of a job is a stop
-// (see the closing note).
-const ONE_TURN_4MS: Job = Job {
-    turns: "1",
-    points: "100",
-    dt: "0.03",
-    robot: None,
-};
-
-const FOUR_TURNS_4MS: Job = Job {
-    turns: "4",
-    points: "100",
-    dt: "0.03",
-    robot: None,
-};
-
 // The real M-16iB/20 at 40 ms per row: J4's cruise is over the assumed jerk limit whatever the
 // ramps (motion's finding; `deburr plan` exits 1 on it). A cell would plan it at 60 ms per row,
 // which keeps the tool on the same path at 2/3 of the speed.
@@ -384,9 +363,12 @@ fn one_turn_through_the_controller_to_the_emulator_at_8_ms() {
     clean("link_ctl_8ms", ONE_TURN, "8");
 }
 
+// At 4 ms, the default job too: its last row is one row before its closing corner, still
+// slowing, and the controller's end of a job is a stop on its last setpoint (a stream that
+// stopped dead there was J2 jerk 1.43 x the limit at 4 ms, refused by the fit check).
 #[test]
 fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
-    clean("link_ctl_4ms", ONE_TURN_4MS, "4");
+    clean("link_ctl_4ms", ONE_TURN, "4");
 }
 
 #[test]
@@ -403,13 +385,24 @@ fn four_turns_through_the_controller_to_the_emulator_at_8_ms() {
 #[test]
 #[ignore = "four turns take ~70 s each on two cores; run with --ignored (figures in the closing note)"]
 fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
-    clean("link_ctl_4t_4ms", FOUR_TURNS_4MS, "4");
+    clean("link_ctl_4t_4ms", FOUR_TURNS, "4");
+}
+
+#[test]
+fn the_real_m16ib20_one_turn_at_60_ms_rows_through_the_emulator_at_4_ms() {
+    clean("link_ctl_m20_4", M16IB20_ONE_TURN, "4");
 }
 
 #[test]
 #[ignore = "four turns take ~100 s on two cores; run with --ignored (figures in the closing note)"]
 fn the_real_m16ib20_four_turns_at_8_ms() {
     clean("link_ctl_m20_4t_8", M16IB20_FOUR_TURNS, "8");
+}
+
+#[test]
+#[ignore = "four turns take ~100 s on two cores; run with --ignored (figures in the closing note)"]
+fn the_real_m16ib20_four_turns_at_4_ms() {
+    clean("link_ctl_m20_4t_4", M16IB20_FOUR_TURNS, "4");
 }
 
 #[test]

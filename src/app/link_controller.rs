@@ -5,13 +5,13 @@
 //! The order of a run, and why:
 //!
 //! 1. **The job, planned here.** The job the planner streams (the same job options) is planned
-//!    in this process and sampled at the robot's cycle the way the controller core commands it
-//!    at full feed (the setpoints' C2 interpolant, [`crate::motion::for_each_servo_sample`]),
-//!    and every row is checked against the controller's own stroke limits
+//!    in this process, and every row is checked against the controller's own stroke limits
 //!    (`convention.first_outside_limits`).
 //! 2. **The robot.** The link connects, reads the protocol version and the robot's limit tables
-//!    and measures its cycle; the sampled motion is checked against the tighter of the robot's
-//!    and the model's limits. A job that does not fit is refused here: nothing is commanded, and
+//!    and measures its cycle; the job is sampled at that cycle the way the controller core
+//!    commands it at full feed ([`motion_at_cycle`]: its command stage, with the tighter of the
+//!    robot's and the model's limits, from rest on the first row to the stop on the last), and
+//!    that motion is checked against the tighter limits. A job that does not fit is refused here: nothing is commanded, and
 //!    the controller's ports are not even opened (no planner delivers it anything).
 //! 3. **The ports, and the first setpoint.** The controller core (with the tighter limits: its
 //!    gate and its stop's bounds) ticks at the robot's cycle until it has taken seq 0; seq 0
@@ -37,17 +37,17 @@ use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
 use crate::link::limits::AxisLimits;
 use crate::link::session::{CyclePosition, CycleSource};
-use crate::motion::for_each_servo_sample;
 use crate::report::motion::MotionLog;
 use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
 use crate::stream::controller::{open_ports, run_tick, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{
-    ControllerConfig, ControllerCore, Ending, TickInput, TickRecord,
+    CommandStage, ControllerConfig, ControllerCore, Ending, TickInput, TickRecord,
 };
 use crate::stream::feed::FeedListener;
 use crate::stream::feedback::FeedbackRelay;
 use crate::stream::{rt, signals};
 use crossbeam::queue::ArrayQueue;
+use deburr_ipc::Setpoint;
 use deburr_ipc::{monotonic_ns, IpcError, SetpointSubscriber, Ticker};
 use std::sync::Arc;
 use std::time::Duration;
@@ -104,11 +104,45 @@ pub fn tightened_model(model: &RobotModel, limits: &AxisLimits) -> RobotModel {
     m
 }
 
-/// The job's motion at the robot's cycle as the controller core commands it at full feed: the
-/// setpoints' C2 interpolant sampled every `cycle`, from rest at row 0 to rest at the end.
-pub fn motion_at_cycle(rows: &[Joints], dt: f64, cycle: Duration) -> Vec<Joints> {
-    let mut out = Vec::with_capacity((rows.len() as f64 * dt / cycle.as_secs_f64()) as usize + 2);
-    for_each_servo_sample(rows, dt, cycle.as_secs_f64(), |_, s| out.push(s.position));
+/// The job's motion at the robot's cycle as the controller core commands it at full feed with
+/// the stream on time: its command stage for `model` (the same reserve, time scale and C2
+/// interpolant) given the rows as they are wanted and advanced every `cycle`, from rest on row
+/// 0 to rest on the last (the end of a job is a stop on its last setpoint).
+pub fn motion_at_cycle(
+    model: &RobotModel,
+    rows: &[Joints],
+    dt: f64,
+    cycle: Duration,
+) -> Vec<Joints> {
+    let cycle_ns = cycle.as_nanos().max(1) as u64;
+    let job_cycles = rows.len() as f64 * dt / cycle.as_secs_f64();
+    let mut out = Vec::with_capacity(job_cycles as usize + 64);
+    let mut stage = CommandStage::new(model, dt, 1.0);
+    let total = rows.len() as u64;
+    let mut next = 0usize;
+    // A stop takes a few seconds at most; far past that, something is wrong: end the sample.
+    let most = (job_cycles * 4.0) as u64 + 100_000;
+    for k in 0..most {
+        while next < rows.len() && stage.wants() {
+            let mut sp = Setpoint {
+                seq: next as u64,
+                total_rows: total,
+                joints: std::array::from_fn(|i| rows[next][i]),
+                ..Setpoint::default()
+            };
+            sp.set_end_of_job(next + 1 == rows.len());
+            sp.set_stream_start(next == 0);
+            stage.take(&sp);
+            next += 1;
+        }
+        let Some(c) = stage.advance(k * cycle_ns) else {
+            break;
+        };
+        out.push(Joints::from(c.joints));
+        if stage.finished() {
+            break;
+        }
+    }
     out
 }
 
@@ -230,9 +264,9 @@ pub fn run_linked_controller(
     // 2. The robot: its tables, its cycle, the fit.
     let robot = RobotLink::connect(model, link.options.clone())?;
     let cycle = robot.cycle();
-    let motion = motion_at_cycle(&rows, link.job.dt, cycle);
-    robot.check_fit(motion.iter().copied())?;
     let tight = tightened_model(model, &robot.limits());
+    let motion = motion_at_cycle(&tight, &rows, link.job.dt, cycle);
+    robot.check_fit(motion.iter().copied())?;
     let fingerprint = link.job.fingerprint(model);
     let first_row = rows[0];
     drop(motion);
@@ -398,18 +432,26 @@ mod tests {
     }
 
     #[test]
-    fn the_motion_at_the_robots_cycle_runs_from_the_first_row_to_the_last() {
-        let rows: Vec<Joints> = (0..11)
-            .map(|k| Joints::from_element(k as f64 * 0.01))
+    fn the_motion_at_the_robots_cycle_runs_from_the_first_row_to_a_stop_on_the_last() {
+        // 80 rows 40 ms apart at a constant 0.025 rad/s: the job ends in motion.
+        let rows: Vec<Joints> = (0..80)
+            .map(|k| Joints::from_element(k as f64 * 0.001))
             .collect();
-        let m = motion_at_cycle(&rows, 0.04, Duration::from_millis(8));
-        // 10 periods of 40 ms at 8 ms: 50 cycles, both ends included.
-        assert_eq!(m.len(), 51);
-        assert!((m[0] - rows[0]).amax() < 1e-12);
-        assert!((m[50] - rows[10]).amax() < 1e-12);
+        let model = RobotModel::m16ib();
+        let m = motion_at_cycle(&model, &rows, 0.04, Duration::from_millis(8));
+        // 79 periods of 40 ms at 8 ms would be 395 cycles at the feed; the stop takes longer.
+        assert!(m.len() > 396, "{}", m.len());
+        assert_eq!(m[0], rows[0]);
+        assert_eq!(*m.last().unwrap(), rows[79], "it ends on the last row");
+        // Forward only, and at rest at the end: the last steps a small part of the cruise's.
+        let step = |i: usize| m[i + 1][0] - m[i][0];
+        assert!((0..m.len() - 1).all(|i| step(i) >= -1e-15));
+        let cruise = step(m.len() / 2);
+        assert!(cruise > 1e-4, "{cruise}");
         assert!(
-            (m[25] - rows[5]).amax() < 1e-12,
-            "a knot is sampled exactly"
+            step(m.len() - 2) < cruise * 1e-3,
+            "{} of {cruise}",
+            step(m.len() - 2)
         );
     }
 }

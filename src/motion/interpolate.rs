@@ -18,7 +18,9 @@
 //! the smooth law's ramps: 5 x at 4 ms); the five-point error is `T^4 q^(5) / 30`.
 //!
 //! Before the first setpoint the arm is taken to be at rest there (the knots before it repeat
-//! it); after the stream ends, [`ServoInterpolator::hold`] repeats the last one. Nothing here
+//! it); after the stream ends, [`ServoInterpolator::hold`] repeats the last one (the arm stays
+//! there) or [`ServoInterpolator::extrapolate`] continues the curve (for a motion that is
+//! brought to rest on the last one by its time scale, as the controller's is). Nothing here
 //! allocates: the window is an array of [`WINDOW`] joint vectors.
 
 use crate::kinematics::{Joints, JOINTS};
@@ -104,6 +106,15 @@ impl ServoInterpolator {
     pub fn hold(&mut self) {
         let last = self.knot(self.newest);
         self.push(last);
+    }
+
+    /// Appends a knot extrapolated (cubic) from the newest four: where the stream would have
+    /// gone next. After a stream that ends in motion, such knots keep the curve on the path up
+    /// to its last setpoint (held knots would bend the last segment toward a stop).
+    pub fn extrapolate(&mut self) {
+        let k = |i: i64| self.knot(self.newest - i);
+        let next = k(0) * 4.0 - k(1) * 6.0 + k(2) * 4.0 - k(3);
+        self.push(next);
     }
 
     /// Index of the newest setpoint pushed (0 after `new`).

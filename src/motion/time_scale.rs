@@ -181,6 +181,9 @@ pub struct TimeScale {
     target: f64,
 }
 
+/// Halvings of the bracket of [`TimeScale::stop_covering`]: k to 2^-48 of its bracket.
+const STOP_BISECTIONS: usize = 48;
+
 /// Below this distance and rate the scale is at its target (the profile's rounding residue).
 const SETTLED: f64 = 1e-12;
 
@@ -329,6 +332,64 @@ impl TimeScale {
         self.profile_integral(0.0).1
     }
 
+    /// A stop from the current state that covers exactly `distance` plan seconds: the bounds
+    /// slowed to (rate x k, accel x k^2) for the k in (0, 1] that makes the braking distance
+    /// `distance` (a gentler stop covers more plan), found by bisection. The scale as it is,
+    /// told to stop, when even the full bounds cover more than `distance` (no k <= 1 lands
+    /// there); the gentlest stop that keeps the scale in [0, 1] when a rate under way leaves
+    /// none that covers as much (it then covers less).
+    pub fn stop_covering(&self, distance: f64) -> TimeScale {
+        let mut stop = *self;
+        stop.set_target(0.0);
+        if !(distance.is_finite() && distance > 0.0) || stop.braking_distance() >= distance {
+            return stop;
+        }
+        let slowed = |k: f64| {
+            let mut ts = stop;
+            ts.bounds = ScaleBounds {
+                max_rate: self.bounds.max_rate * k,
+                max_accel: self.bounds.max_accel * k * k,
+            };
+            ts
+        };
+        // The slowest bounds whose profile keeps the scale in [0, 1]: a rate already under way
+        // needs v^2 / (2 a k^2) of scale to turn (below the scale when braking, above it up to
+        // 1 when climbing). At rest or cruising, any k does.
+        let room = if self.rate < 0.0 {
+            self.scale
+        } else {
+            1.0 - self.scale
+        };
+        let k_min = if self.rate == 0.0 {
+            0.0
+        } else {
+            (self.rate.abs() / (2.0 * self.bounds.max_accel * room).sqrt()) * (1.0 + 1e-9)
+        };
+        if k_min >= 1.0 {
+            return stop;
+        }
+        // The distance grows as k falls (about as 1/k from a cruise): bracket it, then halve.
+        let (mut lo, mut hi) = (0.5f64.max(k_min), 1.0);
+        while slowed(lo).braking_distance() < distance {
+            if lo <= k_min || lo < 1e-9 {
+                // The gentlest stop there is still covers less.
+                return slowed(lo);
+            }
+            hi = lo;
+            lo = (lo * 0.5).max(k_min);
+        }
+        for _ in 0..STOP_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if slowed(mid).braking_distance() < distance {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        // `lo` covers at least `distance` (by a rounding residue at most): the stop ends on it.
+        slowed(lo)
+    }
+
     fn profile_integral(&self, target: f64) -> (f64, f64) {
         if self.scale == target && self.rate == 0.0 {
             return (0.0, 0.0);
@@ -370,6 +431,53 @@ mod tests {
             prev_rate = s.rate;
         }
         covered
+    }
+
+    #[test]
+    fn a_stop_covering_a_distance_lands_on_it_within_the_bounds_from_any_state() {
+        let mut climbing = TimeScale::new(bounds(), 0.2);
+        climbing.set_target(1.0);
+        climbing.step(0.1);
+        let mut braking = TimeScale::new(bounds(), 1.0);
+        braking.set_target(0.0);
+        braking.step(0.05);
+        for (start, reach) in [
+            (TimeScale::new(bounds(), 1.0), f64::INFINITY),
+            (TimeScale::new(bounds(), 0.4), f64::INFINITY),
+            (climbing, 0.05),
+            (braking, 0.01),
+        ] {
+            let full = start.braking_distance();
+            for extra in [1e-6, 0.01, 0.3, 2.0, 25.0] {
+                let want = full + extra;
+                let mut ts = start.stop_covering(want);
+                assert!(ts.bounds().max_rate <= bounds().max_rate);
+                assert!(ts.bounds().max_accel <= bounds().max_accel);
+                // Within the full bounds (a rate above the slowed one comes down to it).
+                let (dt, mut covered, mut prev_rate) = (0.004, 0.0, ts.rate());
+                for _ in 0..200_000 {
+                    let s = ts.step(dt);
+                    covered += s.plan_advance;
+                    assert!((0.0..=1.0).contains(&s.scale));
+                    assert!(s.rate.abs() <= bounds().max_rate * (1.0 + 1e-12));
+                    assert!((s.rate - prev_rate).abs() / dt <= bounds().max_accel * (1.0 + 1e-9));
+                    prev_rate = s.rate;
+                }
+                assert!(ts.settled() && ts.scale() == 0.0, "{ts:?}");
+                // Exactly where a gentler stop can go; never past it.
+                if extra <= reach {
+                    assert!(
+                        (covered - want).abs() < 1e-9 * want.max(1.0),
+                        "from {start:?} + {extra}: covered {covered}, wanted {want}"
+                    );
+                }
+                assert!(covered <= want + 1e-9, "{start:?} + {extra}: {covered}");
+            }
+            // Less than the full bounds can stop in: the plain stop.
+            let mut plain = start;
+            plain.set_target(0.0);
+            assert_eq!(start.stop_covering(full * 0.5), plain);
+        }
     }
 
     #[test]

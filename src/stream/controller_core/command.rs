@@ -46,8 +46,14 @@
 //! next four, so the curve keeps to the path). After a stop for a dry stream, the arm rests
 //! until the reserve is full again, then ramps back up to the feed.
 //!
-//! **The end.** The job's last setpoint needs no braking: the plan ends at rest there, so
-//! once it is in the reserve the motion runs at the feed up to it, and ends exactly on it.
+//! **The end.** The end of a job is a stop on its last setpoint. A plan need not be at rest
+//! there (the default job's last row is one row before its closing corner, still slowing: a
+//! stream that stops dead on it is over the jerk limit at a 4 ms cycle), so once the last
+//! setpoint is in the reserve the stop rule takes it as the latest position: the motion runs
+//! at the feed until a stop would no longer end on it, then stops on it exactly
+//! ([`TimeScale::stop_covering`]: the bounds slowed so that the stop covers just the plan left),
+//! in state [`MotionState::Finishing`]. A job shorter than a stop from the feed reaches its end
+//! while still braking.
 //!
 //! Nothing here allocates once made: the reserve is a queue with its capacity reserved, the
 //! interpolator and the time scale are fixed-size.
@@ -81,6 +87,8 @@ pub const MAX_RESERVE: usize = 4096;
 const HISTORY: i64 = 2;
 /// Rounding allowance of the stop rule, in setpoints.
 const FIT_EPS: f64 = 1e-9;
+/// At rest this close to the job's last setpoint (in setpoints) is on it: the stop's rounding.
+const END_EPS: f64 = 1e-6;
 
 /// Why the commanded motion is brought to rest.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,6 +161,8 @@ pub enum MotionState {
     Held(StopReason),
     /// Ramping back up to the feed after a stop.
     Resuming,
+    /// Slowing to rest on the job's last setpoint (the end of a job is a stop).
+    Finishing,
     /// Slower than the feed for a while, rebuilding a reserve that lost setpoints.
     Recovering,
     /// On the job's last setpoint.
@@ -245,6 +255,8 @@ pub struct CommandStage {
     refilling: bool,
     /// Running slower to rebuild the reserve.
     recovering: bool,
+    /// Stopping on the job's last setpoint.
+    finishing: bool,
     last_time_ns: Option<u64>,
     command: Option<Command>,
 }
@@ -280,6 +292,7 @@ impl CommandStage {
             stop: None,
             refilling: false,
             recovering: false,
+            finishing: false,
             last_time_ns: None,
             command: None,
         }
@@ -445,13 +458,11 @@ impl CommandStage {
     }
 
     /// Whether a stop from `scale`, after advancing `advance` plan seconds, ends within the
-    /// reserve.
+    /// reserve (on or before the job's last setpoint, once it is in).
     fn fits(&self, scale: &TimeScale, advance: f64) -> bool {
-        if self.end.is_some() {
-            return true;
-        }
+        let latest = self.end.map_or(self.latest(), |end| end as f64);
         let u = self.u + advance / self.period_s;
-        u + scale.braking_distance() / self.period_s <= self.latest() + FIT_EPS
+        u + scale.braking_distance() / self.period_s <= latest + FIT_EPS
     }
 
     fn step(&mut self, dt: f64) {
@@ -474,16 +485,39 @@ impl CommandStage {
         } else {
             self.feed
         };
+        let plan_left = |end: i64| (end as f64 - self.u) * self.period_s;
         let mut next = self.scale;
-        next.set_target(desired);
-        let mut step = next.step(dt);
         let mut short = false;
-        if desired > 0.0 && !self.fits(&next, step.plan_advance) {
-            next = self.scale;
-            next.set_target(0.0);
-            step = next.step(dt);
-            short = true;
-        }
+        let step = match self.end {
+            // On the way to rest on the last setpoint: the stop, made again from where the
+            // motion is, so that rounding does not pile up.
+            Some(end) if self.finishing => {
+                next = self.scale.stop_covering(plan_left(end));
+                next.step(dt)
+            }
+            _ => {
+                next.set_target(desired);
+                let step = next.step(dt);
+                if desired > 0.0 && !self.fits(&next, step.plan_advance) {
+                    next = match self.end {
+                        // The end of the job: a stop that ends on it exactly.
+                        Some(end) => {
+                            self.finishing = true;
+                            self.scale.stop_covering(plan_left(end))
+                        }
+                        None => {
+                            let mut brake = self.scale;
+                            brake.set_target(0.0);
+                            brake
+                        }
+                    };
+                    short = true;
+                    next.step(dt)
+                } else {
+                    step
+                }
+            }
+        };
         let was = self.state;
         self.scale = next;
         let mut u = self.u + step.plan_advance / self.period_s;
@@ -492,13 +526,22 @@ impl CommandStage {
         }
         self.u = u.max(self.u);
         let at_rest = self.scale.settled() && self.scale.scale() == 0.0;
+        let on_end = |end: i64| self.u >= end as f64 || (at_rest && self.u >= end as f64 - END_EPS);
         self.state = match (self.end, self.stop) {
-            (Some(end), _) if self.u >= end as f64 => {
+            (Some(end), _) if on_end(end) => {
                 self.u = end as f64;
                 MotionState::AtEnd
             }
             (_, Some(reason)) if at_rest => MotionState::Held(reason),
             (_, Some(reason)) => MotionState::Braking(reason),
+            (Some(_), None) if self.finishing => {
+                if at_rest {
+                    // Short of the end (a stop under way that could not slow enough to reach
+                    // it): the next ticks move on to it, and stop on it.
+                    self.finishing = false;
+                }
+                MotionState::Finishing
+            }
             _ if short && at_rest => {
                 self.refilling = true;
                 MotionState::Held(StopReason::Dry)
@@ -528,7 +571,9 @@ impl CommandStage {
         while interpolator.newest() < k + LEAD {
             match self.queue.pop_front() {
                 Some(q) => interpolator.push(q),
-                None if self.end.is_some() => interpolator.hold(),
+                // Past the end: the curve continued, so that it keeps to the path up to the
+                // last setpoint (the time scale rests on it; nothing past it is commanded).
+                None if self.end.is_some() => interpolator.extrapolate(),
                 None => break,
             }
         }

@@ -252,7 +252,7 @@ fn assert_commands_are_the_plan_interpolated(commands: &[Command]) {
 }
 
 /// Normal running: the commands are the setpoints exactly, the reserve later, every row once,
-/// and the run finishes on the last one.
+/// until the stop on the last one, where the run finishes.
 #[test]
 fn in_normal_running_the_commands_are_the_setpoints_a_reserve_later() {
     let mut w = World::new(64, PERIOD_NS, 100);
@@ -286,9 +286,27 @@ fn in_normal_running_the_commands_are_the_setpoints_a_reserve_later() {
             assert_eq!(c.joints, rows[c.plan_seq as usize].joints, "{c:?}");
             commanded_at[c.plan_seq as usize].get_or_insert(o.record.tick);
         }
-        assert!(c.plan_seq.fract() == 0.0 || o.record.motion == MotionState::Filling);
+        let between = matches!(
+            o.record.motion,
+            MotionState::Filling | MotionState::Finishing
+        );
+        assert!(c.plan_seq.fract() == 0.0 || between, "{c:?} {:?}", o.record);
     }
-    let mut delays: Vec<u64> = (1..rows.len())
+    // The last rows are reached in the stop on the last one, after their turn at the feed.
+    let finishing_from = w
+        .outs
+        .iter()
+        .position(|o| o.record.motion == MotionState::Finishing)
+        .expect("the end of the job is a stop") as u64;
+    let at_feed = (1..rows.len())
+        .take_while(|&k| commanded_at[k].is_some_and(|t| t < finishing_from))
+        .count();
+    assert!(
+        at_feed > rows.len() - 40,
+        "{at_feed} of {} at the feed",
+        rows.len()
+    );
+    let mut delays: Vec<u64> = (1..=at_feed)
         .map(|k| commanded_at[k].expect("commanded") - taken_at[k])
         .collect();
     delays.dedup();
@@ -394,6 +412,7 @@ fn a_short_gap_slows_nothing_and_a_longer_one_is_made_up_by_running_slower() {
         .outs
         .iter()
         .skip_while(|o| o.record.motion != MotionState::Running)
+        .take_while(|o| o.record.motion != MotionState::Finishing)
         .filter_map(|o| o.command)
         .map(|c| c.scale)
         .fold(1.0, f64::min);
@@ -595,3 +614,57 @@ pub(super) fn assert_commands_are_the_plan_interpolated_in(
 
 #[cfg(test)]
 mod fast_cruise;
+
+/// The end of a job is a stop on its last setpoint. The default job's last row is one row
+/// before its closing corner, still slowing (a stream that stops dead on it is over J2's jerk
+/// limit at a 4 ms cycle: 1.43 x), and a job cut off mid-edge ends at the feed. Ticked at 4 ms,
+/// both come to rest exactly on their last setpoint, within the limits (the robot's hold after
+/// it included), on the path, with nothing slowed or held before.
+#[test]
+fn the_end_of_a_job_is_a_stop_on_its_last_setpoint_at_a_4_ms_cycle() {
+    let whole = plan().setpoints.len();
+    for rows in [whole, 250] {
+        let label = format!("end of a {rows}-row job at 4 ms");
+        let mut w = World::new(16, 4_000_000, 100);
+        w.setpoints.truncate(rows);
+        for sp in &mut w.setpoints {
+            sp.total_rows = rows as u64;
+        }
+        w.setpoints[rows - 1].set_end_of_job(true);
+        assert_eq!(w.run_to_end(40_000), Ending::Finished, "{label}");
+        let last = w.outs.last().unwrap();
+        assert_eq!(last.feedback.last_executed(), Some(rows as u64 - 1));
+        let end = last.command.unwrap();
+        assert_eq!(end.joints, w.setpoints[rows - 1].joints, "{label}");
+        assert_eq!(
+            (end.scale, end.plan_seq),
+            (0.0, (rows - 1) as f64),
+            "{label}"
+        );
+        let finishing = w.count(|r| r.motion == MotionState::Finishing);
+        let stop_ticks = (w.core.stage().reserve().braking_time_s / 0.004) as usize;
+        assert!(
+            finishing >= stop_ticks / 2,
+            "{label}: {finishing} ticks finishing"
+        );
+        assert_eq!(w.count(|r| r.motion.slowed() || r.motion.held()), 0);
+        w.check(&label);
+        let mut held: Vec<Joints> = w
+            .commands()
+            .iter()
+            .map(|c| Joints::from(c.joints))
+            .collect();
+        held.extend([Joints::from(end.joints); 3]);
+        let with_hold = motion_check(&plan().model, &held, 0.004);
+        assert!(
+            with_hold.within_limits,
+            "{label}: {:?}",
+            with_hold.violations()
+        );
+        eprintln!(
+            "{label}: {finishing} ticks finishing; with the hold {}",
+            with_hold.at_dt.line()
+        );
+        w.assert_on_path(&label);
+    }
+}
