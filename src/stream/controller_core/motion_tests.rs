@@ -246,7 +246,8 @@ impl World {
     }
 }
 
-/// The plan's own interpolant (knots before row 0 repeat it) at each command's plan position.
+/// The plan's own interpolant (knots before row 0 repeat it, knots past the end continue it) at
+/// each command's plan position.
 fn assert_commands_are_the_plan_interpolated(commands: &[Command]) {
     assert_commands_are_the_plan_interpolated_in(&plan().setpoints, commands);
 }
@@ -599,7 +600,8 @@ pub(super) fn assert_commands_are_the_plan_interpolated_in(
         while reference.newest() < c.plan_seq.floor() as i64 + LEAD {
             match rows.get(pushed) {
                 Some(q) => reference.push(*q),
-                None => reference.hold(),
+                // Past the end the stage continues the curve (and rests on the last row).
+                None => reference.extrapolate(),
             }
             pushed += 1;
         }
