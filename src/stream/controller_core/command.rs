@@ -58,11 +58,13 @@
 //! Nothing here allocates once made: the reserve is a queue with its capacity reserved, the
 //! interpolator and the time scale are fixed-size.
 
-use super::super::gate::Rejection;
+mod states;
+
 use crate::job::timing::ramp::TARGET_RATIO;
 use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::motion::{JointLimits, PlanMaxima, ScaleBounds, ServoInterpolator, TimeScale, LEAD};
 use deburr_ipc::Setpoint;
+pub use states::{MotionState, StopReason};
 use std::collections::VecDeque;
 
 /// The share of each joint's speed limit a streamed plan may use, as the stop's bounds assume
@@ -89,100 +91,6 @@ const HISTORY: i64 = 2;
 const FIT_EPS: f64 = 1e-9;
 /// At rest this close to the job's last setpoint (in setpoints) is on it: the stop's rounding.
 const END_EPS: f64 = 1e-6;
-
-/// Why the commanded motion is brought to rest.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StopReason {
-    /// The stream ran dry: the reserve came down to the braking distance.
-    Dry,
-    /// A setpoint was refused.
-    Refused {
-        /// Its sequence number.
-        seq: u64,
-        /// Why.
-        why: Rejection,
-    },
-    /// The planner ended the job with a failure marker at this seq.
-    PlannerAborted {
-        /// The marker's sequence number.
-        seq: u64,
-    },
-    /// SIGINT or SIGTERM.
-    Interrupted,
-    /// The transport failed.
-    TransportFailed,
-    /// No setpoint for the idle timeout.
-    IdleTimeout,
-}
-
-impl StopReason {
-    /// A short code: `dry`, `refused`, `planner_aborted`, `interrupted`, `transport_failure`,
-    /// `idle_timeout`.
-    pub fn code(&self) -> &'static str {
-        match self {
-            StopReason::Dry => "dry",
-            StopReason::Refused { .. } => "refused",
-            StopReason::PlannerAborted { .. } => "planner_aborted",
-            StopReason::Interrupted => "interrupted",
-            StopReason::TransportFailed => "transport_failure",
-            StopReason::IdleTimeout => "idle_timeout",
-        }
-    }
-}
-
-impl std::fmt::Display for StopReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            StopReason::Dry => write!(f, "the stream ran dry"),
-            StopReason::Refused { seq, why } => write!(f, "seq {seq} refused: {why}"),
-            StopReason::PlannerAborted { seq } => {
-                write!(f, "the planner ended the job at seq {seq}")
-            }
-            StopReason::Interrupted => write!(f, "stopped by a signal"),
-            StopReason::TransportFailed => write!(f, "the transport failed"),
-            StopReason::IdleTimeout => write!(f, "no setpoint for the idle timeout"),
-        }
-    }
-}
-
-/// What the commanded motion does at a tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum MotionState {
-    /// Nothing taken yet.
-    #[default]
-    Idle,
-    /// At rest on the first setpoint while the reserve fills.
-    Filling,
-    /// At the feed, or ramping to a new one.
-    Running,
-    /// Slowing to rest.
-    Braking(StopReason),
-    /// At rest after a stop.
-    Held(StopReason),
-    /// Ramping back up to the feed after a stop.
-    Resuming,
-    /// Slowing to rest on the job's last setpoint (the end of a job is a stop).
-    Finishing,
-    /// Slower than the feed for a while, rebuilding a reserve that lost setpoints.
-    Recovering,
-    /// On the job's last setpoint.
-    AtEnd,
-}
-
-impl MotionState {
-    /// Slowed by a stop: braking, or ramping back up after one.
-    pub fn slowed(&self) -> bool {
-        matches!(
-            self,
-            MotionState::Braking(_) | MotionState::Resuming | MotionState::Recovering
-        )
-    }
-
-    /// Held at rest by a stop.
-    pub fn held(&self) -> bool {
-        matches!(self, MotionState::Held(_))
-    }
-}
 
 /// What to command this tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
