@@ -197,6 +197,11 @@ fn duration_ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 
+/// How long a planner that found its controller dead keeps cleaning up after it.
+const DEAD_CLEANUP_WAIT: Duration = Duration::from_millis(500);
+/// Between two clean-up tries.
+const DEAD_CLEANUP_RETRY: Duration = Duration::from_millis(2);
+
 const VERDICT_NONE: u8 = 0;
 const VERDICT_STALLED: u8 = 1;
 const VERDICT_GONE: u8 = 2;
@@ -282,6 +287,24 @@ pub struct SetpointPublisher {
 }
 
 impl SetpointPublisher {
+    /// Cleans up the nodes of dead controllers until one is cleaned or none is registered, for at most
+    /// [`DEAD_CLEANUP_WAIT`]: iceoryx2 reports a SIGKILLed node dead a moment before its
+    /// resources can be cleaned (seen: the first try removes nothing, one 40 ms later does).
+    /// Returns how many were removed.
+    fn clean_up_dead_controller(&self) -> u64 {
+        let start = std::time::Instant::now();
+        let mut removed = 0;
+        loop {
+            removed += self.wait.factory.try_cleanup_dead_nodes().cleanups;
+            let left = self.wait.factory.dynamic_config().number_of_subscribers();
+            // One cleaned, or none left (a successor may already have subscribed: it is alive).
+            if removed > 0 || left == 0 || start.elapsed() >= DEAD_CLEANUP_WAIT {
+                return removed;
+            }
+            std::thread::sleep(DEAD_CLEANUP_RETRY);
+        }
+    }
+
     /// Delivers `setpoint` to the controller. Waits while the controller's buffer is full, at most
     /// the publisher's `max_wait`. On [`IpcError::is_not_delivered`] errors the setpoint was not
     /// delivered and the same one may be sent again. A controller whose buffer is not the
@@ -312,8 +335,8 @@ impl SetpointPublisher {
                     VERDICT_GONE => {
                         // Free the dead controller's slot so that a new one can subscribe and
                         // our next send does not wait on the dead connection again.
-                        let removed = self.wait.factory.try_cleanup_dead_nodes();
-                        tracing::warn!(service = %service, removed = removed.cleanups, "controller died while the planner waited for buffer space");
+                        let removed = self.clean_up_dead_controller();
+                        tracing::warn!(service = %service, removed, "controller died while the planner waited for buffer space");
                         Err(IpcError::ControllerGone {
                             service: service.clone(),
                             waited,
