@@ -75,11 +75,13 @@ pub(super) fn tick_loop<S: CycleSource>(
     telemetry.set_tick(thread::current());
     let mut state = session.start(&mut |c: Command| shared.positions.push((c, 0)).is_ok());
     link.unpark();
-    let mut last_status = Instant::now();
     let mut seen = 0u64;
     let mut counted_from: Option<u64> = None;
     let running = |s: SessionState| matches!(s, SessionState::Running | SessionState::Ending);
+    // One clock read a wake-up: the statuses it drains count as received then, and the
+    // silence and the pause are measured from it.
     let mut last_wake = Instant::now();
+    let mut last_status = last_wake;
     let mut longest_pause = Duration::ZERO;
     while running(state) {
         let woke = Instant::now();
@@ -96,7 +98,6 @@ pub(super) fn tick_loop<S: CycleSource>(
         while let Some(ev) = telemetry.next_status() {
             any = true;
             seen += 1;
-            last_status = Instant::now();
             session.source_mut().status_received(ev.received_ns);
             let mut push = |c: Command| shared.positions.push((c, ev.received_ns)).is_ok();
             state = session.on_status(&ev.view, &mut push);
@@ -105,13 +106,15 @@ pub(super) fn tick_loop<S: CycleSource>(
             }
         }
         if any {
+            last_status = woke;
             link.unpark();
             if seen >= TICK_WARMUP_STATUSES && counted_from.is_none() {
                 counted_from = thread_allocations();
             }
         }
-        if running(state) && last_status.elapsed() > silence {
-            state = session.on_silence(last_status.elapsed());
+        let silent_for = woke - last_status;
+        if running(state) && silent_for > silence {
+            state = session.on_silence(silent_for);
         }
         if shared.abort.load(Ordering::Acquire) {
             break;
