@@ -38,6 +38,16 @@ impl PlannerChild {
         }
         cmd
     }
+
+    /// Starts the child for `stream`.
+    fn spawn(&self, stream: &StreamConfig) -> Result<std::process::Child, TwoProcessError> {
+        self.command(stream)
+            .spawn()
+            .map_err(|source| TwoProcessError::Spawn {
+                exe: self.exe.clone(),
+                source,
+            })
+    }
 }
 
 /// What a two-process run gives back.
@@ -77,13 +87,7 @@ pub fn run_both_linked(
     options: &ControllerOptions,
     link: &super::link_controller::LinkJob,
 ) -> Result<(TwoProcessRun, Option<crate::link::client::LinkOutcome>), TwoProcessError> {
-    let mut child = planner
-        .command(stream)
-        .spawn()
-        .map_err(|source| TwoProcessError::Spawn {
-            exe: planner.exe.clone(),
-            source,
-        })?;
+    let mut child = planner.spawn(stream)?;
     let result = super::link_controller::run_linked_controller(model, options, link, true);
     let planner_exit = match &result {
         Ok((report, _, _)) if report.finished => wait_for_planner(&mut child),
@@ -111,13 +115,7 @@ pub fn run_both(
     model: &RobotModel,
     options: &ControllerOptions,
 ) -> Result<TwoProcessRun, TwoProcessError> {
-    let mut child = planner
-        .command(stream)
-        .spawn()
-        .map_err(|source| TwoProcessError::Spawn {
-            exe: planner.exe.clone(),
-            source,
-        })?;
+    let mut child = planner.spawn(stream)?;
     if let Some(request) = options.rt {
         // The planner child keeps off the real-time tick's CPU (its threads inherit this).
         rt::keep_off_cpu(child.id() as i32, rt::tick_cpu(request));
