@@ -6,10 +6,10 @@
 
 mod common;
 
+use common::observer::Observer;
 use common::{controller, json, plan_rows, serial, text, trj_rows, World};
 use deburr_ipc::{
-    build_config, create_node, open_feedback_service, open_setpoint_service, ControllerFeedback,
-    Namespace, Role,
+    build_config, create_node, open_setpoint_service, ControllerFeedback, Namespace, Role,
 };
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -51,16 +51,10 @@ fn naive_controller_takes(w: &World, n: usize) -> Vec<u64> {
 
 /// The newest feedback on the service, read as an observer.
 fn latest_feedback(w: &World) -> Option<ControllerFeedback> {
-    let config = build_config(None, Some(&w.prefix)).unwrap();
-    let node = create_node(&config, "test-observer").unwrap();
-    let ns = Namespace::new(&w.service).unwrap();
-    let subscriber = open_feedback_service(&node, &ns, Role::Observer)
-        .unwrap()
-        .subscriber()
-        .unwrap();
+    let mut observer = Observer::new(w);
     let since = Instant::now();
     loop {
-        if let Some(fb) = subscriber.latest().unwrap() {
+        if let Some(fb) = observer.poll() {
             return Some(fb);
         }
         if since.elapsed() > Duration::from_secs(2) {

@@ -153,9 +153,7 @@ fn run_with(s: &Setup, attempt: usize, during: &mut During) -> Run {
     let controller = w.spawn(c);
     during(&w, &sim, &mut planner);
     let controller = controller.wait(Duration::from_secs(300));
-    let report = std::fs::read_to_string(w.path("controller.json"))
-        .map(|t| serde_json::from_str(&t).expect("valid JSON"))
-        .unwrap_or(serde_json::Value::Null);
+    let report = common::json_if_written(&w.path("controller.json"));
     let sim = sim.finish(Duration::from_secs(10));
     drop(planner);
     Run {
@@ -552,9 +550,7 @@ fn soak_with_the_robot_emulator_passes_every_check_including_the_robots() {
             .arg(w.path("soak.json"))
             .output()
             .unwrap();
-        let report = std::fs::read_to_string(w.path("soak.json"))
-            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
-            .unwrap_or(serde_json::Value::Null);
+        let report = common::json_if_written(&w.path("soak.json"));
         (out, report)
     };
     // The emulator runs inside the soak: the controller's side of a host stall is what shows.
@@ -740,9 +736,7 @@ fn demo_with_robot_link_streams_one_turn_to_an_external_emulator() {
             .output()
             .unwrap();
         let end = sim.finish(Duration::from_secs(10));
-        let report = std::fs::read_to_string(w.path("demo.json"))
-            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
-            .unwrap_or(serde_json::Value::Null);
+        let report = common::json_if_written(&w.path("demo.json"));
         (out, end, report)
     };
     until_clean(

@@ -231,3 +231,10 @@ pub fn json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).expect("valid JSON")
 }
+
+/// The JSON file at `path`, or `Null` when the run that should have written it did not.
+pub fn json_if_written(path: &Path) -> serde_json::Value {
+    std::fs::read_to_string(path)
+        .map(|t| serde_json::from_str(&t).expect("valid JSON"))
+        .unwrap_or(serde_json::Value::Null)
+}

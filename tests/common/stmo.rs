@@ -161,9 +161,7 @@ impl RobotSim {
         let mut out = child.wait_with_output().expect("output");
         std::thread::sleep(Duration::from_millis(20));
         out.stdout = self.lines.lock().unwrap().join("\n").into_bytes();
-        let report = std::fs::read_to_string(&self.report)
-            .map(|t| serde_json::from_str(&t).expect("valid JSON"))
-            .unwrap_or(serde_json::Value::Null);
+        let report = super::json_if_written(&self.report);
         let record = deburr::trj::read_file(&self.record, None).ok();
         SimEnd {
             output: out,
