@@ -360,7 +360,8 @@ impl CommandStage {
         self.sample();
     }
 
-    /// The latest plan position the reserve can command (the end, once it is in the reserve).
+    /// The latest plan position the reserve's setpoints can command (the interpolant's lead
+    /// short of the newest; once the end is in, [`Self::fits`] aims at the end instead).
     fn latest(&self) -> f64 {
         (self.newest - LEAD + 1) as f64
     }
