@@ -29,7 +29,7 @@ pub const SEED_GUESS: [f64; 6] = [1.8639, -0.70875, -3.381, -0.73032, 1.8847, 2.
 /// off.
 pub fn warm_start_for(task: TaskMode) -> Prediction {
     match task {
-        TaskMode::Full => Prediction::SecondOrder,
+        TaskMode::Full => Prediction::Newton,
         TaskMode::FreeSpin | TaskMode::FreePlunge | TaskMode::FreeSpinAndPlunge => {
             Prediction::Previous
         }

@@ -1,16 +1,17 @@
 //! The warm start of a path's reaches: each row's reach starts from the previous row's joints
 //! plus the joint motion the path has been making (extrapolated to first or second order in the
-//! distance along the path, so a timing law that speeds up or slows down scales it), and falls
-//! back to the previous row's joints where that start is the better one, judged by the first
-//! evaluation's error. Deterministic (a function of the rows it was fed since its last restart)
-//! and allocation-free.
+//! distance along the path, so a timing law that speeds up or slows down scales it, or, for a
+//! polished path, the Newton step from the previous row's evaluation and the bend the last rows'
+//! steps showed beyond theirs), and falls back to the previous row's joints where that start is
+//! the better one, judged by the first evaluation's error. Deterministic (a function of the rows
+//! it was fed since its last restart) and allocation-free.
 
 use super::forward::{joint_axes_into, JointAxes};
 use super::model::{Joints, RobotModel};
-use super::reach::TaskMeasure;
 use super::reach::{orientation_threshold, reach_in_place, reach_measured, task_measure};
 use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
-use nalgebra::Vector3;
+use super::reach::{TaskMeasure, TaskMode, WristSplit};
+use nalgebra::{Vector3, Vector6};
 use std::f64::consts::{PI, TAU};
 
 /// How a row's reach is started.
@@ -23,6 +24,15 @@ pub enum Prediction {
     FirstOrder,
     /// The quadratic through the last three rows' joints, in the distance along the path.
     SecondOrder,
+    /// For a polished full task on an arm with a spherical wrist (elsewhere `SecondOrder`): the
+    /// previous row's joints plus the Newton step from their evaluation (which the last row
+    /// left) to this row's target, plus the bend, what each of the last two rows' exact
+    /// solutions lay beyond their own Newton steps, per squared step along the path and
+    /// extrapolated linearly in the distance. The Newton step's error is second order in the
+    /// step, the bend's fourth: at 1000 points per edge the start lands within the polish's
+    /// tolerances on nearly every row, which then needs one evaluation of the forward kinematics
+    /// instead of two (one at the start, one after the polish's step).
+    Newton,
 }
 
 /// How many earlier rows the warm start remembers.
@@ -47,8 +57,45 @@ pub struct WarmStart {
     evals: [JointAxes; 2],
     current: usize,
     evaluated_at: Option<Joints>,
+    /// For [`Prediction::Newton`]: the last row's Newton step (from the evaluation of the row
+    /// before it), the bends of the last rows per squared step, newest first (`bends_len` of
+    /// them valid), and the error twist `[dq; dp]` the last row ended with, if its evaluation
+    /// is the one kept.
+    newton: Option<Joints>,
+    bends: [Joints; 2],
+    bends_len: usize,
+    residual: Option<Vector6<f64>>,
+    thresholds: Thresholds,
     predicted: u64,
     fell_back: u64,
+    evaluations: u64,
+}
+
+/// The [`orientation_threshold`]s of the last two configs asked (the reach's and the polish's),
+/// so that a row does not take a sine of each tolerance again.
+#[derive(Clone, Copy, Debug)]
+struct Thresholds {
+    /// `(orientation tolerance, spin free, threshold)`, newest first.
+    known: [(f64, bool, f64); 2],
+}
+
+impl Thresholds {
+    const NONE: Thresholds = Thresholds {
+        known: [(f64::NAN, false, f64::NAN); 2],
+    };
+
+    #[inline(always)]
+    fn of(&mut self, config: &ReachConfig) -> f64 {
+        let key = (config.orientation_tolerance, config.task.frees_spin());
+        for &(tolerance, spin, threshold) in &self.known {
+            if (tolerance, spin) == key {
+                return threshold;
+            }
+        }
+        let threshold = orientation_threshold(config);
+        self.known = [(key.0, key.1, threshold), self.known[0]];
+        threshold
+    }
 }
 
 impl WarmStart {
@@ -65,8 +112,14 @@ impl WarmStart {
             evals: [blank; 2],
             current: 0,
             evaluated_at: None,
+            newton: None,
+            bends: [Joints::zeros(); 2],
+            bends_len: 0,
+            residual: None,
+            thresholds: Thresholds::NONE,
             predicted: 0,
             fell_back: 0,
+            evaluations: 0,
         }
     }
 
@@ -76,6 +129,9 @@ impl WarmStart {
         self.start = start;
         self.len = 0;
         self.evaluated_at = None;
+        self.newton = None;
+        self.bends_len = 0;
+        self.residual = None;
     }
 
     /// As if the last row had ended at `joints` on a target at `point`: the state
@@ -98,6 +154,12 @@ impl WarmStart {
     /// the previous row's joints because the prediction was further off.
     pub fn counts(&self) -> (u64, u64) {
         (self.predicted, self.fell_back)
+    }
+
+    /// Evaluations of the forward kinematics made by the reaches since this warm start was made
+    /// (kept across restarts): the cost of a row, beside its iterations.
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 
     /// Remembers a row that ended at `joints`, its target at `point`, `step` from the last.
@@ -130,16 +192,29 @@ impl WarmStart {
         };
         if self.evaluated_at != Some(previous) {
             joint_axes_into(model, &previous, &mut self.evals[self.current]);
+            self.evaluations += 1;
         }
-        let (chosen, outcome, evaluated, measure) = match self.predict_with_step(step) {
-            Some(predicted) => self.reach_predicted(
-                model,
-                config,
-                polish.is_some(),
-                target,
-                &previous,
-                &predicted,
-            ),
+        let newton = self.len > 0
+            && self.prediction == Prediction::Newton
+            && polish.is_some()
+            && config.task == TaskMode::Full
+            && model.has_spherical_wrist();
+        let started = match newton.then(|| self.newton_start(target, &previous, step)) {
+            Some(Some((predicted, at_plain))) => Some((predicted, Some(at_plain))),
+            _ => self.predict_with_step(step).map(|predicted| (predicted, None)),
+        };
+        let (chosen, outcome, evaluated, measure) = match started {
+            Some((predicted, at_plain)) => {
+                self.evaluations += 1;
+                self.reach_predicted(
+                    model,
+                    config,
+                    polish.is_some(),
+                    target,
+                    (&previous, at_plain),
+                    &predicted,
+                )
+            }
             None => {
                 let (out, evaluated, measure) = reach_in_place(
                     model,
@@ -154,18 +229,63 @@ impl WarmStart {
         };
         self.current = chosen;
         self.evaluated_at = evaluated.then_some(outcome.joints);
-        let (outcome, polish_iterations) = match polish {
+        self.evaluations += outcome.iterations as u64;
+        let (outcome, polish_iterations, last) = match polish {
             Some(polish) if outcome.status == ReachStatus::Converged => {
                 self.polish(model, polish, target, outcome, measure)
             }
-            _ => (outcome, 0),
+            _ => (outcome, 0, measure),
         };
+        self.evaluations += polish_iterations as u64;
+        self.residual = (self.evaluated_at == Some(outcome.joints)).then(|| twist(&last));
         self.push(outcome.joints, target.position, step);
         (outcome, polish_iterations)
     }
 
+    /// The [`Prediction::Newton`] start for `target`, `c` along the path from the last row, and
+    /// the previous row's error against it (from its evaluation, `evals[current]`); `None` near
+    /// an arm or wrist singularity, where the split solve is not trusted (the bends are then
+    /// forgotten). Records this row's Newton step and the last row's bend.
+    fn newton_start(
+        &mut self,
+        target: &Target,
+        previous: &Joints,
+        c: f64,
+    ) -> Option<(Joints, TaskMeasure)> {
+        let evaluation = &self.evals[self.current];
+        let at_plain = task_measure(&evaluation.tool, target, TaskMode::Full);
+        let Some(split) = WristSplit::new(evaluation) else {
+            self.newton = None;
+            self.bends_len = 0;
+            return None;
+        };
+        let newton = split.step(&twist(&at_plain));
+        // The last row's exact solution is its joints plus the Newton correction of the error
+        // it ended with (second order in that error, 1e-9 m: nothing); how far that lies beyond
+        // the Newton step it was predicted with is its bend, about half the second derivative
+        // of the forward kinematics along the step, so it scales with the square of the step.
+        let a = self.steps[0];
+        match (self.newton, self.residual) {
+            (Some(last_newton), Some(residual)) if self.len >= 2 && a > 0.0 => {
+                let bend = turn_difference(&self.joints[0], &self.joints[1])
+                    + split.step(&residual)
+                    - last_newton;
+                self.bends = [bend / (a * a), self.bends[0]];
+                self.bends_len = (self.bends_len + 1).min(2);
+            }
+            _ => self.bends_len = 0,
+        }
+        self.newton = Some(newton);
+        let bend = match self.bends_len {
+            0 => Joints::zeros(),
+            1 => self.bends[0] * (c * c),
+            _ => (self.bends[0] + (self.bends[0] - self.bends[1]) * (c / a)) * (c * c),
+        };
+        Some((previous + newton + bend, at_plain))
+    }
+
     /// The polish of a converged `outcome`, from its evaluation and `measure` (made again only
-    /// if wrapping moved its joints).
+    /// if wrapping moved its joints), and the measure of the polished joints' evaluation.
     fn polish(
         &mut self,
         model: &RobotModel,
@@ -173,17 +293,19 @@ impl WarmStart {
         target: &Target,
         outcome: ReachOutcome,
         measure: TaskMeasure,
-    ) -> (ReachOutcome, u32) {
+    ) -> (ReachOutcome, u32, TaskMeasure) {
         let axes = &mut self.evals[self.current];
-        let (polished, evaluated, _) = if self.evaluated_at == Some(outcome.joints) {
-            reach_measured(model, polish, target, outcome.joints, axes, measure, 0)
+        let (polished, evaluated, last) = if self.evaluated_at == Some(outcome.joints) {
+            let threshold = self.thresholds.of(polish);
+            reach_measured(model, polish, threshold, target, outcome.joints, axes, measure, 0)
         } else {
             joint_axes_into(model, &outcome.joints, axes);
+            self.evaluations += 1;
             reach_in_place(model, polish, target, outcome.joints, axes, 0)
         };
         if polished.status != ReachStatus::Converged {
             self.evaluated_at = None;
-            return (outcome, polished.iterations);
+            return (outcome, polished.iterations, last);
         }
         self.evaluated_at = evaluated.then_some(polished.joints);
         let iterations = outcome.iterations;
@@ -193,6 +315,7 @@ impl WarmStart {
                 ..polished
             },
             polished.iterations,
+            last,
         )
     }
 
@@ -211,7 +334,7 @@ impl WarmStart {
         let second = match self.prediction {
             Prediction::Previous => return None,
             Prediction::FirstOrder => false,
-            Prediction::SecondOrder => true,
+            Prediction::SecondOrder | Prediction::Newton => true,
         };
         // Steps along the path (chords between the targets): c this row's, a the last one's, b
         // the one before.
@@ -233,20 +356,21 @@ impl WarmStart {
     }
 
     /// The reach from the better of two starts: the prediction, or the previous row's joints
-    /// (whose evaluation the last reach left), judged by their task errors against `target`
-    /// relative to the tolerances. Returns which evaluation the reach worked in.
+    /// (whose evaluation the last reach left; with their error against `target`, if it was
+    /// measured already), judged by their task errors against `target` relative to the
+    /// tolerances. Returns which evaluation the reach worked in.
     fn reach_predicted(
         &mut self,
         model: &RobotModel,
         config: &ReachConfig,
         polished: bool,
         target: &Target,
-        previous: &Joints,
+        (previous, at_previous): (&Joints, Option<TaskMeasure>),
         predicted: &Joints,
     ) -> (usize, ReachOutcome, bool, TaskMeasure) {
         let (plain, guess) = (self.current, 1 - self.current);
         joint_axes_into(model, predicted, &mut self.evals[guess]);
-        let threshold = orientation_threshold(config);
+        let threshold = self.thresholds.of(config);
         let at_guess = task_measure(&self.evals[guess].tool, target, config.task);
         let guess_off = at_guess.relative(config, threshold);
         // Without a polish, at least one update from either start: a row left at a prediction
@@ -257,7 +381,10 @@ impl WarmStart {
         // and the polish ends either at its own tolerance.
         let min_iterations = if polished { 0 } else { 1 };
         let at_plain = (!(polished && guess_off <= 1.0))
-            .then(|| task_measure(&self.evals[plain].tool, target, config.task))
+            .then(|| {
+                at_previous
+                    .unwrap_or_else(|| task_measure(&self.evals[plain].tool, target, config.task))
+            })
             .filter(|at_plain| at_plain.relative(config, threshold) < guess_off);
         let (chosen, start, measure) = if let Some(at_plain) = at_plain {
             self.fell_back += 1;
@@ -269,6 +396,7 @@ impl WarmStart {
         let (outcome, evaluated, last) = reach_measured(
             model,
             config,
+            threshold,
             target,
             start,
             &mut self.evals[chosen],
@@ -277,6 +405,12 @@ impl WarmStart {
         );
         (chosen, outcome, evaluated, last)
     }
+}
+
+/// The twist `[dq; dp]` of a measured error, as the reach's joint step takes it.
+#[inline(always)]
+fn twist(m: &TaskMeasure) -> Vector6<f64> {
+    Vector6::new(m.dq.x, m.dq.y, m.dq.z, m.dp.x, m.dp.y, m.dp.z)
 }
 
 /// `a - b` per joint, taken the short way round where a joint was wrapped by a whole turn

@@ -205,39 +205,88 @@ fn joint_step(jac: &Matrix6<f64>, rhs: Vector6<f64>) -> (Vector6<f64>, bool) {
 /// path (with its damped fallback) takes over.
 const SPLIT_MIN_RELATIVE_DET: f64 = 1e-6;
 
-/// Solves `[a b c] x = r` by Cramer's rule, or `None` when the block is near singular.
-#[inline(always)]
-fn solve3(
-    a: &Vector3<f64>,
-    b: &Vector3<f64>,
-    c: &Vector3<f64>,
-    r: &Vector3<f64>,
-) -> Option<Vector3<f64>> {
-    let bc = b.cross(c);
-    let det = a.dot(&bc);
-    if det.is_nan() || det.abs() <= SPLIT_MIN_RELATIVE_DET * a.norm() * b.norm() * c.norm() {
-        return None;
-    }
-    let ca = c.cross(a);
-    let ab = a.cross(b);
-    Some(Vector3::new(bc.dot(r), ca.dot(r), ab.dot(r)) / det)
+/// A 3x3 block `[a b c]` prepared for Cramer's rule: the rows of its adjugate and its
+/// determinant, so that each right-hand side costs three dot products.
+#[derive(Clone, Copy, Debug)]
+struct Cramer3 {
+    bc: Vector3<f64>,
+    ca: Vector3<f64>,
+    ab: Vector3<f64>,
+    det: f64,
 }
 
-/// The joint step `J dtheta = [dq; dp]` of an arm with a spherical wrist, as two 3x3 solves:
-/// the wrist joints do not move the wrist centre w, so joints 1-3 alone must give it the
-/// velocity `dp - dq x (p_tool - w)`, and joints 4-6 then supply the angular velocity left.
+impl Cramer3 {
+    /// The block `[a b c]`, or `None` when it is near singular.
+    #[inline(always)]
+    fn new(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> Option<Cramer3> {
+        let bc = b.cross(c);
+        let det = a.dot(&bc);
+        if det.is_nan() || det.abs() <= SPLIT_MIN_RELATIVE_DET * a.norm() * b.norm() * c.norm() {
+            return None;
+        }
+        Some(Cramer3 {
+            bc,
+            ca: c.cross(a),
+            ab: a.cross(b),
+            det,
+        })
+    }
+
+    /// x with `[a b c] x = r`.
+    #[inline(always)]
+    fn solve(&self, r: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(self.bc.dot(r), self.ca.dot(r), self.ab.dot(r)) / self.det
+    }
+}
+
+/// The joint steps `J dtheta = [dq; dp]` of an arm with a spherical wrist at one evaluation, as
+/// two 3x3 solves: the wrist joints do not move the wrist centre w, so joints 1-3 alone must
+/// give it the velocity `dp - dq x (p_tool - w)`, and joints 4-6 then supply the angular
+/// velocity left. Prepared once, it solves each right-hand side in a few dot products.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WristSplit {
+    arm: Cramer3,
+    wrist: Cramer3,
+    arm_axes: [Vector3<f64>; 3],
+    /// `p_tool - w`.
+    lever: Vector3<f64>,
+}
+
+impl WristSplit {
+    /// The split at the evaluation `j`; `None` near an arm or wrist singularity.
+    #[inline(always)]
+    pub(crate) fn new(j: &JointAxes) -> Option<WristSplit> {
+        let w = j.origins[4];
+        let column = |i: usize| j.axes[i].cross(&(w - j.origins[i]));
+        let arm = Cramer3::new(&column(0), &column(1), &column(2))?;
+        let wrist = Cramer3::new(&j.axes[3], &j.axes[4], &j.axes[5])?;
+        Some(WristSplit {
+            arm,
+            wrist,
+            arm_axes: [j.axes[0], j.axes[1], j.axes[2]],
+            lever: j.tool.position - w,
+        })
+    }
+
+    /// The joint step for the twist `dx = [dq; dp]`.
+    #[inline(always)]
+    pub(crate) fn step(&self, dx: &Vector6<f64>) -> Vector6<f64> {
+        let dq = Vector3::new(dx[0], dx[1], dx[2]);
+        let dp = Vector3::new(dx[3], dx[4], dx[5]);
+        let v_wrist = dp - dq.cross(&self.lever);
+        let arm = self.arm.solve(&v_wrist);
+        let [a0, a1, a2] = &self.arm_axes;
+        let left = dq - (a0 * arm.x + a1 * arm.y + a2 * arm.z);
+        let wrist = self.wrist.solve(&left);
+        Vector6::new(arm.x, arm.y, arm.z, wrist.x, wrist.y, wrist.z)
+    }
+}
+
+/// The joint step `J dtheta = [dq; dp]` of an arm with a spherical wrist ([`WristSplit`]);
 /// `None` near an arm or wrist singularity. (Public for the benchmarks of the reach's pieces.)
 #[inline(always)]
 pub fn wrist_split_step(j: &JointAxes, dx: &Vector6<f64>) -> Option<Vector6<f64>> {
-    let w = j.origins[4];
-    let dq = Vector3::new(dx[0], dx[1], dx[2]);
-    let dp = Vector3::new(dx[3], dx[4], dx[5]);
-    let v_wrist = dp - dq.cross(&(j.tool.position - w));
-    let column = |i: usize| j.axes[i].cross(&(w - j.origins[i]));
-    let arm = solve3(&column(0), &column(1), &column(2), &v_wrist)?;
-    let left = dq - (j.axes[0] * arm.x + j.axes[1] * arm.y + j.axes[2] * arm.z);
-    let wrist = solve3(&j.axes[3], &j.axes[4], &j.axes[5], &left)?;
-    Some(Vector6::new(arm.x, arm.y, arm.z, wrist.x, wrist.y, wrist.z))
+    Some(WristSplit::new(j)?.step(dx))
 }
 
 /// Keeps an angle within [-2 pi, 2 pi] by adding or removing whole turns, as the seed does.
@@ -403,13 +452,83 @@ pub(crate) fn reach_in_place(
     min_iterations: u32,
 ) -> (ReachOutcome, bool, TaskMeasure) {
     let first = task_measure(&axes.tool, target, config.task);
-    reach_measured(model, config, target, start, axes, first, min_iterations)
+    let threshold = orientation_threshold(config);
+    reach_measured(model, config, threshold, target, start, axes, first, min_iterations)
 }
 
-/// [`reach_in_place`] given the start's [`TaskMeasure`] (a caller that compared starts has it).
+/// [`reach_in_place`] given the start's [`TaskMeasure`] (a caller that compared starts has it)
+/// and the config's [`orientation_threshold`]. A start within the tolerances that needs no
+/// update returns at once: the iteration's set-up (the model's loop-invariant work, hoisted by
+/// the compiler) is only paid by a reach that iterates.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn reach_measured(
     model: &RobotModel,
     config: &ReachConfig,
+    threshold: f64,
+    target: &Target,
+    start: Joints,
+    axes: &mut JointAxes,
+    first: TaskMeasure,
+    min_iterations: u32,
+) -> (ReachOutcome, bool, TaskMeasure) {
+    if min_iterations == 0 && within(config, threshold, &first) {
+        let (outcome, evaluated) = finish(model, config, start, &first, 0, true, false);
+        return (outcome, evaluated, first);
+    }
+    iterate(model, config, threshold, target, start, axes, first, min_iterations)
+}
+
+/// Whether a measured error is within the config's tolerances.
+#[inline(always)]
+fn within(config: &ReachConfig, threshold: f64, measure: &TaskMeasure) -> bool {
+    measure.position <= config.position_tolerance && measure.orientation <= threshold
+}
+
+/// The outcome of a reach that ended at `q` (wrapped into [-2 pi, 2 pi] here) with `measure`
+/// after `iterations` updates, and whether wrapping left the joints as evaluated.
+#[inline(always)]
+fn finish(
+    model: &RobotModel,
+    config: &ReachConfig,
+    mut q: Joints,
+    measure: &TaskMeasure,
+    iterations: u32,
+    converged: bool,
+    damped: bool,
+) -> (ReachOutcome, bool) {
+    let evaluated_at = q;
+    for v in q.iter_mut() {
+        *v = wrap_two_turns(*v);
+    }
+    let status = if converged {
+        if model.first_joint_outside_limits(&q).is_some() {
+            ReachStatus::OutsideJointLimits
+        } else {
+            ReachStatus::Converged
+        }
+    } else if damped {
+        ReachStatus::Singular
+    } else {
+        ReachStatus::BudgetExhausted
+    };
+    let outcome = ReachOutcome {
+        joints: q,
+        iterations,
+        position_error: measure.position,
+        orientation_error: measure.orientation_rad(config.task),
+        status,
+    };
+    (outcome, q == evaluated_at)
+}
+
+/// The reach's iteration ([`reach_measured`] past its early return).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn iterate(
+    model: &RobotModel,
+    config: &ReachConfig,
+    threshold: f64,
     target: &Target,
     start: Joints,
     axes: &mut JointAxes,
@@ -420,39 +539,17 @@ pub(crate) fn reach_measured(
     let mut iterations = 0u32;
     let mut damped = false;
     let split = model.has_spherical_wrist();
-    let threshold = orientation_threshold(config);
     let mut measure = first;
     loop {
         if iterations > 0 {
             joint_axes_into(model, &q, axes);
             measure = task_measure(&axes.tool, target, config.task);
         }
-        let converged =
-            measure.position <= config.position_tolerance && measure.orientation <= threshold;
+        let converged = within(config, threshold, &measure);
         if (converged && iterations >= min_iterations) || iterations >= config.max_iterations {
-            let evaluated_at = q;
-            for v in q.iter_mut() {
-                *v = wrap_two_turns(*v);
-            }
-            let status = if converged {
-                if model.first_joint_outside_limits(&q).is_some() {
-                    ReachStatus::OutsideJointLimits
-                } else {
-                    ReachStatus::Converged
-                }
-            } else if damped {
-                ReachStatus::Singular
-            } else {
-                ReachStatus::BudgetExhausted
-            };
-            let outcome = ReachOutcome {
-                joints: q,
-                iterations,
-                position_error: measure.position,
-                orientation_error: measure.orientation_rad(config.task),
-                status,
-            };
-            return (outcome, q == evaluated_at, measure);
+            let (outcome, evaluated) =
+                finish(model, config, q, &measure, iterations, converged, damped);
+            return (outcome, evaluated, measure);
         }
         // Only the tool axis is a task where the spin is free: `dq` turns it straight onto the
         // target's axis (the full error twist, projected, would vanish as the free spin drifts
