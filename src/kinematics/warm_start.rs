@@ -26,9 +26,9 @@ pub enum Prediction {
     SecondOrder,
     /// For a polished full task on an arm with a spherical wrist (elsewhere `SecondOrder`): the
     /// previous row's joints plus the Newton step from their evaluation (which the last row
-    /// left) to this row's target, plus the bend, what each of the last two rows' exact
-    /// solutions lay beyond their own Newton steps, per squared step along the path and
-    /// extrapolated linearly in the distance. The Newton step's error is second order in the
+    /// left) to this row's target, plus the bend, what each of the last three rows' exact
+    /// solutions lay beyond their own Newton steps, per squared step along the path,
+    /// extrapolated in the distance (quadratic where the steps change slowly, else linear). The Newton step's error is second order in the
     /// step, the bend's fourth: at 1000 points per edge the start lands within the polish's
     /// tolerances on nearly every row, which then needs one evaluation of the forward kinematics
     /// instead of two (one at the start, one after the polish's step).
@@ -62,7 +62,7 @@ pub struct WarmStart {
     /// them valid), and the error twist `[dq; dp]` the last row ended with, if its evaluation
     /// is the one kept.
     newton: Option<Joints>,
-    bends: [Joints; 2],
+    bends: [Joints; 3],
     bends_len: usize,
     residual: Option<Vector6<f64>>,
     thresholds: Thresholds,
@@ -113,7 +113,7 @@ impl WarmStart {
             current: 0,
             evaluated_at: None,
             newton: None,
-            bends: [Joints::zeros(); 2],
+            bends: [Joints::zeros(); 3],
             bends_len: 0,
             residual: None,
             thresholds: Thresholds::NONE,
@@ -270,17 +270,30 @@ impl WarmStart {
                 let bend = turn_difference(&self.joints[0], &self.joints[1])
                     + split.step(&residual)
                     - last_newton;
-                self.bends = [bend / (a * a), self.bends[0]];
-                self.bends_len = (self.bends_len + 1).min(2);
+                self.bends = [bend / (a * a), self.bends[0], self.bends[1]];
+                self.bends_len = (self.bends_len + 1).min(3);
             }
             _ => self.bends_len = 0,
         }
         self.newton = Some(newton);
-        let bend = match self.bends_len {
+        let [g1, g2, g3] = &self.bends;
+        let b = self.steps[1];
+        // The bend per squared step, extrapolated in the distance along the path: quadratic
+        // through the last three where the steps change slowly, linear where they change fast
+        // (the ends of the ramps, where a quadratic overshoots).
+        let even = |x: f64| (0.5..2.0).contains(&x);
+        let per_squared_step = match self.bends_len {
             0 => Joints::zeros(),
-            1 => self.bends[0] * (c * c),
-            _ => (self.bends[0] + (self.bends[0] - self.bends[1]) * (c / a)) * (c * c),
+            1 => *g1,
+            3 if b > 0.0 && even(c / a) && even(a / b) => {
+                let l1 = (c + a) * (c + a + b) / (a * (a + b));
+                let l2 = -c * (c + a + b) / (a * b);
+                let l3 = c * (c + a) / ((a + b) * b);
+                g1 * l1 + g2 * l2 + g3 * l3
+            }
+            _ => g1 + (g1 - g2) * (c / a),
         };
+        let bend = per_squared_step * (c * c);
         Some((previous + newton + bend, at_plain))
     }
 
