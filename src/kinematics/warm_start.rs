@@ -10,7 +10,7 @@ use super::forward::{joint_axes_into, JointAxes};
 use super::model::{Joints, RobotModel};
 use super::reach::{orientation_threshold, reach_in_place, reach_measured, task_measure};
 use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
-use super::reach::{TaskMeasure, TaskMode, WristSplit};
+use super::reach::{within, TaskMeasure, TaskMode, WristSplit};
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::{PI, TAU};
 
@@ -259,7 +259,7 @@ impl WarmStart {
             self.bends_len = 0;
             return None;
         };
-        let newton = split.step(&twist(&at_plain));
+        let newton = split.predicted_step(&twist(&at_plain));
         // The last row's exact solution is its joints plus the Newton correction of the error
         // it ended with (second order in that error, 1e-9 m: nothing); how far that lies beyond
         // the Newton step it was predicted with is its bend, about half the second derivative
@@ -268,9 +268,9 @@ impl WarmStart {
         match (self.newton, self.residual) {
             (Some(last_newton), Some(residual)) if self.len >= 2 && a > 0.0 => {
                 let bend = turn_difference(&self.joints[0], &self.joints[1])
-                    + split.step(&residual)
+                    + split.predicted_step(&residual)
                     - last_newton;
-                self.bends = [bend / (a * a), self.bends[0], self.bends[1]];
+                self.bends = [bend * (1.0 / (a * a)), self.bends[0], self.bends[1]];
                 self.bends_len = (self.bends_len + 1).min(3);
             }
             _ => self.bends_len = 0,
@@ -310,6 +310,11 @@ impl WarmStart {
         let axes = &mut self.evals[self.current];
         let (polished, evaluated, last) = if self.evaluated_at == Some(outcome.joints) {
             let threshold = self.thresholds.of(polish);
+            if within(polish, threshold, &measure) {
+                // Already polished (the prediction landed within the polish's tolerances): the
+                // polish would end where it starts, with the same outcome.
+                return (outcome, 0, measure);
+            }
             reach_measured(model, polish, threshold, target, outcome.joints, axes, measure, 0)
         } else {
             joint_axes_into(model, &outcome.joints, axes);

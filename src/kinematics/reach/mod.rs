@@ -213,6 +213,7 @@ struct Cramer3 {
     ca: Vector3<f64>,
     ab: Vector3<f64>,
     det: f64,
+    inverse_det: f64,
 }
 
 impl Cramer3 {
@@ -229,6 +230,7 @@ impl Cramer3 {
             ca: c.cross(a),
             ab: a.cross(b),
             det,
+            inverse_det: 1.0 / det,
         })
     }
 
@@ -236,6 +238,13 @@ impl Cramer3 {
     #[inline(always)]
     fn solve(&self, r: &Vector3<f64>) -> Vector3<f64> {
         Vector3::new(self.bc.dot(r), self.ca.dot(r), self.ab.dot(r)) / self.det
+    }
+
+    /// [`Cramer3::solve`] by the determinant's reciprocal: one multiplication for a division,
+    /// an ulp or two apart (for predictions, which are checked by an evaluation).
+    #[inline(always)]
+    fn solve_by_reciprocal(&self, r: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(self.bc.dot(r), self.ca.dot(r), self.ab.dot(r)) * self.inverse_det
     }
 }
 
@@ -271,13 +280,29 @@ impl WristSplit {
     /// The joint step for the twist `dx = [dq; dp]`.
     #[inline(always)]
     pub(crate) fn step(&self, dx: &Vector6<f64>) -> Vector6<f64> {
+        self.step_with(dx, Cramer3::solve)
+    }
+
+    /// [`WristSplit::step`] with the blocks' determinants' reciprocals (an ulp or two apart,
+    /// fewer divisions): for a prediction, which an evaluation then checks.
+    #[inline(always)]
+    pub(crate) fn predicted_step(&self, dx: &Vector6<f64>) -> Vector6<f64> {
+        self.step_with(dx, Cramer3::solve_by_reciprocal)
+    }
+
+    #[inline(always)]
+    fn step_with(
+        &self,
+        dx: &Vector6<f64>,
+        solve: impl Fn(&Cramer3, &Vector3<f64>) -> Vector3<f64>,
+    ) -> Vector6<f64> {
         let dq = Vector3::new(dx[0], dx[1], dx[2]);
         let dp = Vector3::new(dx[3], dx[4], dx[5]);
         let v_wrist = dp - dq.cross(&self.lever);
-        let arm = self.arm.solve(&v_wrist);
+        let arm = solve(&self.arm, &v_wrist);
         let [a0, a1, a2] = &self.arm_axes;
         let left = dq - (a0 * arm.x + a1 * arm.y + a2 * arm.z);
-        let wrist = self.wrist.solve(&left);
+        let wrist = solve(&self.wrist, &left);
         Vector6::new(arm.x, arm.y, arm.z, wrist.x, wrist.y, wrist.z)
     }
 }
@@ -481,7 +506,7 @@ pub(crate) fn reach_measured(
 
 /// Whether a measured error is within the config's tolerances.
 #[inline(always)]
-fn within(config: &ReachConfig, threshold: f64, measure: &TaskMeasure) -> bool {
+pub(crate) fn within(config: &ReachConfig, threshold: f64, measure: &TaskMeasure) -> bool {
     measure.position <= config.position_tolerance && measure.orientation <= threshold
 }
 
