@@ -245,6 +245,9 @@ pub struct PlannedRow {
     /// Newton iterations that polished the converged reach (smooth timing only; see
     /// [`POLISH`]), beyond `outcome.iterations`.
     pub polish_iterations: u32,
+    /// Evaluations of the forward kinematics the reach made, its start's included (0 for rows
+    /// whose reach does not count them: the seed's).
+    pub evaluations: u32,
 }
 
 /// The smooth timing's polish: after the reach has converged within the job's tolerances,
@@ -317,6 +320,7 @@ impl PlannedRow {
             },
             solve_ns: 0,
             polish_iterations: 0,
+            evaluations: 0,
         }
     }
 
@@ -439,6 +443,7 @@ impl<'m> Planner<'m> {
 
     fn exact_row(&mut self, row: u64) -> PlannedRow {
         let target = self.targets.target(&self.job.path, row);
+        let evaluated_before = self.warm.evaluations();
         let started = self.clock.raw();
         let (outcome, polish_iterations) =
             self.warm
@@ -451,6 +456,7 @@ impl<'m> Planner<'m> {
             outcome,
             solve_ns,
             polish_iterations,
+            evaluations: (self.warm.evaluations() - evaluated_before) as u32,
         }
     }
 
@@ -520,6 +526,7 @@ impl<'m> Planner<'m> {
             outcome,
             solve_ns,
             polish_iterations: 0,
+            evaluations: 0,
         }
     }
 }

@@ -9,8 +9,8 @@
 use super::forward::{joint_axes_into, JointAxes};
 use super::model::{Joints, RobotModel};
 use super::reach::{orientation_threshold, reach_in_place, reach_measured, task_measure};
-use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
 use super::reach::{within, TaskMeasure, TaskMode, WristSplit};
+use super::reach::{ReachConfig, ReachOutcome, ReachStatus, Target};
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::{PI, TAU};
 
@@ -26,10 +26,11 @@ pub enum Prediction {
     SecondOrder,
     /// For a polished full task on an arm with a spherical wrist (elsewhere `SecondOrder`): the
     /// previous row's joints plus the Newton step from their evaluation (which the last row
-    /// left) to this row's target, plus the bend, what each of the last three rows' exact
+    /// left) to this row's target, plus the bend, what each of the last four rows' exact
     /// solutions lay beyond their own Newton steps, per squared step along the path,
-    /// extrapolated in the distance (quadratic where the steps change slowly, else linear). The Newton step's error is second order in the
-    /// step, the bend's fourth: at 1000 points per edge the start lands within the polish's
+    /// extrapolated in the distance (a cubic where the steps change slowly, a lower degree
+    /// where they change fast). The Newton step's error is second order in the step, the
+    /// extrapolated bend's far smaller: at 1000 points per edge the start lands within the polish's
     /// tolerances on nearly every row, which then needs one evaluation of the forward kinematics
     /// instead of two (one at the start, one after the polish's step).
     Newton,
@@ -37,6 +38,9 @@ pub enum Prediction {
 
 /// How many earlier rows the warm start remembers.
 const HISTORY: usize = 3;
+
+/// How many earlier rows' bends the Newton prediction extrapolates from.
+const BENDS: usize = 4;
 
 /// A path's warm start: the last rows' joints, their targets' points and the steps between
 /// them, and two evaluations of the forward kinematics (the last row's final one, and room for
@@ -62,7 +66,9 @@ pub struct WarmStart {
     /// them valid), and the error twist `[dq; dp]` the last row ended with, if its evaluation
     /// is the one kept.
     newton: Option<Joints>,
-    bends: [Joints; 3],
+    bends: [Joints; BENDS],
+    /// `bend_steps[i]`: the step along the path of `bends[i]`'s row from the row before it.
+    bend_steps: [f64; BENDS],
     bends_len: usize,
     residual: Option<Vector6<f64>>,
     thresholds: Thresholds,
@@ -113,7 +119,8 @@ impl WarmStart {
             current: 0,
             evaluated_at: None,
             newton: None,
-            bends: [Joints::zeros(); 3],
+            bends: [Joints::zeros(); BENDS],
+            bend_steps: [0.0; BENDS],
             bends_len: 0,
             residual: None,
             thresholds: Thresholds::NONE,
@@ -201,7 +208,9 @@ impl WarmStart {
             && model.has_spherical_wrist();
         let started = match newton.then(|| self.newton_start(target, &previous, step)) {
             Some(Some((predicted, at_plain))) => Some((predicted, Some(at_plain))),
-            _ => self.predict_with_step(step).map(|predicted| (predicted, None)),
+            _ => self
+                .predict_with_step(step)
+                .map(|predicted| (predicted, None)),
         };
         let (chosen, outcome, evaluated, measure) = match started {
             Some((predicted, at_plain)) => {
@@ -270,31 +279,47 @@ impl WarmStart {
                 let bend = turn_difference(&self.joints[0], &self.joints[1])
                     + split.predicted_step(&residual)
                     - last_newton;
-                self.bends = [bend * (1.0 / (a * a)), self.bends[0], self.bends[1]];
-                self.bends_len = (self.bends_len + 1).min(3);
+                self.bends.copy_within(0..BENDS - 1, 1);
+                self.bend_steps.copy_within(0..BENDS - 1, 1);
+                self.bends[0] = bend * (1.0 / (a * a));
+                self.bend_steps[0] = a;
+                self.bends_len = (self.bends_len + 1).min(BENDS);
             }
             _ => self.bends_len = 0,
         }
         self.newton = Some(newton);
-        let [g1, g2, g3] = &self.bends;
-        let b = self.steps[1];
-        // The bend per squared step, extrapolated in the distance along the path: quadratic
-        // through the last three where the steps change slowly, linear where they change fast
-        // (the ends of the ramps, where a quadratic overshoots).
-        let even = |x: f64| (0.5..2.0).contains(&x);
-        let per_squared_step = match self.bends_len {
-            0 => Joints::zeros(),
-            1 => *g1,
-            3 if b > 0.0 && even(c / a) && even(a / b) => {
-                let l1 = (c + a) * (c + a + b) / (a * (a + b));
-                let l2 = -c * (c + a + b) / (a * b);
-                let l3 = c * (c + a) / ((a + b) * b);
-                g1 * l1 + g2 * l2 + g3 * l3
-            }
-            _ => g1 + (g1 - g2) * (c / a),
-        };
-        let bend = per_squared_step * (c * c);
+        let bend = self.extrapolated_bend(c) * (c * c);
         Some((previous + newton + bend, at_plain))
+    }
+
+    /// The bend per squared step at `c` along the path from the last row, extrapolated from the
+    /// last rows' by the polynomial through as many of them as the steps allow: a cubic through
+    /// four where each step is within a factor of two of the one before, fewer where the steps
+    /// change fast (the ends of the ramps, where a higher degree overshoots).
+    #[inline(always)]
+    fn extrapolated_bend(&self, c: f64) -> Joints {
+        let even = |x: f64, y: f64| y > 0.0 && (0.5..2.0).contains(&(x / y));
+        let s = &self.bend_steps;
+        let mut nodes = self.bends_len.min(2);
+        if self.bends_len >= 3 && even(c, s[0]) && even(s[0], s[1]) {
+            nodes = 3;
+            if self.bends_len >= 4 && even(s[1], s[2]) {
+                nodes = 4;
+            }
+        }
+        // Nodes at 0, -s0, -(s0 + s1), .. along the path.
+        let b = &self.bends;
+        match nodes {
+            0 => Joints::zeros(),
+            1 => b[0],
+            2 => b[0] + (b[0] - b[1]) * (c / s[0]),
+            3 => lagrange(c, [0.0, -s[0], -s[0] - s[1]], [&b[0], &b[1], &b[2]]),
+            _ => lagrange(
+                c,
+                [0.0, -s[0], -s[0] - s[1], -s[0] - s[1] - s[2]],
+                [&b[0], &b[1], &b[2], &b[3]],
+            ),
+        }
     }
 
     /// The polish of a converged `outcome`, from its evaluation and `measure` (made again only
@@ -315,7 +340,16 @@ impl WarmStart {
                 // polish would end where it starts, with the same outcome.
                 return (outcome, 0, measure);
             }
-            reach_measured(model, polish, threshold, target, outcome.joints, axes, measure, 0)
+            reach_measured(
+                model,
+                polish,
+                threshold,
+                target,
+                outcome.joints,
+                axes,
+                measure,
+                0,
+            )
         } else {
             joint_axes_into(model, &outcome.joints, axes);
             self.evaluations += 1;
@@ -423,6 +457,24 @@ impl WarmStart {
         );
         (chosen, outcome, evaluated, last)
     }
+}
+
+/// The polynomial through `values` at the path distances `at`, evaluated at `x` (Lagrange's
+/// form; one division a node).
+#[inline(always)]
+fn lagrange<const N: usize>(x: f64, at: [f64; N], values: [&Joints; N]) -> Joints {
+    let mut sum = Joints::zeros();
+    for i in 0..N {
+        let (mut above, mut below) = (1.0, 1.0);
+        for j in 0..N {
+            if j != i {
+                above *= x - at[j];
+                below *= at[i] - at[j];
+            }
+        }
+        sum += values[i] * (above / below);
+    }
+    sum
 }
 
 /// The twist `[dq; dp]` of a measured error, as the reach's joint step takes it.

@@ -54,6 +54,8 @@ pub struct Plan {
     pub polish_sum: u64,
     /// Most polish iterations of one good row.
     pub polish_max: u32,
+    /// Sum of the forward-kinematics evaluations of the good rows' reaches.
+    pub evaluations_sum: u64,
     /// The first row whose reach failed, if one did (planning stops there).
     pub failure: Option<PlannedRow>,
     /// The free spin's closed turn every turn repeats (`None` for other tasks, or if none was
@@ -88,6 +90,7 @@ pub fn plan(
         iterations_max: 0,
         polish_sum: 0,
         polish_max: 0,
+        evaluations_sum: 0,
         failure: None,
         closed_turn: None,
     };
@@ -105,6 +108,7 @@ pub fn plan(
         plan.iterations_max = plan.iterations_max.max(planned.outcome.iterations);
         plan.polish_sum += planned.polish_iterations as u64;
         plan.polish_max = plan.polish_max.max(planned.polish_iterations);
+        plan.evaluations_sum += planned.evaluations as u64;
         plan.rows.push(planned.outcome.joints);
         if planned.row % 256 == 0 {
             progress(planned.row);
@@ -124,6 +128,10 @@ pub struct Iterations {
     pub polish_mean: f64,
     /// Most polish iterations of one row.
     pub polish_max: u32,
+    /// Mean evaluations of the forward kinematics a row's reach made, its start's included
+    /// (what a row costs: one where the predicted start needs no update; 0 for the seed's
+    /// rows, which are not counted).
+    pub evaluations_mean: f64,
 }
 
 /// The plan summary, printed by `deburr plan` and written by `--report`.
@@ -309,6 +317,7 @@ impl Plan {
                 max: self.iterations_max,
                 polish_mean: mean(self.polish_sum),
                 polish_max: self.polish_max,
+                evaluations_mean: mean(self.evaluations_sum),
             },
             max_speed_ratio: stats.max_speed_ratio,
             max_accel_ratio: motion.at_dt.max_accel_ratio,
@@ -389,7 +398,7 @@ impl PlanReport {
                 "  closed turn             none found: each turn starts where the last ended\n",
             );
         }
-        let polish = if self.iterations.polish_max > 0 {
+        let mut polish = if self.iterations.polish_max > 0 {
             format!(
                 "  (+ polish mean {:.2}  max {})",
                 self.iterations.polish_mean, self.iterations.polish_max
@@ -397,6 +406,12 @@ impl PlanReport {
         } else {
             String::new()
         };
+        if self.iterations.evaluations_mean > 0.0 {
+            polish.push_str(&format!(
+                "  evaluations a row {:.3}",
+                self.iterations.evaluations_mean
+            ));
+        }
         let t = &self.timing;
         let mut motion = match (t.ramp_s, t.cruise_feed_m_s) {
             (Some(ramp), Some(feed)) => format!(

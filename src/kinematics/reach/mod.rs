@@ -478,7 +478,16 @@ pub(crate) fn reach_in_place(
 ) -> (ReachOutcome, bool, TaskMeasure) {
     let first = task_measure(&axes.tool, target, config.task);
     let threshold = orientation_threshold(config);
-    reach_measured(model, config, threshold, target, start, axes, first, min_iterations)
+    reach_measured(
+        model,
+        config,
+        threshold,
+        target,
+        start,
+        axes,
+        first,
+        min_iterations,
+    )
 }
 
 /// [`reach_in_place`] given the start's [`TaskMeasure`] (a caller that compared starts has it)
@@ -501,7 +510,16 @@ pub(crate) fn reach_measured(
         let (outcome, evaluated) = finish(model, config, start, &first, 0, true, false);
         return (outcome, evaluated, first);
     }
-    iterate(model, config, threshold, target, start, axes, first, min_iterations)
+    iterate(
+        model,
+        config,
+        threshold,
+        target,
+        start,
+        axes,
+        first,
+        min_iterations,
+    )
 }
 
 /// Whether a measured error is within the config's tolerances.

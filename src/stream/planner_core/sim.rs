@@ -65,6 +65,7 @@ pub(super) fn planned(row: u64, failing: &[u64]) -> PlannedRow {
         },
         solve_ns: 700,
         polish_iterations: 0,
+        evaluations: 0,
     }
 }
 
