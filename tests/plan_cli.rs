@@ -112,13 +112,24 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     let iter_max = number(&report, "iterations.max");
     let iter_mean = number(&report, "iterations.mean");
     let polish_mean = number(&report, "iterations.polish_mean");
-    // The predicted warm start (issue 13) lands within the tolerances on nearly every row of
-    // the smooth timing, so the reach itself rarely iterates; the polish's Newton step then does
-    // the update: about one iteration a row in all, and at least one on every row but a few.
+    let evaluations = number(&report, "iterations.evaluations_mean");
+    // The Newton start (issue 13) lands within the polish's tolerances on most rows at 100
+    // points per edge and nearly every row at 1000, where neither the reach nor the polish
+    // iterates: one evaluation of the forward kinematics a row, two where the start needs the
+    // polish's step.
+    let (most_updates, most_evaluations) = if points_per_edge >= 1000 {
+        (0.05, 1.05)
+    } else {
+        (0.5, 1.4)
+    };
     assert!(iter_mean <= iter_max && (1.0..=25.0).contains(&iter_max));
     assert!(
-        (0.5..=1.5).contains(&(iter_mean + polish_mean)),
+        iter_mean + polish_mean <= most_updates,
         "{iter_mean} + {polish_mean}"
+    );
+    assert!(
+        (1.0..=most_evaluations).contains(&evaluations),
+        "{evaluations} evaluations a row"
     );
 
     let model = RobotModel::m16ib();

@@ -4,7 +4,10 @@
 //! - with the smooth timing (the default; each row polished to 1e-9 m): at most 1.5 iterations a
 //!   row at 100 points per edge, reach and polish together (the prediction is mostly within the
 //!   tolerances already, and the polish's one Newton step does the rest), fewer than the plain
-//!   start at 100 and 1000, every row polished;
+//!   start at 100 and 1000, every row polished; the Newton start (the planner's) lands within
+//!   the polish's tolerances on most rows at 100 points per edge and nearly all at 1000, so it
+//!   needs fewer evaluations of the forward kinematics a row than the second-order one (one,
+//!   where that needs two), with errors as small;
 //! - with the uniform timing (no polish): at most 1.5 iterations a row at 100 points per edge,
 //!   the largest errors no larger and the mean errors smaller; it falls back to the plain start
 //!   where the prediction is the worse one (the 90-degree turns at the corners);
@@ -27,6 +30,8 @@ struct Walk {
     max_orientation: f64,
     mean_orientation: f64,
     fell_back: u64,
+    /// Evaluations of the forward kinematics a row.
+    evaluations: f64,
 }
 
 fn walk(model: &RobotModel, job: &JobSpec, prediction: Prediction) -> Walk {
@@ -60,6 +65,7 @@ fn walk(model: &RobotModel, job: &JobSpec, prediction: Prediction) -> Walk {
         max_orientation: max_o,
         mean_orientation: sum_o / rows as f64,
         fell_back: warm.counts().1,
+        evaluations: warm.evaluations() as f64 / rows as f64,
     }
 }
 
@@ -81,11 +87,18 @@ fn with_the_smooth_timing_a_row_takes_about_one_iteration_and_every_row_is_polis
         let job = job(points, 2, Timing::Smooth);
         let plain = walk(&model, &job, Prediction::Previous);
         let predicted = walk(&model, &job, Prediction::SecondOrder);
+        let newton = walk(&model, &job, Prediction::Newton);
         let total = predicted.reach + predicted.polish;
         assert!(total <= 1.5, "{points}: {predicted:?}");
         assert!(total < plain.reach + plain.polish, "{points}: {plain:?}");
-        // Both polish every row: their errors are the polish's, far below the job's tolerances.
-        for w in [&plain, &predicted] {
+        assert!(newton.reach + newton.polish <= 0.5, "{points}: {newton:?}");
+        // Two evaluations a row where the start needs the polish's step, one where it lands.
+        let aim = if points == 100 { 1.4 } else { 1.05 };
+        assert!(newton.evaluations <= aim, "{points}: {newton:?}");
+        assert!(predicted.evaluations > 1.75, "{points}: {predicted:?}");
+        // All three polish every row: their errors are the polish's, far below the job's
+        // tolerances.
+        for w in [&plain, &predicted, &newton] {
             assert!(
                 w.max_position <= 1.1 * POLISH.position_tolerance.max(2e-9)
                     && w.max_orientation <= 2.0 * POLISH.orientation_tolerance,

@@ -92,10 +92,12 @@ fn reach_along_path(c: &mut Criterion, points_per_edge: u32) {
             )
         })
     });
-    // The planner's reach: the warm start predicted from the rows before (it carries them
-    // from call to call; the path is closed, so row 0 follows the last row), with the polish
-    // the planner gives each row of the (smooth) default job.
+    // The planner's reach (`newton`): the warm start predicted from the rows before (it carries
+    // them from call to call; the path is closed, so row 0 follows the last row), with the
+    // polish the planner gives each row of the (smooth) default job; beside it the simpler
+    // predictions.
     for (name, prediction) in [
+        ("deburr_warm_start_newton", Prediction::Newton),
         ("deburr_warm_start_second_order", Prediction::SecondOrder),
         ("deburr_warm_start_first_order", Prediction::FirstOrder),
         ("deburr_warm_start_previous", Prediction::Previous),

@@ -576,6 +576,39 @@ mod tests {
     }
 
     #[test]
+    fn the_bend_is_extrapolated_exactly_where_it_is_a_polynomial_of_its_degree() {
+        // Uneven steps within a factor of two of each other: the cubic through four bends.
+        let cubic =
+            |s: f64| Joints::from_fn(|i, _| 0.1 * i as f64 + s - 2.0 * s * s + 3.0 * s * s * s);
+        let mut w = WarmStart::new(Prediction::Newton, Joints::zeros());
+        let steps = [0.011, 0.009, 0.012, 0.010];
+        // bends[0] the newest, at 0; bends[k + 1] bend_steps[k] further back.
+        let mut s = 0.0;
+        for (k, &step) in steps.iter().enumerate() {
+            w.bends[k] = cubic(s);
+            w.bend_steps[k] = step;
+            s -= step;
+        }
+        w.bends_len = BENDS;
+        let got = w.extrapolated_bend(0.013);
+        assert!(
+            (got - cubic(0.013)).amax() < 1e-13,
+            "{got} vs {}",
+            cubic(0.013)
+        );
+        // A step more than twice the last: a lower degree (the ends of a ramp), no longer exact
+        // for the cubic but still close.
+        let got = w.extrapolated_bend(0.03);
+        assert!((got - cubic(0.03)).amax() > 1e-9);
+        assert!((got - cubic(0.03)).amax() < 1e-2);
+        // With one bend, that one; with none, none.
+        w.bends_len = 1;
+        assert_eq!(w.extrapolated_bend(0.01), w.bends[0]);
+        w.bends_len = 0;
+        assert_eq!(w.extrapolated_bend(0.01), Joints::zeros());
+    }
+
+    #[test]
     fn a_restart_forgets_the_rows_but_not_the_counts() {
         let mut w = fed(Prediction::SecondOrder, &[0.0, 0.01, 0.02], linear);
         w.predicted = 5;
