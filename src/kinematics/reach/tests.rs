@@ -3,6 +3,7 @@
 use super::freed::*;
 use super::*;
 use crate::kinematics::model::JOINTS;
+use nalgebra::Matrix6;
 
 #[test]
 fn solve6_matches_nalgebra_lu() {
