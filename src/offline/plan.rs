@@ -398,7 +398,7 @@ impl PlanReport {
                 "  closed turn             none found: each turn starts where the last ended\n",
             );
         }
-        let mut polish = if self.iterations.polish_max > 0 {
+        let mut polish_and_cost = if self.iterations.polish_max > 0 {
             format!(
                 "  (+ polish mean {:.2}  max {})",
                 self.iterations.polish_mean, self.iterations.polish_max
@@ -407,7 +407,7 @@ impl PlanReport {
             String::new()
         };
         if self.iterations.evaluations_mean > 0.0 {
-            polish.push_str(&format!(
+            polish_and_cost.push_str(&format!(
                 "  evaluations a row {:.3}",
                 self.iterations.evaluations_mean
             ));
@@ -441,7 +441,7 @@ impl PlanReport {
              \x20 reach errors            {}\n\
              \x20 position error          max {:.3e} m   mean {:.3e} m (by FK of the angles as written)\n\
              \x20 orientation error       max {:.3e} rad mean {:.3e} rad\n\
-             \x20 iterations              mean {:.2}  max {}{polish}\n\
+             \x20 iterations              mean {:.2}  max {}{polish_and_cost}\n\
              \x20 largest joint step      {:.3} of max speed x dt (joint {}, row {})\n\
              {motion}\
              \x20 joint limit margin rad  {}\n\
