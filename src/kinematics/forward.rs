@@ -87,7 +87,7 @@ pub struct Frames {
 fn chain(model: &RobotModel, q: &Joints, mut visit: impl FnMut(usize, &Frame)) -> Frame {
     // The six sines and cosines first: they do not depend on each other, so they overlap,
     // where the frame products after them are one chain.
-    let sin_cos: [(f64, f64); JOINTS] = std::array::from_fn(|i| super::trig::sin_cos(q[i]));
+    let sin_cos = super::trig::sin_cos6(&(*q).into());
     let mut f = Frame::BASE;
     visit(0, &f);
     for (i, (j, &sc)) in model.joints.iter().zip(&sin_cos).enumerate() {

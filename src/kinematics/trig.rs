@@ -3,7 +3,7 @@
 //! Cody-Waite reduction by pi/2. A forward kinematics evaluation needs six of them; libm's
 //! `sin_cos` is a call each that the compiler cannot interleave, and was most of an evaluation's
 //! time. Arguments beyond [`REDUCED_RANGE`] (never a joint angle, not even mid-iteration) go to
-//! libm.
+//! libm. [`sin_cos6`] takes an evaluation's six angles at once, two at a time on x86-64.
 
 // fdlibm's constants as it publishes them (each parses to the double it names), so that they
 // can be checked against its source.
@@ -72,6 +72,136 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sin * sin_sign, cos * cos_sign)
 }
 
+/// The sines and cosines of six joint angles: [`sin_cos`] of each, to the bit. Where all six
+/// are within [`REDUCED_RANGE`], on x86-64 they are computed two at a time in SSE2's two lanes
+/// (baseline on x86-64: the same operations on the same values, so the same bits, in three
+/// independent chains the processor overlaps, where six scalar calls were a loop).
+#[inline(always)]
+pub fn sin_cos6(x: &[f64; 6]) -> [(f64, f64); 6] {
+    #[cfg(target_arch = "x86_64")]
+    if x.iter().all(|v| v.abs() <= REDUCED_RANGE) {
+        return lanes::sin_cos6(x);
+    }
+    x.map(sin_cos)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod lanes {
+    //! [`sin_cos`] two angles at a time, in SSE2's lanes. Every intrinsic here is SSE2's, which every x86-64 processor has (it is in the target's
+    //! baseline), and none touches memory: that is each `unsafe` block's whole justification.
+
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// Six angles as three pairs, each pair [`sin_cos2`]'d.
+    #[inline(always)]
+    pub(super) fn sin_cos6(x: &[f64; 6]) -> [(f64, f64); 6] {
+        let mut out = [(0.0, 0.0); 6];
+        for (pair, out) in x.chunks_exact(2).zip(out.chunks_exact_mut(2)) {
+            let (s, c) = sin_cos2(unsafe { _mm_set_pd(pair[1], pair[0]) });
+            unsafe {
+                out[0] = (_mm_cvtsd_f64(s), _mm_cvtsd_f64(c));
+                out[1] = (
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(s, s)),
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(c, c)),
+                );
+            }
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn splat(v: f64) -> __m128d {
+        unsafe { _mm_set1_pd(v) }
+    }
+
+    #[inline(always)]
+    fn add(a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_add_pd(a, b) }
+    }
+
+    #[inline(always)]
+    fn sub(a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_sub_pd(a, b) }
+    }
+
+    #[inline(always)]
+    fn mul(a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_mul_pd(a, b) }
+    }
+
+    /// `a` where `mask` is set, else `b`.
+    #[inline(always)]
+    fn select(mask: __m128d, a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)) }
+    }
+
+    /// [`super::sin_cos`] of each lane, for lanes within [`REDUCED_RANGE`]: its operations in
+    /// its order, lane by lane.
+    #[inline(always)]
+    fn sin_cos2(x: __m128d) -> (__m128d, __m128d) {
+        let rounded = add(mul(x, splat(TWO_OVER_PI)), splat(ROUNDER));
+        let k = sub(rounded, splat(ROUNDER));
+        let r = sub(sub(x, mul(k, splat(PIO2_HI))), mul(k, splat(PIO2_LO)));
+
+        let z = mul(r, r);
+        let v = mul(z, r);
+        let poly = add(
+            splat(S2),
+            mul(
+                z,
+                add(
+                    splat(S3),
+                    mul(z, add(splat(S4), mul(z, add(splat(S5), mul(z, splat(S6)))))),
+                ),
+            ),
+        );
+        let s = add(r, mul(v, add(splat(S1), mul(z, poly))));
+
+        let poly = mul(
+            z,
+            add(
+                splat(C1),
+                mul(
+                    z,
+                    add(
+                        splat(C2),
+                        mul(
+                            z,
+                            add(
+                                splat(C3),
+                                mul(z, add(splat(C4), mul(z, add(splat(C5), mul(z, splat(C6)))))),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+        let hz = mul(splat(0.5), z);
+        let w = sub(splat(1.0), hz);
+        let c = add(w, add(sub(sub(splat(1.0), w), hz), mul(z, poly)));
+
+        // `rounded` is 1.5 x 2^52 + k, one unit in its last place apart: its low bits are the
+        // quadrant k mod 4 (two's complement, as `k as i64` is).
+        unsafe {
+            let bits = _mm_castpd_si128(rounded);
+            // Each lane's low 32 bits copied into its high half, so a 32-bit compare masks 64 bits.
+            let low = _mm_shuffle_epi32::<0b10_10_00_00>(bits);
+            let one = _mm_set1_epi32(1);
+            let odd = _mm_castsi128_pd(_mm_cmpeq_epi32(_mm_and_si128(low, one), one));
+            let sign = _mm_set1_epi64x(i64::MIN);
+            // Bit 1 of the quadrant (of the quadrant + 1 for the cosine) moved to the sign bit.
+            let sin_flip = _mm_castsi128_pd(_mm_and_si128(_mm_slli_epi64::<62>(bits), sign));
+            let cos_bits = _mm_add_epi64(bits, _mm_set1_epi64x(1));
+            let cos_flip = _mm_castsi128_pd(_mm_and_si128(_mm_slli_epi64::<62>(cos_bits), sign));
+            (
+                _mm_xor_pd(select(odd, c, s), sin_flip),
+                _mm_xor_pd(select(odd, s, c), cos_flip),
+            )
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -111,6 +241,27 @@ mod tests {
             }
         }
         assert!(worst.0 <= 1, "{} ulps at x = {}", worst.0, worst.1);
+    }
+
+    #[test]
+    fn six_at_a_time_are_each_one_to_the_bit() {
+        // Every quadrant, both signs, the range's edges and beyond them (libm's share).
+        let mut angles: Vec<f64> = (0..=60_000)
+            .map(|k| -16.0 + k as f64 * 32.0 / 60_000.0)
+            .collect();
+        angles.extend([0.0, -0.0, REDUCED_RANGE, -REDUCED_RANGE, 1e3, f64::NAN]);
+        for (i, window) in angles.windows(6).enumerate() {
+            // Shuffled so that each lane sees angles of every quadrant.
+            let x: [f64; 6] = std::array::from_fn(|j| window[(j * 5 + i) % 6]);
+            for (got, &v) in sin_cos6(&x).iter().zip(&x) {
+                let want = sin_cos(v);
+                assert_eq!(
+                    (got.0.to_bits(), got.1.to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "x = {v}"
+                );
+            }
+        }
     }
 
     #[test]
