@@ -87,8 +87,9 @@ pub fn sin_cos6(x: &[f64; 6]) -> [(f64, f64); 6] {
 
 #[cfg(target_arch = "x86_64")]
 mod lanes {
-    //! [`sin_cos`] two angles at a time, in SSE2's lanes. Every intrinsic here is SSE2's, which every x86-64 processor has (it is in the target's
-    //! baseline), and none touches memory: that is each `unsafe` block's whole justification.
+    //! [`sin_cos`] two angles at a time, in SSE2's lanes. Every intrinsic here is SSE2's, which
+    //! every x86-64 processor has (it is in the target's baseline), and none touches memory:
+    //! that is each `unsafe` block's whole justification.
 
     use super::*;
     use std::arch::x86_64::*;
@@ -146,6 +147,7 @@ mod lanes {
 
         let z = mul(r, r);
         let v = mul(z, r);
+        // fdlibm's Horner forms spelled out, in their order of operations.
         let poly = add(
             splat(S2),
             mul(
@@ -181,8 +183,9 @@ mod lanes {
         let w = sub(splat(1.0), hz);
         let c = add(w, add(sub(sub(splat(1.0), w), hz), mul(z, poly)));
 
-        // `rounded` is 1.5 x 2^52 + k, one unit in its last place apart: its low bits are the
-        // quadrant k mod 4 (two's complement, as `k as i64` is).
+        // `rounded` is 1.5 x 2^52 + k, where a unit in the last place is worth 1: the low bits
+        // of its representation are k's (two's complement, as `k as i64`'s), the lowest two the
+        // quadrant.
         unsafe {
             let bits = _mm_castpd_si128(rounded);
             // Each lane's low 32 bits copied into its high half, so a 32-bit compare masks 64 bits.
