@@ -118,6 +118,12 @@ impl PathCase {
 pub struct Timings(Vec<u64>);
 
 impl Timings {
+    /// Wall times in nanoseconds, in any order.
+    pub fn from_unsorted(mut ns: Vec<u64>) -> Timings {
+        ns.sort_unstable();
+        Timings(ns)
+    }
+
     /// The `q` quantile (0..=1), nearest rank.
     pub fn quantile(&self, q: f64) -> u64 {
         let n = self.0.len();

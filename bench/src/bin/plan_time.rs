@@ -36,13 +36,13 @@ fn main() -> ExitCode {
     for &points_per_edge in &args.points_per_edge {
         let job = deburr_bench::job(points_per_edge, 4);
         let rows = job.path.rows();
-        let mut millis = Vec::with_capacity(args.runs as usize);
+        let mut ns = Vec::with_capacity(args.runs as usize);
         for _ in 0..args.runs {
             let started = Instant::now();
             let good = Planner::new(&model, black_box(job))
                 .filter(|r| r.is_good())
                 .count() as u64;
-            millis.push(started.elapsed().as_secs_f64() * 1e3);
+            ns.push(started.elapsed().as_nanos() as u64);
             if good != rows {
                 eprintln!(
                     "plan_time: {good} of {rows} rows converged at {points_per_edge} per edge"
@@ -50,15 +50,15 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
         }
-        millis.sort_by(f64::total_cmp);
-        let at = |q: f64| millis[((millis.len() - 1) as f64 * q).round() as usize];
+        let timings = deburr_bench::Timings::from_unsorted(ns);
+        let ms = |q: f64| timings.quantile(q) as f64 * 1e-6;
         println!(
             "| {rows} | {} | {:.3} ms | {:.3} ms | {:.3} ms | {:.0} ns |",
             args.runs,
-            at(0.0),
-            at(0.1),
-            at(0.5),
-            at(0.0) * 1e6 / rows as f64
+            ms(0.0),
+            ms(0.1),
+            ms(0.5),
+            timings.quantile(0.0) as f64 / rows as f64
         );
     }
     ExitCode::SUCCESS
