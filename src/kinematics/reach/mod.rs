@@ -240,6 +240,13 @@ impl TaskMeasure {
         }
     }
 
+    /// The error twist `[dq; dp]`, as the joint steps take it.
+    #[inline(always)]
+    pub fn twist(&self) -> Vector6<f64> {
+        let (dq, dp) = (&self.dq, &self.dp);
+        Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z)
+    }
+
     /// The larger of the two errors relative to the tolerances (compares two starts).
     #[inline(always)]
     pub fn relative(&self, config: &ReachConfig, threshold: f64) -> f64 {
@@ -417,9 +424,7 @@ fn iterate(
         // Only the tool axis is a task where the spin is free: `dq` turns it straight onto the
         // target's axis (the full error twist, projected, would vanish as the free spin drifts
         // half a turn away).
-        let dp = measure.dp * config.gain;
-        let dq = measure.dq * config.gain;
-        let dx = Vector6::new(dq.x, dq.y, dq.z, dp.x, dp.y, dp.z);
+        let dx = measure.twist() * config.gain;
         let free_spin = (config.task == TaskMode::FreeSpin && split)
             .then(|| free_spin_step(model, config, axes, &q, &dx, iterations == 0))
             .flatten();

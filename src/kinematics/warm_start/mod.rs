@@ -246,7 +246,7 @@ impl WarmStart {
             _ => (outcome, 0, measure),
         };
         self.evaluations += polish_iterations as u64;
-        self.residual = (self.evaluated_at == Some(outcome.joints)).then(|| twist(&last));
+        self.residual = (self.evaluated_at == Some(outcome.joints)).then(|| last.twist());
         self.push(outcome.joints, target.position, step);
         (outcome, polish_iterations)
     }
@@ -268,7 +268,7 @@ impl WarmStart {
             self.bends_len = 0;
             return None;
         };
-        let newton = split.predicted_step(&twist(&at_plain));
+        let newton = split.predicted_step(&at_plain.twist());
         // The last row's exact solution is its joints plus the Newton correction of the error
         // it ended with (second order in that error, 1e-9 m: nothing); how far that lies beyond
         // the Newton step it was predicted with is its bend, about half the second derivative
@@ -475,12 +475,6 @@ fn lagrange<const N: usize>(x: f64, at: [f64; N], values: [&Joints; N]) -> Joint
         sum += values[i] * (above / below);
     }
     sum
-}
-
-/// The twist `[dq; dp]` of a measured error, as the reach's joint step takes it.
-#[inline(always)]
-fn twist(m: &TaskMeasure) -> Vector6<f64> {
-    Vector6::new(m.dq.x, m.dq.y, m.dq.z, m.dp.x, m.dp.y, m.dp.z)
 }
 
 /// `a - b` per joint, taken the short way round where a joint was wrapped by a whole turn
