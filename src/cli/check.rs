@@ -29,7 +29,7 @@ impl CheckCmd {
             &input.file,
             &t,
             &model,
-            input.points_per_edge,
+            &input.path(),
             self.task,
             input.timing(),
         );

@@ -40,6 +40,18 @@ where
     )
 }
 
+/// `X,Y,Z` in metres: three finite numbers separated by commas.
+pub fn parse_centre(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let numbers: Vec<f64> = parts.iter().filter_map(|p| p.parse::<f64>().ok()).collect();
+    if parts.len() != 3 || numbers.len() != 3 || numbers.iter().any(|v| !v.is_finite()) {
+        return Err(format!(
+            "{text:?} is not a point: give three finite numbers in metres separated by commas, e.g. 0,1.0,0.3"
+        ));
+    }
+    Ok([numbers[0], numbers[1], numbers[2]])
+}
+
 /// The options that define a plan.
 #[derive(Args, Clone, Debug, Default)]
 pub struct PlanArgs {
@@ -64,6 +76,10 @@ pub struct PlanArgs {
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
+    /// The block's sphere centre in the robot's base frame, metres, as X,Y,Z (the job config's
+    /// `[path] centre`) [default: 0,1,0.3].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
+    pub block_centre: Option<[f64; 3]>,
     /// Job config TOML file (`deburr config --print-default`); the flags above override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -95,6 +111,9 @@ impl PlanArgs {
         if let Some(v) = &self.robot {
             cfg.robot = Some(v.clone());
         }
+        if let Some(v) = self.block_centre {
+            cfg.path.centre = v;
+        }
         cfg.job_spec().validate().map_err(|e| {
             // Name the command-line flag where the setting is one and was given.
             let flag = match e.key {
@@ -103,6 +122,7 @@ impl PlanArgs {
                     Some("--points-per-edge")
                 }
                 "path.turns" if self.turns.is_some() => Some("--turns"),
+                "path.centre" if self.block_centre.is_some() => Some("--block-centre"),
                 "task" if self.task.is_some() || self.profile.is_some() => Some("--task"),
                 _ => None,
             };
@@ -154,12 +174,25 @@ pub struct TrajectoryArgs {
     /// program's files are uniform [default: smooth].
     #[arg(long, value_parser = timing_values())]
     pub timing: Option<Timing>,
+    /// The block's sphere centre the rows were planned for, metres, as X,Y,Z [default: 0,1,0.3].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
+    pub block_centre: Option<[f64; 3]>,
 }
 
 impl TrajectoryArgs {
     /// The trajectory, read strictly.
     pub fn read(&self) -> Result<Trajectory> {
         Ok(trj::read_file(&self.file, None)?)
+    }
+
+    /// The default path with `--points-per-edge` and `--block-centre`.
+    pub fn path(&self) -> BlockPath {
+        let defaults = BlockPath::default();
+        BlockPath {
+            points_per_edge: self.points_per_edge,
+            centre: self.block_centre.unwrap_or(defaults.centre),
+            ..defaults
+        }
     }
 
     /// The timing the rows were planned with.
@@ -170,10 +203,7 @@ impl TrajectoryArgs {
     /// The default path with `points_per_edge`, if `t`'s rows are a whole number of its turns,
     /// its rows spaced by the timing for `model` at `t`'s dt (the reach in `task`).
     pub fn layout(&self, model: &RobotModel, t: &Trajectory, task: TaskMode) -> Option<BlockPath> {
-        let path = BlockPath {
-            points_per_edge: self.points_per_edge,
-            ..BlockPath::default()
-        };
+        let path = self.path();
         whole_turns(&path, t.rows.len()).map(|l| timed_layout(model, &l, t.dt, task, self.timing()))
     }
 }

@@ -8,7 +8,8 @@
 
 use super::path::BlockPath;
 use crate::kinematics::{
-    forward, task_errors, Joints, Pose, ReachConfig, RobotModel, Target, TaskMode, JOINTS,
+    forward, jacobian_condition, task_errors, wrist_clearance_rad, Joints, Pose, ReachConfig,
+    RobotModel, Target, TaskMode, JOINTS,
 };
 use serde::Serialize;
 use std::f64::consts::{PI, TAU};
@@ -137,9 +138,14 @@ impl<'m> PathCheck<'m> {
     /// With a free spin, the spin of joints `q` about row `row`'s tool axis (see
     /// [`spin_about_tool_axis`]), radians; `None` when the task holds the spin.
     pub fn spin(&self, row: u64, q: &Joints) -> Option<f64> {
-        self.task
-            .frees_spin()
-            .then(|| spin_about_tool_axis(&forward(self.model, q), &self.layout.target(row)))
+        self.task.frees_spin().then(|| {
+            // From the spin the reference fixes, whatever spin track the targets carry.
+            let reference = BlockPath {
+                spin: Default::default(),
+                ..self.layout
+            };
+            spin_about_tool_axis(&forward(self.model, q), &reference.target(row))
+        })
     }
 
     /// The first row beyond the tolerances, with its error.
@@ -187,7 +193,24 @@ pub struct TrajectoryStats {
     pub peak_joint_speed_deg_s: [f64; JOINTS],
     /// With a free spin compared with the path: the spin about the tool axis the rows use.
     pub spin: Option<SpinUsed>,
+    /// Joint 5's smallest distance from the wrist singularity (0 or 180 deg), degrees, on an
+    /// arm with a spherical wrist (`None` otherwise, or without rows).
+    pub min_wrist_clearance_deg: Option<f64>,
+    /// Row of that smallest wrist clearance (0-based).
+    pub min_wrist_clearance_row: usize,
+    /// Largest condition number of the tool-point Jacobian over the rows.
+    pub max_condition_number: f64,
+    /// Row of that largest condition number (0-based).
+    pub max_condition_row: usize,
+    /// Rows whose condition number is above [`SINGULAR_CONDITION`].
+    pub singular_rows: usize,
+    /// The first such row (0-based).
+    pub first_singular_row: Option<usize>,
 }
+
+/// The Jacobian condition number above which a row counts as singular and `deburr check`
+/// refuses the plan (MoveIt Servo stops there; it slows from 17).
+pub const SINGULAR_CONDITION: f64 = 30.0;
 
 /// The spin about the tool axis a trajectory uses where the spin is free: the angle, about the
 /// target's tool axis, from the target's tool x axis (fixed by the path's spin reference, as the
@@ -285,7 +308,32 @@ pub fn trajectory_stats(
         first_limit_violation: None,
         peak_joint_speed_deg_s: [0.0; JOINTS],
         spin: None,
+        min_wrist_clearance_deg: None,
+        min_wrist_clearance_row: 0,
+        max_condition_number: 0.0,
+        max_condition_row: 0,
+        singular_rows: 0,
+        first_singular_row: None,
     };
+    let spherical = model.has_spherical_wrist();
+    for (i, q) in rows.iter().enumerate() {
+        if spherical {
+            let wrist = wrist_clearance_rad(q).to_degrees();
+            if s.min_wrist_clearance_deg.is_none_or(|w| wrist < w) {
+                s.min_wrist_clearance_deg = Some(wrist);
+                s.min_wrist_clearance_row = i;
+            }
+        }
+        let condition = jacobian_condition(model, q);
+        if condition > s.max_condition_number {
+            s.max_condition_number = condition;
+            s.max_condition_row = i;
+        }
+        if condition > SINGULAR_CONDITION {
+            s.singular_rows += 1;
+            s.first_singular_row.get_or_insert(i);
+        }
+    }
     if let Some(check) = targets {
         if check.task.frees_spin() {
             let mut track = SpinTrack::default();

@@ -8,6 +8,7 @@ pub(crate) mod config;
 pub(crate) mod fingerprint;
 pub(crate) mod path;
 pub(crate) mod planner;
+pub(crate) mod search;
 pub(crate) mod setting;
 pub(crate) mod timing;
 mod turn_table;
@@ -21,7 +22,12 @@ pub use config::{
     parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
     STREAM_MOTION_PORT,
 };
-pub use path::{smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing};
+pub use path::{
+    smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing, SpinProfile,
+};
 pub use planner::{warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS};
+pub use search::{
+    search, search_cached, Candidate, Configuration, Failure, NoConfiguration, Refusal,
+};
 pub use setting::InvalidValue;
 pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};

@@ -5,6 +5,7 @@
 use super::closed_turn::{find_closed_turn, ClosedTurn};
 use super::fingerprint::Fnv1a;
 use super::path::{BlockPath, PathKey, RowPlace, Spacing};
+use super::search::search_cached;
 use super::setting::InvalidValue;
 use super::timing::Timing;
 use super::turn_table::TurnTargets;
@@ -103,8 +104,13 @@ pub struct JobSpec {
     pub profile: Profile,
     /// How the rows are timed along each edge (the seed profile keeps its own rows).
     pub timing: Timing,
-    /// Joints the first reach starts from.
+    /// Joints the first reach starts from, unless the search chose a start (`searched_start`);
+    /// with a search, it breaks ties between equally good branches and lifts.
     pub initial_guess: Joints,
+    /// The first row's joints as the branch search chose them ([`JobSpec::configured`]), which
+    /// then also set the path's spin track; `None` before the search or without one (the seed
+    /// profile, a model with no closed form). Derived from the rest: not in the fingerprint.
+    pub searched_start: Option<Joints>,
 }
 
 impl Default for JobSpec {
@@ -116,6 +122,7 @@ impl Default for JobSpec {
             profile: Profile::Exact,
             timing: Timing::Smooth,
             initial_guess: Joints::from(SEED_GUESS),
+            searched_start: None,
         }
     }
 }
@@ -179,14 +186,53 @@ impl JobSpec {
         Ok(())
     }
 
-    /// The smooth timing's polish of each row ([`POLISH`] in the job's task mode): `None`
+    /// The smooth timing's polish of each row ([`POLISH`] in the rows' task mode): `None`
     /// unless the job's path has the smooth spacing.
     pub fn polish(&self) -> Option<ReachConfig> {
         matches!(self.path.spacing, Spacing::Smooth { .. }).then_some(ReachConfig {
-            task: self.reach.task,
+            task: self.row_reach().task,
             limit_gradient_gain: self.reach.limit_gradient_gain,
             ..POLISH
         })
+    }
+
+    /// The job with the branch search's choice ([`search_cached`]): the first row's start and,
+    /// for the free spin, the path's spin track. The seed profile keeps its own start, and a
+    /// job the search cannot configure (no closed form, no candidate) keeps the job's guess: its
+    /// plan then says where it fails. Idempotent.
+    pub fn configured(&self, model: &RobotModel) -> JobSpec {
+        if self.profile != Profile::Exact || self.searched_start.is_some() {
+            return *self;
+        }
+        match search_cached(model, self) {
+            Ok(c) => JobSpec {
+                searched_start: Some(Joints::from(c.start_rad)),
+                path: BlockPath {
+                    spin: c.spin,
+                    ..self.path
+                },
+                ..*self
+            },
+            Err(_) => *self,
+        }
+    }
+
+    /// The joints the first row's reach starts from: the search's start, else the guess.
+    pub fn first_guess(&self) -> Joints {
+        self.searched_start.unwrap_or(self.initial_guess)
+    }
+
+    /// The reach the rows are solved with: the job's, but in the full task where the search
+    /// has fixed the free spin as a track (the targets then carry the spin).
+    pub fn row_reach(&self) -> ReachConfig {
+        ReachConfig {
+            task: if self.path.spin.is_active() {
+                TaskMode::Full
+            } else {
+                self.reach.task
+            },
+            ..self.reach
+        }
     }
 
     fn rows_overflow(&self) -> bool {
@@ -335,6 +381,8 @@ impl PlannedRow {
 pub struct Planner<'m> {
     model: &'m RobotModel,
     job: JobSpec,
+    /// The reach of each row ([`JobSpec::row_reach`]).
+    rows_reach: ReachConfig,
     next_row: u64,
     joints: Joints,
     warm: WarmStart,
@@ -352,14 +400,16 @@ impl<'m> Planner<'m> {
     /// A planner at row 0. The job must have passed [`JobSpec::validate`]. Its path gets the
     /// spacing of the job's timing for this robot ([`JobSpec::path_for`]), whatever spacing it
     /// came with.
-    pub fn new(model: &'m RobotModel, mut job: JobSpec) -> Self {
+    pub fn new(model: &'m RobotModel, job: JobSpec) -> Self {
+        let mut job = job.configured(model);
         job.path = job.path_for(model);
         Planner {
             model,
             job,
+            rows_reach: job.row_reach(),
             next_row: 0,
-            joints: job.initial_guess,
-            warm: WarmStart::new(warm_start_for(job.reach.task), job.initial_guess),
+            joints: job.first_guess(),
+            warm: WarmStart::new(warm_start_for(job.row_reach().task), job.first_guess()),
             seed_point: Vector3::zeros(),
             closed_turn: None,
             polish: job.polish(),
@@ -373,7 +423,7 @@ impl<'m> Planner<'m> {
 
     /// For the free spin, finds the closed turn every turn will repeat.
     fn with_closed_turn(mut self) -> Self {
-        if self.job.profile == Profile::Exact && self.job.reach.task == TaskMode::FreeSpin {
+        if self.job.profile == Profile::Exact && self.rows_reach.task == TaskMode::FreeSpin {
             self.closed_turn = find_closed_turn(self.model, &self.job);
         }
         self
@@ -400,8 +450,8 @@ impl<'m> Planner<'m> {
     pub fn seek(&mut self, row: u64) {
         let job = self.job;
         self.next_row = 0;
-        self.joints = job.initial_guess;
-        self.warm = WarmStart::new(warm_start_for(job.reach.task), job.initial_guess);
+        self.joints = job.first_guess();
+        self.warm = WarmStart::new(warm_start_for(self.rows_reach.task), job.first_guess());
         self.seed_point = Vector3::zeros();
         let row = row.min(job.path.rows());
         if self.closed_turn.is_some() {
@@ -447,7 +497,7 @@ impl<'m> Planner<'m> {
         let started = self.clock.raw();
         let (outcome, polish_iterations) =
             self.warm
-                .reach(self.model, &self.job.reach, self.polish.as_ref(), &target);
+                .reach(self.model, &self.rows_reach, self.polish.as_ref(), &target);
         let solve_ns = self.clock.delta_as_nanos(started, self.clock.raw());
         PlannedRow {
             row,

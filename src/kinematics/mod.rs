@@ -3,6 +3,7 @@
 //! I/O, logging or allocation on its hot paths.
 
 pub(crate) mod forward;
+pub(crate) mod inverse;
 pub(crate) mod model;
 mod names;
 pub(crate) mod reach;
@@ -13,6 +14,9 @@ pub(crate) mod warm_start;
 pub use forward::{
     forward, frames, jacobian, joint_axes, orientation_error_vector, pose_and_jacobian, Frames,
     JointAxes, Pose,
+};
+pub use inverse::{
+    jacobian_condition, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, NoClosedForm,
 };
 pub use model::{
     DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS, M16IB_TOML,

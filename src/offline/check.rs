@@ -3,7 +3,9 @@
 //! are whole turns of the path layout, every pose against its target (the one path check), with
 //! the verdict.
 
-use crate::job::check::{trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats};
+use crate::job::check::{
+    trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats, SINGULAR_CONDITION,
+};
 use crate::job::{timed_layout, BlockPath, Spacing, Timing};
 use crate::kinematics::{RobotModel, TaskMode};
 use crate::motion::{motion_check, MotionCheck};
@@ -31,24 +33,21 @@ pub struct CheckReport {
     pub motion: MotionCheck,
 }
 
-/// Checks `trajectory` (read from `file`) on `model`: against the default path at
-/// `points_per_edge` where its rows are whole turns of it (the targets of `timing` at the file's
-/// dt), errors measured in `task`, judged by the reach's default tolerances; and its motion
-/// against the joints' speed, acceleration and jerk limits.
+/// Checks `trajectory` (read from `file`) on `model`: against `path` (the block and its rows
+/// per edge) where its rows are whole turns of it (the targets of `timing` at the file's dt),
+/// errors measured in `task`, judged by the reach's default tolerances; and its motion against
+/// the joints' speed, acceleration and jerk limits.
 pub fn check_trajectory(
     file: &Path,
     trajectory: &Trajectory,
     model: &RobotModel,
-    points_per_edge: u32,
+    path: &BlockPath,
     task: TaskMode,
     timing: Timing,
 ) -> CheckReport {
-    let path = BlockPath {
-        points_per_edge,
-        ..BlockPath::default()
-    };
+    let points_per_edge = path.points_per_edge;
     let tolerances = Tolerances::default();
-    let layout = whole_turns(&path, trajectory.rows.len())
+    let layout = whole_turns(path, trajectory.rows.len())
         .map(|l| timed_layout(model, &l, trajectory.dt, task, timing));
     let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
     CheckReport {
@@ -61,6 +60,22 @@ pub fn check_trajectory(
         stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
         motion: motion_check(model, &trajectory.rows, trajectory.dt),
     }
+}
+
+/// The singularity measures of `s` in one line (lines are file lines: row r is line r + 2).
+pub fn singularity_line(s: &TrajectoryStats) -> String {
+    let wrist = match s.min_wrist_clearance_deg {
+        Some(w) => format!(
+            "J5 at least {w:.1} deg from the wrist singularity (line {})  ",
+            s.min_wrist_clearance_row + 2
+        ),
+        None => String::new(),
+    };
+    format!(
+        "singularity             {wrist}Jacobian condition at most {:.1} (line {}; refused above {SINGULAR_CONDITION})",
+        s.max_condition_number,
+        s.max_condition_row + 2
+    )
 }
 
 impl CheckReport {
@@ -110,6 +125,7 @@ impl CheckReport {
                 s.speed_violations
             ));
         }
+        line(singularity_line(s));
         let m = &self.motion;
         line(format!(
             "motion at dt {:<4} ms    {}",
@@ -189,6 +205,15 @@ impl CheckReport {
                 row + 2
             ));
         }
+        if let Some(row) = s.first_singular_row {
+            kinds.push(format!(
+                "{} rows near a singularity, the Jacobian's condition number above {SINGULAR_CONDITION} (SINGULARITY, first at line {}, largest {:.1} at line {})",
+                s.singular_rows,
+                row + 2,
+                s.max_condition_number,
+                s.max_condition_row + 2
+            ));
+        }
         if s.speed_violations > 0 {
             kinds.push(format!(
                 "{} steps faster than a joint's max speed (SPEED VIOLATION, largest {:.3} x at line {})",
@@ -244,7 +269,17 @@ mod tests {
         // its limit, and the motion check would refuse it.
         let mut t = trajectory(100);
         let file = Path::new("p.trj");
-        let r = check_trajectory(file, &t, &model, 100, TaskMode::Full, Timing::Smooth);
+        let r = check_trajectory(
+            file,
+            &t,
+            &model,
+            &BlockPath {
+                points_per_edge: 100,
+                ..BlockPath::default()
+            },
+            TaskMode::Full,
+            Timing::Smooth,
+        );
         assert_eq!(r.violations(), None);
         assert!(
             r.text().ends_with("verdict                 ok\n"),
@@ -252,14 +287,34 @@ mod tests {
             r.text()
         );
         t.rows[5][1] += 2e-3;
-        let r = check_trajectory(file, &t, &model, 100, TaskMode::Full, Timing::Smooth);
+        let r = check_trajectory(
+            file,
+            &t,
+            &model,
+            &BlockPath {
+                points_per_edge: 100,
+                ..BlockPath::default()
+            },
+            TaskMode::Full,
+            Timing::Smooth,
+        );
         let v = r.violations().unwrap();
         assert!(
             v.contains("rows beyond 1e-4 m or 1e-3 rad") && v.contains("worst at line 7"),
             "{v}"
         );
         // Not whole turns of 4 x 7 rows: poses are not compared, so nothing to refuse.
-        let r = check_trajectory(file, &t, &model, 7, TaskMode::Full, Timing::Smooth);
+        let r = check_trajectory(
+            file,
+            &t,
+            &model,
+            &BlockPath {
+                points_per_edge: 7,
+                ..BlockPath::default()
+            },
+            TaskMode::Full,
+            Timing::Smooth,
+        );
         assert_eq!(r.layout, None);
         assert!(r
             .text()

@@ -3,10 +3,14 @@
 //! summarise it by the one path check (errors of the angles as written), and judge it.
 
 use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
-use crate::job::{ClosedTurn, JobSpec, PlannedRow, Planner, TimingSummary};
+use crate::job::{
+    search_cached, ClosedTurn, Configuration, JobSpec, NoConfiguration, PlannedRow, Planner,
+    Profile, TimingSummary,
+};
 use crate::kinematics::{Joints, RobotModel, TaskMode};
 use crate::motion::check::summary as motion_summary;
 use crate::motion::{motion_check, RatioSet};
+use crate::offline::check::singularity_line;
 use crate::report::{Latencies, LatencySummary};
 use crate::trj::{self, TrjError};
 use serde::Serialize;
@@ -28,6 +32,9 @@ pub enum PlanRequestError {
         /// Rows of the job.
         rows: u64,
     },
+    /// No IK branch (and with a free spin no spin) can do the job: every candidate's failure.
+    #[error("{0}; move the block (--block-centre, `deburr reach-map` shows where it can go) or free the spin (--task free-spin)")]
+    NoConfiguration(NoConfiguration),
     /// A time step the `.trj` header (`%10.5f`) cannot carry exactly.
     #[error("--dt {dt}: the .trj header keeps the time step to 5 decimals (`%10.5f`), so it must be a multiple of 0.00001 s, at least 0.00001 s")]
     DtNotInHeader {
@@ -61,6 +68,9 @@ pub struct Plan {
     /// The free spin's closed turn every turn repeats (`None` for other tasks, or if none was
     /// found).
     pub closed_turn: Option<ClosedTurn>,
+    /// The branch (and spin) the search chose (`None`: the seed profile, or a model without a
+    /// closed form, planned from the job's guess).
+    pub configuration: Option<Configuration>,
 }
 
 /// Solves every row of `job` on `model` (which must have passed validation), calling
@@ -81,6 +91,14 @@ pub fn plan(
     if format!("{:.5}", job.dt).parse::<f64>().ok() != Some(job.dt) {
         return Err(PlanRequestError::DtNotInHeader { dt: job.dt });
     }
+    let configuration = match job.profile {
+        Profile::Seed => None,
+        Profile::Exact => match search_cached(model, &job) {
+            Ok(c) => Some(c),
+            Err(NoConfiguration::NoClosedForm(_)) => None,
+            Err(e) => return Err(PlanRequestError::NoConfiguration(e)),
+        },
+    };
     let mut plan = Plan {
         total_rows: total,
         dt: job.dt,
@@ -93,6 +111,7 @@ pub fn plan(
         evaluations_sum: 0,
         failure: None,
         closed_turn: None,
+        configuration,
     };
     let planner = Planner::new(model, job);
     plan.closed_turn = planner.closed_turn().copied();
@@ -189,6 +208,8 @@ pub struct PlanReport {
     pub spin: Option<SpinUsed>,
     /// The closed turn every turn repeats (free spin only).
     pub closed_turn: Option<ClosedTurnReport>,
+    /// The IK branch (and spin) the search chose, with every candidate's figures or failure.
+    pub configuration: Option<Configuration>,
     /// Reach solve times, ns.
     pub solve_ns: LatencySummary,
     /// Everything the path check found.
@@ -330,6 +351,7 @@ impl Plan {
             peak_joint_speed_deg_s: stats.peak_joint_speed_deg_s,
             spin: stats.spin,
             closed_turn: self.closed_turn.as_ref().map(ClosedTurnReport::from),
+            configuration: self.configuration.clone(),
             solve_ns: self.solve.summary(),
             trajectory: stats,
         }
@@ -388,6 +410,21 @@ impl PlanReport {
                 spin.min_deg, spin.max_deg, spin.peak_rate_deg_s
             ));
         }
+        if let Some(c) = &self.configuration {
+            let chosen = c.candidates.iter().find(|k| k.branch == c.branch);
+            let able = c.candidates.iter().filter(|k| k.failure.is_none()).count();
+            free_spin.push_str(&format!(
+                "  branch                  {} of the {able} that can do the job ({} searched){}\n",
+                chosen.map_or_else(|| c.branch.to_string(), |k| k.to_string()),
+                c.candidates.len(),
+                if c.spin.is_active() {
+                    ", the spin searched with it"
+                } else {
+                    ""
+                }
+            ));
+        }
+        free_spin.push_str(&format!("  {}\n", singularity_line(&self.trajectory)));
         if let Some(c) = &self.closed_turn {
             free_spin.push_str(&format!(
                 "  closed turn             every turn starts alike; closure {:.1e} rad (found in {} search turns)\n",

@@ -146,7 +146,7 @@ impl JobSpec {
     pub fn spacing_for(&self, model: &RobotModel) -> Spacing {
         match (self.profile, self.timing) {
             (Profile::Exact, Timing::Smooth) => Spacing::Smooth {
-                ramp_fraction: smooth_ramp_cached(model, self).ramp_fraction,
+                ramp_fraction: smooth_ramp_cached(model, &self.configured(model)).ramp_fraction,
             },
             _ => Spacing::Uniform,
         }
@@ -154,9 +154,10 @@ impl JobSpec {
 
     /// The job's path with the spacing of [`JobSpec::spacing_for`]: the targets its rows aim at.
     pub fn path_for(&self, model: &RobotModel) -> BlockPath {
+        let job = self.configured(model);
         BlockPath {
-            spacing: self.spacing_for(model),
-            ..self.path
+            spacing: job.spacing_for(model),
+            ..job.path
         }
     }
 }

@@ -115,8 +115,8 @@ fn edge_paths(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgePath>> {
     };
     // The joint path's shape is what counts here: a point beyond a joint limit is the plan's
     // to refuse, with the row, so the analysis takes it as it comes.
-    let solve = |point, start: &Joints| {
-        let outcome = reach(model, &precise, &path.target_at(point), start);
+    let solve = |(e, u): (u32, f64), start: &Joints| {
+        let outcome = reach(model, &precise, &path.target_on_edge(e, u), start);
         matches!(
             outcome.status,
             ReachStatus::Converged | ReachStatus::OutsideJointLimits
@@ -124,16 +124,16 @@ fn edge_paths(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgePath>> {
         .then_some(outcome.joints)
     };
     let h = 1.0 / GRID as f64;
-    let mut joints = job.initial_guess;
+    let mut joints = job.first_guess();
     let mut edges = Vec::with_capacity(4);
     for e in 0..4u32 {
         let mut q = [Joints::zeros(); GRID + 5];
-        q[2] = solve(path.point_on_edge(e, 0.0), &joints)?;
+        q[2] = solve((e, 0.0), &joints)?;
         for i in 1..=GRID + 2 {
-            q[i + 2] = solve(path.point_on_edge(e, i as f64 * h), &q[i + 1])?;
+            q[i + 2] = solve((e, i as f64 * h), &q[i + 1])?;
         }
         for i in [1usize, 0] {
-            q[i] = solve(path.point_on_edge(e, (i as f64 - 2.0) * h), &q[i + 1])?;
+            q[i] = solve((e, (i as f64 - 2.0) * h), &q[i + 1])?;
         }
         joints = q[GRID + 2];
         let mut edge = EdgePath {
