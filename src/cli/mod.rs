@@ -14,12 +14,13 @@ mod soak;
 mod stream_args;
 
 use clap::{Parser, Subcommand};
+use std::ffi::OsString;
 use std::process::ExitCode;
 
 /// Plans and streams the joint setpoints of a FANUC M-16iB deburring a spherical block.
 #[derive(Parser)]
 #[command(name = "deburr", version, about, long_about = None)]
-struct Cli {
+pub struct Cli {
     /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
@@ -52,9 +53,18 @@ enum Command {
     RobotSim(robot_sim::RobotSimCmd),
 }
 
+/// Parses a command line (the program's name first) as `deburr` does, without running it.
+pub fn parse<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    Cli::try_parse_from(args)
+}
+
 /// Runs the command line and returns the process exit code (1 on any failure).
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = parse(std::env::args_os()).unwrap_or_else(|e| e.exit());
     common::init_logging(cli.verbose);
     let result = match cli.command {
         Command::Plan(cmd) => cmd.run(),
