@@ -1,6 +1,6 @@
 //! The guide cannot rot: every `deburr` command line in a `sh` block of README.md and docs/
 //! parses with the binary's own clap definition, and every relative link points to a file that
-//! exists.
+//! exists (and, into a Markdown file, to one of its headings).
 
 use clap::error::ErrorKind;
 use std::path::{Path, PathBuf};
@@ -227,6 +227,52 @@ fn link_targets(text: &str) -> Vec<(usize, String)> {
     out
 }
 
+/// The anchors of a Markdown file's headings as GitHub makes them (lowercase, punctuation
+/// dropped, spaces to hyphens, `-1`, `-2` ... on repeats), outside code blocks.
+fn heading_anchors(text: &str) -> Vec<String> {
+    let mut anchors: Vec<String> = Vec::new();
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+            continue;
+        }
+        let Some(title) = line.strip_prefix('#') else {
+            continue;
+        };
+        if in_code {
+            continue;
+        }
+        let title = title.trim_start_matches('#');
+        if !title.starts_with(' ') {
+            continue;
+        }
+        let slug: String = title
+            .trim()
+            .to_lowercase()
+            .chars()
+            .filter(|c| c.is_alphanumeric() || matches!(c, ' ' | '-' | '_'))
+            .map(|c| if c == ' ' { '-' } else { c })
+            .collect();
+        let repeats = anchors
+            .iter()
+            .filter(|a| **a == slug || a.strip_prefix(&slug).is_some_and(is_repeat))
+            .count();
+        anchors.push(match repeats {
+            0 => slug,
+            n => format!("{slug}-{n}"),
+        });
+    }
+    anchors
+}
+
+/// Whether `suffix` is the `-N` GitHub adds to a repeated heading's anchor.
+fn is_repeat(suffix: &str) -> bool {
+    suffix
+        .strip_prefix('-')
+        .is_some_and(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()))
+}
+
 #[test]
 fn every_relative_link_in_the_guide_points_to_a_file() {
     let mut checked = 0;
@@ -238,13 +284,32 @@ fn every_relative_link_in_the_guide_points_to_a_file() {
             let external = ["http://", "https://", "mailto:"]
                 .iter()
                 .any(|scheme| target.starts_with(scheme));
-            let path = target.split('#').next().unwrap_or_default();
-            if external || path.is_empty() {
+            if external {
                 continue;
             }
             checked += 1;
-            if !dir.join(path).exists() {
+            let (path, anchor) = match target.split_once('#') {
+                Some((path, anchor)) => (path, Some(anchor)),
+                None => (target.as_str(), None),
+            };
+            let linked = if path.is_empty() {
+                file.clone()
+            } else {
+                dir.join(path)
+            };
+            if !linked.exists() {
                 broken.push(format!("{}:{line_no}: {target}", shown(&file)));
+                continue;
+            }
+            // An anchor into a Markdown file must name one of its headings.
+            if let Some(anchor) = anchor.filter(|_| linked.extension().is_some_and(|e| e == "md")) {
+                let linked_text = std::fs::read_to_string(&linked).expect("a linked file reads");
+                if !heading_anchors(&linked_text).iter().any(|a| a == anchor) {
+                    broken.push(format!(
+                        "{}:{line_no}: {target} (no such heading)",
+                        shown(&file)
+                    ));
+                }
             }
         }
     }
@@ -277,5 +342,11 @@ fn the_scanners_see_what_they_should() {
     assert_eq!(
         links,
         [(1, "docs/a.md#x".to_string()), (1, "img/c.png".to_string())]
+    );
+    let headings =
+        "# T\n## The controller's report (`--report FILE.json`)\n```sh\n# no\n```\n## T\n";
+    assert_eq!(
+        heading_anchors(headings),
+        ["t", "the-controllers-report---report-filejson", "t-1"]
     );
 }
