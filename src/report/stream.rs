@@ -295,7 +295,7 @@ pub struct ControllerHistograms {
     pub age_ns: HistogramReport,
 }
 
-/// The controller's JSON report (documented in the README).
+/// The controller's JSON report (documented in docs/streaming.md).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerReport {
     /// What the stream did, counted (its keys sit at the top level of the JSON).
