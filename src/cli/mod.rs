@@ -9,6 +9,7 @@ mod feed;
 mod plan;
 mod planner;
 mod plot;
+mod reach_map;
 mod robot_sim;
 mod soak;
 mod stream_args;
@@ -49,6 +50,8 @@ enum Command {
     Plot(plot::PlotCmd),
     /// Run the whole job with the real processes and check it: order, underruns, targets, memory.
     Soak(soak::SoakCmd),
+    /// Where the block can stand: plan the job at every block centre of a grid and say why not.
+    ReachMap(reach_map::ReachMapCmd),
     /// Emulate a FANUC Stream Motion robot controller on UDP (to test a link before a robot moves).
     RobotSim(robot_sim::RobotSimCmd),
 }
@@ -77,6 +80,7 @@ pub fn main() -> ExitCode {
         Command::Plot(cmd) => cmd.run(),
         Command::Soak(cmd) => cmd.run(),
         Command::RobotSim(cmd) => cmd.run(),
+        Command::ReachMap(cmd) => cmd.run(),
     };
     match result {
         Ok(code) => code,

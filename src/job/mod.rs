@@ -10,6 +10,7 @@ pub(crate) mod path;
 pub(crate) mod planner;
 pub(crate) mod search;
 pub(crate) mod setting;
+mod spin;
 pub(crate) mod timing;
 mod turn_table;
 

@@ -5,7 +5,6 @@
 use super::closed_turn::{find_closed_turn, ClosedTurn};
 use super::fingerprint::Fnv1a;
 use super::path::{BlockPath, PathKey, RowPlace, Spacing};
-use super::search::search_cached;
 use super::setting::InvalidValue;
 use super::timing::Timing;
 use super::turn_table::TurnTargets;
@@ -196,45 +195,6 @@ impl JobSpec {
         })
     }
 
-    /// The job with the branch search's choice ([`search_cached`]): the first row's start and,
-    /// for the free spin, the path's spin track. The seed profile keeps its own start, and a
-    /// job the search cannot configure (no closed form, no candidate) keeps the job's guess: its
-    /// plan then says where it fails. Idempotent.
-    pub fn configured(&self, model: &RobotModel) -> JobSpec {
-        if self.profile != Profile::Exact || self.searched_start.is_some() {
-            return *self;
-        }
-        match search_cached(model, self) {
-            Ok(c) => JobSpec {
-                searched_start: Some(Joints::from(c.start_rad)),
-                path: BlockPath {
-                    spin: c.spin,
-                    ..self.path
-                },
-                ..*self
-            },
-            Err(_) => *self,
-        }
-    }
-
-    /// The joints the first row's reach starts from: the search's start, else the guess.
-    pub fn first_guess(&self) -> Joints {
-        self.searched_start.unwrap_or(self.initial_guess)
-    }
-
-    /// The reach the rows are solved with: the job's, but in the full task where the search
-    /// has fixed the free spin as a track (the targets then carry the spin).
-    pub fn row_reach(&self) -> ReachConfig {
-        ReachConfig {
-            task: if self.path.spin.is_active() {
-                TaskMode::Full
-            } else {
-                self.reach.task
-            },
-            ..self.reach
-        }
-    }
-
     fn rows_overflow(&self) -> bool {
         (self.path.points_per_edge as u64) * 4 * (self.path.turns as u64) > 1 << 40
     }
@@ -421,10 +381,28 @@ impl<'m> Planner<'m> {
         .with_closed_turn()
     }
 
-    /// For the free spin, finds the closed turn every turn will repeat.
+    /// For the free spin, finds the closed turn every turn will repeat: the searched spin's
+    /// turn closes by construction (each turn starts from the search's start, the spin track is
+    /// periodic), else the free-spin objective's orbit is searched for.
     fn with_closed_turn(mut self) -> Self {
-        if self.job.profile == Profile::Exact && self.rows_reach.task == TaskMode::FreeSpin {
+        if self.job.profile != Profile::Exact || self.job.reach.task != TaskMode::FreeSpin {
+            return self;
+        }
+        if self.rows_reach.task == TaskMode::FreeSpin {
             self.closed_turn = find_closed_turn(self.model, &self.job);
+            return self;
+        }
+        let approach = self.job.first_guess();
+        let mut warm = WarmStart::new(warm_start_for(self.rows_reach.task), approach);
+        let target = self.targets.target(&self.job.path, 0);
+        let (first, _) = warm.reach(self.model, &self.rows_reach, self.polish.as_ref(), &target);
+        if first.status == ReachStatus::Converged {
+            self.closed_turn = Some(ClosedTurn {
+                approach,
+                start: first.joints,
+                closure_rad: (first.joints - approach).amax(),
+                search_turns: 0,
+            });
         }
         self
     }

@@ -309,7 +309,15 @@ pub fn wrist_clearance_rad(q: &Joints) -> f64 {
 /// The condition number of the tool-point Jacobian at `q` (largest over smallest singular value;
 /// infinite at a singularity). MoveIt Servo slows from 17 and stops at 30.
 pub fn jacobian_condition(model: &RobotModel, q: &Joints) -> f64 {
-    let s = jacobian(model, q).singular_values();
+    let j = jacobian(model, q);
+    // A matrix with a NaN never converges in the SVD's iteration: bound it.
+    if !j.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
+    let Some(svd) = nalgebra::SVD::try_new(j, false, false, f64::EPSILON, 200) else {
+        return f64::INFINITY;
+    };
+    let s = svd.singular_values;
     let (lo, hi) = s.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
         (lo.min(v), hi.max(v))
     });
@@ -404,7 +412,10 @@ mod tests {
         assert!((wrap_pi(f[3] - q[3] - PI)).abs() < 1e-9);
         assert!((f[4] + q[4]).abs() < 1e-9);
         assert!((wrap_pi(f[5] - q[5] - PI)).abs() < 1e-9);
-        assert!((0..3).all(|i| (f[i] - q[i]).abs() < 1e-9), "{f:?} against {q:?}");
+        assert!(
+            (0..3).all(|i| (f[i] - q[i]).abs() < 1e-9),
+            "{f:?} against {q:?}"
+        );
     }
 
     #[test]
@@ -432,5 +443,7 @@ mod tests {
         assert!((wrist_clearance_rad(&open) - 0.8).abs() < 1e-12);
         assert!(jacobian_condition(&model, &open) < 30.0);
         assert!(jacobian_condition(&model, &closed) > 1e5);
+        let broken = Joints::new(f64::NAN, 0.0, 0.0, 0.0, 0.5, 0.0);
+        assert_eq!(jacobian_condition(&model, &broken), f64::INFINITY);
     }
 }

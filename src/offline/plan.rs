@@ -554,22 +554,40 @@ mod tests {
     }
 
     #[test]
-    fn an_unreachable_row_stops_the_plan_and_the_header_keeps_the_job() {
+    fn an_unreachable_placement_is_refused_before_solving_with_every_candidate() {
         let model = RobotModel::m16ib();
         let job = job(10, [0.0, 3.0, 0.3]);
+        let Err(PlanRequestError::NoConfiguration(e)) = plan(&model, job, |_| {}) else {
+            panic!("a block 3 m away was not refused");
+        };
+        let text = e.to_string();
+        assert_eq!(
+            text.matches("the pose is out of reach").count(),
+            8,
+            "{text}"
+        );
+        assert!(text.contains("block centre [0.0, 3.0, 0.3]"), "{text}");
+    }
+
+    #[test]
+    fn an_unreachable_row_stops_the_plan_and_the_header_keeps_the_job() {
+        // The seed profile plans from its own guess, without the search.
+        let model = RobotModel::m16ib();
+        let job = JobSpec {
+            profile: Profile::Seed,
+            ..job(10, [0.0, 3.0, 0.3])
+        };
         let plan = plan(&model, job, |_| {}).unwrap();
-        assert_eq!(plan.failure.map(|f| f.row), Some(0));
+        let failed = plan.failure.map(|f| f.row).expect("a row fails");
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("p.trj");
         plan.write(&out).unwrap();
-        let header = std::fs::read_to_string(&out).unwrap();
-        assert_eq!(header, "        40    0.04000 \n");
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.starts_with("        40    0.04000 \n"), "{text}");
+        assert_eq!(text.lines().count() as u64, 1 + failed);
         let report = plan.report(&model, &job, &out);
         let fault = plan.verdict(&report).unwrap_err().to_string();
-        assert!(
-            fault.contains("row 0 (turn 0, edge 0, index 0) failed"),
-            "{fault}"
-        );
+        assert!(fault.contains(&format!("row {failed} (turn 0")), "{fault}");
     }
 
     #[test]

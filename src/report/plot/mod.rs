@@ -1,13 +1,15 @@
 //! Pictures of plans and reports, drawn with plotters into PNG or SVG files: the joint angles
 //! against time ([`JointsPlot`]), the arm over the block in 3-D ([`RobotPlot`], drawn by the
 //! small 3-D renderer in `scene`), the path errors against the tolerances ([`ErrorsPlot`]) and
-//! the latency percentile plots of controller reports ([`LatencyPlot`]); each is a [`Picture`]
+//! the latency percentile plots of controller reports ([`LatencyPlot`]), where a block can
+//! stand ([`ReachMapPlot`]); each is a [`Picture`]
 //! that [`render`] writes. The text is set in DejaVu Sans compiled into the binary, so no system font is
 //! needed.
 
 mod errors;
 mod joints;
 mod latency;
+mod reach_map;
 mod robot;
 mod scene;
 mod style;
@@ -19,6 +21,7 @@ use std::path::{Path, PathBuf};
 pub use errors::ErrorsPlot;
 pub use joints::JointsPlot;
 pub use latency::{LatencyPlot, LatencyReport};
+pub use reach_map::ReachMapPlot;
 pub use robot::{default_moments, RobotPlot};
 
 /// The result of drawing onto a backend (plotters' errors, boxed).

@@ -7,8 +7,10 @@
 //! The walk found is smoothed into the path's [`SpinProfile`] and checked again, finely, before
 //! the planner's reach follows it row by row. Every turn repeats it, so 40 turns cost one.
 
+mod walk;
+
 use super::path::{BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
-use super::planner::JobSpec;
+use super::planner::{JobSpec, Profile};
 use crate::kinematics::{
     reach, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, Joints, ReachConfig, ReachStatus,
     RobotModel, TaskMode, JOINTS,
@@ -16,6 +18,7 @@ use crate::kinematics::{
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::sync::Mutex;
+use walk::{judge, lifts, margin_of, step_cost, walk, Layers, Node};
 
 /// Layers of the search per edge (one per spin knot).
 pub const LAYERS_PER_EDGE: usize = SPIN_KNOTS_PER_EDGE;
@@ -200,218 +203,6 @@ pub enum NoConfiguration {
         /// Every candidate's failure.
         candidates: Vec<Candidate>,
     },
-}
-
-/// One candidate of a layer: a spin, the joints (each lifted by whole turns into its range:
-/// one pose may have several such candidates), and its penalty.
-#[derive(Clone, Copy)]
-struct Node {
-    spin: usize,
-    q: Joints,
-    penalty: f64,
-}
-
-/// The smallest margin of `q` to the joint limits and the controller's stroke, radians, with the
-/// joint.
-fn margin_of(model: &RobotModel, q: &Joints) -> (f64, usize) {
-    let mut worst = stroke_margin(model, q);
-    for i in 0..JOINTS {
-        let j = &model.joints[i];
-        let m = (q[i] - j.min).min(j.max - q[i]);
-        if m < worst.0 {
-            worst = (m, i);
-        }
-    }
-    worst
-}
-
-/// The smallest margin of `q` to the controller's stroke limits, radians, with the joint.
-fn stroke_margin(model: &RobotModel, q: &Joints) -> (f64, usize) {
-    let Some((min, max)) = model.convention.limits_deg.as_ref() else {
-        return (f64::INFINITY, 0);
-    };
-    let deg = model.convention.to_controller_deg(q);
-    (0..JOINTS)
-        .map(|i| ((deg[i] - min[i]).min(max[i] - deg[i]).to_radians(), i))
-        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
-}
-
-/// The hard checks and the penalty of one lifted candidate.
-fn judge(model: &RobotModel, q: &Joints) -> Result<f64, Refusal> {
-    let (margin, joint) = margin_of(model, q);
-    let wrist = wrist_clearance_rad(q).to_degrees();
-    if margin < MIN_MARGIN_RAD {
-        return Err(Refusal::NearLimit {
-            joint,
-            margin_rad: margin,
-        });
-    }
-    if wrist < MIN_WRIST_DEG {
-        return Err(Refusal::NearSingularity { wrist_deg: wrist });
-    }
-    let soft_margin = (SOFT_MARGIN_RAD - margin).max(0.0) / SOFT_MARGIN_RAD;
-    let soft_wrist = (SOFT_WRIST_DEG - wrist).max(0.0) / SOFT_WRIST_DEG;
-    Ok(PENALTY_WEIGHT * (soft_margin * soft_margin + soft_wrist * soft_wrist))
-}
-
-/// Every lift of `q` (each joint by whole turns) that lies within the joint limits and within
-/// [-2 pi, 2 pi], where the reach keeps every angle.
-fn lifts(model: &RobotModel, q: &Joints, mut each: impl FnMut(Joints)) {
-    let mut options = [[0.0f64; 5]; JOINTS];
-    let mut counts = [0usize; JOINTS];
-    for i in 0..JOINTS {
-        let j = &model.joints[i];
-        for k in -2..=2 {
-            let v = q[i] + k as f64 * 2.0 * PI;
-            if v >= j.min && v <= j.max && v.abs() <= 2.0 * PI {
-                options[i][counts[i]] = v;
-                counts[i] += 1;
-            }
-        }
-        if counts[i] == 0 {
-            return;
-        }
-    }
-    let mut index = [0usize; JOINTS];
-    loop {
-        each(Joints::from_fn(|i, _| options[i][index[i]]));
-        let mut i = 0;
-        while i < JOINTS {
-            index[i] += 1;
-            if index[i] < counts[i] {
-                break;
-            }
-            index[i] = 0;
-            i += 1;
-        }
-        if i == JOINTS {
-            return;
-        }
-    }
-}
-
-/// The cost of a step from `a` to `b` (speed ratio squared, summed over the joints), or the
-/// joint that would be too fast. Lifted joints are compared as they are: a step across a lift
-/// is a full turn, never taken.
-fn step_cost(a: &Joints, b: &Joints, bound: &Joints) -> Result<f64, Refusal> {
-    let mut cost = 0.0;
-    for i in 0..JOINTS {
-        let r = (b[i] - a[i]).abs() / bound[i];
-        if r > 1.0 {
-            return Err(Refusal::TooFast { joint: i, ratio: r });
-        }
-        cost += r * r;
-    }
-    Ok(cost)
-}
-
-/// One branch's candidates, layer by layer; with the first refusal seen in each layer.
-struct Layers {
-    nodes: Vec<Vec<Node>>,
-    refusals: Vec<Option<Refusal>>,
-    /// Spin samples a layer (the spin is circular: the last sample is next to the first).
-    spins: usize,
-}
-
-impl Layers {
-    /// Whether a step between spin samples `a` and `b` is within [`MAX_SPIN_STEP`].
-    fn near(&self, a: usize, b: usize) -> bool {
-        let d = a.abs_diff(b);
-        d.min(self.spins - d) <= MAX_SPIN_STEP
-    }
-}
-
-/// The cheapest closed walk through `layers` (from a node of layer 0 back to that node), steps
-/// within [`MAX_SPIN_STEP`] spins and the speed bound, starting from `only` if given: (cost, the
-/// node index per layer), or the layer where every walk dies and why. `start_cost` adds to the
-/// cost of each start node (the tie-break towards the job's guess).
-fn walk(
-    layers: &Layers,
-    only: Option<usize>,
-    bound: &Joints,
-    start_cost: impl Fn(&Node) -> f64,
-) -> Result<(f64, Vec<usize>), (usize, Refusal)> {
-    let count = layers.nodes.len();
-    let first = &layers.nodes[0];
-    let mut cost: Vec<f64> = first
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            if only.is_some_and(|o| o != i) {
-                f64::INFINITY
-            } else {
-                n.penalty + start_cost(n)
-            }
-        })
-        .collect();
-    let mut origin: Vec<usize> = (0..first.len()).collect();
-    if cost.iter().all(|c| c.is_infinite()) {
-        return Err((0, layers.refusals[0].unwrap_or(Refusal::OutOfReach)));
-    }
-    let mut back: Vec<Vec<u32>> = Vec::with_capacity(count);
-    back.push(Vec::new());
-    for l in 1..count {
-        let (prev, here) = (&layers.nodes[l - 1], &layers.nodes[l]);
-        let mut next = vec![f64::INFINITY; here.len()];
-        let mut next_origin = vec![usize::MAX; here.len()];
-        let mut from = vec![u32::MAX; here.len()];
-        let mut refusal = layers.refusals[l];
-        for (k, n) in here.iter().enumerate() {
-            for (j, p) in prev.iter().enumerate() {
-                if cost[j].is_infinite() || !layers.near(p.spin, n.spin) {
-                    continue;
-                }
-                match step_cost(&p.q, &n.q, bound) {
-                    Ok(step) => {
-                        let total = cost[j] + step + n.penalty;
-                        if total < next[k] {
-                            next[k] = total;
-                            next_origin[k] = origin[j];
-                            from[k] = j as u32;
-                        }
-                    }
-                    Err(r) => {
-                        // A step across a lift is no refusal of the candidate.
-                        if (n.q - p.q).amax() < PI {
-                            refusal.get_or_insert(r);
-                        }
-                    }
-                }
-            }
-        }
-        cost = next;
-        origin = next_origin;
-        back.push(from);
-        if cost.iter().all(|c| c.is_infinite()) {
-            return Err((l, refusal.unwrap_or(Refusal::OutOfReach)));
-        }
-    }
-    // Close the turn: the last layer back to its walk's own start.
-    let last = &layers.nodes[count - 1];
-    let mut best = (f64::INFINITY, usize::MAX);
-    let mut refusal = None;
-    for (k, n) in last.iter().enumerate() {
-        let o = origin[k];
-        if cost[k].is_infinite() || !layers.near(first[o].spin, n.spin) {
-            continue;
-        }
-        match step_cost(&n.q, &first[o].q, bound) {
-            Ok(step) if cost[k] + step < best.0 => best = (cost[k] + step, k),
-            Ok(_) => {}
-            Err(r) => {
-                refusal.get_or_insert(r);
-            }
-        }
-    }
-    if best.1 == usize::MAX {
-        return Err((count - 1, refusal.unwrap_or(Refusal::OutOfReach)));
-    }
-    let mut path = vec![0usize; count];
-    path[count - 1] = best.1;
-    for l in (1..count).rev() {
-        path[l - 1] = back[l][path[l]] as usize;
-    }
-    Ok((best.0, path))
 }
 
 /// Layer `l`'s place on the turn: (edge, fraction of its arc).
@@ -752,6 +543,47 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
             free_spin,
             candidates,
         }),
+    }
+}
+
+impl JobSpec {
+    /// The job with the branch search's choice ([`search_cached`]): the first row's start and,
+    /// for the free spin, the path's spin track. The seed profile keeps its own start, and a
+    /// job the search cannot configure (no closed form, no candidate) keeps the job's guess: its
+    /// plan then says where it fails. Idempotent.
+    pub fn configured(&self, model: &RobotModel) -> JobSpec {
+        if self.profile != Profile::Exact || self.searched_start.is_some() {
+            return *self;
+        }
+        match search_cached(model, self) {
+            Ok(c) => JobSpec {
+                searched_start: Some(Joints::from(c.start_rad)),
+                path: BlockPath {
+                    spin: c.spin,
+                    ..self.path
+                },
+                ..*self
+            },
+            Err(_) => *self,
+        }
+    }
+
+    /// The joints the first row's reach starts from: the search's start, else the guess.
+    pub fn first_guess(&self) -> Joints {
+        self.searched_start.unwrap_or(self.initial_guess)
+    }
+
+    /// The reach the rows are solved with: the job's, but in the full task where the search
+    /// has fixed the free spin as a track (the targets then carry the spin).
+    pub fn row_reach(&self) -> ReachConfig {
+        ReachConfig {
+            task: if self.path.spin.is_active() {
+                TaskMode::Full
+            } else {
+                self.reach.task
+            },
+            ..self.reach
+        }
     }
 }
 
