@@ -369,3 +369,93 @@ fn deburr_check_refuses_a_row_outside_the_controllers_j3_stroke() {
     assert!(out.contains("LIMIT VIOLATION"), "{out}");
     assert!(out.contains("first at line 3"), "{out}");
 }
+
+/// The block centres issue 22 asks the real arm to work at with the free spin: the seed's, and
+/// others a cell would use beside, in front of and behind the robot, below and above the base.
+const FREE_SPIN_PLACEMENTS: [&str; 8] = [
+    "0,1.0,0.3",
+    "0,1.0,0.0",
+    "0,1.2,0.0",
+    "0,1.3,-0.3",
+    "1.25,0,0.25",
+    "0,-1.25,0.5",
+    "0.9,0,0.5",
+    "-0.625,0,0.25",
+];
+
+/// Plans with the real arm at `centre` in `task` (2 turns: every turn repeats the first) and
+/// returns the plan's exit, its report and the rows written.
+fn plan_at(dir: &std::path::Path, centre: &str, task: &str) -> (std::process::Output, std::path::PathBuf) {
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
+    let trj = dir.join(format!("{task}_{centre}.trj"));
+    let out = common::deburr()
+        .args(["plan", "--robot", robot, "--task", task, "--turns", "2"])
+        .arg(format!("--block-centre={centre}"))
+        .arg("--out")
+        .arg(&trj)
+        .arg("--report")
+        .arg(trj.with_extension("json"))
+        .output()
+        .unwrap();
+    (out, trj)
+}
+
+#[test]
+fn the_free_spin_plans_and_passes_check_wherever_a_cell_would_put_the_block() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
+    let model = m16ib20();
+    for centre in FREE_SPIN_PLACEMENTS {
+        let (plan, trj) = plan_at(dir.path(), centre, "free-spin");
+        assert!(plan.status.success(), "{centre}: {}", common::text(&plan));
+        let report = common::json(&trj.with_extension("json"));
+        let t = &report["trajectory"];
+        assert!(t["max_position_error_m"].as_f64().unwrap() <= 1e-4, "{centre}");
+        assert!(t["max_orientation_error_rad"].as_f64().unwrap() <= 1e-3, "{centre}");
+        assert!(t["min_wrist_clearance_deg"].as_f64().unwrap() >= 15.0, "{centre}: {t}");
+        for set in std::iter::once(&report["ratios"]).chain(report["servo"].as_array().unwrap()) {
+            for key in ["max_speed_ratio", "max_accel_ratio", "max_jerk_ratio"] {
+                assert!(set[key].as_f64().unwrap() <= 1.0, "{centre}: {key} {set}");
+            }
+        }
+        let rows = deburr::trj::read_file(&trj, None).unwrap().rows;
+        assert_eq!(rows.len(), 800);
+        for q in &rows {
+            // The joint limits and the controller's stroke.
+            let margin = limit_margin(&model, q);
+            assert!(margin >= 0.1, "{centre}: a joint {margin} rad from its limit");
+        }
+        let check = common::deburr()
+            .args(["check", "--robot", robot, "--task", "free-spin"])
+            .arg(format!("--block-centre={centre}"))
+            .arg(&trj)
+            .output()
+            .unwrap();
+        assert!(check.status.success(), "{centre}: {}", common::text(&check));
+    }
+}
+
+#[test]
+fn the_full_task_chooses_its_branch_and_a_placement_no_branch_can_do_is_refused_naming_each() {
+    let dir = tempfile::tempdir().unwrap();
+    // At the seed's placement the start guess's branch passes J5 within 7 deg of the wrist
+    // singularity; the search takes another that keeps 15 deg.
+    let (plan, trj) = plan_at(dir.path(), "0,1.0,0.3", "full");
+    assert!(plan.status.success(), "{}", common::text(&plan));
+    let report = common::json(&trj.with_extension("json"));
+    assert!(report["trajectory"]["min_wrist_clearance_deg"].as_f64().unwrap() >= 15.0);
+    let chosen = report["configuration"]["branch"].as_u64().unwrap();
+    let candidates = report["configuration"]["candidates"].as_array().unwrap();
+    assert_eq!(candidates.len(), 8);
+    assert!(candidates[chosen as usize]["failure"].is_null());
+    // In front of the robot below its shoulder every branch fails somewhere, and says where.
+    let (refused, trj) = plan_at(dir.path(), "1.0,0,0", "full");
+    assert_eq!(refused.status.code(), Some(1), "{}", common::text(&refused));
+    let text = common::text(&refused);
+    assert!(text.contains("no IK branch can do this job at block centre [1.0, 0.0, 0.0]"), "{text}");
+    for b in 0..8 {
+        assert!(text.contains(&format!("branch {b} (")), "branch {b} not named: {text}");
+    }
+    assert!(text.matches(": row ").count() >= 8, "{text}");
+    assert!(!trj.exists(), "a refused placement wrote a plan");
+}

@@ -34,7 +34,7 @@ impl Picture for ReachMapPlot {
     {
         let planned = self.points.iter().filter(|p| p.1.is_some()).count();
         let title = format!(
-            "Where the block can stand: {} ({} task), {planned} of {} centres plan",
+            "{} ({} task): {planned} of {} block centres plan (green, darker nearer a limit; red: no)",
             self.robot,
             self.task,
             self.points.len()
@@ -43,7 +43,7 @@ impl Picture for ReachMapPlot {
         top.draw(&Text::new(
             title,
             (12, 12),
-            style::bold(style::CAPTION, &INK),
+            style::bold(style::LABEL, &INK),
         ))?;
         let mut zs: Vec<f64> = self.points.iter().map(|p| p.0[2]).collect();
         zs.sort_by(f64::total_cmp);
