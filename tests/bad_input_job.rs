@@ -90,10 +90,9 @@ fn cases() -> Vec<Case> {
             "[path]\ncentre = [0.0, 3.0, 0.3]\n",
             1,
             &[
-                "row 0 (turn 0, edge 0, index 0) failed: iteration budget exhausted",
-                "position error",
-                "out.trj holds only the 0 good rows",
-                "does not pass for a complete plan",
+                "no IK branch can do this job at block centre [0.0, 3.0, 0.3]",
+                "branches 0, 1, 2, 3, 4, 5, 6, 7: row 0 (edge 0, 0 % along): the pose is out of reach",
+                "move the block (--block-centre",
             ],
         ),
         bad_job(
@@ -611,7 +610,7 @@ fn cases() -> Vec<Case> {
 }
 
 #[test]
-fn the_unreachable_block_plan_leaves_a_file_the_strict_reader_rejects() {
+fn an_unreachable_block_is_refused_before_any_file_is_written() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("job.toml"),
@@ -624,11 +623,27 @@ fn the_unreachable_block_plan_leaves_a_file_the_strict_reader_rejects() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    let err = trj::read_file(&dir.path().join("out.trj"), None).unwrap_err();
+    assert!(!dir.path().join("out.trj").exists());
+    // A plan that fails on the way still leaves a file the strict reader rejects (the seed
+    // profile plans from its own guess, without the search).
+    let out = Command::new(DEBURR)
+        .args([
+            "plan",
+            "--config",
+            "job.toml",
+            "--profile",
+            "seed",
+            "--out",
+            "seed.trj",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = trj::read_file(&dir.path().join("seed.trj"), None).unwrap_err();
     let message = err.to_string();
     assert!(
-        message.contains("line 1")
-            && message.contains("the header says 1600 points but the file has 0 rows"),
+        message.contains("the header says 1600 points but the file has"),
         "{message}"
     );
 }

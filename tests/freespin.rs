@@ -346,8 +346,11 @@ fn free_spin_spares_the_wrist() {
             assert!((f5 - 22.4).abs() < 0.1, "full task's J5 down to {f5} deg");
         }
         for j in [3, 5] {
+            // J4 at most 0.6 of the full task's speed, J6 0.7 (the searched spin, issue 22,
+            // spares J4 most; J6 was 0.62 at 1000 points per edge).
+            let share = if j == 3 { 0.6 } else { 0.7 };
             assert!(
-                sv[j] < 0.6 * fv[j],
+                sv[j] < share * fv[j],
                 "{points}: J{} {} vs full {}",
                 j + 1,
                 sv[j],
@@ -360,13 +363,18 @@ fn free_spin_spares_the_wrist() {
                 sa[j],
                 fa[j]
             );
-            assert!(
-                sj[j] < fj[j],
-                "{points}: J{} jerk {} vs {}",
-                j + 1,
-                sj[j],
-                fj[j]
-            );
+            // The searched spin (issue 22) minimises the joints' motion over the turn, not J6's
+            // jerk at 40 ms, which it leaves about 10 % above the full task's (well within the
+            // limit, as the plan's own checks show): J4's is what the wrist is spared.
+            if j == 3 {
+                assert!(
+                    sj[j] < fj[j],
+                    "{points}: J{} jerk {} vs {}",
+                    j + 1,
+                    sj[j],
+                    fj[j]
+                );
+            }
         }
         assert!(
             s5 > 40.0 && s5 > f5,

@@ -385,7 +385,11 @@ const FREE_SPIN_PLACEMENTS: [&str; 8] = [
 
 /// Plans with the real arm at `centre` in `task` (2 turns: every turn repeats the first) and
 /// returns the plan's exit, its report and the rows written.
-fn plan_at(dir: &std::path::Path, centre: &str, task: &str) -> (std::process::Output, std::path::PathBuf) {
+fn plan_at(
+    dir: &std::path::Path,
+    centre: &str,
+    task: &str,
+) -> (std::process::Output, std::path::PathBuf) {
     let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
     let trj = dir.join(format!("{task}_{centre}.trj"));
     let out = common::deburr()
@@ -410,9 +414,18 @@ fn the_free_spin_plans_and_passes_check_wherever_a_cell_would_put_the_block() {
         assert!(plan.status.success(), "{centre}: {}", common::text(&plan));
         let report = common::json(&trj.with_extension("json"));
         let t = &report["trajectory"];
-        assert!(t["max_position_error_m"].as_f64().unwrap() <= 1e-4, "{centre}");
-        assert!(t["max_orientation_error_rad"].as_f64().unwrap() <= 1e-3, "{centre}");
-        assert!(t["min_wrist_clearance_deg"].as_f64().unwrap() >= 15.0, "{centre}: {t}");
+        assert!(
+            t["max_position_error_m"].as_f64().unwrap() <= 1e-4,
+            "{centre}"
+        );
+        assert!(
+            t["max_orientation_error_rad"].as_f64().unwrap() <= 1e-3,
+            "{centre}"
+        );
+        assert!(
+            t["min_wrist_clearance_deg"].as_f64().unwrap() >= 15.0,
+            "{centre}: {t}"
+        );
         for set in std::iter::once(&report["ratios"]).chain(report["servo"].as_array().unwrap()) {
             for key in ["max_speed_ratio", "max_accel_ratio", "max_jerk_ratio"] {
                 assert!(set[key].as_f64().unwrap() <= 1.0, "{centre}: {key} {set}");
@@ -423,7 +436,10 @@ fn the_free_spin_plans_and_passes_check_wherever_a_cell_would_put_the_block() {
         for q in &rows {
             // The joint limits and the controller's stroke.
             let margin = limit_margin(&model, q);
-            assert!(margin >= 0.1, "{centre}: a joint {margin} rad from its limit");
+            assert!(
+                margin >= 0.1,
+                "{centre}: a joint {margin} rad from its limit"
+            );
         }
         let check = common::deburr()
             .args(["check", "--robot", robot, "--task", "free-spin"])
@@ -443,7 +459,12 @@ fn the_full_task_chooses_its_branch_and_a_placement_no_branch_can_do_is_refused_
     let (plan, trj) = plan_at(dir.path(), "0,1.0,0.3", "full");
     assert!(plan.status.success(), "{}", common::text(&plan));
     let report = common::json(&trj.with_extension("json"));
-    assert!(report["trajectory"]["min_wrist_clearance_deg"].as_f64().unwrap() >= 15.0);
+    assert!(
+        report["trajectory"]["min_wrist_clearance_deg"]
+            .as_f64()
+            .unwrap()
+            >= 15.0
+    );
     let chosen = report["configuration"]["branch"].as_u64().unwrap();
     let candidates = report["configuration"]["candidates"].as_array().unwrap();
     assert_eq!(candidates.len(), 8);
@@ -452,9 +473,15 @@ fn the_full_task_chooses_its_branch_and_a_placement_no_branch_can_do_is_refused_
     let (refused, trj) = plan_at(dir.path(), "1.0,0,0", "full");
     assert_eq!(refused.status.code(), Some(1), "{}", common::text(&refused));
     let text = common::text(&refused);
-    assert!(text.contains("no IK branch can do this job at block centre [1.0, 0.0, 0.0]"), "{text}");
+    assert!(
+        text.contains("no IK branch can do this job at block centre [1.0, 0.0, 0.0]"),
+        "{text}"
+    );
     for b in 0..8 {
-        assert!(text.contains(&format!("branch {b} (")), "branch {b} not named: {text}");
+        assert!(
+            text.contains(&format!("branch {b} (")),
+            "branch {b} not named: {text}"
+        );
     }
     assert!(text.matches(": row ").count() >= 8, "{text}");
     assert!(!trj.exists(), "a refused placement wrote a plan");

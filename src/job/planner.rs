@@ -8,7 +8,7 @@ use super::path::{BlockPath, PathKey, RowPlace, Spacing};
 use super::setting::InvalidValue;
 use super::timing::Timing;
 use super::turn_table::TurnTargets;
-use crate::kinematics::reach::{reach_warm, LastEvaluation};
+use crate::kinematics::reach::{reach, reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
     forward, task_errors, Joints, Prediction, ReachConfig, ReachOutcome, ReachStatus, RobotModel,
@@ -392,16 +392,37 @@ impl<'m> Planner<'m> {
             self.closed_turn = find_closed_turn(self.model, &self.job);
             return self;
         }
+        // One turn planned from the search's start: where the next turn's start would be
+        // reached from its last row is the closure.
         let approach = self.job.first_guess();
-        let mut warm = WarmStart::new(warm_start_for(self.rows_reach.task), approach);
+        let mut turn = self.clone();
+        let rows = self.job.path.rows_per_turn();
+        let mut last = None;
+        let mut first = None;
+        for _ in 0..rows {
+            match turn.next() {
+                Some(r) if r.is_good() => {
+                    first.get_or_insert(r.outcome.joints);
+                    last = Some(r.outcome.joints);
+                }
+                _ => return self,
+            }
+        }
+        let (Some(first), Some(last)) = (first, last) else {
+            return self;
+        };
         let target = self.targets.target(&self.job.path, 0);
-        let (first, _) = warm.reach(self.model, &self.rows_reach, self.polish.as_ref(), &target);
-        if first.status == ReachStatus::Converged {
+        let warm_reach = reach(self.model, &self.rows_reach, &target, &last);
+        let again = match self.polish.as_ref() {
+            Some(polish) => reach(self.model, polish, &target, &warm_reach.joints),
+            None => warm_reach,
+        };
+        if again.status == ReachStatus::Converged {
             self.closed_turn = Some(ClosedTurn {
                 approach,
-                start: first.joints,
-                closure_rad: (first.joints - approach).amax(),
-                search_turns: 0,
+                start: first,
+                closure_rad: (again.joints - first).amax(),
+                search_turns: 1,
             });
         }
         self

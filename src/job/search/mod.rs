@@ -7,18 +7,18 @@
 //! The walk found is smoothed into the path's [`SpinProfile`] and checked again, finely, before
 //! the planner's reach follows it row by row. Every turn repeats it, so 40 turns cost one.
 
+mod refine;
 mod walk;
 
 use super::path::{BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use super::planner::{JobSpec, Profile};
 use crate::kinematics::{
-    reach, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, Joints, ReachConfig, ReachStatus,
-    RobotModel, TaskMode, JOINTS,
+    reach, Branch, ClosedForm, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS,
 };
+use refine::{check_branch, smoothed_track, Checked, SMOOTHING_PASSES};
 use serde::Serialize;
-use std::f64::consts::PI;
 use std::sync::Mutex;
-use walk::{judge, lifts, margin_of, step_cost, walk, Layers, Node};
+use walk::{judge, lifts, walk, Layers, Node, StepBounds};
 
 /// Layers of the search per edge (one per spin knot).
 pub const LAYERS_PER_EDGE: usize = SPIN_KNOTS_PER_EDGE;
@@ -39,6 +39,8 @@ const SOFT_WRIST_DEG: f64 = 30.0;
 /// The share of a joint's speed a step may ask at the job's mean pace (the ramps of the timing
 /// law run faster than the mean; the stops and the override need the rest).
 const SPEED_SHARE: f64 = 0.5;
+/// The smallest step, radians a layer, the search refuses as too fast (a jump, not a speed).
+const MIN_HARD_STEP_RAD: f64 = 0.4;
 /// Weight of the penalties against the motion cost (speed ratio squared a layer).
 const PENALTY_WEIGHT: f64 = 10.0;
 /// Points per edge of the final check of the smoothed track.
@@ -185,6 +187,8 @@ pub struct Configuration {
     pub min_wrist_deg: f64,
     /// Every candidate, chosen or not, with its figures or its failure.
     pub candidates: Vec<Candidate>,
+    /// Whether the job's guess, reached at the first row, lands on the chosen start.
+    pub guess_agrees: bool,
 }
 
 /// Why no configuration can do a job: every candidate's failure.
@@ -194,7 +198,7 @@ pub enum NoConfiguration {
     #[error("{0}")]
     NoClosedForm(String),
     /// Every branch fails somewhere on the turn.
-    #[error("no IK branch{} can do this job at block centre {centre:?}: {}", if *.free_spin { " and no spin" } else { "" }, .candidates.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("; "))]
+    #[error("no IK branch{} can do this job at block centre {centre:?}: {}", if *.free_spin { " and no spin" } else { "" }, grouped_failures(.candidates))]
     Unreachable {
         /// The block's centre, metres.
         centre: [f64; 3],
@@ -203,6 +207,32 @@ pub enum NoConfiguration {
         /// Every candidate's failure.
         candidates: Vec<Candidate>,
     },
+}
+
+/// The candidates' failures, those that fail alike named together: `branches 0, 1: row 3 ...`.
+fn grouped_failures(candidates: &[Candidate]) -> String {
+    let mut groups: Vec<(String, Vec<u8>)> = Vec::new();
+    for c in candidates {
+        let Some(f) = &c.failure else { continue };
+        let text = f.to_string();
+        match groups.iter_mut().find(|(t, _)| *t == text) {
+            Some((_, branches)) => branches.push(c.branch),
+            None => groups.push((text, vec![c.branch])),
+        }
+    }
+    groups
+        .iter()
+        .map(|(text, branches)| {
+            let names: Vec<String> = branches.iter().map(u8::to_string).collect();
+            let kind = if branches.len() == 1 {
+                "branch"
+            } else {
+                "branches"
+            };
+            format!("{kind} {}: {text}", names.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Layer `l`'s place on the turn: (edge, fraction of its arc).
@@ -220,128 +250,6 @@ fn row_near(job: &JobSpec, e: u32, u: f64) -> u64 {
     e as u64 * n + ((u * n as f64).round() as u64).min(n - 1)
 }
 
-/// The spins of a closed walk (radians, one a layer, each within a few samples of the one
-/// before) as tracks, smoothed by `passes` of a periodic [1 2 1] / 4 filter of their periodic
-/// part: the whole turns they wind, and the knots.
-fn smoothed_track(spins_rad: &[f64], passes: usize) -> SpinProfile {
-    let n = spins_rad.len();
-    let mut unwrapped = Vec::with_capacity(n);
-    unwrapped.push(spins_rad[0]);
-    for l in 1..n {
-        let prev = unwrapped[l - 1];
-        unwrapped.push(prev + wrap_pi(spins_rad[l] - prev));
-    }
-    let end = unwrapped[n - 1] + wrap_pi(spins_rad[0] - unwrapped[n - 1]);
-    let winding = ((end - unwrapped[0]) / (2.0 * PI)).round() as i32;
-    let ramp = winding as f64 * 2.0 * PI / n as f64;
-    let mut s: Vec<f64> = unwrapped
-        .iter()
-        .enumerate()
-        .map(|(l, v)| v - ramp * l as f64)
-        .collect();
-    for _ in 0..passes {
-        let prev = s.clone();
-        for i in 0..n {
-            s[i] = 0.25 * prev[(i + n - 1) % n] + 0.5 * prev[i] + 0.25 * prev[(i + 1) % n];
-        }
-    }
-    let mut knots = [0.0; 4 * SPIN_KNOTS_PER_EDGE];
-    knots.copy_from_slice(&s);
-    SpinProfile::from_knots(knots, winding)
-}
-
-/// Filter passes tried on a walk's spins, smoothest first: the smoothest track that still
-/// passes the fine check is kept (a smoother spin asks less acceleration and jerk of the wrist).
-const SMOOTHING_PASSES: [usize; 4] = [64, 16, 4, 0];
-
-/// What the fine check of a branch's track found: its start, margin and wrist clearance.
-struct Checked {
-    start: Joints,
-    min_margin: f64,
-    min_wrist_deg: f64,
-}
-
-/// Walks the branch along `path` (its spin track applied) at [`CHECK_POINTS_PER_EDGE`] points
-/// per edge from `start` (the walk's first joints), following each joint continuously, and
-/// checks the margins, the wrist, the speed bound and that the turn closes.
-fn check_branch(
-    model: &RobotModel,
-    ik: &ClosedForm,
-    job: &JobSpec,
-    path: &BlockPath,
-    branch: Branch,
-    start: &Joints,
-    bound: &Joints,
-) -> Result<Checked, Failure> {
-    let per_edge = CHECK_POINTS_PER_EDGE;
-    let total = 4 * per_edge;
-    let at = |i: usize| {
-        (
-            (i % total / per_edge) as u32,
-            (i % per_edge) as f64 / per_edge as f64,
-        )
-    };
-    let fail = |i: usize, refusal: Refusal| {
-        let (e, u) = at(i);
-        Failure {
-            edge: e,
-            fraction: u,
-            row: row_near(job, e, u),
-            refusal,
-        }
-    };
-    let fine_bound = bound * (LAYERS_PER_EDGE as f64 / per_edge as f64);
-    let mut prev: Option<Joints> = None;
-    let mut min_wrist = f64::INFINITY;
-    let mut min_margin = f64::INFINITY;
-    for i in 0..=total {
-        let (e, u) = at(i);
-        let t = path.target_on_edge(e, u);
-        let Some(q) = ik.solve(&t.rotation, &t.position, branch) else {
-            return Err(fail(i, Refusal::OutOfReach));
-        };
-        let q = match prev {
-            Some(p) => {
-                let q = p + Joints::from_fn(|j, _| wrap_pi(q[j] - p[j]));
-                if let Err(r) = step_cost(&p, &q, &fine_bound) {
-                    return Err(fail(i, r));
-                }
-                q
-            }
-            None => *start + Joints::from_fn(|j, _| wrap_pi(q[j] - start[j])),
-        };
-        if let Err(r) = judge(model, &q) {
-            return Err(fail(i, r));
-        }
-        min_wrist = min_wrist.min(wrist_clearance_rad(&q).to_degrees());
-        min_margin = min_margin.min(margin_of(model, &q).0);
-        if i == total {
-            // A closed turn ends where it began (no joint winds a whole turn).
-            let first = *start + Joints::from_fn(|j, _| wrap_pi(q[j] - start[j]));
-            if let Some(j) = (0..JOINTS).find(|&j| (q[j] - first[j]).abs() > 1e-6) {
-                return Err(fail(
-                    0,
-                    Refusal::SweepsTooFar {
-                        joint: j,
-                        sweep_rad: (q[j] - first[j]).abs(),
-                    },
-                ));
-            }
-        }
-        prev = Some(q);
-    }
-    // The start itself, as the closed form gives it at the spun first target.
-    let t = path.target_on_edge(0, 0.0);
-    let q0 = ik
-        .solve(&t.rotation, &t.position, branch)
-        .ok_or_else(|| fail(0, Refusal::OutOfReach))?;
-    Ok(Checked {
-        start: *start + Joints::from_fn(|j, _| wrap_pi(q0[j] - start[j])),
-        min_margin,
-        min_wrist_deg: min_wrist,
-    })
-}
-
 /// The search for `job` on `model`: the chosen configuration, or every candidate's failure.
 /// The job's `initial_guess`, refined by a reach, breaks ties (a branch's lifts, equal costs).
 pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConfiguration> {
@@ -354,19 +262,23 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
     let layers_count = 4 * LAYERS_PER_EDGE;
     // A step from one layer to the next at the job's mean pace.
     let layer_time = job.path.points_per_edge as f64 * job.dt / LAYERS_PER_EDGE as f64;
-    let bound = model.max_speeds() * (SPEED_SHARE * layer_time);
+    let share = model.max_speeds() * (SPEED_SHARE * layer_time);
+    // Steps are refused only where they jump (a job too fast for its dt is the plan's to
+    // refuse, with its timing); their cost stays the share of the speed.
+    let bound = StepBounds {
+        cost: share,
+        hard: share.map(|b| b.max(MIN_HARD_STEP_RAD)),
+    };
     let guess = {
         let full = ReachConfig {
             task: TaskMode::Full,
             ..job.reach
         };
         let out = reach(model, &full, &path.target(0), &job.initial_guess);
-        if out.status == ReachStatus::Converged {
-            out.joints
-        } else {
-            job.initial_guess
-        }
+        (out.status == ReachStatus::Converged).then_some(out.joints)
     };
+    let guess_on_path = guess.is_some();
+    let guess = guess.unwrap_or(job.initial_guess);
     let spins = if free_spin { SPINS } else { 1 };
     let spin_of = |k: usize| {
         if free_spin {
@@ -531,6 +443,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
     }
     match best {
         Some((_, checked, spin, branch)) => Ok(Configuration {
+            guess_agrees: guess_on_path && (checked.start - guess).amax() < 1e-2,
             branch: branch.index() as u8,
             start_rad: std::array::from_fn(|i| checked.start[i]),
             spin,
@@ -557,7 +470,13 @@ impl JobSpec {
         }
         match search_cached(model, self) {
             Ok(c) => JobSpec {
-                searched_start: Some(Joints::from(c.start_rad)),
+                // Where the job's own guess lies on the chosen branch and lifts (its reach lands
+                // on the search's start), the first row starts from the guess as it always did.
+                searched_start: Some(if c.guess_agrees {
+                    self.initial_guess
+                } else {
+                    Joints::from(c.start_rad)
+                }),
                 path: BlockPath {
                     spin: c.spin,
                     ..self.path

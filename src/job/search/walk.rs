@@ -97,17 +97,43 @@ pub(super) fn lifts(model: &RobotModel, q: &Joints, mut each: impl FnMut(Joints)
     }
 }
 
+/// Weights of each joint's step in the cost, all alike: weighting the wrist's J4 and J6 2 and 3
+/// times was tried, and the spin it chose at [0, 1.3, -0.3] asked J4 1.28 x its jerk limit.
+const WRIST_DAMPING: [f64; JOINTS] = [1.0; JOINTS];
+
+/// The steps of one layer (or fine check point) to the next: what a joint's step is measured
+/// against in the cost (its share of the speed at the job's pace), and the step refused.
+#[derive(Clone, Copy)]
+pub(super) struct StepBounds {
+    /// Radians a step, per joint, that cost 1.
+    pub(super) cost: Joints,
+    /// Radians a step, per joint, above which a step is refused.
+    pub(super) hard: Joints,
+}
+
+impl StepBounds {
+    /// The same bounds for steps `factor` as long.
+    pub(super) fn scaled(&self, factor: f64) -> StepBounds {
+        StepBounds {
+            cost: self.cost * factor,
+            hard: self.hard * factor,
+        }
+    }
+}
+
 /// The cost of a step from `a` to `b` (speed ratio squared, summed over the joints), or the
 /// joint that would be too fast. Lifted joints are compared as they are: a step across a lift
 /// is a full turn, never taken.
-pub(super) fn step_cost(a: &Joints, b: &Joints, bound: &Joints) -> Result<f64, Refusal> {
+pub(super) fn step_cost(a: &Joints, b: &Joints, bounds: &StepBounds) -> Result<f64, Refusal> {
     let mut cost = 0.0;
     for i in 0..JOINTS {
-        let r = (b[i] - a[i]).abs() / bound[i];
-        if r > 1.0 {
+        let step = (b[i] - a[i]).abs();
+        let r = step / bounds.cost[i];
+        let weighted = r * WRIST_DAMPING[i];
+        if step > bounds.hard[i] {
             return Err(Refusal::TooFast { joint: i, ratio: r });
         }
-        cost += r * r;
+        cost += weighted * weighted;
     }
     Ok(cost)
 }
@@ -135,7 +161,7 @@ impl Layers {
 pub(super) fn walk(
     layers: &Layers,
     only: Option<usize>,
-    bound: &Joints,
+    bound: &StepBounds,
     start_cost: impl Fn(&Node) -> f64,
 ) -> Result<(f64, Vec<usize>), (usize, Refusal)> {
     let count = layers.nodes.len();

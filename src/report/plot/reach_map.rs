@@ -40,11 +40,7 @@ impl Picture for ReachMapPlot {
             self.points.len()
         );
         let (top, body) = root.split_vertically(50);
-        top.draw(&Text::new(
-            title,
-            (12, 12),
-            style::bold(style::LABEL, &INK),
-        ))?;
+        top.draw(&Text::new(title, (12, 12), style::bold(style::LABEL, &INK)))?;
         let mut zs: Vec<f64> = self.points.iter().map(|p| p.0[2]).collect();
         zs.sort_by(f64::total_cmp);
         zs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
