@@ -350,27 +350,14 @@ fn a_failing_plan_names_the_row_and_keeps_the_good_rows() {
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+    // The branch search (issue 22) sees the narrowed J1 before any row is solved: the plan is
+    // refused, naming the joint, and writes nothing.
+    let _ = first_bad;
     assert!(
-        stderr.contains(&format!("row {first_bad} ")) && stderr.contains("outside joint limits"),
-        "expected row {first_bad} outside joint limits: {stderr}"
+        stderr.contains("no IK branch can do this job") && stderr.contains("J1 "),
+        "expected the narrowed J1 named: {stderr}"
     );
-    let cut_text = std::fs::read_to_string(dir.path().join("cut.trj")).unwrap();
-    let good_text = std::fs::read_to_string(dir.path().join("good.trj")).unwrap();
-    let cut_lines: Vec<&str> = cut_text.lines().collect();
-    let good_lines: Vec<&str> = good_text.lines().collect();
-    assert_eq!(
-        cut_lines[0], good_lines[0],
-        "the header keeps the job's row count"
-    );
-    assert_eq!(
-        cut_lines.len(),
-        1 + first_bad,
-        "rows up to the last good one"
-    );
-    assert_eq!(&cut_lines[1..], &good_lines[1..=first_bad]);
-    // A reader does not take it for a complete plan.
-    let err = trj::read_file(&dir.path().join("cut.trj"), None).unwrap_err();
-    assert!(err.to_string().contains("header says 1600 points"), "{err}");
+    assert!(!dir.path().join("cut.trj").exists());
 }
 
 /// Rows within the model's limits, 1 to 40 of them.
