@@ -339,20 +339,20 @@ const FOUR_TURNS: Job = Job {
     robot: None,
 };
 
-// The real M-16iB/20 at 40 ms per row: J4's cruise is over the assumed jerk limit whatever the
-// ramps (motion's finding; `deburr plan` exits 1 on it). A cell would plan it at 60 ms per row,
-// which keeps the tool on the same path at 2/3 of the speed.
+// The real M-16iB/20 at the mission's 40 ms per row, in the branch the search chooses (issue 22;
+// the start guess's branch took J5 within 7 deg of the wrist singularity and J4's cruise over
+// the assumed jerk limit, so these jobs used to run at 60 ms per row).
 const M16IB20_ONE_TURN: Job = Job {
     turns: "1",
     points: "100",
-    dt: "0.06",
+    dt: "0.04",
     robot: Some(M16IB20),
 };
 
 const M16IB20_FOUR_TURNS: Job = Job {
     turns: "4",
     points: "100",
-    dt: "0.06",
+    dt: "0.04",
     robot: Some(M16IB20),
 };
 
@@ -370,7 +370,7 @@ fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
 }
 
 #[test]
-fn the_real_m16ib20_one_turn_at_60_ms_rows_through_the_emulator_at_8_ms() {
+fn the_real_m16ib20_one_turn_at_40_ms_rows_through_the_emulator_at_8_ms() {
     clean("link_ctl_m20", M16IB20_ONE_TURN, "8");
 }
 
@@ -387,7 +387,7 @@ fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
 }
 
 #[test]
-fn the_real_m16ib20_one_turn_at_60_ms_rows_through_the_emulator_at_4_ms() {
+fn the_real_m16ib20_one_turn_at_40_ms_rows_through_the_emulator_at_4_ms() {
     clean("link_ctl_m20_4", M16IB20_ONE_TURN, "4");
 }
 

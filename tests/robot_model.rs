@@ -250,42 +250,33 @@ fn print_corner_one_branches() {
 }
 
 #[test]
-fn the_start_guess_is_the_branch_that_keeps_farthest_from_the_limits() {
+fn the_search_not_the_start_guess_chooses_the_branch() {
+    // The model's start guess lands on the branch that was chosen for the seed's placement
+    // by hand (its plan took J5 within 7 deg of the wrist singularity); the search refuses it
+    // and takes another.
     let model = m16ib20();
     let guess = model
         .start_guess
         .expect("the model file carries a start guess");
-    let branches: Vec<(f64, Joints)> = corner_one_solutions(&model)
-        .into_iter()
-        .filter_map(|(_, q)| path_margin(&model, q).map(|m| (m, q)))
-        .collect();
-    assert!(branches.len() >= 2, "{branches:?}");
-    // Branches equal within 1 mrad of margin (J6 a whole turn apart) are one: take the one
-    // with the smallest angles.
-    let top = branches.iter().map(|b| b.0).fold(f64::MIN, f64::max);
-    let (best_margin, best) = branches
-        .iter()
-        .copied()
-        .filter(|b| b.0 > top - 1e-3)
-        .min_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
-        .unwrap();
+    let job = JobSpec {
+        initial_guess: guess,
+        ..JobSpec::default()
+    };
+    let chosen = deburr::job::search(&model, &job).unwrap();
     let target = BlockPath::default().target(0);
     let from_guess = reach(&model, &ReachConfig::default(), &target, &guess);
     assert_eq!(from_guess.status, ReachStatus::Converged);
-    assert!(
-        (from_guess.joints - best).norm() < 1e-2,
-        "the guess converges to {:?}; the branch that keeps farthest from the limits over the path is {:?} (margin {best_margin} rad)",
-        from_guess.joints.as_slice(),
-        best.as_slice()
-    );
+    let ik = deburr::kinematics::ClosedForm::of(&model).unwrap();
+    let guess_branch = ik.branch_of(&model, &from_guess.joints).unwrap();
+    let refused = &chosen.candidates[guess_branch.index()];
+    assert!(refused.failure.is_some(), "{refused}");
+    assert_ne!(chosen.branch as usize, guess_branch.index());
+    // Planned from it, every row keeps the margins the search promised.
     let margin = path_margin(&model, guess).unwrap();
+    assert!(margin >= 0.1, "a row comes within {margin} rad of a limit");
     assert!(
-        (margin - best_margin).abs() < 1e-3,
-        "{margin} vs {best_margin}"
-    );
-    assert!(
-        margin > 0.5,
-        "the best branch comes within {margin} rad of a limit"
+        (margin - chosen.min_margin_rad).abs() < 0.05,
+        "{margin} vs {chosen:?}"
     );
 }
 
@@ -477,12 +468,29 @@ fn the_full_task_chooses_its_branch_and_a_placement_no_branch_can_do_is_refused_
         text.contains("no IK branch can do this job at block centre [1.0, 0.0, 0.0]"),
         "{text}"
     );
-    for b in 0..8 {
-        assert!(
-            text.contains(&format!("branch {b} (")),
-            "branch {b} not named: {text}"
-        );
-    }
-    assert!(text.matches(": row ").count() >= 8, "{text}");
+    // Each candidate named once, those failing alike together ("branches 2, 3: row ...").
+    let mut named: Vec<u32> = text
+        .split("; ")
+        .filter_map(|group| {
+            let group = group.split("can do this job at block centre").last()?;
+            let start = group.find("branch")?;
+            let (names, why) = group[start..].split_once(": ")?;
+            assert!(why.starts_with("row "), "{why}");
+            Some(
+                names
+                    .trim_start_matches("branches")
+                    .trim_start_matches("branch")
+                    .to_string(),
+            )
+        })
+        .flat_map(|names| {
+            names
+                .split(',')
+                .map(|n| n.trim().parse::<u32>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    named.sort();
+    assert_eq!(named, (0..8).collect::<Vec<u32>>(), "{text}");
     assert!(!trj.exists(), "a refused placement wrote a plan");
 }

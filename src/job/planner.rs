@@ -381,9 +381,8 @@ impl<'m> Planner<'m> {
         .with_closed_turn()
     }
 
-    /// For the free spin, finds the closed turn every turn will repeat: the searched spin's
-    /// turn closes by construction (each turn starts from the search's start, the spin track is
-    /// periodic), else the free-spin objective's orbit is searched for.
+    /// For the free spin, the closed turn every turn repeats: the searched spin's closes by
+    /// construction (periodic track, same start), else the objective's orbit is searched for.
     fn with_closed_turn(mut self) -> Self {
         if self.job.profile != Profile::Exact || self.job.reach.task != TaskMode::FreeSpin {
             return self;
@@ -392,8 +391,7 @@ impl<'m> Planner<'m> {
             self.closed_turn = find_closed_turn(self.model, &self.job);
             return self;
         }
-        // One turn planned from the search's start: where the next turn's start would be
-        // reached from its last row is the closure.
+        // One turn from the search's start; the closure: the next start reached from its end.
         let approach = self.job.first_guess();
         let mut turn = self.clone();
         let rows = self.job.path.rows_per_turn();

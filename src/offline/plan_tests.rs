@@ -49,9 +49,10 @@ fn an_unreachable_placement_is_refused_before_solving_with_every_candidate() {
         panic!("a block 3 m away was not refused");
     };
     let text = e.to_string();
-    assert_eq!(
-        text.matches("the pose is out of reach").count(),
-        8,
+    assert!(
+        text.contains(
+            "branches 0, 1, 2, 3, 4, 5, 6, 7: row 0 (edge 0, 0 % along): the pose is out of reach"
+        ),
         "{text}"
     );
     assert!(text.contains("block centre [0.0, 3.0, 0.3]"), "{text}");
