@@ -1,8 +1,9 @@
-//! Build script of `deburr`: only tells the foreign-controller tests (tests/foreign_controller.rs)
-//! whether python3 with the iceoryx2 0.10.0 bindings is here, as `cfg(deburr_python_iceoryx2)`,
-//! so that without them those tests are `#[ignore]`d with the reason rather than passed
-//! silently. Under CI (`CI` set) the cfg is always on: .ci/run installs the bindings, and a
-//! missing install then fails the tests instead of hiding them.
+//! Build script of `deburr`: only tells the foreign-controller tests
+//! (tests/stream/foreign_controller.rs) whether python3 with the iceoryx2 0.10.0 bindings is
+//! here, as `cfg(deburr_python_iceoryx2)`, so that without them those tests are `#[ignore]`d
+//! with the reason rather than passed silently. Under CI (`CI` set) the cfg is always on:
+//! .ci/run installs the bindings, and a missing install then fails the tests instead of hiding
+//! them.
 
 use std::process::Command;
 

@@ -24,7 +24,7 @@
 //! | [`offline`] | the offline pipelines: a whole job planned into a `.trj` with its summary; any `.trj` checked |
 //! | [`app`] | the process runners that wire `stream`, `report`, `link` and the I/O: controller (with or without a robot link), streaming planner, the two-process run, the emulator child |
 //!
-//! The arrows (`a -> b`: `a` imports `b`), all one way; `tests/architecture.rs` checks them:
+//! The arrows (`a -> b`: `a` imports `b`), all one way; `tests/cli/architecture.rs` checks them:
 //!
 //! ```text
 //! kinematics   -> (nothing of the project)

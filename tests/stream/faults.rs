@@ -8,7 +8,7 @@
 //! Controllers tick at 2 ms with steps checked over the plan's 40 ms (a dry run 20x faster than
 //! real time).
 
-mod common;
+use crate::common;
 
 use common::observer::Observer;
 use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};

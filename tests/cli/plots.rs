@@ -4,7 +4,7 @@
 //! the series, legends, limit zones and tolerance lines that must be there. Bad input must give
 //! a clear error, exit 1, and leave no picture behind.
 
-mod common;
+use crate::common;
 
 use common::{deburr, World};
 use deburr::job::{JobSpec, Planner};

@@ -2,7 +2,7 @@
 //! real iceoryx2 services: a checked file is streamed row for row; a file with a limit violation,
 //! a too-fast step or a pose off its target is refused before anything is published.
 
-mod common;
+use crate::common;
 
 use common::{json, text, trj_rows, World};
 use deburr::job::Tolerances;

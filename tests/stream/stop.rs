@@ -9,7 +9,7 @@
 //! Controllers tick at 2 or 4 ms with steps checked over the plan's 40 ms (a dry run faster
 //! than real time: each tick is 40 ms of the commanded motion).
 
-mod common;
+use crate::common;
 
 use common::observer::Observer;
 use common::path::distance_to_path;

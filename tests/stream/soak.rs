@@ -2,9 +2,9 @@
 //! controller in it) over real iceoryx2 services, each test in its own iceoryx2 prefix: the
 //! 400-rows-per-turn job at 1, 2 and 4 ms periods passes every check; a robot whose speed limit
 //! the plan exceeds makes the verdict FAIL with a non-zero exit; the real 40 ms runs are
-//! `#[ignore]`d (run them with `cargo test --release --test soak -- --ignored`).
+//! `#[ignore]`d (run them with `cargo test --release --test stream -- --ignored soak::`).
 
-mod common;
+use crate::common;
 
 use common::{json, plan_rows, serial, text, trj_rows, World};
 use std::process::Output;
@@ -192,17 +192,17 @@ fn soak_of_one_turn_is_refused_clearly() {
 }
 
 /// The real job at the real period: 1600 setpoints at 40 ms, about 64 s.
-/// Run with `cargo test --release --test soak -- --ignored`.
+/// Run with `cargo test --release --test stream -- --ignored soak::`.
 #[test]
-#[ignore = "the real 40 ms run takes about 64 s: cargo test --release --test soak -- --ignored"]
+#[ignore = "the real 40 ms run takes about 64 s: cargo test --release --test stream -- --ignored soak::"]
 fn soak_real_40_ms_1600_setpoints() {
     soak_passes("soak40ms1600", 100, "40", Duration::from_secs(180));
 }
 
 /// The long real job: 1000 points per edge, 16000 setpoints at 40 ms, about 11 minutes.
-/// Run with `cargo test --release --test soak -- --ignored`.
+/// Run with `cargo test --release --test stream -- --ignored soak::`.
 #[test]
-#[ignore = "the real 40 ms run of 16000 setpoints takes about 11 minutes: cargo test --release --test soak -- --ignored"]
+#[ignore = "the real 40 ms run of 16000 setpoints takes about 11 minutes: cargo test --release --test stream -- --ignored soak::"]
 fn soak_real_40_ms_16000_setpoints() {
     soak_passes("soak40ms16000", 1000, "40", Duration::from_secs(20 * 60));
 }

@@ -2,7 +2,7 @@
 //! Each case must exit non-zero with a short error that names the place (line, key, flag) and
 //! what would be accepted, and never panic or hang (the shared harness, `common::bad_input`).
 
-mod common;
+use crate::common;
 
 use common::bad_input::{assert_each_is_refused_clearly, case, Case};
 use deburr::job::SEED_GUESS;

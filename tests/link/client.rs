@@ -4,10 +4,9 @@
 //! a second sender; an emulator killed mid-stream; an e-stop; and the refusals before anything
 //! moves (too fast for the robot's tables, too far to approach, no robot).
 
-mod common;
+use crate::common;
 
 use common::stmo::{RobotSim, WaypointJob};
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::{JobSpec, Planner};
 use deburr::kinematics::{Joints, RobotModel};
 use deburr::link::{LinkError, LinkOptions, LinkOutcome, RobotLink};
@@ -17,10 +16,6 @@ use std::net::UdpSocket;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// The tick's allocations are counted: the report's `tick_allocations` must be 0.
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
 

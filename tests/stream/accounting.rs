@@ -4,7 +4,7 @@
 //! (the real `deburr controller`). No seq below 100 may reach the successor unless the operator
 //! says so with `deburr planner --resume-from`.
 
-mod common;
+use crate::common;
 
 use common::observer::Observer;
 use common::{controller, json, plan_rows, serial, text, trj_rows, World};

@@ -8,11 +8,10 @@
 //! `deburr check --task free-spin` compares the tool point and the tool axis and reports the
 //! spin used; a resumed free-spin planner yields bit-identical rows; its rows allocate nothing.
 
-mod common;
+use crate::common;
 
 use common::alloc::allocations_in;
 use common::{json, text};
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner};
 use deburr::kinematics::{forward, reach, ReachConfig, ReachStatus, RobotModel, TaskMode};
 use nalgebra::{Matrix4, Rotation3, Vector3};
@@ -22,9 +21,6 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use std::hint::black_box;
 use std::path::Path;
 use std::process::Command;
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 /// SPEC section 2, row by row: a, d, alpha, limit (+/-), max speed in deg/s.
 const DH: [(f64, f64, f64, f64, f64); 6] = [

@@ -4,7 +4,7 @@
 //! C++ or Python controller would), each test in its own iceoryx2 prefix. The error names both
 //! numbers and points to the contract; nothing reaches the refused controller.
 
-mod common;
+use crate::common;
 
 use common::{text, World};
 use deburr_ipc::iceoryx2::port::subscriber::Subscriber;

@@ -2,7 +2,7 @@
 //! speaks the protocol with fanuc_ucl's packet types (its session, report, record and faults),
 //! and its refusals of bad arguments.
 
-mod common;
+use crate::common;
 
 use common::stmo::{free_robot_address, RobotSim};
 use fanuc_ucl::joints::{JointFormat, JointTemplate};

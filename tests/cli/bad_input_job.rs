@@ -1,11 +1,11 @@
 //! Bad input, part two (issue 4): job values (an unreachable block, a negative radius, NaN, zero
 //! points...) through `--config`, crossed limits in a robot model, replay files, and the
-//! arguments of `planner`, `controller` and `demo`. `tests/bad_input.rs` has the trajectory
+//! arguments of `planner`, `controller` and `demo`. `tests/cli/bad_input.rs` has the trajectory
 //! files, robot models and `plan`/`check` arguments. Each case runs the real binary and must exit
 //! non-zero with a short error naming the input, the place (line, key, flag) and the problem,
 //! never panic or hang, and leave no output file that looks complete.
 
-mod common;
+use crate::common;
 
 use common::bad_input::{assert_each_is_refused_clearly, case, Case};
 use deburr::job::SEED_GUESS;

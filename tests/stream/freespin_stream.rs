@@ -5,7 +5,7 @@
 //! mid-job and restarted resumes where the controller is with the same values (the consumed
 //! stream equals the uninterrupted plan), resuming from the start of its turn.
 
-mod common;
+use crate::common;
 
 use common::observer::Observer;
 use common::{controller, json, planner, serial, text, trj_rows, World};

@@ -4,14 +4,14 @@
 //! FANUC joint format; its start guess against a multi-start solve of the first corner; and the
 //! default path planned with it, inside every limit, through `deburr plan` and `deburr check`.
 
-mod common;
+use crate::common;
 
 use deburr::job::{BlockPath, JobSpec, Planner};
 use deburr::kinematics::{forward, reach, Joints, ReachConfig, ReachStatus, RobotModel, JOINTS};
 use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, Vector3};
 use std::f64::consts::PI;
 
-const M16IB20: &str = include_str!("../deploy/robots/m16ib20.toml");
+const M16IB20: &str = include_str!("../../deploy/robots/m16ib20.toml");
 
 fn m16ib20() -> RobotModel {
     RobotModel::from_toml_str(M16IB20, "deploy/robots/m16ib20.toml").expect("the model parses")

@@ -5,10 +5,9 @@
 //! planner, the sends' outcomes scripted) make no heap allocation once warmed up. A control
 //! allocation inside the same window shows the counter counts.
 
-mod common;
+use crate::common;
 
 use common::alloc::allocations_in;
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
 use deburr::stream::{
@@ -19,9 +18,6 @@ use deburr::stream::{ControllerConfig, ControllerCore, Ending, TickInput};
 use deburr_ipc::{ControllerFeedback, Setpoint};
 use std::collections::VecDeque;
 use std::hint::black_box;
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn job() -> JobSpec {
     JobSpec::default()

@@ -4,7 +4,7 @@
 //! profile equals the MATLAB/Octave output byte for byte; a failing plan says which row failed and
 //! keeps the good rows; the `.trj` writer and reader round-trip.
 
-mod common;
+use crate::common;
 
 use common::path::rotation_angle;
 use deburr::job::{trajectory_stats, BlockPath, JobSpec, PathCheck, Tolerances};

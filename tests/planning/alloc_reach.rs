@@ -3,18 +3,12 @@
 //! planner's `next()` make no heap allocation once constructed and warmed up. A control check
 //! allocates inside the same window, so the counter is seen to count.
 
-mod common;
+use crate::common;
 
 use common::alloc::allocations_in;
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner, Profile};
 use deburr::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode};
 use std::hint::black_box;
-
-/// The library's counting allocator, the one the binary installs (it counts per thread, so each
-/// test counts only its own work).
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 #[test]
 fn the_counter_counts() {

@@ -8,9 +8,9 @@
 //!
 //! CI runs one turn at 8 and 4 ms, the real M-16iB/20 at 8 and 4 ms, lost statuses, a plan
 //! too fast for the robot, an emulator killed mid-job; the four-turn runs are `#[ignore]`d for
-//! time (run them with `cargo test --test link_controller -- --ignored`).
+//! time (run them with `cargo test --test link -- --ignored controller::`).
 
-mod common;
+use crate::common;
 
 use common::path::distance_to_path;
 use common::stmo::{RobotSim, SimEnd};

@@ -1,7 +1,7 @@
 //! Streaming between real processes over real iceoryx2 services: the built binary twice, each
 //! test in its own iceoryx2 prefix.
 
-mod common;
+use crate::common;
 
 use common::{json, plan_rows, text, trj_rows, unless_given, World};
 use std::time::Duration;

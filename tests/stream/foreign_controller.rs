@@ -4,7 +4,7 @@
 //! iceoryx2 prefix. Without python3 and the iceoryx2 0.10.0 module these tests are ignored
 //! (build.rs probes; CI installs the module and always runs them).
 
-mod common;
+use crate::common;
 
 use common::{text, trj_rows, World};
 use std::path::{Path, PathBuf};

@@ -5,11 +5,10 @@
 //! reported; and a stop from full scale, driven by the jerk-limited time scale through the
 //! servo-rate interpolator, stays within the limits and on the path, allocating nothing.
 
-mod common;
+use crate::common;
 
 use common::alloc::allocations_in;
 use common::path::rotation_angle;
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::{BlockPath, JobSpec, Planner, Spacing};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::motion::{
@@ -20,9 +19,6 @@ use deburr::trj;
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output};
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 const DEBURR: &str = env!("CARGO_BIN_EXE_deburr");
 const DT: f64 = 0.04;

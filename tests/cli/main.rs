@@ -1,0 +1,15 @@
+//! The command line and the shipped files through the real binary: `deburr plan` and `check`,
+//! bad input of every kind, the job config, the pictures of `deburr plot`, `deploy/`, and the
+//! layout's rules read from the sources. One test binary for the area (each module was a binary
+//! of its own).
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod architecture;
+mod bad_input;
+mod bad_input_job;
+mod config;
+mod deploy;
+mod plan_cli;
+mod plots;
