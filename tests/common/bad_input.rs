@@ -3,10 +3,11 @@
 //! fragment, in one short `error:` line; never panic or hang; and leave no output that looks
 //! complete (a named output is absent, or refused by the strict reader) and no `.partial` file.
 
+use super::Proc;
 use deburr::trj;
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 /// Every case fails while checking its input, long before this.
 pub const HANG: Duration = Duration::from_secs(30);
@@ -77,27 +78,18 @@ impl Case {
         for (name, bytes) in &self.files {
             std::fs::write(dir.join(name), bytes).unwrap();
         }
-        let mut child = Command::new(env!("CARGO_BIN_EXE_deburr"))
-            .args(&self.args)
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_deburr"));
+        cmd.args(&self.args)
             .current_dir(dir)
             .env_remove("RUST_BACKTRACE")
-            .env("DEBURR_IOX_PREFIX", format!("dbbad{}_", std::process::id()))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let start = Instant::now();
-        while child.try_wait().unwrap().is_none() {
-            if start.elapsed() > HANG {
-                let _ = child.kill();
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let out = child.wait_with_output().unwrap();
+            .env("DEBURR_IOX_PREFIX", format!("dbbad{}_", std::process::id()));
+        let (out, hung) = match Proc::spawn(cmd).wait_at_most(HANG) {
+            Ok(out) => (out, false),
+            Err(out) => (out, true),
+        };
         let stderr = String::from_utf8_lossy(&out.stderr);
         let mut problems = Vec::new();
-        if start.elapsed() > HANG {
+        if hung {
             problems.push(format!("it hung (killed after {HANG:?})"));
         }
         if out.status.code() != Some(self.code) {

@@ -12,9 +12,11 @@ pub mod observer;
 pub mod path;
 pub mod stmo;
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -149,23 +151,101 @@ impl World {
         c
     }
 
-    /// Spawns a command with its output captured, killed and reaped when the guard drops.
-    pub fn spawn(&self, mut cmd: Command) -> Proc {
-        let child = cmd
+    /// Spawns a command with its output captured as it comes (see [`Proc::wait_stderr`]),
+    /// killed and reaped when the guard drops.
+    pub fn spawn(&self, cmd: Command) -> Proc {
+        Proc::spawn(cmd)
+    }
+}
+
+/// How often [`poll_until`] looks again.
+const POLL: Duration = Duration::from_millis(2);
+
+/// The first `Some` of `probe`, asked every 2 ms until `timeout` has passed (then `None`): the
+/// one way the tests wait for something they observe (a feedback, a line, a service, an exit).
+pub fn poll_until<T>(timeout: Duration, mut probe: impl FnMut() -> Option<T>) -> Option<T> {
+    let since = Instant::now();
+    loop {
+        if let Some(v) = probe() {
+            return Some(v);
+        }
+        if since.elapsed() > timeout {
+            return None;
+        }
+        std::thread::sleep(POLL);
+    }
+}
+
+/// What a child has written to one of its pipes so far, read by a thread of its own.
+#[derive(Clone, Default)]
+pub struct Captured(Arc<Mutex<Vec<u8>>>);
+
+impl Captured {
+    /// Reads `pipe` to its end into a new buffer; the handle ends with the pipe.
+    fn read(mut pipe: impl Read + Send + 'static) -> (Captured, JoinHandle<()>) {
+        let captured = Captured::default();
+        let buffer = captured.clone();
+        let reader = std::thread::spawn(move || {
+            let mut chunk = [0u8; 4096];
+            while let Ok(n) = pipe.read(&mut chunk) {
+                if n == 0 {
+                    break;
+                }
+                buffer.0.lock().unwrap().extend_from_slice(&chunk[..n]);
+            }
+        });
+        (captured, reader)
+    }
+
+    /// Everything so far, as text.
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.0.lock().unwrap()).into_owned()
+    }
+
+    /// The first complete line so far that starts with `prefix`.
+    pub fn line(&self, prefix: &str) -> Option<String> {
+        let text = self.text();
+        let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+        complete
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .map(str::to_string)
+    }
+
+    fn take(&self) -> Vec<u8> {
+        std::mem::take(&mut self.0.lock().unwrap())
+    }
+}
+
+/// A child process whose stdout and stderr are read as they come, killed and reaped if the
+/// test ends early.
+pub struct Proc {
+    child: Option<Child>,
+    /// Its stdout so far.
+    pub stdout: Captured,
+    /// Its stderr so far.
+    pub stderr: Captured,
+    readers: Vec<JoinHandle<()>>,
+}
+
+impl Proc {
+    /// Spawns `cmd` with both pipes read by threads of their own.
+    pub fn spawn(mut cmd: Command) -> Proc {
+        let mut child = cmd
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("spawn deburr");
-        Proc { child: Some(child) }
+        let (stdout, out_reader) = Captured::read(child.stdout.take().expect("piped"));
+        let (stderr, err_reader) = Captured::read(child.stderr.take().expect("piped"));
+        Proc {
+            child: Some(child),
+            stdout,
+            stderr,
+            readers: vec![out_reader, err_reader],
+        }
     }
-}
 
-/// A child process that is killed and reaped if the test ends early.
-pub struct Proc {
-    child: Option<Child>,
-}
-
-impl Proc {
     /// The process id.
     pub fn pid(&self) -> u32 {
         self.child.as_ref().expect("running").id()
@@ -179,24 +259,68 @@ impl Proc {
         }
     }
 
+    /// Waits at most `timeout` for a stderr line containing `needle` (a process saying it is
+    /// ready, waiting, or somewhere); fails the test with the output so far past that.
+    pub fn wait_stderr(&self, needle: &str, timeout: Duration) {
+        let seen = poll_until(timeout, || {
+            self.stderr.text().contains(needle).then_some(())
+        });
+        assert!(
+            seen.is_some(),
+            "no `{needle}` on stderr within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
+            self.stdout.text(),
+            self.stderr.text()
+        );
+    }
+
+    /// Waits at most `timeout` for the first stdout line starting with `prefix`; fails the test
+    /// with the output so far past that.
+    pub fn wait_line(&self, prefix: &str, timeout: Duration) -> String {
+        poll_until(timeout, || self.stdout.line(prefix)).unwrap_or_else(|| {
+            panic!(
+                "no stdout line `{prefix}` within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
+                self.stdout.text(),
+                self.stderr.text()
+            )
+        })
+    }
+
     /// Waits at most `timeout` for the process to end; kills it past that and panics.
-    pub fn wait(mut self, timeout: Duration) -> Output {
+    pub fn wait(self, timeout: Duration) -> Output {
+        self.wait_at_most(timeout).unwrap_or_else(|out| {
+            panic!(
+                "process did not end within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            )
+        })
+    }
+
+    /// Waits at most `timeout` for the process to end: its output, or (`Err`) what it wrote
+    /// before it was killed for taking longer.
+    pub fn wait_at_most(mut self, timeout: Duration) -> Result<Output, Output> {
         let mut child = self.child.take().expect("running");
-        let start = Instant::now();
-        loop {
-            if let Ok(Some(_)) = child.try_wait() {
-                return child.wait_with_output().expect("output");
-            }
-            if start.elapsed() > timeout {
+        let ended = poll_until(timeout, || child.try_wait().expect("try_wait"));
+        let status = match ended {
+            Some(status) => status,
+            None => {
                 let _ = child.kill();
-                let out = child.wait_with_output().expect("output");
-                panic!(
-                    "process did not end within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
-                    String::from_utf8_lossy(&out.stdout),
-                    String::from_utf8_lossy(&out.stderr)
-                );
+                child.wait().expect("reaped")
             }
-            std::thread::sleep(Duration::from_millis(20));
+        };
+        // The pipes end with the process (and any child it left holding them).
+        for reader in self.readers.drain(..) {
+            reader.join().expect("pipe reader");
+        }
+        let out = Output {
+            status,
+            stdout: self.stdout.take(),
+            stderr: self.stderr.take(),
+        };
+        if ended.is_some() {
+            Ok(out)
+        } else {
+            Err(out)
         }
     }
 }

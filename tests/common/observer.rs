@@ -1,13 +1,13 @@
 //! The tests' own reader of a controller's feedback, in a world's iceoryx2 prefix: what a
 //! process test watches to know where the controller is before it kills, stops or feeds.
 
-use super::World;
+use super::{poll_until, World};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{
     build_config, create_node, open_feedback_service, ControllerFeedback, FeedbackSubscriber,
     IpcService, Namespace, Role,
 };
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A feedback subscriber with the newest feedback it has seen.
 pub struct Observer {
@@ -49,6 +49,12 @@ impl Observer {
         })
     }
 
+    /// Waits until a controller is ticking (its ports are all open: it publishes feedback from
+    /// its tick loop only once its setpoint subscriber exists); returns that feedback.
+    pub fn wait_ticking(&mut self, timeout: Duration) -> ControllerFeedback {
+        self.wait_for("a controller ticking", timeout, |fb| fb.tick > 0)
+    }
+
     /// Waits until the feedback satisfies `pred`; fails the test naming `what` after `timeout`.
     pub fn wait_for(
         &mut self,
@@ -56,17 +62,11 @@ impl Observer {
         timeout: Duration,
         pred: impl Fn(&ControllerFeedback) -> bool,
     ) -> ControllerFeedback {
-        let since = Instant::now();
-        loop {
-            if let Some(fb) = self.poll().filter(|fb| pred(fb)) {
-                return fb;
-            }
-            assert!(
-                since.elapsed() < timeout,
+        poll_until(timeout, || self.poll().filter(|fb| pred(fb))).unwrap_or_else(|| {
+            panic!(
                 "no feedback with {what} within {timeout:?}; last feedback {:?}",
                 self.last
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
+            )
+        })
     }
 }

@@ -1,17 +1,17 @@
 //! Helpers for the Stream Motion tests: a free loopback address for an emulator, the emulator
 //! as a real `deburr robot-sim` process, and a jerk-limited joint trajectory to stream.
 
+use super::Proc;
 use deburr::kinematics::{Joints, RobotModel, JOINTS};
 use deburr::link::AxisLimits;
 use deburr::link::JointMove;
 use deburr::link::{CyclePosition, CycleSource};
-use std::io::{BufRead, BufReader};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
 
 /// The SCHED_FIFO priority the tests ask for the emulator and the link (refused: normal
 /// scheduler).
@@ -43,7 +43,7 @@ pub struct SimEnd {
     pub record: Option<deburr::trj::Trajectory>,
 }
 
-/// A `deburr robot-sim` process on a free loopback address, its stdout read line by line.
+/// A `deburr robot-sim` process on a free loopback address, its stdout read as it comes.
 pub struct RobotSim {
     /// Where it listens (port 60015).
     pub addr: IpAddr,
@@ -51,8 +51,7 @@ pub struct RobotSim {
     pub report: PathBuf,
     /// Its record of executed positions (read by [`RobotSim::finish`]).
     record: PathBuf,
-    child: Option<Child>,
-    lines: Arc<Mutex<Vec<String>>>,
+    process: Proc,
     _dir: tempfile::TempDir,
 }
 
@@ -64,8 +63,8 @@ impl RobotSim {
         let dir = tempfile::tempdir().expect("temp dir");
         let report = dir.path().join("sim.json");
         let record = dir.path().join("sim.trj");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_deburr"))
-            .arg("robot-sim")
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_deburr"));
+        cmd.arg("robot-sim")
             .arg("--listen")
             .arg(addr.to_string())
             .arg("--report")
@@ -75,27 +74,12 @@ impl RobotSim {
             // A robot controller is hard real-time: its emulator asks SCHED_FIFO (and runs on
             // the normal scheduler where that is refused).
             .args(["--rt-priority", RT_PRIORITY])
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn deburr robot-sim");
-        let lines = Arc::new(Mutex::new(Vec::new()));
-        let stdout = child.stdout.take().expect("piped");
-        {
-            let lines = Arc::clone(&lines);
-            std::thread::spawn(move || {
-                for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                    lines.lock().unwrap().push(line);
-                }
-            });
-        }
+            .args(args);
         let sim = RobotSim {
             addr,
             report,
             record,
-            child: Some(child),
-            lines,
+            process: Proc::spawn(cmd),
             _dir: dir,
         };
         sim.wait_line("robot-sim: listening", Duration::from_secs(10));
@@ -104,24 +88,7 @@ impl RobotSim {
 
     /// The first stdout line starting with `prefix`, waiting up to `timeout`.
     pub fn wait_line(&self, prefix: &str, timeout: Duration) -> String {
-        let start = Instant::now();
-        loop {
-            if let Some(l) = self
-                .lines
-                .lock()
-                .unwrap()
-                .iter()
-                .find(|l| l.starts_with(prefix))
-            {
-                return l.clone();
-            }
-            assert!(
-                start.elapsed() < timeout,
-                "robot-sim printed no `{prefix}` line within {timeout:?}: {:?}",
-                self.lines.lock().unwrap()
-            );
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        self.process.wait_line(prefix, timeout)
     }
 
     /// The client's address, once one started a session.
@@ -135,47 +102,19 @@ impl RobotSim {
 
     /// Sends a signal to the emulator.
     pub fn signal(&self, sig: i32) {
-        let pid = self.child.as_ref().expect("running").id();
-        // SAFETY: plain kill(2) on our own child.
-        unsafe {
-            libc::kill(pid as i32, sig);
-        }
+        self.process.signal(sig);
     }
 
-    /// Waits for the emulator to end (at most `timeout`), returning its output (stdout as read),
-    /// its JSON report and its record (when written).
-    pub fn finish(mut self, timeout: Duration) -> SimEnd {
-        let mut child = self.child.take().expect("running");
-        let start = Instant::now();
-        while child.try_wait().expect("wait").is_none() {
-            if start.elapsed() > timeout {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!(
-                    "robot-sim did not end within {timeout:?}: {:?}",
-                    self.lines.lock().unwrap()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let mut out = child.wait_with_output().expect("output");
-        std::thread::sleep(Duration::from_millis(20));
-        out.stdout = self.lines.lock().unwrap().join("\n").into_bytes();
+    /// Waits for the emulator to end (at most `timeout`), returning its output, its JSON
+    /// report and its record (when written).
+    pub fn finish(self, timeout: Duration) -> SimEnd {
+        let output = self.process.wait(timeout);
         let report = super::json_if_written(&self.report);
         let record = deburr::trj::read_file(&self.record, None).ok();
         SimEnd {
-            output: out,
+            output,
             report,
             record,
-        }
-    }
-}
-
-impl Drop for RobotSim {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
         }
     }
 }
@@ -187,6 +126,8 @@ impl Drop for RobotSim {
 pub struct WaypointJob {
     /// Every position, job cycle 0 first.
     pub rows: Vec<Joints>,
+    /// The latest job cycle the link has asked for (shared by the clones): where the stream is.
+    pub asked: Arc<AtomicU64>,
 }
 
 impl WaypointJob {
@@ -217,7 +158,10 @@ impl WaypointJob {
                 rows.push(Joints::from_fn(|i, _| d[i].to_radians()));
             }
         }
-        WaypointJob { rows }
+        WaypointJob {
+            rows,
+            asked: Arc::default(),
+        }
     }
 
     /// Its duration in cycles.
@@ -228,6 +172,7 @@ impl WaypointJob {
 
 impl CycleSource for WaypointJob {
     fn position(&mut self, k: u64) -> CyclePosition {
+        self.asked.fetch_max(k, Ordering::Relaxed);
         let last = self.rows.len() - 1;
         let i = (k as usize).min(last);
         CyclePosition {
@@ -258,6 +203,7 @@ pub fn foreign_sender(
             let _ = socket.send_to(&buf[..n], client);
             let _ = socket.send_to(&buf[..n], (robot, 60015));
             sent += 1;
+            // Not a wait: the intruder's own rate, a status every 2 ms.
             std::thread::sleep(Duration::from_millis(2));
         }
         sent
