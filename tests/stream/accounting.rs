@@ -7,12 +7,12 @@
 use crate::common;
 
 use common::observer::Observer;
-use common::{controller, json, plan_rows, serial, text, trj_rows, World};
+use common::{controller, json, plan_rows, poll_until, serial, text, trj_rows, Proc, World};
 use deburr_ipc::{
     build_config, create_node, open_setpoint_service, ControllerFeedback, Namespace, Role,
 };
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
 const LOOKAHEAD: u64 = 64;
@@ -25,43 +25,36 @@ fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
 }
 
 /// The naive controller: subscribes like a controller, takes `n` setpoints as fast as they
-/// come, waits for the planner to refill its ring, and leaves without ever publishing feedback.
-fn naive_controller_takes(w: &World, n: usize) -> Vec<u64> {
+/// come, waits until `planner` says it refilled the ring and found it full, and leaves without
+/// ever publishing feedback.
+fn naive_controller_takes(w: &World, planner: &Proc, n: usize) -> Vec<u64> {
     let config = build_config(None, Some(&w.prefix)).unwrap();
     let node = create_node(&config, "naive-controller").unwrap();
     let ns = Namespace::new(&w.service).unwrap();
     let service = open_setpoint_service(&node, &ns, LOOKAHEAD as usize, Role::Controller).unwrap();
     let subscriber = service.subscriber().unwrap();
     let mut took = Vec::new();
-    let since = Instant::now();
-    while took.len() < n {
-        match subscriber.receive().unwrap() {
-            Some(sp) => took.push(sp.seq),
-            None => std::thread::sleep(Duration::from_millis(1)),
+    let all = poll_until(MINUTE, || {
+        while took.len() < n {
+            took.push(subscriber.receive().unwrap()?.seq);
         }
-        assert!(since.elapsed() < MINUTE, "the planner sent only {took:?}");
-    }
-    // The planner refills the ring at once; give it time, so it has delivered 100 + 63.
-    std::thread::sleep(Duration::from_millis(500));
+        Some(())
+    });
+    assert!(all.is_some(), "the planner sent only {took:?}");
+    // The planner refills the ring at once (100 + 63 delivered), then waits on it full until it
+    // says so (its longest single wait, 1 s).
+    planner.wait_stderr("the controller's buffer stayed full", MINUTE);
     drop(subscriber);
     drop(service);
     drop(node);
     took
 }
 
-/// The newest feedback on the service, read as an observer.
+/// The newest feedback on the service, read as an observer: the last one a controller
+/// published, or `None` when none came within 2 s.
 fn latest_feedback(w: &World) -> Option<ControllerFeedback> {
     let mut observer = Observer::new(w);
-    let since = Instant::now();
-    loop {
-        if let Some(fb) = observer.poll() {
-            return Some(fb);
-        }
-        if since.elapsed() > Duration::from_secs(2) {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    poll_until(Duration::from_secs(2), || observer.poll())
 }
 
 #[test]
@@ -70,7 +63,7 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
     let w = World::new("naive");
     let expected = plan_rows(&w, 100);
     let first = w.spawn(planner(&w, "first", &[]));
-    let took = naive_controller_takes(&w, 100);
+    let took = naive_controller_takes(&w, &first, 100);
     assert_eq!(took, (0..100).collect::<Vec<u64>>());
 
     let successor = w.spawn(controller(&w, "successor", &["--idle-timeout-s", "30"]));

@@ -6,12 +6,12 @@
 
 use crate::common;
 
-use common::{text, World};
+use common::{poll_until, text, World};
 use deburr_ipc::iceoryx2::port::subscriber::Subscriber;
 use deburr_ipc::iceoryx2::prelude::{Node, ServiceName};
 use deburr_ipc::{build_config, create_node, open_setpoint_service, IpcService, Namespace, Role};
 use deburr_ipc::{Setpoint, DEFAULT_LOOKAHEAD};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -29,22 +29,18 @@ fn foreign_subscriber(
     buffer: usize,
 ) -> Subscriber<IpcService, Setpoint, ()> {
     let name = ServiceName::new(&format!("{}/setpoints", w.service)).unwrap();
-    let since = Instant::now();
-    loop {
-        if let Ok(service) = node
-            .service_builder(&name)
+    let service = poll_until(MINUTE, || {
+        node.service_builder(&name)
             .publish_subscribe::<Setpoint>()
             .open()
-        {
-            return service
-                .subscriber_builder()
-                .buffer_size(buffer)
-                .create()
-                .expect("a subscriber with a buffer below the service's maximum");
-        }
-        assert!(since.elapsed() < MINUTE, "the planner never opened {name}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+            .ok()
+    })
+    .unwrap_or_else(|| panic!("the planner never opened {name}"));
+    service
+        .subscriber_builder()
+        .buffer_size(buffer)
+        .create()
+        .expect("a subscriber with a buffer below the service's maximum")
 }
 
 fn assert_refused_naming_both(out: &std::process::Output) {

@@ -11,7 +11,7 @@
 use crate::common;
 
 use common::observer::Observer;
-use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
+use common::{controller, json, plan_rows, planner, poll_until, serial, text, trj_rows, World};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::iceoryx2::prelude::{
     CallbackProgression, NodeState, SemanticString, ServiceName, ZeroCopySend,
@@ -166,8 +166,10 @@ fn planner_paused_longer_than_the_lookahead_holds_counts_underruns_and_loses_not
     let holding = obs.wait_for("the controller holding", MINUTE, |fb| {
         fb.state() == Ok(ControllerState::Holding) && fb.underruns > 0
     });
-    std::thread::sleep(Duration::from_secs(1));
-    let paused = obs.poll().unwrap();
+    // Paused until the controller has held 250 more ticks (0.5 s at 2 ms), as its feedback says.
+    let paused = obs.wait_for("250 ticks held", MINUTE, |fb| {
+        fb.underruns >= holding.underruns + 250
+    });
     p.signal(libc::SIGCONT);
     assert_eq!(
         paused.last_consumed(),
@@ -269,8 +271,8 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
         !w.path("first.json").exists(),
         "a killed controller writes no report"
     );
-    // The last feedback the dead controller published (nothing more can come from it).
-    std::thread::sleep(Duration::from_millis(50));
+    // The last feedback the dead controller published (reaped: nothing more can come from it,
+    // and all it sent is in the observer's buffer).
     let dead = obs.poll().unwrap();
     let second = w.spawn(controller(&w, "second", &[]));
     let p = p.wait(MINUTE);
@@ -441,20 +443,18 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
     let expected = plan_rows(&w, 25);
     let c = w.spawn(controller(&w, "controller", PLAN_016));
     let peer = create_node(&config, "v3-peer").unwrap();
-    let since = Instant::now();
-    let err = loop {
+    let err = poll_until(MINUTE, || {
         match peer
             .service_builder(&name)
             .publish_subscribe::<SetpointV3>()
             .open()
         {
-            Err(PublishSubscribeOpenError::DoesNotExist) if since.elapsed() < MINUTE => {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            Err(e) => break e,
+            Err(PublishSubscribeOpenError::DoesNotExist) => None,
+            Err(e) => Some(e),
             Ok(_) => panic!("the v3 peer opened deburr's v2 service"),
         }
-    };
+    })
+    .expect("deburr's controller made its service within a minute");
     assert_eq!(err, PublishSubscribeOpenError::IncompatibleTypes);
     let err2 = peer
         .service_builder(&name)

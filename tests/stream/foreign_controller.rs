@@ -6,7 +6,8 @@
 
 use crate::common;
 
-use common::{text, trj_rows, World};
+use common::observer::Observer;
+use common::{text, trj_rows, Proc, World};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -44,26 +45,27 @@ fn one_turn_plan(w: &World) -> Vec<String> {
     rows
 }
 
-/// Waits until `w`'s `<ns>/setpoints` service exists (made by whichever process started first),
-/// so that a test's start order does not depend on how fast python3 starts.
-fn wait_for_setpoint_service(w: &World) {
-    use deburr_ipc::iceoryx2::prelude::{MessagingPattern, ServiceName};
-    use deburr_ipc::iceoryx2::service::Service as _;
-    let config = deburr_ipc::build_config(None, Some(&w.prefix)).unwrap();
-    let name = ServiceName::new(&format!("{}/setpoints", w.service)).unwrap();
-    let until = std::time::Instant::now() + MINUTE;
-    while !matches!(
-        deburr_ipc::IpcService::details(&name, &config, MessagingPattern::PublishSubscribe),
-        Ok(Some(_))
-    ) {
-        assert!(std::time::Instant::now() < until, "{name} never appeared");
-        std::thread::sleep(Duration::from_millis(20));
+/// The first of two processes, seen ready before this returns, so that a test's start order
+/// does not depend on how fast python3 starts: a planner is ready once it says it waits for a
+/// controller, a controller once its feedback says it ticks (its ports are open).
+fn started_first(w: &World, cmd: Command, is_planner: bool) -> Proc {
+    if is_planner {
+        let p = w.spawn(cmd);
+        p.wait_stderr("waiting for a controller", MINUTE);
+        p
+    } else {
+        let mut obs = Observer::new(w);
+        let c = w.spawn(cmd);
+        obs.wait_ticking(MINUTE);
+        c
     }
 }
 
+/// A planner of one turn (`-v`: it says when it waits for a controller).
 fn planner(w: &World, extra: &[&str]) -> Command {
     let mut c = w.cmd("planner");
-    c.args(["--turns", "1", "--controller-timeout-s", "20"]);
+    c.env("NO_COLOR", "1");
+    c.args(["-v", "--turns", "1", "--controller-timeout-s", "20"]);
     c.args(extra);
     c
 }
@@ -103,19 +105,14 @@ fn python_controller_takes_one_turn(controller_first: bool) {
     });
     let plan = one_turn_plan(&w);
     let rec = w.path("record.txt");
-    let controller = || {
-        let mut c = python(&w, "controller.py", &["--period-ms", "4", "--record"]);
-        c.arg(&rec);
-        w.spawn(c)
-    };
+    let mut controller = python(&w, "controller.py", &["--period-ms", "4", "--record"]);
+    controller.arg(&rec);
     let (c, p) = if controller_first {
-        let c = controller();
-        wait_for_setpoint_service(&w);
+        let c = started_first(&w, controller, false);
         (c, w.spawn(planner(&w, &[])))
     } else {
-        let p = w.spawn(planner(&w, &[]));
-        wait_for_setpoint_service(&w);
-        (controller(), p)
+        let p = started_first(&w, planner(&w, &[]), true);
+        (w.spawn(controller), p)
     };
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -162,26 +159,28 @@ fn a_python_controller_with_another_lookahead_is_refused_from_either_start_order
     };
     // The controller first: the planner refuses the service it made.
     let w = World::new("pylookctl");
-    let c = w.spawn(python(
+    let c = started_first(
         &w,
-        "controller.py",
-        &[
-            "--lookahead",
-            "32",
-            "--period-ms",
-            "4",
-            "--idle-timeout-s",
-            "10",
-        ],
-    ));
-    wait_for_setpoint_service(&w);
+        python(
+            &w,
+            "controller.py",
+            &[
+                "--lookahead",
+                "32",
+                "--period-ms",
+                "4",
+                "--idle-timeout-s",
+                "10",
+            ],
+        ),
+        false,
+    );
     let p = w.spawn(planner(&w, &["--lookahead", "64"])).wait(MINUTE);
     assert!(names_both(&p), "planner: {}", text(&p));
     drop(c);
     // The planner first: the controller is refused.
     let w = World::new("pylookplan");
-    let p = w.spawn(planner(&w, &["--lookahead", "64"]));
-    wait_for_setpoint_service(&w);
+    let p = started_first(&w, planner(&w, &["--lookahead", "64"]), true);
     let c = w
         .spawn(python(&w, "controller.py", &["--lookahead", "32"]))
         .wait(MINUTE);

@@ -4,6 +4,7 @@
 
 use crate::common;
 
+use common::observer::Observer;
 use common::{json, text, trj_rows, World};
 use deburr::job::Tolerances;
 use deburr::job::{BlockPath, JobSpec, Timing};
@@ -53,6 +54,14 @@ fn controller(w: &World, idle_timeout_s: &str, period_ms: &str) -> Command {
     )
 }
 
+/// [`controller`], started and seen ticking (its ports open) before this returns.
+fn controller_ticking(w: &World, idle_timeout_s: &str, period_ms: &str) -> common::Proc {
+    let mut obs = Observer::new(w);
+    let c = w.spawn(controller(w, idle_timeout_s, period_ms));
+    obs.wait_ticking(MINUTE);
+    c
+}
+
 /// A replaying planner (`common::planner`, summary `planner.json`).
 fn replay(w: &World, file: &Path) -> Command {
     replay_with(w, file, &[])
@@ -70,8 +79,7 @@ fn replay_with(w: &World, file: &Path, extra: &[&str]) -> Command {
 fn a_replay_streams_the_planned_file_row_for_row() {
     let w = World::new("replayok");
     let file = plan(&w);
-    let c = w.spawn(controller(&w, "20", "2"));
-    std::thread::sleep(Duration::from_millis(300));
+    let c = controller_ticking(&w, "20", "2");
     let p = w.spawn(replay(&w, &file)).wait(MINUTE);
     let c = c.wait(MINUTE);
     assert!(p.status.success(), "planner: {}", text(&p));
@@ -166,8 +174,7 @@ fn a_file_off_the_path_layout_streams_with_its_own_poses_as_targets() {
     assert!(r.outcome.position_error > 0.0 && r.outcome.position_error <= 1e-4);
 
     // And through the processes.
-    let c = w.spawn(controller(&w, "20", "2"));
-    std::thread::sleep(Duration::from_millis(300));
+    let c = controller_ticking(&w, "20", "2");
     let p = w.spawn(replay(&w, &part)).wait(MINUTE);
     let c = c.wait(MINUTE);
     assert!(p.status.success(), "planner: {}", text(&p));
@@ -189,8 +196,7 @@ fn assert_refused_before_publishing(w: &World, file: &Path, expected: &[&str]) {
 
 /// [`assert_refused_before_publishing`] of a replay with `extra` arguments.
 fn assert_refused_with(w: &World, file: &Path, extra: &[&str], expected: &[&str]) {
-    let c = w.spawn(controller(w, "2", "2"));
-    std::thread::sleep(Duration::from_millis(300));
+    let c = controller_ticking(w, "2", "2");
     let p = w.spawn(replay_with(w, file, extra)).wait(MINUTE);
     let c = c.wait(MINUTE);
     assert_eq!(p.status.code(), Some(1), "planner: {}", text(&p));
@@ -318,10 +324,12 @@ fn a_killed_replay_resumes_where_the_controller_is() {
     let w = World::new("replayresume");
     let file = plan(&w);
     // 10 ms ticks: the 400 rows take 4 s, so the kill lands mid-file.
+    let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, "20", "10"));
-    std::thread::sleep(Duration::from_millis(300));
+    obs.wait_ticking(MINUTE);
     let first = w.spawn(replay(&w, &file));
-    std::thread::sleep(Duration::from_millis(1500));
+    // Mid-file: 100 of the 400 rows consumed.
+    obs.wait_consumed(100, MINUTE);
     first.signal(libc::SIGKILL);
     drop(first);
     let p = w.spawn(replay(&w, &file)).wait(MINUTE);
@@ -343,13 +351,15 @@ fn a_killed_replay_resumes_where_the_controller_is() {
 fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let w = World::new("replayother");
     let file = plan(&w);
+    let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, "20", "10"));
-    std::thread::sleep(Duration::from_millis(300));
+    obs.wait_ticking(MINUTE);
     let mut planned = w.cmd("planner");
     planned.args(["--points-per-edge", POINTS, "--dt", DT]);
     planned.args(["--controller-timeout-s", "20"]);
     let planned = w.spawn(planned);
-    std::thread::sleep(Duration::from_millis(1500));
+    // Mid-way: 100 of the 400 rows consumed.
+    obs.wait_consumed(100, MINUTE);
     planned.signal(libc::SIGKILL);
     drop(planned);
     // The same rows, but as a replay: another job to a controller mid-way in the planned one.

@@ -13,7 +13,7 @@ use crate::common;
 
 use common::observer::Observer;
 use common::path::distance_to_path;
-use common::{controller, json, plan_rows, planner, serial, text, trj_rows, World};
+use common::{controller, json, plan_rows, planner, poll_until, serial, text, trj_rows, World};
 use deburr::job::JobSpec;
 use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
@@ -23,7 +23,7 @@ use deburr_ipc::{
     Role,
 };
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
 
@@ -125,10 +125,14 @@ fn planner_paused_past_ring_and_reserve_the_arm_stops_on_the_path_and_resumes() 
     obs.wait_consumed(500, MINUTE);
     p.signal(libc::SIGSTOP);
     // 16 setpoints of ring and 35 of reserve last about 100 ms at 2 ms: then it stops.
-    obs.wait_for("the controller holding", MINUTE, |fb| {
+    let holding = obs.wait_for("the controller holding", MINUTE, |fb| {
         fb.state() == Ok(ControllerState::Holding) && fb.underruns > 0
     });
-    std::thread::sleep(Duration::from_millis(1500));
+    // The pause lasts until the controller has held 250 more ticks (0.5 s at 2 ms), as its
+    // feedback says: the rest asserted below is seen, however slow the host.
+    obs.wait_for("250 ticks held", MINUTE, |fb| {
+        fb.underruns >= holding.underruns + 250
+    });
     p.signal(libc::SIGCONT);
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -169,7 +173,7 @@ fn planner_paused_past_ring_and_reserve_the_arm_stops_on_the_path_and_resumes() 
         "{table}"
     );
     eprintln!(
-        "planner paused 1.5 s: braked {:.2} s to rest at seq {:.1}, held {:.2} s ({rest} ticks), back at feed {:.2} s after it began; {} commanded rows {ratios}; poses within {off:.1e} m of the path",
+        "planner paused for 250 held ticks: braked {:.2} s to rest at seq {:.1}, held {:.2} s ({rest} ticks), back at feed {:.2} s after it began; {} commanded rows {ratios}; poses within {off:.1e} m of the path",
         dry["braking_s"].as_f64().unwrap(),
         dry["rest_at_seq"].as_f64().unwrap(),
         dry["held_s"].as_f64().unwrap(),
@@ -198,18 +202,12 @@ fn a_refused_setpoint_stops_the_arm_within_the_limits_then_the_controller_faults
     let node = create_node(&config, "test-planner").unwrap();
     let ns = Namespace::new(&w.service).unwrap();
     // The controller's service first: wait until it is there.
-    let since = Instant::now();
-    let publisher = loop {
-        if let Ok(service) = open_setpoint_service(&node, &ns, 64, Role::Planner) {
-            if let Ok(p) = service.publisher(Duration::from_secs(5)) {
-                if p.controller_count() == 1 {
-                    break p;
-                }
-            }
-        }
-        assert!(since.elapsed() < MINUTE, "no controller");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let publisher = poll_until(MINUTE, || {
+        let service = open_setpoint_service(&node, &ns, 64, Role::Planner).ok()?;
+        let p = service.publisher(Duration::from_secs(5)).ok()?;
+        (p.controller_count() == 1).then_some(p)
+    })
+    .expect("no controller within a minute");
     while let Some(row) = source.next_row() {
         let mut sp = setpoint_of(&row, total, fingerprint);
         sp.set_stream_start(row.row == 0);

@@ -3,6 +3,7 @@
 
 use crate::common;
 
+use common::observer::Observer;
 use common::{json, plan_rows, text, trj_rows, unless_given, World};
 use std::time::Duration;
 
@@ -75,8 +76,9 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
     let w = World::new("ctlfirst");
     let expected = plan_rows(&w, 100);
     assert_eq!(expected.len(), 1600);
+    let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, &[]));
-    std::thread::sleep(Duration::from_millis(300));
+    obs.wait_ticking(MINUTE);
     let p = w.spawn(planner(&w, &[]));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -100,7 +102,7 @@ fn planner_first_works_too() {
     let w = World::new("plnfirst");
     let expected = plan_rows(&w, 100);
     let p = w.spawn(planner(&w, &[]));
-    std::thread::sleep(Duration::from_millis(500));
+    p.wait_stderr("waiting for a controller", MINUTE);
     let c = w.spawn(controller(&w, &[]));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -113,11 +115,12 @@ fn planner_first_works_too() {
 #[test]
 fn planner_with_more_lookahead_than_the_controller_buffer_is_refused_clearly() {
     let w = World::new("lookahead");
+    let mut obs = Observer::new(&w);
     let c = w.spawn(controller(
         &w,
         &["--lookahead", "32", "--idle-timeout-s", "5"],
     ));
-    std::thread::sleep(Duration::from_millis(300));
+    obs.wait_ticking(MINUTE);
     let p = w.spawn(planner(&w, &["--lookahead", "64"]));
     let p = p.wait(MINUTE);
     assert!(!p.status.success(), "{}", text(&p));
@@ -133,10 +136,12 @@ fn planner_with_more_lookahead_than_the_controller_buffer_is_refused_clearly() {
 #[test]
 fn controller_that_exits_early_is_reported_by_the_planner() {
     let w = World::new("ctlearly");
+    let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, &[]));
-    std::thread::sleep(Duration::from_millis(300));
+    obs.wait_ticking(MINUTE);
     let p = w.spawn(planner(&w, &["--controller-timeout-s", "2"]));
-    std::thread::sleep(Duration::from_millis(800));
+    // Mid-job: 100 of the 1600 setpoints consumed.
+    obs.wait_consumed(100, MINUTE);
     c.signal(libc::SIGTERM);
     let c = c.wait(MINUTE);
     assert!(
