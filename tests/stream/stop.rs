@@ -19,8 +19,8 @@ use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
 use deburr::stream::{setpoint_of, PlanSource, SetpointSource};
 use deburr_ipc::{
-    build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, Namespace,
-    Role,
+    build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, IpcError,
+    Namespace, Role,
 };
 use std::path::Path;
 use std::time::Duration;
@@ -215,7 +215,17 @@ fn a_refused_setpoint_stops_the_arm_within_the_limits_then_the_controller_faults
             sp.joints[3] += 0.3;
         }
         sp.publish_time_ns = monotonic_ns();
-        publisher.send(&sp).unwrap();
+        if row.row == 0 {
+            // As a planner does: not connected to the controller's port yet, connect and again.
+            let sent = poll_until(MINUTE, || match publisher.send(&sp) {
+                Err(IpcError::NoController { .. }) => publisher.connect().ok().and(None),
+                sent => Some(sent),
+            });
+            sent.expect("connected to the controller within a minute")
+                .unwrap();
+        } else {
+            publisher.send(&sp).unwrap();
+        }
         if row.row == 301 {
             break;
         }
