@@ -19,8 +19,8 @@ use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
 use deburr::stream::{setpoint_of, PlanSource, SetpointSource};
 use deburr_ipc::{
-    build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, IpcError,
-    Namespace, Role,
+    build_config, create_node, monotonic_ns, open_setpoint_service, ControllerState, Namespace,
+    Role,
 };
 use std::path::Path;
 use std::time::Duration;
@@ -215,17 +215,13 @@ fn a_refused_setpoint_stops_the_arm_within_the_limits_then_the_controller_faults
             sp.joints[3] += 0.3;
         }
         sp.publish_time_ns = monotonic_ns();
-        if row.row == 0 {
-            // As a planner does: not connected to the controller's port yet, connect and again.
-            let sent = poll_until(MINUTE, || match publisher.send(&sp) {
-                Err(IpcError::NoController { .. }) => publisher.connect().ok().and(None),
-                sent => Some(sent),
-            });
-            sent.expect("connected to the controller within a minute")
-                .unwrap();
-        } else {
-            publisher.send(&sp).unwrap();
-        }
+        // As a planner does: a setpoint not delivered (the port not connected to the
+        // controller's yet, seen on the first sends) is sent again after a connect.
+        let sent = poll_until(MINUTE, || match publisher.send(&sp) {
+            Err(e) if e.is_not_delivered() => publisher.connect().ok().and(None),
+            sent => Some(sent),
+        });
+        sent.expect("delivered within a minute").unwrap();
         if row.row == 301 {
             break;
         }
