@@ -345,11 +345,6 @@ const M16IB20_FOUR_TURNS: Job = Job {
     robot: Some(M16IB20),
 };
 
-#[test]
-fn one_turn_through_the_controller_to_the_emulator_at_8_ms() {
-    clean("link_ctl_8ms", ONE_TURN, "8");
-}
-
 // At 4 ms, the default job too: its last row is one row before its closing corner, still
 // slowing, and the controller's end of a job is a stop on its last setpoint (a stream that
 // stopped dead there was J2 jerk 1.43 x the limit at 4 ms, refused by the fit check).
@@ -635,11 +630,13 @@ fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
 }
 
 #[test]
-fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffected() {
+/// One turn at 8 ms, the default job's clean run, with another sender on loopback all along: a
+/// clean run alone was a run of its own (the same 16 s job, every check of it made here too).
+fn one_turn_through_the_controller_to_the_emulator_at_8_ms_with_another_senders_packets_ignored() {
     let _serial = serial();
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let s = Setup::new("link_ctl_foreign", ONE_TURN, "8");
+    let s = Setup::new("link_ctl_8ms", ONE_TURN, "8");
     let mut sent = 0u64;
     let (r, worst) = clean_run(&s, true, &mut |_, sim, _, observer| {
         let client = sim.client();
@@ -668,7 +665,7 @@ fn packets_from_another_sender_are_ignored_and_counted_and_the_motion_is_unaffec
     assert_eq!(link["statuses_stale"], 0, "{link:#}");
     assert_eq!(link["driver"]["stale_statuses"], 0, "{link:#}");
     figures(
-        &format!("foreign sender ({sent} packets sent), 8 ms"),
+        &format!("link_ctl_8ms 8 ms, another sender ({sent} packets sent)"),
         &r,
         worst,
     );
