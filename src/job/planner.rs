@@ -8,7 +8,7 @@ use super::path::{BlockPath, PathKey, RowPlace, Spacing};
 use super::setting::InvalidValue;
 use super::timing::Timing;
 use super::turn_table::TurnTargets;
-use crate::kinematics::reach::{reach_warm, LastEvaluation};
+use crate::kinematics::reach::{reach, reach_warm, LastEvaluation};
 use crate::kinematics::seed::seed_reach;
 use crate::kinematics::{
     forward, task_errors, Joints, Prediction, ReachConfig, ReachOutcome, ReachStatus, RobotModel,
@@ -103,8 +103,13 @@ pub struct JobSpec {
     pub profile: Profile,
     /// How the rows are timed along each edge (the seed profile keeps its own rows).
     pub timing: Timing,
-    /// Joints the first reach starts from.
+    /// Joints the first reach starts from, unless the search chose a start (`searched_start`);
+    /// with a search, it breaks ties between equally good branches and lifts.
     pub initial_guess: Joints,
+    /// The first row's joints as the branch search chose them ([`JobSpec::configured`]), which
+    /// then also set the path's spin track; `None` before the search or without one (the seed
+    /// profile, a model with no closed form). Derived from the rest: not in the fingerprint.
+    pub searched_start: Option<Joints>,
 }
 
 impl Default for JobSpec {
@@ -116,6 +121,7 @@ impl Default for JobSpec {
             profile: Profile::Exact,
             timing: Timing::Smooth,
             initial_guess: Joints::from(SEED_GUESS),
+            searched_start: None,
         }
     }
 }
@@ -179,11 +185,11 @@ impl JobSpec {
         Ok(())
     }
 
-    /// The smooth timing's polish of each row ([`POLISH`] in the job's task mode): `None`
+    /// The smooth timing's polish of each row ([`POLISH`] in the rows' task mode): `None`
     /// unless the job's path has the smooth spacing.
     pub fn polish(&self) -> Option<ReachConfig> {
         matches!(self.path.spacing, Spacing::Smooth { .. }).then_some(ReachConfig {
-            task: self.reach.task,
+            task: self.row_reach().task,
             limit_gradient_gain: self.reach.limit_gradient_gain,
             ..POLISH
         })
@@ -335,6 +341,8 @@ impl PlannedRow {
 pub struct Planner<'m> {
     model: &'m RobotModel,
     job: JobSpec,
+    /// The reach of each row ([`JobSpec::row_reach`]).
+    rows_reach: ReachConfig,
     next_row: u64,
     joints: Joints,
     warm: WarmStart,
@@ -352,14 +360,16 @@ impl<'m> Planner<'m> {
     /// A planner at row 0. The job must have passed [`JobSpec::validate`]. Its path gets the
     /// spacing of the job's timing for this robot ([`JobSpec::path_for`]), whatever spacing it
     /// came with.
-    pub fn new(model: &'m RobotModel, mut job: JobSpec) -> Self {
+    pub fn new(model: &'m RobotModel, job: JobSpec) -> Self {
+        let mut job = job.configured(model);
         job.path = job.path_for(model);
         Planner {
             model,
             job,
+            rows_reach: job.row_reach(),
             next_row: 0,
-            joints: job.initial_guess,
-            warm: WarmStart::new(warm_start_for(job.reach.task), job.initial_guess),
+            joints: job.first_guess(),
+            warm: WarmStart::new(warm_start_for(job.row_reach().task), job.first_guess()),
             seed_point: Vector3::zeros(),
             closed_turn: None,
             polish: job.polish(),
@@ -371,10 +381,49 @@ impl<'m> Planner<'m> {
         .with_closed_turn()
     }
 
-    /// For the free spin, finds the closed turn every turn will repeat.
+    /// For the free spin, finds the closed turn every turn will repeat: the searched spin's
+    /// turn closes by construction (each turn starts from the search's start, the spin track is
+    /// periodic), else the free-spin objective's orbit is searched for.
     fn with_closed_turn(mut self) -> Self {
-        if self.job.profile == Profile::Exact && self.job.reach.task == TaskMode::FreeSpin {
+        if self.job.profile != Profile::Exact || self.job.reach.task != TaskMode::FreeSpin {
+            return self;
+        }
+        if self.rows_reach.task == TaskMode::FreeSpin {
             self.closed_turn = find_closed_turn(self.model, &self.job);
+            return self;
+        }
+        // One turn planned from the search's start: where the next turn's start would be
+        // reached from its last row is the closure.
+        let approach = self.job.first_guess();
+        let mut turn = self.clone();
+        let rows = self.job.path.rows_per_turn();
+        let mut last = None;
+        let mut first = None;
+        for _ in 0..rows {
+            match turn.next() {
+                Some(r) if r.is_good() => {
+                    first.get_or_insert(r.outcome.joints);
+                    last = Some(r.outcome.joints);
+                }
+                _ => return self,
+            }
+        }
+        let (Some(first), Some(last)) = (first, last) else {
+            return self;
+        };
+        let target = self.targets.target(&self.job.path, 0);
+        let warm_reach = reach(self.model, &self.rows_reach, &target, &last);
+        let again = match self.polish.as_ref() {
+            Some(polish) => reach(self.model, polish, &target, &warm_reach.joints),
+            None => warm_reach,
+        };
+        if again.status == ReachStatus::Converged {
+            self.closed_turn = Some(ClosedTurn {
+                approach,
+                start: first,
+                closure_rad: (again.joints - first).amax(),
+                search_turns: 1,
+            });
         }
         self
     }
@@ -400,8 +449,8 @@ impl<'m> Planner<'m> {
     pub fn seek(&mut self, row: u64) {
         let job = self.job;
         self.next_row = 0;
-        self.joints = job.initial_guess;
-        self.warm = WarmStart::new(warm_start_for(job.reach.task), job.initial_guess);
+        self.joints = job.first_guess();
+        self.warm = WarmStart::new(warm_start_for(self.rows_reach.task), job.first_guess());
         self.seed_point = Vector3::zeros();
         let row = row.min(job.path.rows());
         if self.closed_turn.is_some() {
@@ -447,7 +496,7 @@ impl<'m> Planner<'m> {
         let started = self.clock.raw();
         let (outcome, polish_iterations) =
             self.warm
-                .reach(self.model, &self.job.reach, self.polish.as_ref(), &target);
+                .reach(self.model, &self.rows_reach, self.polish.as_ref(), &target);
         let solve_ns = self.clock.delta_as_nanos(started, self.clock.raw());
         PlannedRow {
             row,

@@ -1,7 +1,7 @@
 //! The command line and the shipped files through the real binary: `deburr plan` and `check`,
-//! bad input of every kind, the job config, the pictures of `deburr plot`, `deploy/`, and the
-//! layout's rules read from the sources. One test binary for the area (each module was a binary
-//! of its own).
+//! bad input of every kind, the job config, the pictures of `deburr plot`, `deploy/`, the
+//! guide's command lines and links (README.md, docs/), and the layout's rules read from the
+//! sources. One test binary for the area (each module was a binary of its own).
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -11,5 +11,6 @@ mod bad_input;
 mod bad_input_job;
 mod config;
 mod deploy;
+mod docs;
 mod plan_cli;
 mod plots;
