@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 // The binary's command line, compiled here from its own source: the test parses with the very
 // definition `deburr` runs (the library does not hold the command line).
 #[allow(dead_code)]
-#[path = "../src/cli/mod.rs"]
+#[path = "../../src/cli/mod.rs"]
 mod cli;
 
 /// The repository's root.

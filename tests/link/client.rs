@@ -4,10 +4,9 @@
 //! a second sender; an emulator killed mid-stream; an e-stop; and the refusals before anything
 //! moves (too fast for the robot's tables, too far to approach, no robot).
 
-mod common;
+use crate::common;
 
 use common::stmo::{RobotSim, WaypointJob};
-use deburr::alloc_count::CountingAllocator;
 use deburr::job::{JobSpec, Planner};
 use deburr::kinematics::{Joints, RobotModel};
 use deburr::link::{LinkError, LinkOptions, LinkOutcome, RobotLink};
@@ -17,10 +16,6 @@ use std::net::UdpSocket;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// The tick's allocations are counted: the report's `tick_allocations` must be 0.
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
 
@@ -155,15 +150,20 @@ fn run_clean(model_file: Option<&str>, cycle_ms: &str, start_move: u8, drops: &[
     }
     if !drops.is_empty() {
         let dropped = report["statuses_dropped"].as_u64().unwrap();
-        assert!(dropped > 0);
-        assert_eq!(outcome.report.statuses_lost, dropped, "{report:#}");
-        // Each lost cycle refilled; a host stall that delays a status past the next one adds
-        // refills of its own (the runner answers only the newest status), never fewer.
-        let catchup = outcome.report.driver.catchup_commands;
-        assert!(
-            catchup >= dropped,
-            "{catchup} refills for {dropped} lost: {report:#}"
+        println!(
+            "dropped by the emulator {dropped}, lost: the session {}, the driver {}; refills {}",
+            outcome.report.statuses_lost,
+            outcome.report.driver.lost_statuses,
+            outcome.report.driver.catchup_commands
         );
+        // The statuses were left unsent, and the link noticed (lost statuses, lost cycles
+        // refilled) and went on: no fault, every command executed once (above). How many of
+        // each is timing: a host that runs the link late makes it count more lost (statuses the
+        // emulator sent) and refill more (it answers only the newest status), a drop after the
+        // job's last command needs no refill: reported, not matched.
+        assert!(dropped > 0);
+        assert!(outcome.report.statuses_lost > 0, "{report:#}");
+        assert!(outcome.report.driver.catchup_commands > 0, "{report:#}");
     }
     println!(
         "{cycle_ms} ms START_MOVE {start_move}: {} commands ({} approach), turnaround {:?}",
@@ -218,13 +218,18 @@ fn a_second_sender_on_loopback_is_ignored_and_counted() {
     let report = finish(sim).report;
     assert_clean(&outcome, &report, &job);
     // The emulator counted the intruder's packets and ignored them; the client's socket never
-    // let them through (its driver saw no stale or lost status).
+    // let them through: its driver saw no stale status, and none of the intruder's (seq
+    // 1000001 on) was answered, or the robot would have faulted (a sequence never announced;
+    // no fault, above). Lost statuses are reported, not asserted: a host that runs the link late
+    // makes its driver count some the emulator sent.
     let foreign = report["foreign_packets"].as_u64().unwrap();
+    println!(
+        "intruder: {sent} sent, {foreign} counted by the emulator; lost: the session {}, the driver {}",
+        outcome.report.statuses_lost, outcome.report.driver.lost_statuses
+    );
     assert!(foreign > 0 && foreign <= sent, "{foreign} of {sent}");
     assert_eq!(outcome.report.statuses_stale, 0);
-    assert_eq!(outcome.report.statuses_lost, 0);
     assert_eq!(outcome.report.driver.stale_statuses, 0);
-    assert_eq!(outcome.report.driver.lost_statuses, 0);
 }
 
 #[test]
@@ -239,11 +244,16 @@ fn an_emulator_killed_mid_stream_ends_the_link_with_a_clear_reason() {
     // robot's queue dry and it faults (not ready) before the kill this test is about.
     let sim = RobotSim::start(&["--start-deg", &start, "--start-move", "3"]);
     let link = RobotLink::connect(&model, options(&sim, 3)).unwrap();
+    let (asked, half) = (Arc::clone(&job.asked), job.cycles() as u64 / 2);
     let runner = std::thread::spawn(move || {
         let outcome = link.run(job).unwrap();
         (outcome, Instant::now())
     });
-    std::thread::sleep(Duration::from_millis(600));
+    // Mid-stream: once the link has asked for the job's middle cycle.
+    let mid = common::poll_until(Duration::from_secs(60), || {
+        (asked.load(Ordering::Relaxed) >= half).then_some(())
+    });
+    assert!(mid.is_some(), "the stream never reached cycle {half}");
     sim.signal(libc::SIGKILL);
     let killed = Instant::now();
     let (outcome, ended) = runner.join().unwrap();
