@@ -29,6 +29,7 @@ pub use path::{
 pub use planner::{warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS};
 pub use search::{
     search, search_cached, Candidate, Configuration, Failure, NoConfiguration, Refusal,
+    MIN_MARGIN_RAD, MIN_WRIST_DEG,
 };
 pub use setting::InvalidValue;
 pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};

@@ -6,8 +6,8 @@
 
 use super::style::{self, anchored, bold, text, FAINT, FORBIDDEN, INK, MUTED, TICK};
 use super::{DrawResult, Picture};
-use crate::job::BlockPath;
-use crate::kinematics::{RobotModel, JOINTS};
+use crate::job::{BlockPath, MIN_WRIST_DEG};
+use crate::kinematics::{wrist_clearance_rad, RobotModel, JOINTS};
 use crate::trj::Trajectory;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -246,6 +246,27 @@ impl JointsPlot<'_> {
                 )))?;
             }
         }
+        // J5 of a spherical wrist: the band the plan's search keeps out of, about the
+        // singularity at 0 (joints 4 and 6 on one axis).
+        let wrist = j == 4 && self.model.has_spherical_wrist();
+        if wrist {
+            let (a, b) = ((-MIN_WRIST_DEG).max(y0), MIN_WRIST_DEG.min(y1));
+            if a < b {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, a), (end, b)],
+                    FORBIDDEN.mix(0.08).filled(),
+                )))?;
+            }
+        }
+        let nearest = rows
+            .iter()
+            .map(|q| wrist_clearance_rad(q).to_degrees())
+            .fold(f64::INFINITY, f64::min);
+        let singular = if wrist {
+            format!(", {nearest:.0}° from the wrist singularity")
+        } else {
+            String::new()
+        };
         if let Some(layout) = &self.layout {
             draw_marks(&mut chart, layout, rows.len(), dt, y0, y1)?;
         }
@@ -257,7 +278,7 @@ impl JointsPlot<'_> {
                 colour.stroke_width(2),
             ))?
             .label(format!(
-                "J{}  {lo:.0}° to {hi:.0}°, limits {lim_lo:.0}° / {lim_hi:.0}°, margin {:.0}°",
+                "J{}  {lo:.0}° to {hi:.0}°, limits {lim_lo:.0}° / {lim_hi:.0}°, margin {:.0}°{singular}",
                 j + 1,
                 (lo - lim_lo).min(lim_hi - hi)
             ))
