@@ -141,6 +141,18 @@ fn the_forbidden_arrows_do_not_exist() {
             );
         }
     }
+    // The pure math knows no robot wire: FANUC's joint format lives in the link.
+    for room in ["src/kinematics", "src/motion"] {
+        let mut files = Vec::new();
+        rust_files(&Path::new(ROOT).join(room), &mut files);
+        for file in files {
+            assert!(
+                !code_of(&file).contains("fanuc_ucl"),
+                "{}: {room} imports fanuc_ucl",
+                file.display()
+            );
+        }
+    }
     let mut link_files = Vec::new();
     rust_files(&Path::new(ROOT).join("src/link"), &mut link_files);
     for file in link_files {

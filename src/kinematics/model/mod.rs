@@ -3,7 +3,6 @@
 //! joint angles a robot controller reads and reports), parsed from TOML and checked, so that
 //! another arm or tool is a file rather than code.
 
-use fanuc_ucl::joints::{JointFormat, JointTemplate};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -53,8 +52,9 @@ pub struct DhJoint {
 /// Per joint, `theta_i = sign_i * q_i + offset_i`, where `theta` is the DH angle (radians) and
 /// `q` the controller's joint angle measured joint by joint along the chain. When
 /// `j2_j3_coupled` is set the controller's own J3 is measured from the ground instead, as on a
-/// FANUC pendant: `j3_fanuc = q3 - q2`. That last step is `fanuc_ucl`'s `JointFormat` conversion
-/// (`AbsRad` to `FanucDeg`), so the wire format and this model agree on it by construction.
+/// FANUC pendant: `j3_fanuc = q3 - q2`. That last step is the one `fanuc_ucl`'s `JointFormat`
+/// makes (`AbsRad` to `FanucDeg`), in the same operations: the link's tests hold the two equal
+/// to the bit, so the wire format and this model agree (this room does no I/O and knows no wire).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointConvention {
     /// +1 or -1 per joint: the direction of the controller's joint against the DH angle.
@@ -81,29 +81,22 @@ impl JointConvention {
     /// DH angles (radians) to the controller's joint angles in degrees (FANUC's `FanucDeg` when
     /// coupled). Allocation-free.
     pub fn to_controller_deg(&self, theta: &Joints) -> [f64; JOINTS] {
-        let mut q = [0.0f64; 9];
-        for i in 0..JOINTS {
-            q[i] = self.sign[i] * (theta[i] - self.offset[i]);
+        let mut q: [f64; JOINTS] =
+            std::array::from_fn(|i| self.sign[i] * (theta[i] - self.offset[i]));
+        if self.j2_j3_coupled {
+            q[2] -= q[1];
         }
-        let from = if self.j2_j3_coupled {
-            JointFormat::AbsRad
-        } else {
-            JointFormat::FanucRad
-        };
-        let deg = JointFormat::FanucDeg.convert_from(from, &JointTemplate::SIX, q);
-        std::array::from_fn(|i| deg[i])
+        q.map(|v| (v * 180.0) / PI)
     }
 
     /// The controller's joint angles in degrees back to DH angles (radians). Allocation-free.
     pub fn from_controller_deg(&self, controller: &[f64; JOINTS]) -> Joints {
-        let mut deg = [0.0f64; 9];
-        deg[..JOINTS].copy_from_slice(controller);
-        let to = if self.j2_j3_coupled {
-            JointFormat::AbsRad
-        } else {
-            JointFormat::FanucRad
-        };
-        let q = to.convert_from(JointFormat::FanucDeg, &JointTemplate::SIX, deg);
+        // J3 back along the chain in degrees, then radians: fanuc_ucl's order of operations.
+        let mut deg = *controller;
+        if self.j2_j3_coupled {
+            deg[2] += deg[1];
+        }
+        let q = deg.map(|v| (v / 180.0) * PI);
         Joints::from_fn(|i, _| self.sign[i] * q[i] + self.offset[i])
     }
 

@@ -277,3 +277,43 @@ fn the_controller_convention_is_applied_to_every_command() {
     let q3 = (-q[2]).to_degrees();
     assert!((out[0].deg[2] - (q3 - q2)).abs() < 1e-9);
 }
+
+/// The model's joint convention (kinematics, which knows no wire) makes the very steps of
+/// fanuc_ucl's `JointFormat` (`AbsRad` <-> `FanucDeg`), to the bit, on both models.
+#[test]
+fn the_models_convention_is_fanuc_ucls_joint_format_to_the_bit() {
+    use fanuc_ucl::joints::{JointFormat, JointTemplate};
+    let real = crate::kinematics::RobotModel::from_toml_str(
+        include_str!("../../../deploy/robots/m16ib20.toml"),
+        "m16ib20.toml",
+    )
+    .unwrap();
+    for convention in [real.convention, JointConvention::IDENTITY] {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..1000 {
+            let theta = Joints::from_fn(|_, _| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 12.0 - 6.0
+            });
+            let mut q = [0.0f64; 9];
+            for i in 0..6 {
+                q[i] = convention.sign[i] * (theta[i] - convention.offset[i]);
+            }
+            let from = if convention.j2_j3_coupled {
+                JointFormat::AbsRad
+            } else {
+                JointFormat::FanucRad
+            };
+            let wire = JointFormat::FanucDeg.convert_from(from, &JointTemplate::SIX, q);
+            let ours = convention.to_controller_deg(&theta);
+            assert_eq!(ours, std::array::from_fn(|i| wire[i]), "{theta:?}");
+            let back = from.convert_from(JointFormat::FanucDeg, &JointTemplate::SIX, wire);
+            let ours_back = convention.from_controller_deg(&ours);
+            let expected =
+                Joints::from_fn(|i, _| convention.sign[i] * back[i] + convention.offset[i]);
+            assert_eq!(ours_back, expected);
+        }
+    }
+}
