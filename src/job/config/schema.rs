@@ -47,8 +47,10 @@ pub(super) const ROBOT_LINK_KEYS: [&str; 4] = [
     "approach_speed_pct",
     "max_approach_deg",
 ];
-/// The only port FANUC's Stream Motion (and fanuc_ucl's client) uses.
-pub const STREAM_MOTION_PORT: u16 = 60015;
+/// `stmo://ADDR` parsed as the link parses it.
+pub use crate::link::client::parse_robot_link as parse_stmo_address;
+/// The only port FANUC's Stream Motion (and fanuc_ucl's client) uses: the link's.
+pub use crate::link::client::STMO_PORT as STREAM_MOTION_PORT;
 
 /// A whole job config: everything `deburr plan|planner|controller|demo|soak` need to agree on.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,28 +133,6 @@ impl RobotLinkConfig {
         }
         Ok(())
     }
-}
-
-/// Parses `stmo://ADDR` or `stmo://ADDR:60015` (ADDR an IP address) into the robot's address;
-/// Err says what is accepted.
-pub fn parse_stmo_address(text: &str) -> Result<std::net::IpAddr, String> {
-    let accepted = "accepted: stmo://ADDR or stmo://ADDR:60015 with ADDR an IP address, e.g. stmo://192.168.0.10";
-    let rest = text
-        .strip_prefix("stmo://")
-        .ok_or_else(|| format!("`{text}` is not a robot link; {accepted}"))?;
-    if let Ok(ip) = rest.parse::<std::net::IpAddr>() {
-        return Ok(ip);
-    }
-    let addr = rest
-        .parse::<std::net::SocketAddr>()
-        .map_err(|_| format!("`{text}`: `{rest}` is not an IP address; {accepted}"))?;
-    if addr.port() != STREAM_MOTION_PORT {
-        return Err(format!(
-            "`{text}`: port {} is not the Stream Motion port {STREAM_MOTION_PORT}, the only one fanuc_ucl's client sends to; {accepted}",
-            addr.port()
-        ));
-    }
-    Ok(addr.ip())
 }
 
 /// The `[stream]` table: how the planner and the controller talk over iceoryx2.

@@ -23,18 +23,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
+mod address;
+pub use address::{parse_robot_link, STMO_PORT};
 use threads::{link_thread, tick_loop, Control, FromLink, LinkThreadEnd, Shared};
-
-/// The only port `fanuc_ucl`'s client sends to: the robot's Stream Motion port.
-pub const STMO_PORT: u16 = crate::job::config::STREAM_MOTION_PORT;
 
 /// Commands the tick may be ahead of the link thread by.
 const POSITION_QUEUE: usize = 64;
-
-/// Parses `stmo://ADDR` or `stmo://ADDR:60015` (an IP address) into the robot's address.
-pub fn parse_robot_link(text: &str) -> Result<IpAddr, String> {
-    crate::job::config::parse_stmo_address(text)
-}
 
 /// How the link is set up.
 #[derive(Clone, Debug)]
