@@ -8,7 +8,7 @@
 //! second) is constant speed in `phi`, so the smooth law needs no numerical arc-length inverse.
 
 use super::setting::InvalidValue;
-pub use super::spin::{SpinProfile, SPIN_KNOTS_PER_EDGE};
+pub use super::spin::{spun, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use crate::kinematics::Target;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};

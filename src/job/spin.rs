@@ -91,9 +91,15 @@ impl SpinProfile {
         if !self.active {
             return rotation;
         }
-        let (s, c) = self.at(edge, u).sin_cos();
-        let x = rotation.column(0) * c + rotation.column(1) * s;
-        let y = rotation.column(1) * c - rotation.column(0) * s;
-        Matrix3::from_columns(&[x, y, rotation.column(2).into_owned()])
+        spun(&rotation, self.at(edge, u))
     }
+}
+
+/// `rotation` turned by `angle` radians about its own z axis (the tool axis).
+#[inline]
+pub fn spun(rotation: &Matrix3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let x = rotation.column(0) * c + rotation.column(1) * s;
+    let y = rotation.column(1) * c - rotation.column(0) * s;
+    Matrix3::from_columns(&[x, y, rotation.column(2).into_owned()])
 }

@@ -262,24 +262,29 @@ mod tests {
         Trajectory { dt: 0.04, rows }
     }
 
+    /// `t` checked as `p.trj` against the default path at `points_per_edge`, full task, smooth.
+    fn check_default(t: &Trajectory, model: &RobotModel, points_per_edge: u32) -> CheckReport {
+        let path = BlockPath {
+            points_per_edge,
+            ..BlockPath::default()
+        };
+        check_trajectory(
+            Path::new("p.trj"),
+            t,
+            model,
+            &path,
+            TaskMode::Full,
+            Timing::Smooth,
+        )
+    }
+
     #[test]
     fn a_plan_passes_and_a_moved_row_is_a_tolerance_violation_at_its_line() {
         let model = RobotModel::m16ib();
         // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
         // its limit, and the motion check would refuse it.
         let mut t = trajectory(100);
-        let file = Path::new("p.trj");
-        let r = check_trajectory(
-            file,
-            &t,
-            &model,
-            &BlockPath {
-                points_per_edge: 100,
-                ..BlockPath::default()
-            },
-            TaskMode::Full,
-            Timing::Smooth,
-        );
+        let r = check_default(&t, &model, 100);
         assert_eq!(r.violations(), None);
         assert!(
             r.text().ends_with("verdict                 ok\n"),
@@ -287,34 +292,14 @@ mod tests {
             r.text()
         );
         t.rows[5][1] += 2e-3;
-        let r = check_trajectory(
-            file,
-            &t,
-            &model,
-            &BlockPath {
-                points_per_edge: 100,
-                ..BlockPath::default()
-            },
-            TaskMode::Full,
-            Timing::Smooth,
-        );
+        let r = check_default(&t, &model, 100);
         let v = r.violations().unwrap();
         assert!(
             v.contains("rows beyond 1e-4 m or 1e-3 rad") && v.contains("worst at line 7"),
             "{v}"
         );
         // Not whole turns of 4 x 7 rows: poses are not compared, so nothing to refuse.
-        let r = check_trajectory(
-            file,
-            &t,
-            &model,
-            &BlockPath {
-                points_per_edge: 7,
-                ..BlockPath::default()
-            },
-            TaskMode::Full,
-            Timing::Smooth,
-        );
+        let r = check_default(&t, &model, 7);
         assert_eq!(r.layout, None);
         assert!(r
             .text()

@@ -10,7 +10,7 @@
 mod refine;
 mod walk;
 
-use super::path::{BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
+use super::path::{spun, BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use super::planner::{JobSpec, Profile};
 use crate::kinematics::{
     reach, Branch, ClosedForm, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS,
@@ -18,7 +18,7 @@ use crate::kinematics::{
 use refine::{check_branch, smoothed_track, Checked, SMOOTHING_PASSES};
 use serde::Serialize;
 use std::sync::Mutex;
-use walk::{judge, lifts, walk, Layers, Node, StepBounds};
+use walk::{dh_margin, judge, lifts, walk, Layers, Node, StepBounds};
 
 /// Layers of the search per edge (one per spin knot).
 pub const LAYERS_PER_EDGE: usize = SPIN_KNOTS_PER_EDGE;
@@ -141,9 +141,6 @@ impl std::fmt::Display for Failure {
 pub struct Candidate {
     /// The branch's index (bit 2 shoulder back, bit 1 elbow down, bit 0 wrist flipped).
     pub branch: u8,
-    /// The branch in words.
-    #[serde(skip)]
-    pub branch_kind: Branch,
     /// Its cost (lower is better), if it can do the job.
     pub cost: Option<f64>,
     /// Its smallest margin to a limit or stroke, radians, if it can do the job.
@@ -156,7 +153,12 @@ pub struct Candidate {
 
 impl std::fmt::Display for Candidate {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "branch {} ({})", self.branch, self.branch_kind)?;
+        write!(
+            f,
+            "branch {} ({})",
+            self.branch,
+            Branch::from_index(self.branch)
+        )?;
         match (&self.failure, self.cost) {
             (Some(failure), _) => write!(f, ": {failure}"),
             (None, Some(cost)) => write!(
@@ -293,16 +295,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
             let (e, u) = place(l);
             let t = path.target_on_edge(e, u);
             (0..spins)
-                .map(|k| {
-                    let (s, c) = spin_of(k).sin_cos();
-                    let r = t.rotation;
-                    let x = r.column(0) * c + r.column(1) * s;
-                    let y = r.column(1) * c - r.column(0) * s;
-                    (
-                        nalgebra::Matrix3::from_columns(&[x, y, r.column(2).into_owned()]),
-                        t.position,
-                    )
-                })
+                .map(|k| (spun(&t.rotation, spin_of(k)), t.position))
                 .collect()
         })
         .collect();
@@ -339,12 +332,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
                     }
                 });
                 if !any {
-                    let (margin, joint) = (0..JOINTS)
-                        .map(|i| {
-                            let j = &model.joints[i];
-                            ((q[i] - j.min).min(j.max - q[i]), i)
-                        })
-                        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+                    let (margin, joint) = dh_margin(model, &q);
                     refusal.get_or_insert(Refusal::NearLimit {
                         joint,
                         margin_rad: margin,
@@ -366,7 +354,6 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
         });
         let mut candidate = Candidate {
             branch: branch.index() as u8,
-            branch_kind: branch,
             cost: None,
             min_margin_rad: None,
             min_wrist_deg: None,
@@ -400,36 +387,23 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
         } else {
             vec![SpinProfile::NONE]
         };
-        let mut checked = Err(Failure {
-            edge: 0,
-            fraction: 0.0,
-            row: 0,
-            refusal: Refusal::OutOfReach,
-        });
-        let mut track = SpinProfile::NONE;
+        // The smoothest track that passes; failing all, the smoothest's failure.
+        let mut checked = None;
+        let mut failure = None;
         for t in tracks {
-            let spun = BlockPath { spin: t, ..path };
-            let result = check_branch(model, &ik, job, &spun, branch, &nodes[0].q, &bound);
-            let done = result.is_ok();
-            if done
-                || matches!(
-                    checked,
-                    Err(Failure {
-                        refusal: Refusal::OutOfReach,
-                        row: 0,
-                        ..
-                    })
-                )
-            {
-                checked = result;
-                track = t;
-            }
-            if done {
-                break;
+            let spun_path = BlockPath { spin: t, ..path };
+            match check_branch(model, &ik, job, &spun_path, branch, &nodes[0].q, &bound) {
+                Ok(c) => {
+                    checked = Some((c, t));
+                    break;
+                }
+                Err(f) => {
+                    failure.get_or_insert(f);
+                }
             }
         }
         match checked {
-            Ok(checked) => {
+            Some((checked, track)) => {
                 candidate.cost = Some(cost);
                 candidate.min_margin_rad = Some(checked.min_margin);
                 candidate.min_wrist_deg = Some(checked.min_wrist_deg);
@@ -437,7 +411,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
                     best = Some((cost, checked, track, branch));
                 }
             }
-            Err(failure) => candidate.failure = Some(failure),
+            None => candidate.failure = failure,
         }
         candidates.push(candidate);
     }

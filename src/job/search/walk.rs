@@ -21,15 +21,22 @@ pub(super) struct Node {
 /// The smallest margin of `q` to the joint limits and the controller's stroke, radians, with the
 /// joint.
 pub(super) fn margin_of(model: &RobotModel, q: &Joints) -> (f64, usize) {
-    let mut worst = stroke_margin(model, q);
-    for i in 0..JOINTS {
-        let j = &model.joints[i];
-        let m = (q[i] - j.min).min(j.max - q[i]);
-        if m < worst.0 {
-            worst = (m, i);
-        }
+    let (stroke, dh) = (stroke_margin(model, q), dh_margin(model, q));
+    if stroke.0 < dh.0 {
+        stroke
+    } else {
+        dh
     }
-    worst
+}
+
+/// The smallest margin of `q` to the DH joint limits, radians, with the joint.
+pub(super) fn dh_margin(model: &RobotModel, q: &Joints) -> (f64, usize) {
+    (0..JOINTS)
+        .map(|i| {
+            let j = &model.joints[i];
+            ((q[i] - j.min).min(j.max - q[i]), i)
+        })
+        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
 }
 
 /// The smallest margin of `q` to the controller's stroke limits, radians, with the joint.
