@@ -5,6 +5,7 @@
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::Result;
 use clap::Args;
+use deburr::job::Profile;
 use deburr::kinematics::TaskMode;
 use deburr::offline;
 use std::process::ExitCode;
@@ -23,7 +24,7 @@ impl CheckCmd {
     /// Checks the file; exit 1 on any violation.
     pub fn run(self) -> Result<ExitCode> {
         let input = &self.input;
-        let model = load_model(input.robot.as_deref())?;
+        let model = load_model(input.robot.as_deref(), Profile::Exact)?;
         let t = input.read()?;
         let report = offline::check_trajectory(
             &input.file,

@@ -1,9 +1,11 @@
 //! Options shared by several subcommands (the plan options) and process set-up (logging).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use deburr::job::{timed_layout, whole_turns, BlockPath, JobConfig, JobSpec, Profile, Timing};
+use deburr::job::{
+    load_robot_model, timed_layout, whole_turns, BlockPath, JobConfig, JobSpec, Profile, Timing,
+};
 use deburr::kinematics::{RobotModel, TaskMode};
 use deburr::trj::{self, Trajectory};
 use std::path::{Path, PathBuf};
@@ -73,8 +75,9 @@ pub struct PlanArgs {
     /// How the rows are timed along each edge [default: smooth].
     #[arg(long, value_parser = timing_values())]
     pub timing: Option<Timing>,
-    /// Robot model TOML file [default: the built-in M-16iB].
-    #[arg(long, value_name = "FILE")]
+    /// Robot model: a TOML file, or a built-in model, m16ib20 (the real M-16iB/20) or seed (the
+    /// seed's table) [default: m16ib20; seed for --profile seed].
+    #[arg(long, value_name = "FILE|NAME")]
     pub robot: Option<PathBuf>,
     /// The block's sphere centre in the robot's base frame, metres, as X,Y,Z (the job config's
     /// `[path] centre`) [default: 0,1,0.3].
@@ -138,7 +141,7 @@ impl PlanArgs {
     /// its timing gives the rows on this robot (so `job.path.target(row)` is row's target).
     pub fn resolve(&self) -> Result<(RobotModel, JobSpec)> {
         let cfg = self.resolve_config()?;
-        let model = load_model(cfg.robot.as_deref())?;
+        let model = load_model(cfg.robot.as_deref(), cfg.profile)?;
         let mut job = job_for_model(cfg.job_spec(), &model);
         job.path = job.path_for(&model);
         Ok((model, job))
@@ -159,8 +162,9 @@ pub fn job_for_model(mut job: JobSpec, model: &RobotModel) -> JobSpec {
 pub struct TrajectoryArgs {
     /// The trajectory file.
     pub file: PathBuf,
-    /// Robot model TOML file [default: the built-in M-16iB].
-    #[arg(long, value_name = "FILE")]
+    /// Robot model: a TOML file, or a built-in model, m16ib20 (the real M-16iB/20) or seed (the
+    /// seed's table) [default: m16ib20].
+    #[arg(long, value_name = "FILE|NAME")]
     pub robot: Option<PathBuf>,
     /// Rows per edge of the path layout the rows are compared with (a turn is 4 x N rows).
     #[arg(
@@ -208,19 +212,10 @@ impl TrajectoryArgs {
     }
 }
 
-/// Loads a robot model file, or the built-in M-16iB.
-pub fn load_model(path: Option<&Path>) -> Result<RobotModel> {
-    match path {
-        None => Ok(RobotModel::m16ib()),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read robot model {}", path.display()))?;
-            Ok(RobotModel::from_toml_str(
-                &text,
-                &path.display().to_string(),
-            )?)
-        }
-    }
+/// The robot model `--robot` names (a model file, or a built-in model: `m16ib20`, `seed`); left
+/// out, the seed's table for the seed profile and the M-16iB/20 otherwise.
+pub fn load_model(robot: Option<&Path>, profile: Profile) -> Result<RobotModel> {
+    Ok(load_robot_model(robot, profile)?)
 }
 
 /// Sends `tracing` output to stderr; `-v` raises the level, `RUST_LOG` overrides it.

@@ -50,7 +50,7 @@ impl ControllerCmd {
         let options = self.controller.options_for(&stream, speed_check)?;
         let (report, totals) = match self.link.options(&cfg)? {
             None => {
-                let model = load_model(cfg.robot.as_deref())?;
+                let model = load_model(cfg.robot.as_deref(), cfg.profile)?;
                 deburr::app::run_controller(&model, &options, true)?
             }
             Some(link_options) => {

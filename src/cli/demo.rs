@@ -91,7 +91,7 @@ pub fn run_two_process(
             .joints;
         let setup = SimSetup {
             exe: child.exe.clone(),
-            robot: cfg.robot.clone(),
+            robot: Some(cfg.robot_source()),
             cycle_ms: robot.sim_cycle_ms,
             start_move: robot.link.start_move(&cfg),
             start_deg: tp.model.convention.to_controller_deg(&first),

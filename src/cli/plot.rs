@@ -4,7 +4,7 @@
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use deburr::job::{PathCheck, Tolerances};
+use deburr::job::{PathCheck, Profile, Tolerances};
 use deburr::kinematics::TaskMode;
 use deburr::report::plot::{
     self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot, LatencyReport,
@@ -162,7 +162,7 @@ impl PlotCmd {
                 } else {
                     JointsPlot::SIZE
                 })?;
-                let model = load_model(a.input.robot.as_deref())?;
+                let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
                 let t = read_to_plot(&a.input)?;
                 let picture = JointsPlot {
                     model: &model,
@@ -177,7 +177,7 @@ impl PlotCmd {
             PlotWhat::Robot(a) => {
                 let size = a.out.resolve(RobotPlot::SIZE)?;
                 let at = a.at.as_deref().map(parse_fractions).transpose()?;
-                let model = load_model(a.input.robot.as_deref())?;
+                let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
                 let t = read_to_plot(&a.input)?;
                 let layout = a.input.layout(&model, &t, TaskMode::Full);
                 let at = at.unwrap_or_else(|| default_moments(t.rows.len(), layout.as_ref()));
@@ -210,7 +210,7 @@ impl PlotCmd {
             }
             PlotWhat::Errors(a) => {
                 let size = a.out.resolve(ErrorsPlot::SIZE)?;
-                let model = load_model(a.input.robot.as_deref())?;
+                let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
                 let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(&model, &t, a.task) else {
                     bail!(

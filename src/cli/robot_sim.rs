@@ -5,6 +5,7 @@ use super::common::load_model;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use deburr::app::write_atomically;
+use deburr::job::Profile;
 use deburr::link::{serve_emulator, DropRule, Emulator, EmulatorConfig, ServeOptions};
 use deburr::trj;
 use std::io::Write;
@@ -32,8 +33,9 @@ pub struct RobotSimCmd {
         allow_negative_numbers = true
     )]
     cycle_ms: f64,
-    /// Robot model whose limits the robot enforces and reports [default: the built-in M-16iB].
-    #[arg(long, value_name = "FILE")]
+    /// Robot model whose limits the robot enforces and reports: a TOML file, or a built-in
+    /// model, m16ib20 or seed [default: m16ib20].
+    #[arg(long, value_name = "FILE|NAME")]
     robot: Option<PathBuf>,
     /// `$STMO.$START_MOVE`: commands queued before the robot moves (1-10).
     #[arg(long, value_name = "N", default_value_t = 1)]
@@ -133,7 +135,7 @@ impl RobotSimCmd {
             Some(text) => parse_start(text)?,
             None => [0.0; 6],
         };
-        let model = load_model(self.robot.as_deref())?;
+        let model = load_model(self.robot.as_deref(), Profile::Exact)?;
         let name = model.name.clone();
         let config = EmulatorConfig {
             cycle: Duration::from_secs_f64(self.cycle_ms / 1000.0),

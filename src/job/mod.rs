@@ -20,8 +20,8 @@ pub use check::{
 };
 pub use closed_turn::ClosedTurn;
 pub use config::{
-    parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
-    STREAM_MOTION_PORT,
+    built_in_name, load_robot_model, parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig,
+    StreamConfig, StreamOverrides, STREAM_MOTION_PORT,
 };
 pub use path::{
     smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing, SpinProfile,

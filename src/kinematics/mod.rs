@@ -19,7 +19,8 @@ pub use inverse::{
     jacobian_condition, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, NoClosedForm,
 };
 pub use model::{
-    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS, M16IB_TOML,
+    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, BUILT_IN_MODELS,
+    JOINTS, M16IB20_TOML, M16IB_TOML,
 };
 pub use names::UnknownName;
 pub use reach::{

@@ -84,7 +84,8 @@ fn cases() -> Vec<Case> {
         case(
             name,
             vec![("bad.trj", bytes)],
-            &["check", "bad.trj"],
+            // The good file is the seed's start guess, rows for the seed's table.
+            &["check", "--robot", "seed", "bad.trj"],
             1,
             stderr,
         )
@@ -230,7 +231,8 @@ fn cases() -> Vec<Case> {
             &["plan", "--robot", "nowhere.toml", "--out", "out.trj"],
             1,
             &[
-                "cannot read robot model nowhere.toml",
+                "nowhere.toml: cannot read the robot model",
+                "accepted: a model file, or a built-in model: m16ib20, seed",
                 "No such file or directory",
             ],
         ),

@@ -379,7 +379,7 @@ fn cases() -> Vec<Case> {
             bad_args(
                 "replay outside the joint limits",
                 "planner",
-                &["--trj", "bad.trj"],
+                &["--trj", "bad.trj", "--robot", "seed"],
                 1,
                 &[
                     "bad.trj: line 7",
@@ -553,7 +553,7 @@ fn cases() -> Vec<Case> {
             &["--robot", "nowhere.toml"],
             1,
             &[
-                "cannot read robot model nowhere.toml",
+                "nowhere.toml: cannot read the robot model", "accepted: a model file, or a built-in model: m16ib20, seed",
                 "No such file or directory",
             ],
         ),

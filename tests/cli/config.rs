@@ -61,7 +61,8 @@ fn the_printed_default_plans_byte_identically_to_the_built_in_defaults() {
     let cfg = JobConfig::from_file(&printed).unwrap();
     assert_eq!(cfg, JobConfig::default());
     assert_eq!(cfg.job_spec(), JobSpec::default());
-    let model = RobotModel::m16ib();
+    // The default model is the built-in M-16iB/20.
+    let model = RobotModel::m16ib20();
     assert_eq!(
         cfg.job_spec().fingerprint(&cfg.robot_model().unwrap()),
         JobSpec::default().fingerprint(&model)

@@ -122,7 +122,12 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     } else {
         (0.5, 1.4)
     };
-    assert!(iter_mean <= iter_max && (1.0..=25.0).contains(&iter_max));
+    // At most the reach's 25 iterations; none at all where the first row starts from the
+    // search's closed-form solution (the M-16iB/20's default plan).
+    assert!(
+        iter_mean <= iter_max && iter_max <= 25.0,
+        "{iter_mean} {iter_max}"
+    );
     assert!(
         iter_mean + polish_mean <= most_updates,
         "{iter_mean} + {polish_mean}"
@@ -132,7 +137,8 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
         "{evaluations} evaluations a row"
     );
 
-    let model = RobotModel::m16ib();
+    // The default robot: the built-in M-16iB/20, its start guess the first reach's.
+    let model = RobotModel::m16ib20();
     let t = trj::read_file(&dir.path().join("plan.trj"), Some(&model)).expect("plan re-reads");
     assert_eq!(t.rows.len(), rows);
     assert_eq!(t.dt, 0.04);
@@ -142,6 +148,7 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
             points_per_edge,
             ..BlockPath::default()
         },
+        initial_guess: model.start_guess.expect("the model has a start guess"),
         ..JobSpec::default()
     }
     .path_for(&model);
@@ -283,7 +290,14 @@ fn check_rejects_the_seed_output_naming_the_tolerance_violation() {
     // The 2006 program's rows aim at equal x-y steps: the uniform timing's targets.
     let out = deburr(
         dir.path(),
-        &["check", file.to_str().unwrap(), "--timing", "uniform"],
+        &[
+            "check",
+            file.to_str().unwrap(),
+            "--timing",
+            "uniform",
+            "--robot",
+            "seed",
+        ],
     );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
@@ -308,7 +322,10 @@ fn check_rejects_the_seed_output_naming_the_tolerance_violation() {
 fn a_failing_plan_names_the_row_and_keeps_the_good_rows() {
     let dir = tempfile::tempdir().unwrap();
     assert_success(
-        &deburr(dir.path(), &["plan", "--out", "good.trj"]),
+        &deburr(
+            dir.path(),
+            &["plan", "--robot", "seed", "--out", "good.trj"],
+        ),
         "deburr plan",
     );
     let good = trj::read_file(&dir.path().join("good.trj"), None).unwrap();

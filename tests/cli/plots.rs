@@ -220,6 +220,8 @@ fn joints_with_derivatives_add_velocity_and_acceleration_strips_against_the_limi
     plot(&[
         os("joints"),
         seed_file().as_os_str(),
+        os("--robot"),
+        os("seed"),
         os("--derivatives"),
         os("-o"),
         out.as_os_str(),
@@ -251,6 +253,8 @@ fn joints_with_derivatives_add_velocity_and_acceleration_strips_against_the_limi
     plot(&[
         os("joints"),
         seed_file().as_os_str(),
+        os("--robot"),
+        os("seed"),
         os("-o"),
         plain.as_os_str(),
     ]);
@@ -371,6 +375,8 @@ fn errors_of_the_seed_file_show_its_millimetre_errors() {
     plot(&[
         os("errors"),
         seed_file().as_os_str(),
+        os("--robot"),
+        os("seed"),
         os("--timing"),
         os("uniform"),
         os("-o"),
@@ -400,6 +406,8 @@ fn errors_of_the_seed_file_show_its_millimetre_errors() {
     plot(&[
         os("errors"),
         seed_file().as_os_str(),
+        os("--robot"),
+        os("seed"),
         os("--timing"),
         os("uniform"),
         os("-o"),

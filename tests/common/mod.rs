@@ -41,15 +41,22 @@ pub fn unless_given<'a>(defaults: &[(&'a str, &'a str)], extra: &[&'a str]) -> V
     args
 }
 
+/// The robot model of the process tests' jobs unless a test names another: the seed's table,
+/// whose numbers they were written against (the built-in default is the M-16iB/20, planned and
+/// streamed by tests/planning/robot_model.rs and tests/link).
+pub const TEST_ROBOT: (&str, &str) = ("--robot", "seed");
+
 /// A controller at 2 ms periods with steps checked over the plans' 40 ms (a dry run 20x faster
-/// than real time) and an idle timeout of 20 s, writing `name`.json (its report) and `name`.trj
-/// (its record); `extra` follows, and replaces any of those defaults it gives.
+/// than real time) and an idle timeout of 20 s, for [`TEST_ROBOT`], writing `name`.json (its
+/// report) and `name`.trj (its record); `extra` follows, and replaces any of those defaults it
+/// gives.
 pub fn controller(w: &World, name: &str, extra: &[&str]) -> Command {
     let mut c = w.cmd("controller");
     c.env("NO_COLOR", "1");
     c.arg("--report").arg(w.path(&format!("{name}.json")));
     c.arg("--record").arg(w.path(&format!("{name}.trj")));
     let defaults = [
+        TEST_ROBOT,
         ("--period-ms", "2"),
         ("--speed-check-period-ms", "40"),
         ("--idle-timeout-s", "20"),
@@ -58,24 +65,29 @@ pub fn controller(w: &World, name: &str, extra: &[&str]) -> Command {
     c
 }
 
-/// A planner (`-v`, so that it logs where it resumes) waiting up to 20 s for a controller and
-/// writing `name`.json (its summary); `extra` follows, and replaces the timeout if it gives one.
+/// A planner (`-v`, so that it logs where it resumes) of [`TEST_ROBOT`] waiting up to 20 s for a
+/// controller and writing `name`.json (its summary); `extra` follows, and replaces the timeout
+/// or the robot if it gives one.
 pub fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
     let mut c = w.cmd("planner");
     c.env("NO_COLOR", "1");
     c.arg("-v");
     c.arg("--report").arg(w.path(&format!("{name}.json")));
-    c.args(unless_given(&[("--controller-timeout-s", "20")], extra));
+    c.args(unless_given(
+        &[TEST_ROBOT, ("--controller-timeout-s", "20")],
+        extra,
+    ));
     c
 }
 
-/// `deburr plan` of the default job at `points` per edge, at the time step that keeps the
+/// `deburr plan` of the default job on [`TEST_ROBOT`] at `points` per edge, at the time step that keeps the
 /// default job's speeds (4 s per edge: [`plan_dt`]), written to `plan<points>.trj`. A faster
 /// plan would be beyond the joints' acceleration and jerk limits, and `plan` exits 1 on it.
 pub fn plan_file(w: &World, points: u32) -> PathBuf {
     let out = w.path(&format!("plan{points}.trj"));
     let run = w
         .cmd("plan")
+        .args([TEST_ROBOT.0, TEST_ROBOT.1])
         .args([
             "--points-per-edge",
             &points.to_string(),

@@ -57,7 +57,9 @@ pub struct RobotSim {
 
 impl RobotSim {
     /// Starts `deburr robot-sim` with `args` (besides --listen, --report, --record) and waits
-    /// until it listens.
+    /// until it listens. Without a `--robot` in `args` it emulates the seed's table, which the
+    /// tests' jobs are planned with unless they name a model (the built-in default is the
+    /// M-16iB/20).
     pub fn start(args: &[&str]) -> RobotSim {
         let addr = free_robot_address();
         let dir = tempfile::tempdir().expect("temp dir");
@@ -75,6 +77,9 @@ impl RobotSim {
             // the normal scheduler where that is refused).
             .args(["--rt-priority", RT_PRIORITY])
             .args(args);
+        if !args.contains(&"--robot") {
+            cmd.args(["--robot", "seed"]);
+        }
         let sim = RobotSim {
             addr,
             report,

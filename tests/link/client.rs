@@ -125,9 +125,8 @@ fn run_clean(model_file: Option<&str>, cycle_ms: &str, start_move: u8, drops: &[
         "--start-deg",
         &start,
     ];
-    if let Some(f) = model_file {
-        args.extend(["--robot", f]);
-    }
+    // No model named: the seed's table, which the job was planned with.
+    args.extend(["--robot", model_file.unwrap_or("seed")]);
     for d in drops {
         args.extend(["--drop-status", d]);
     }

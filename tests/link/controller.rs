@@ -49,9 +49,8 @@ impl Job<'_> {
             "--points-per-edge".into(),
             self.points.into(),
         ];
-        if let Some(r) = self.robot {
-            a.extend(["--robot".into(), r.into()]);
-        }
+        // No model named: the seed's table (the built-in default is the M-16iB/20).
+        a.extend(["--robot".into(), self.robot.unwrap_or("seed").into()]);
         a
     }
 
@@ -138,16 +137,14 @@ fn run_with(s: &Setup, during: &mut During) -> Run {
         "--start-deg",
         &start,
     ];
-    if let Some(r) = s.job.robot {
-        sim_args.extend(["--robot", r]);
-    }
+    sim_args.extend(["--robot", s.job.robot.unwrap_or("seed")]);
     sim_args.extend_from_slice(s.sim_extra);
     let sim = RobotSim::start(&sim_args);
     let job_args = s.job.args();
     let mut planner = {
-        let mut p = planner(&w, "planner", &[]);
-        p.args(&job_args);
-        w.spawn(p)
+        // The job's own arguments (its robot among them) instead of the planner's defaults.
+        let job: Vec<&str> = job_args.iter().map(String::as_str).collect();
+        w.spawn(planner(&w, "planner", &job))
     };
     let mut c = w.cmd("controller");
     c.env("NO_COLOR", "1")
@@ -617,9 +614,8 @@ fn the_planner_sigkilled_and_restarted_the_arm_rests_on_the_path_and_resumes() {
         planner.signal(libc::SIGKILL);
         // Restarted once the ring and the reserve have run dry and the arm is at rest.
         wait_at_rest(observer);
-        let mut p = common::planner(w, "planner2", &[]);
-        p.args(&job_args);
-        *planner = w.spawn(p);
+        let job: Vec<&str> = job_args.iter().map(String::as_str).collect();
+        *planner = w.spawn(common::planner(w, "planner2", &job));
     });
     assert_rested_and_resumed(&r);
     figures(

@@ -157,9 +157,10 @@ struct Plan {
 fn plan(dir: &Path, name: &str, args: &[&str]) -> Plan {
     let trj = dir.join(format!("{name}.trj"));
     let report = dir.join(format!("{name}.json"));
+    // The seed's table unless the test names a model (the numbers below are its).
     let out = Command::new(env!("CARGO_BIN_EXE_deburr"))
         .arg("plan")
-        .args(args)
+        .args(common::unless_given(&[common::TEST_ROBOT], args))
         .arg("--out")
         .arg(&trj)
         .arg("--report")
@@ -418,7 +419,7 @@ fn the_full_task_plan_bytes_are_unchanged() {
         let out = dir.path().join("full.trj");
         let run = Command::new(env!("CARGO_BIN_EXE_deburr"))
             .arg("plan")
-            .args(["--timing", "uniform"])
+            .args(["--timing", "uniform", "--robot", "seed"])
             .args(&args)
             .arg("--out")
             .arg(&out)
@@ -450,7 +451,7 @@ fn check_compares_the_tool_point_and_axis_and_reports_the_spin() {
     let file = dir.path().join("free_100_4.trj");
     let check = |task: &str| {
         Command::new(env!("CARGO_BIN_EXE_deburr"))
-            .args(["check", "--task", task])
+            .args(["check", "--robot", "seed", "--task", task])
             .arg(&file)
             .output()
             .unwrap()

@@ -144,6 +144,8 @@ fn default_plan_is_executable(points: u32) {
         dir.path(),
         &[
             "plan",
+            "--robot",
+            "seed",
             "--points-per-edge",
             &ppe,
             "--out",
@@ -256,7 +258,14 @@ fn default_plan_is_executable(points: u32) {
     // `deburr check` agrees, with the servo lines.
     let check = deburr(
         dir.path(),
-        &["check", "plan.trj", "--points-per-edge", &ppe],
+        &[
+            "check",
+            "--robot",
+            "seed",
+            "plan.trj",
+            "--points-per-edge",
+            &ppe,
+        ],
     );
     assert!(check.status.success(), "{}", text(&check));
     let stdout = String::from_utf8_lossy(&check.stdout);
@@ -289,7 +298,8 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
     let out = deburr(
         dir.path(),
         &[
-            "plan", "--timing", "uniform", "--out", "u.trj", "--report", "u.json",
+            "plan", "--robot", "seed", "--timing", "uniform", "--out", "u.trj", "--report",
+            "u.json",
         ],
     );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));

@@ -18,6 +18,7 @@ fn free_spin_plan(w: &World) -> Vec<String> {
     let out = w.path("plan.trj");
     let run = w
         .cmd("plan")
+        .args([common::TEST_ROBOT.0, common::TEST_ROBOT.1])
         .args(["--task", "free-spin", "--out"])
         .arg(&out)
         .output()
@@ -32,6 +33,7 @@ fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
     let w = World::new("fssoak2ms");
     let expected = free_spin_plan(&w);
     let mut c = w.cmd("soak");
+    c.args([common::TEST_ROBOT.0, common::TEST_ROBOT.1]);
     c.args(["--task", "free-spin", "--period-ms", "2", "--report"]);
     c.arg(w.path("soak.json"));
     c.arg("--record").arg(w.path("record.trj"));

@@ -290,6 +290,8 @@ fn a_replay_over_the_jerk_limit_after_interpolation_is_refused_before_anything_i
     let o = w
         .cmd("plan")
         .args([
+            "--robot",
+            "seed",
             "--points-per-edge",
             POINTS,
             "--dt",
@@ -355,7 +357,7 @@ fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let c = w.spawn(controller(&w, "20", "10"));
     obs.wait_ticking(MINUTE);
     let mut planned = w.cmd("planner");
-    planned.args(["--points-per-edge", POINTS, "--dt", DT]);
+    planned.args(["--points-per-edge", POINTS, "--dt", DT, "--robot", "seed"]);
     planned.args(["--controller-timeout-s", "20"]);
     let planned = w.spawn(planned);
     // Mid-way: 100 of the 400 rows consumed.

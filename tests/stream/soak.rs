@@ -27,7 +27,7 @@ fn soak(w: &World, args: &[&str], timeout: Duration) -> Output {
     let mut c = w.cmd("soak");
     c.arg("--report").arg(w.path("soak.json"));
     c.arg("--record").arg(w.path("record.trj"));
-    c.args(args);
+    c.args(common::unless_given(&[common::TEST_ROBOT], args));
     let out = w.spawn(c).wait(timeout);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{}", text(&out));

@@ -23,6 +23,7 @@ mod schema;
 mod tests;
 mod write;
 
+pub use parse::{built_in_name, load_robot_model};
 pub use schema::{
     parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
     STREAM_MOTION_PORT,

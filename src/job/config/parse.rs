@@ -7,7 +7,7 @@ use super::schema::{ConfigError, JobConfig, PATH_KEYS, ROBOT_LINK_KEYS, STREAM_K
 use crate::job::planner::Profile;
 use crate::job::setting::InvalidValue;
 use crate::job::timing::Timing;
-use crate::kinematics::{RobotModel, TaskMode};
+use crate::kinematics::{RobotModel, TaskMode, BUILT_IN_MODELS};
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::ops::Range;
@@ -50,7 +50,7 @@ impl JobConfig {
         }
         };
         if let Some(robot) = &cfg.robot {
-            if !robot.is_file() {
+            if built_in_name(robot).is_none() && !robot.is_file() {
                 return Err(missing("robot", robot));
             }
         }
@@ -74,23 +74,59 @@ impl JobConfig {
         .parse()
     }
 
-    /// Loads the robot model file, or the built-in M-16iB.
+    /// The robot model the config names: see [`load_robot_model`] (the seed profile's default
+    /// is the seed's table).
     pub fn robot_model(&self) -> Result<RobotModel, ConfigError> {
-        let Some(path) = &self.robot else {
-            return Ok(RobotModel::m16ib());
-        };
-        let origin = path.display().to_string();
-        let err = |message: String| ConfigError {
-            origin: origin.clone(),
-            line: None,
-            column: None,
-            key: Some("robot".into()),
-            message,
-        };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| err(format!("cannot read the robot model (key robot): {e}")))?;
-        RobotModel::from_toml_str(&text, &origin).map_err(|e| err(e.to_string()))
+        load_robot_model(Some(&self.robot_source()), self.profile)
     }
+
+    /// The robot model file or built-in name the job runs with: `robot`, or the default built-in
+    /// model's name for the job's profile (what another process is told with `--robot`).
+    pub fn robot_source(&self) -> PathBuf {
+        self.robot.clone().unwrap_or_else(|| {
+            PathBuf::from(match self.profile {
+                Profile::Seed => "seed",
+                Profile::Exact => "m16ib20",
+            })
+        })
+    }
+}
+
+/// `robot`'s built-in model name (one of [`BUILT_IN_MODELS`]), if it is one rather than a file.
+pub fn built_in_name(robot: &Path) -> Option<&'static str> {
+    let name = robot.to_str()?;
+    BUILT_IN_MODELS.into_iter().find(|b| *b == name)
+}
+
+/// The robot model `robot` names: a built-in model (`m16ib20`, the real arm; `seed`, the seed's
+/// table) or a model file. Left out: the seed's table for the seed profile (the 2006 program's
+/// arm), the M-16iB/20 otherwise.
+pub fn load_robot_model(robot: Option<&Path>, profile: Profile) -> Result<RobotModel, ConfigError> {
+    let Some(path) = robot else {
+        let defaults = JobConfig {
+            profile,
+            ..JobConfig::default()
+        };
+        return load_robot_model(Some(&defaults.robot_source()), profile);
+    };
+    if let Some(model) = built_in_name(path).and_then(RobotModel::built_in) {
+        return Ok(model);
+    }
+    let origin = path.display().to_string();
+    let err = |message: String| ConfigError {
+        origin: origin.clone(),
+        line: None,
+        column: None,
+        key: Some("robot".into()),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        err(format!(
+            "cannot read the robot model (key robot, flag --robot): {e}; accepted: a model file, or a built-in model: {}",
+            BUILT_IN_MODELS.join(", ")
+        ))
+    })?;
+    RobotModel::from_toml_str(&text, &origin).map_err(|e| err(e.to_string()))
 }
 
 type Leaf = Option<Spanned<Value>>;
@@ -399,6 +435,10 @@ impl Parser<'_> {
                 v.span().start,
                 InvalidValue::new(key, "\"\"", "must be a file path, or left out"),
             ));
+        }
+        // A built-in model's name stays a name (`robot = "seed"`), not a file beside the config.
+        if key == "robot" && built_in_name(Path::new(&s)).is_some() {
+            return Ok(PathBuf::from(s));
         }
         Ok(self.folder.join(s))
     }

@@ -31,8 +31,9 @@ impl JobConfig {
 # are errors. Relative paths are taken from this file's folder.
 # `deburr config --print-default` writes the default; `deburr config --check FILE` checks one.
 
-# Robot model TOML file: DH rows, tool, joint limits and speeds. Left out: the built-in
-# FANUC M-16iB (the same as robots/m16ib.toml).
+# Robot model: a TOML file (DH rows, tool, joint limits and speeds) or a built-in model,
+# "m16ib20" (the real FANUC M-16iB/20, the same as robots/m16ib20.toml) or "seed" (the seed's
+# M-16iB table, robots/m16ib.toml). Left out: "seed" for profile "seed", else "m16ib20".
 {robot}
 
 # Time between setpoints of the plan, seconds (above 0); written to the .trj header.
@@ -95,7 +96,7 @@ approach_speed_pct = {approach_speed_pct}
 # degrees (0 or more). Left out: no limit.
 {max_approach_deg}
 "#,
-            robot = optional_path("robot", &self.robot, "robots/m16ib.toml"),
+            robot = optional_path("robot", &self.robot, "robots/m16ib20.toml"),
             dt = f(self.dt),
             tasks = task_lines(),
             task = s(self.task.name()),

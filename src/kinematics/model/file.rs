@@ -46,10 +46,26 @@ struct JointFile {
 }
 
 impl RobotModel {
-    /// The seed's FANUC M-16iB (SPEC section 2), the built-in default.
+    /// The seed's FANUC M-16iB table (SPEC section 2), built in as `seed`: the model of the
+    /// 2006 program and of `--profile seed`.
     pub fn m16ib() -> RobotModel {
-        RobotModel::from_toml_str(M16IB_TOML, "built-in M-16iB")
+        RobotModel::from_toml_str(M16IB_TOML, "built-in seed M-16iB")
             .expect("the built-in model file is valid (checked by a test)")
+    }
+
+    /// The real FANUC M-16iB/20 (SPEC sections 9-10), built in as `m16ib20`: the default model.
+    pub fn m16ib20() -> RobotModel {
+        RobotModel::from_toml_str(M16IB20_TOML, "built-in M-16iB/20")
+            .expect("the built-in model file is valid (checked by a test)")
+    }
+
+    /// The built-in model called `name` (one of [`BUILT_IN_MODELS`]), if there is one.
+    pub fn built_in(name: &str) -> Option<RobotModel> {
+        match name {
+            "m16ib20" => Some(RobotModel::m16ib20()),
+            "seed" => Some(RobotModel::m16ib()),
+            _ => None,
+        }
     }
 
     /// Parses and checks a model from TOML text; `origin` names the source in error messages.

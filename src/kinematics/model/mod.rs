@@ -12,8 +12,16 @@ pub const JOINTS: usize = 6;
 /// A joint vector in radians, joint 1 first.
 pub type Joints = Vector6<f64>;
 
-/// The seed model shipped with the project, built in as the default (`deploy/robots/m16ib.toml`).
+/// The seed's table (SPEC section 2), built in as `seed` (`deploy/robots/m16ib.toml`).
 pub const M16IB_TOML: &str = include_str!("../../../deploy/robots/m16ib.toml");
+
+/// The real FANUC M-16iB/20 (ROS-Industrial's `fanuc_m16ib_support`), built in as `m16ib20` and
+/// the default model (`deploy/robots/m16ib20.toml`).
+pub const M16IB20_TOML: &str = include_str!("../../../deploy/robots/m16ib20.toml");
+
+/// The built-in models' names, the default first: what `--robot` and the job config's `robot`
+/// accept besides a model file.
+pub const BUILT_IN_MODELS: [&str; 2] = ["m16ib20", "seed"];
 
 /// Degrees to radians, evaluated as `deg * pi / 180` like the 2006 MATLAB program, so the seed
 /// profile sees the very same bits.
