@@ -220,3 +220,36 @@ fn every_task_and_profile_name_is_read_back() {
         assert_eq!(cfg.timing, timing);
     }
 }
+
+#[test]
+fn a_built_in_model_is_named_and_the_profile_picks_the_default() {
+    use crate::kinematics::RobotModel;
+    let name = |cfg: &JobConfig| cfg.robot_model().unwrap().name;
+    // Left out: the real M-16iB/20, or the seed's table for the seed profile.
+    assert_eq!(name(&parse("").unwrap()), RobotModel::m16ib20().name);
+    let seed_profile = parse("profile = \"seed\"").unwrap();
+    assert_eq!(name(&seed_profile), RobotModel::m16ib().name);
+    assert_eq!(seed_profile.robot_source(), Path::new("seed"));
+    // A built-in name stays a name (not a file beside the config) and round-trips.
+    for (text, model) in [
+        ("robot = \"seed\"", RobotModel::m16ib()),
+        ("robot = \"m16ib20\"", RobotModel::m16ib20()),
+    ] {
+        let cfg = parse(text).unwrap();
+        assert_eq!(
+            cfg.robot.as_deref(),
+            Some(Path::new(&text[9..text.len() - 1]))
+        );
+        assert_eq!(cfg.robot_model().unwrap(), model);
+        assert_eq!(parse(&cfg.to_commented_toml()).unwrap(), cfg);
+    }
+    // Anything else is a file, and a missing one says what would be accepted.
+    let missing = load_robot_model(Some(Path::new("/nowhere/m16.toml")), Profile::Exact)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        missing.contains("/nowhere/m16.toml")
+            && missing.contains("a built-in model: m16ib20, seed"),
+        "{missing}"
+    );
+}
