@@ -15,12 +15,13 @@
 //! |---|---|
 //! | [`kinematics`] | the robot model (DH rows, tool, limits, joint convention), forward kinematics, the Jacobian, the reach step. Pure math, no I/O |
 //! | [`alloc_count`] | the counting global allocator that proves the real-time loops allocate nothing |
+//! | [`latency`] | latency histograms (HdrHistogram) and their summaries: what the stream, the link and the reports record |
 //! | [`trj`] | the `.trj` file format, written byte for byte as the 2006 program did, read strictly |
 //! | [`motion`] | limit ratios, the C2 servo-rate interpolator, the jerk-limited time scale, the motion check. Pure, no I/O |
 //! | [`job`] | the spherical-block path, its timing law, the planner that walks it with the reach, the one path check, the job config |
 //! | [`stream`] | the planner and controller protocols as sans-I/O cores, the thin iceoryx2 loops around them, the setpoint gate, real-time set-up, signals |
-//! | [`report`] | histograms, JSON reports, `.hgrm`, the reporter thread, the soak verdict, pictures ([`report::plot`]) |
 //! | [`link`] | the robot side: FANUC Stream Motion over UDP (fanuc_ucl), its sans-I/O session, the robot emulator |
+//! | [`report`] | histograms, JSON reports, `.hgrm`, the reporter thread, the soak verdict, pictures ([`report::plot`]) |
 //! | [`offline`] | the offline pipelines: a whole job planned into a `.trj` with its summary; any `.trj` checked |
 //! | [`app`] | the process runners that wire `stream`, `report`, `link` and the I/O: controller (with or without a robot link), streaming planner, the two-process run, the emulator child |
 //!
@@ -32,8 +33,9 @@
 //! motion       -> kinematics
 //! job          -> kinematics, motion
 //! stream       -> job, kinematics, motion, trj, alloc_count        (never report, app, link)
-//! report       -> stream, job, kinematics, motion, trj
-//! link         -> report, kinematics, alloc_count                 (never iceoryx2 / deburr-ipc)
+//! latency      -> (nothing of the project)
+//! link         -> kinematics, alloc_count, latency                (never report, stream, iceoryx2 / deburr-ipc)
+//! report       -> stream, link, job, kinematics, motion, trj, latency
 //! offline      -> job, report, kinematics, motion, trj
 //! app          -> stream, report, link, job, kinematics, motion, trj
 //! ```
@@ -112,6 +114,7 @@ pub mod alloc_count;
 pub mod app;
 pub mod job;
 pub mod kinematics;
+pub mod latency;
 pub mod link;
 pub mod motion;
 pub mod offline;

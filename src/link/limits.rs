@@ -5,7 +5,7 @@
 
 use crate::kinematics::{JointConvention, Joints, RobotModel, JOINTS};
 use fanuc_ucl::stmo::JointMovementLimits;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
 /// Velocity, acceleration and jerk limits per controller axis, in deg/s, deg/s^2, deg/s^3.
@@ -50,8 +50,16 @@ impl AxisLimits {
     }
 }
 
-/// The largest ratios (defined with the report, which carries them).
-pub use crate::report::MaxRatios;
+/// The largest measured / limit ratio of each derivative, with where it happened.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MaxRatios {
+    /// Largest |velocity| / limit over all axes and cycles.
+    pub velocity: f64,
+    /// Largest |acceleration| / limit.
+    pub acceleration: f64,
+    /// Largest |jerk| / limit.
+    pub jerk: f64,
+}
 
 /// One cycle's ratios: per derivative, the largest over the axes and the axis (0-based).
 #[derive(Clone, Copy, Debug, PartialEq)]

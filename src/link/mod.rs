@@ -81,5 +81,5 @@ pub use client::{
 };
 pub use emulator::udp::{serve as serve_emulator, ServeOptions};
 pub use emulator::{DropRule, Emulator, EmulatorConfig, EmulatorReport};
-pub use limits::{AxisLimits, MotionCheck};
+pub use limits::{AxisLimits, MaxRatios, MotionCheck};
 pub use session::{CyclePosition, CycleSource, Session, SessionState, StatusView, StopReason};

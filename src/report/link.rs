@@ -3,99 +3,12 @@
 //! robot's cycle time (status inter-arrival), of the turnaround (status received to the
 //! command of that cycle sent) and of the whole controller path (status received to the command
 //! it made queued for the robot), and the commanded motion's largest ratios against the
-//! tighter of robot and model limits. The types are defined here (the link fills them): `link`
-//! imports `report`, never the reverse.
+//! tighter of robot and model limits. The counters are the link's own types (`link` fills
+//! them and knows nothing of `report`); this section reads them.
 
-use super::latency::{HistogramReport, Latencies, LatencySummary};
+use crate::latency::{HistogramReport, Latencies};
+pub use crate::link::{DriverCounts, LinkReport, MaxRatios};
 use serde::{Deserialize, Serialize};
-
-/// The largest measured / limit ratio of each derivative, with where it happened.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct MaxRatios {
-    /// Largest |velocity| / limit over all axes and cycles.
-    pub velocity: f64,
-    /// Largest |acceleration| / limit.
-    pub acceleration: f64,
-    /// Largest |jerk| / limit.
-    pub jerk: f64,
-}
-
-/// The link's counters and histograms, for the report.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LinkReport {
-    /// Stream Motion protocol version the robot reported.
-    pub protocol_version: u32,
-    /// The robot's cycle, microseconds.
-    pub cycle_us: u64,
-    /// `$START_MOVE` told to the driver.
-    pub start_move: u8,
-    /// Commands kept ahead.
-    pub lead: u32,
-    /// Robot cycles the session saw (statuses, in order).
-    pub robot_cycles: u64,
-    /// Statuses lost (gaps in the sequence).
-    pub statuses_lost: u64,
-    /// Statuses that came out of date.
-    pub statuses_stale: u64,
-    /// Positions produced (approach and job).
-    pub commands: u64,
-    /// Of those, the approach's.
-    pub approach_cycles: u64,
-    /// Motion commands on the wire (the driver's refills and fillers included).
-    pub commands_sent: u64,
-    /// The driver's counters.
-    pub driver: DriverCounts,
-    /// Largest velocity, acceleration and jerk ratios of the commanded motion (against the
-    /// tighter of robot and model limits, at the robot's cycle).
-    pub commanded_max_ratio: MaxRatios,
-    /// Status received to the command for its cycle sent, ns.
-    pub turnaround_ns: LatencySummary,
-    /// Status inter-arrival (the robot's cycle as seen here), ns.
-    pub cycle_time_ns: LatencySummary,
-    /// Status received to the command it made queued in the driver (the whole path through
-    /// the tick, its source (the controller core) and the link thread), ns. The command sent in
-    /// answer to a status was queued `lead` cycles before (`turnaround_ns`).
-    #[serde(default)]
-    pub status_to_queued_ns: LatencySummary,
-    /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
-    pub tick_allocations: Option<u64>,
-    /// The longest the tick thread went between two wake-ups, microseconds: at most a cycle or
-    /// an eighth of the silence timeout when the host runs it; tens of ms when the host paused
-    /// the process (a robot then faults: its queue holds START_MOVE cycles).
-    #[serde(default)]
-    pub tick_longest_pause_us: u64,
-    /// Why the tick's SCHED_FIFO was refused, if it was asked for and refused.
-    pub rt_refused: Option<String>,
-    /// The job's last position was executed.
-    pub finished: bool,
-    /// How the link ended, in words.
-    pub ending: String,
-}
-
-/// `fanuc_ucl`'s driver counters that matter here.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DriverCounts {
-    /// Statuses it never received.
-    pub lost_statuses: u64,
-    /// Cycles it did not answer one by one.
-    pub missed_status_cycles: u64,
-    /// Commands it sent to refill lost cycles.
-    pub catchup_commands: u64,
-    /// Statuses it ignored as stale.
-    pub stale_statuses: u64,
-    /// Hold fillers mid-stream (the queue ran empty: a dead stop).
-    pub mid_stream_fillers: u64,
-    /// Hold fillers outside a stream.
-    pub idle_holds: u64,
-    /// Times it believes the robot's queue ran dry.
-    pub underruns: u64,
-    /// Sends that failed.
-    pub send_failures: u64,
-    /// Cycles it left unanswered because it believed the robot's queue full.
-    pub overflow_skips: u64,
-    /// Sends it retried.
-    pub send_retries: u64,
-}
 
 /// The `link` section of a controller report.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

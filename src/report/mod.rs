@@ -1,4 +1,5 @@
-//! Reports: latency histograms and their JSON and `.hgrm` files (`latency`, `hgrm`), the
+//! Reports: latency histograms' JSON and `.hgrm` files (`hgrm`; the histograms are
+//! [`crate::latency`]'s), the
 //! controller's reporter thread and its report ([`ControllerReport`], in `stream`), the log of
 //! stops and feed changes (`motion`), the soak run's verdict ([`judge`]) and the pictures
 //! ([`plot`]). A trajectory's statistics against its path are the one path check's, in
@@ -9,14 +10,13 @@
 //! re-exported here.
 
 pub(crate) mod hgrm;
-pub(crate) mod latency;
 pub(crate) mod link;
 pub(crate) mod motion;
 pub mod plot;
 pub(crate) mod soak;
 pub(crate) mod stream;
 
-pub use latency::{HistogramReport, Latencies, LatencySummary};
+pub use crate::latency::{self, HistogramReport, Latencies, LatencySummary};
 pub use link::{DriverCounts, LinkHistograms, LinkReport, LinkSection, MaxRatios};
 pub use soak::{
     distance_to_edges, judge, robot_checks, PlannerExit, SoakCheck, SoakReport, SoakVerdict,

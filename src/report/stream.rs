@@ -7,7 +7,7 @@
 //! endings); `stream` never imports this module. It publishes nothing: the controller's feedback
 //! is the tick's side's business (`stream::feedback`).
 
-use super::latency::{HistogramReport, Latencies, LatencySummary};
+use crate::latency::{HistogramReport, Latencies, LatencySummary};
 use super::motion::{MotionLog, MotionReport};
 
 use crate::kinematics::Joints;

@@ -10,11 +10,12 @@ use std::path::{Path, PathBuf};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-const ROOMS: [&str; 10] = [
+const ROOMS: [&str; 11] = [
     "alloc_count",
     "app",
     "job",
     "kinematics",
+    "latency",
     "link",
     "motion",
     "offline",
@@ -125,6 +126,15 @@ fn the_forbidden_arrows_do_not_exist() {
         arrows.get("kinematics")
     );
     assert_eq!(imports("motion"), BTreeSet::from(["kinematics"]));
+    assert!(imports("latency").is_empty(), "{:?}", arrows.get("latency"));
+    // The robot link measures with its own types: it knows neither the reports nor the stream.
+    for upper in ["report", "stream"] {
+        assert!(
+            !imports("link").contains(upper),
+            "link imports {upper}: {:?}",
+            arrows["link"][upper]
+        );
+    }
     for upper in ["report", "app", "link", "offline"] {
         assert!(
             !imports("stream").contains(upper),

@@ -6,7 +6,7 @@ use crate::alloc_count::thread_allocations;
 use crate::link::limits::MaxRatios;
 use crate::link::session::{Command, CycleSource, Session, SessionCounts, SessionState};
 use crate::link::telemetry::Telemetry;
-use crate::report::latency::Latencies;
+use crate::latency::Latencies;
 use crossbeam::queue::ArrayQueue;
 use fanuc_ucl::joints::{JointFormat, JointTemplate};
 use fanuc_ucl::stmo::proto::MotionCommandPacket;

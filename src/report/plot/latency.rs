@@ -4,7 +4,7 @@
 
 use super::style::{self, anchored, bold, text, INK, MUTED, TICK};
 use super::{DrawResult, Picture, PlotError};
-use crate::report::latency::{HistogramReport, QuantileValue};
+use crate::latency::{HistogramReport, QuantileValue};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
