@@ -15,6 +15,7 @@
 //! |---|---|
 //! | [`kinematics`] | the robot model (DH rows, tool, limits, joint convention), forward kinematics, the Jacobian, the reach step. Pure math, no I/O |
 //! | [`alloc_count`] | the counting global allocator that proves the real-time loops allocate nothing |
+//! | [`lock_count`] | the POSIX mutex locks each thread takes, counted: the proof that the controller's tick takes none |
 //! | [`latency`] | latency histograms (HdrHistogram) and their summaries: what the stream, the link and the reports record |
 //! | [`trj`] | the `.trj` file format, written byte for byte as the 2006 program did, read strictly |
 //! | [`motion`] | limit ratios, the C2 servo-rate interpolator, the jerk-limited time scale, the motion check. Pure, no I/O |
@@ -29,10 +30,11 @@
 //!
 //! ```text
 //! kinematics   -> (nothing of the project)
+//! lock_count   -> (nothing of the project)
 //! trj          -> kinematics
 //! motion       -> kinematics
 //! job          -> kinematics, motion
-//! stream       -> job, kinematics, motion, trj, alloc_count        (never report, app, link)
+//! stream       -> job, kinematics, motion, trj, alloc_count, lock_count (never report, app, link)
 //! latency      -> (nothing of the project)
 //! link         -> kinematics, alloc_count, latency                (never report, stream, iceoryx2 / deburr-ipc)
 //! report       -> stream, link, job, kinematics, motion, trj, latency
@@ -116,6 +118,7 @@ pub mod job;
 pub mod kinematics;
 pub mod latency;
 pub mod link;
+pub mod lock_count;
 pub mod motion;
 pub mod offline;
 pub mod report;

@@ -96,7 +96,9 @@ pub use services::{
     SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
     SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
-pub use setup::{build_config, create_node, prefix_of, MAX_PREFIX_LEN, PREFIX_ENV_VAR};
+pub use setup::{
+    build_config, create_node, create_node_of, prefix_of, MAX_PREFIX_LEN, PREFIX_ENV_VAR,
+};
 pub use wire::{
     ControllerFeedback, ControllerState, FeedOverride, ReachStatusCode, Setpoint, WireError,
     FEEDBACK_LAYOUT_VERSION, FEED_LAYOUT_VERSION, MAX_FEED_PERCENT, MIN_FEED_PERCENT,
@@ -106,6 +108,12 @@ pub use wire::{
 /// The iceoryx2 service flavour used by both processes: inter-process, with thread-safe ports
 /// (`Send + Sync`, so a publisher may live on another thread than the one that made it).
 pub type IpcService = iceoryx2::service::ipc_threadsafe::Service;
+
+/// The service flavour of ports that stay on the thread that made them: inter-process like
+/// [`IpcService`], the same shared memory and the same peers, but its ports' state is not behind
+/// a mutex (iceoryx2's `ipc_threadsafe` locks one on every `receive`). The controller's tick
+/// takes its setpoints through one, so that it takes no lock.
+pub type TickService = iceoryx2::service::ipc::Service;
 
 /// Re-export of the iceoryx2 crate this crate was built against, for `Node`, `WaitSet`, `Config`.
 pub use iceoryx2;

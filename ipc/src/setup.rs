@@ -5,6 +5,7 @@ use std::path::Path;
 
 use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, FilePath, Node, NodeBuilder, NodeName, SemanticString};
+use iceoryx2::service::Service;
 
 use crate::{IpcError, IpcService};
 
@@ -83,6 +84,13 @@ pub fn prefix_of(config: &Config) -> String {
 /// handlers lazily the first time `Node::wait` or a `WaitSet` with the default
 /// `SignalHandlingMode` checks for a termination request.
 pub fn create_node(config: &Config, name: &str) -> Result<Node<IpcService>, IpcError> {
+    create_node_of::<IpcService>(config, name)
+}
+
+/// [`create_node`] of the service flavour `S`: [`crate::TickService`] for ports that live and
+/// die on the one thread that made them (the controller's tick), whose port state is not
+/// behind a mutex.
+pub fn create_node_of<S: Service>(config: &Config, name: &str) -> Result<Node<S>, IpcError> {
     let node_name = NodeName::new(name).map_err(|_| IpcError::InvalidNodeName {
         name: name.to_owned(),
         reason: if name.is_empty() {
@@ -94,7 +102,7 @@ pub fn create_node(config: &Config, name: &str) -> Result<Node<IpcService>, IpcE
     let node = NodeBuilder::new()
         .name(&node_name)
         .config(config)
-        .create::<IpcService>()
+        .create::<S>()
         .map_err(|e| IpcError::NodeCreation {
             name: name.to_owned(),
             reason: format!("{e:?}"),

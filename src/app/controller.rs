@@ -56,6 +56,7 @@ pub(crate) fn controller_report(
         period_ns: run.period_ns,
         lost_records: run.lost_records,
         tick_loop_allocations: run.tick_loop_allocations,
+        tick_loop_locks: run.tick_loop_locks,
         feedback_published: run.feedback.published,
         feedback_publish_failures: run.feedback.failed,
         take_to_announce_ns: Latencies::from(run.feedback.take_to_announce.clone()).summary(),

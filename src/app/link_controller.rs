@@ -39,7 +39,9 @@ use crate::link::limits::AxisLimits;
 use crate::link::session::{CyclePosition, CycleSource};
 use crate::report::motion::MotionLog;
 use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
-use crate::stream::controller::{open_ports, run_tick, ControllerOptions, ControllerRun};
+use crate::stream::controller::{
+    open_ports, run_tick, ControllerOptions, ControllerRun, TickSubscriber,
+};
 use crate::stream::controller_core::{
     CommandStage, ControllerConfig, ControllerCore, Ending, TickInput, TickRecord,
 };
@@ -48,7 +50,7 @@ use crate::stream::feedback::FeedbackRelay;
 use crate::stream::{rt, signals};
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::Setpoint;
-use deburr_ipc::{monotonic_ns, IpcError, SetpointSubscriber, Ticker};
+use deburr_ipc::{monotonic_ns, IpcError, Ticker};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -166,7 +168,7 @@ struct TickState {
 /// The controller core as the link's source of positions: one core tick per robot cycle.
 struct CoreSource<'a> {
     core: &'a mut ControllerCore,
-    subscriber: &'a SetpointSubscriber,
+    subscriber: &'a TickSubscriber,
     relay: &'a FeedbackRelay,
     feed: &'a FeedListener,
     records: &'a ArrayQueue<TickRecord>,
@@ -373,6 +375,7 @@ pub fn run_linked_controller(
     let feedback = relay.finish();
     let feed_stats = feed.finish();
     drop(subscriber);
+    drop(ports.tick_node);
     drop(ports.node);
     let totals = reporter.finish();
     if let Some(e) = refused {
@@ -387,6 +390,7 @@ pub fn run_linked_controller(
         rt: rt_outcome,
         lost_records: state.lost_records,
         tick_loop_allocations: outcome.as_ref().and_then(|o| o.report.tick_allocations),
+        tick_loop_locks: outcome.as_ref().and_then(|o| o.report.tick_locks),
         period_ns: cycle_ns,
         feedback,
         feed: feed_stats,

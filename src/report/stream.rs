@@ -7,8 +7,8 @@
 //! endings); `stream` never imports this module. It publishes nothing: the controller's feedback
 //! is the tick's side's business (`stream::feedback`).
 
-use crate::latency::{HistogramReport, Latencies, LatencySummary};
 use super::motion::{MotionLog, MotionReport};
+use crate::latency::{HistogramReport, Latencies, LatencySummary};
 
 use crate::kinematics::Joints;
 use crate::stream::controller_core::TickRecord;
@@ -315,6 +315,10 @@ pub struct ControllerReport {
     pub lost_records: u64,
     /// Heap allocations in the tick loop after warm-up (should be 0; None if not counted).
     pub tick_loop_allocations: Option<u64>,
+    /// POSIX mutex locks the tick loop took after warm-up (should be 0; None if it never warmed
+    /// up).
+    #[serde(default)]
+    pub tick_loop_locks: Option<u64>,
     /// Feedback values the feedback thread published.
     #[serde(default)]
     pub feedback_published: u64,
@@ -393,11 +397,13 @@ impl ControllerReport {
         ));
         s.push_str(&self.motion.lines());
         s.push_str(&format!(
-            "period {} ms  finished {}  ending: {}  tick-loop allocations {}\n",
+            "period {} ms  finished {}  ending: {}  tick-loop allocations {}  locks {}\n",
             self.period_ns as f64 / 1e6,
             self.finished,
             self.ending,
             self.tick_loop_allocations
+                .map_or("not counted".into(), |v| v.to_string()),
+            self.tick_loop_locks
                 .map_or("not counted".into(), |v| v.to_string())
         ));
         if let Some(link) = &self.link {

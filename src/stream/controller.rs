@@ -15,12 +15,14 @@ use super::rt::{self, RtOutcome, RtRequest};
 use super::signals;
 use crate::alloc_count::thread_allocations;
 use crate::kinematics::RobotModel;
+use crate::lock_count::thread_locks;
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{
-    build_config, create_node, monotonic_ns, open_feed_service, open_feedback_service,
-    open_setpoint_service, ControllerFeedback, FeedSubscriber, FeedbackPublisher, IpcError,
-    IpcService, Namespace, Role, SetpointSubscriber, Ticker,
+    build_config, create_node, create_node_of, monotonic_ns, open_feed_service,
+    open_feedback_service, open_setpoint_service, ControllerFeedback, FeedSubscriber,
+    FeedbackPublisher, IpcError, IpcService, Namespace, Role, SetpointSubscriber, TickService,
+    Ticker,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -59,6 +61,9 @@ pub struct ControllerRun {
     pub lost_records: u64,
     /// Heap allocations of the tick loop after warm-up.
     pub tick_loop_allocations: Option<u64>,
+    /// POSIX mutex locks the tick loop took after warm-up ([`crate::lock_count`]); `None` if the
+    /// job ended before the warm-up did.
+    pub tick_loop_locks: Option<u64>,
     /// The tick period in ns.
     pub period_ns: u64,
     /// What the feedback thread published.
@@ -74,21 +79,31 @@ pub struct ControllerRun {
 /// Ticks consumed before the allocation count starts (connection set-up may allocate).
 const WARM_UP_TICKS: u64 = 8;
 
-/// The controller's iceoryx2 node and ports.
+/// The setpoint subscriber of the tick: on a [`TickService`] node, its port state not behind a
+/// mutex, so that taking a setpoint takes no lock. It stays on the thread that opened it (it is
+/// neither `Send` nor `Sync`): the tick's.
+pub type TickSubscriber = SetpointSubscriber<TickService>;
+
+/// The controller's iceoryx2 nodes and ports. The tick's subscriber and its node stay on the
+/// thread that opened them (the tick's); the feedback and feed ports, on a thread-safe node,
+/// move to their own threads.
 pub struct ControllerPorts {
     /// Setpoints in.
-    pub subscriber: SetpointSubscriber,
+    pub subscriber: TickSubscriber,
     /// Feedback out (handed to the feedback thread).
     pub feedback: FeedbackPublisher,
     /// The operator's feed override in (read by the feed thread).
     pub feed: FeedSubscriber,
-    /// The node; it must outlive the ports.
+    /// The node of the tick's subscriber; it must outlive the subscriber.
+    pub tick_node: Node<TickService>,
+    /// The node of the feedback and feed ports; it must outlive them.
     pub node: Node<IpcService>,
 }
 
-/// Opens the controller's node and ports with the agreed QoS. The feedback publisher comes
-/// first and publishes "waiting, nothing consumed" before the setpoint subscriber exists, so no
-/// planner ever delivers a setpoint to this controller before it has heard from it.
+/// Opens the controller's nodes and ports with the agreed QoS, on the tick's thread (the setpoint
+/// subscriber stays on it). The feedback publisher comes first and publishes "waiting, nothing
+/// consumed" before the setpoint subscriber exists, so no planner ever delivers a setpoint to
+/// this controller before it has heard from it.
 pub fn open_ports(options: &ControllerOptions) -> Result<ControllerPorts, IpcError> {
     let config = build_config(options.iox_config.as_deref(), None)?;
     let node = create_node(&config, "deburr-controller")?;
@@ -99,8 +114,9 @@ pub fn open_ports(options: &ControllerOptions) -> Result<ControllerPorts, IpcErr
         publish_time_ns: monotonic_ns(),
         ..ControllerFeedback::default()
     })?;
+    let tick_node = create_node_of::<TickService>(&config, "deburr-controller-tick")?;
     let setpoints = open_setpoint_service(
-        &node,
+        &tick_node,
         &options.namespace,
         options.lookahead,
         Role::Controller,
@@ -111,6 +127,7 @@ pub fn open_ports(options: &ControllerOptions) -> Result<ControllerPorts, IpcErr
         subscriber,
         feedback,
         feed,
+        tick_node,
         node,
     })
 }
@@ -127,6 +144,7 @@ pub fn run(
         subscriber,
         feedback,
         feed,
+        tick_node,
         node,
     } = ports;
     let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| IpcError::Service {
@@ -141,6 +159,7 @@ pub fn run(
     run.feedback = relay.finish();
     run.feed = feed.finish();
     drop(subscriber);
+    drop(tick_node);
     drop(node);
     Ok(run)
 }
@@ -154,7 +173,7 @@ pub fn run(
 pub fn run_tick(
     core: &mut ControllerCore,
     input: TickInput,
-    subscriber: &SetpointSubscriber,
+    subscriber: &TickSubscriber,
     stop_requested: bool,
 ) -> (TickOutput, u64) {
     core.begin_tick(input);
@@ -182,7 +201,7 @@ pub fn run_tick(
 fn run_tick_loop(
     model: &RobotModel,
     options: &ControllerOptions,
-    subscriber: &SetpointSubscriber,
+    subscriber: &TickSubscriber,
     relay: &FeedbackRelay,
     feed: &FeedListener,
     records: &ArrayQueue<TickRecord>,
@@ -216,6 +235,7 @@ fn run_tick_loop(
     let mut ticks_run = 0u64;
     let mut lost_records = 0u64;
     let mut alloc_start = None;
+    let mut locks_start = None;
     let mut ticks_running = 0u64;
     let ending = loop {
         let tick = ticker.wait();
@@ -242,6 +262,7 @@ fn run_tick_loop(
             ticks_running += 1;
             if ticks_running == WARM_UP_TICKS {
                 alloc_start = thread_allocations();
+                locks_start = Some(thread_locks());
             }
         }
         if let Some(end) = out.ending {
@@ -257,6 +278,7 @@ fn run_tick_loop(
         rt,
         lost_records,
         tick_loop_allocations,
+        tick_loop_locks: locks_start.map(|start| thread_locks() - start),
         period_ns,
         feedback: FeedbackStats {
             published: 0,

@@ -10,13 +10,14 @@ use std::path::{Path, PathBuf};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-const ROOMS: [&str; 11] = [
+const ROOMS: [&str; 12] = [
     "alloc_count",
     "app",
     "job",
     "kinematics",
     "latency",
     "link",
+    "lock_count",
     "motion",
     "offline",
     "report",
@@ -127,6 +128,11 @@ fn the_forbidden_arrows_do_not_exist() {
     );
     assert_eq!(imports("motion"), BTreeSet::from(["kinematics"]));
     assert!(imports("latency").is_empty(), "{:?}", arrows.get("latency"));
+    assert!(
+        imports("lock_count").is_empty(),
+        "{:?}",
+        arrows.get("lock_count")
+    );
     // The robot link measures with its own types: it knows neither the reports nor the stream.
     for upper in ["report", "stream"] {
         assert!(

@@ -262,6 +262,7 @@ fn assert_clean_with(r: &Run, alloc_free: bool) -> f64 {
     }
     if alloc_free {
         assert_eq!(c["tick_loop_allocations"], 0, "the tick allocated: {c:#}");
+        assert_eq!(c["tick_loop_locks"], 0, "the tick took locks: {c:#}");
     }
     let record = r.sim.record.as_ref().expect("the emulator's record");
     assert_eq!(record.rows.len() as u64, commands);

@@ -543,8 +543,8 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
     let stale = iox_files(root, &w.prefix);
     assert_eq!(
         node_states(&config),
-        (2, 0, 0),
-        "the killed planner and controller are dead nodes; files: {stale:#?}"
+        (3, 0, 0),
+        "the killed planner and the controller's two nodes (its tick's and its threads') are dead nodes; files: {stale:#?}"
     );
     let node_files = |files: &BTreeSet<String>| {
         files

@@ -316,6 +316,9 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
         r["tick_loop_allocations"], 0,
         "reading the feed allocates nothing on the tick"
     );
+    // The tick's ports are single-threaded ones (no mutex around their state): it takes no
+    // POSIX lock either (src/lock_count.rs).
+    assert_eq!(r["tick_loop_locks"], 0, "the tick took locks: {r:#}");
     let m = &r["motion"];
     let overrides = m["feed_overrides"].as_array().unwrap();
     assert_eq!(overrides.len(), 2, "{m:#}");

@@ -57,6 +57,9 @@ fn assert_complete_job(w: &World, rows: usize) {
         r["tick_loop_allocations"], 0,
         "the tick loop allocated: {r:#}"
     );
+    // The tick's ports are single-threaded ones (no mutex around their state): it takes no
+    // POSIX lock either (src/lock_count.rs).
+    assert_eq!(r["tick_loop_locks"], 0, "the tick took locks: {r:#}");
     let p = json(&w.path("planner.json"));
     // iceoryx2 0.10 puts one reference-counted handle per loaned sample on the heap (its
     // `ChunkMutSharedState`), counted apart; everything else in the publish loop allocates nothing.

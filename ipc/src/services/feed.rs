@@ -28,8 +28,13 @@ pub fn open_feed_service(
     namespace: &Namespace,
     role: Role,
 ) -> Result<FeedService, IpcError> {
-    let (name, factory) =
-        open_pubsub::<FeedOverride>(node, &namespace.feed(), &feed_qos(), FEED_TYPE_NAME, role)?;
+    let (name, factory) = open_pubsub::<FeedOverride, IpcService>(
+        node,
+        &namespace.feed(),
+        &feed_qos(),
+        FEED_TYPE_NAME,
+        role,
+    )?;
     Ok(FeedService { factory, name })
 }
 

@@ -27,7 +27,7 @@ pub fn open_feedback_service(
     namespace: &Namespace,
     role: Role,
 ) -> Result<FeedbackService, IpcError> {
-    let (name, factory) = open_pubsub::<ControllerFeedback>(
+    let (name, factory) = open_pubsub::<ControllerFeedback, IpcService>(
         node,
         &namespace.feedback(),
         &feedback_qos(),

@@ -15,7 +15,7 @@ use iceoryx2::service::builder::publish_subscribe::{
 };
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::static_config::publish_subscribe::StaticConfig as PubSubStaticConfig;
-use iceoryx2::service::Service as _;
+use iceoryx2::service::Service;
 
 use super::{
     Role, FEEDBACK_HISTORY_SIZE, FEEDBACK_MAX_PUBLISHERS, FEEDBACK_SAFE_OVERFLOW,
@@ -28,7 +28,7 @@ use super::{
 use crate::{IpcError, IpcService};
 
 /// A publish-subscribe port factory of ours (no user header).
-pub(super) type Factory<T> = PortFactory<IpcService, T, ()>;
+pub(super) type Factory<T, S = IpcService> = PortFactory<S, T, ()>;
 
 /// The settings a service is created with and an existing one must have, exactly.
 #[derive(Debug, Clone, Copy)]
@@ -185,13 +185,13 @@ fn explain_open_error(e: &PublishSubscribeOpenOrCreateError) -> String {
 
 /// Opens or creates the service `name` with `qos` and payload `T`, refusing an existing one
 /// whose payload type or settings differ; returns the name (shared, for errors) and the factory.
-pub(super) fn open_pubsub<T: Debug + ZeroCopySend + 'static>(
-    node: &Node<IpcService>,
+pub(super) fn open_pubsub<T: Debug + ZeroCopySend + 'static, S: Service>(
+    node: &Node<S>,
     name: &str,
     qos: &Qos,
     expected_type: &'static str,
     role: Role,
-) -> Result<(Arc<str>, Factory<T>), IpcError> {
+) -> Result<(Arc<str>, Factory<T, S>), IpcError> {
     let service_name = ServiceName::new(name).map_err(|e| IpcError::Service {
         service: name.to_owned(),
         reason: format!("iceoryx2 refuses the name ({e})"),
@@ -225,7 +225,7 @@ pub(super) fn open_pubsub<T: Debug + ZeroCopySend + 'static>(
         }
         Err(e) => {
             // Explain with the existing service's static config where there is one.
-            if let Ok(Some(details)) = IpcService::details(
+            if let Ok(Some(details)) = S::details(
                 &service_name,
                 node.config(),
                 MessagingPattern::PublishSubscribe,
@@ -294,8 +294,8 @@ impl PortCreateError for SubscriberCreateError {
 /// Creates a port with `create`. When the slots are taken, the resources of dead nodes attached
 /// to the service are cleaned up and, if any were, the port is created once more: a peer that
 /// was killed must not block its successor. `role` and `max` word the error of a live holder.
-pub(super) fn create_port<T: Debug + ZeroCopySend + 'static, P, E: PortCreateError>(
-    factory: &Factory<T>,
+pub(super) fn create_port<T: Debug + ZeroCopySend + 'static, S: Service, P, E: PortCreateError>(
+    factory: &Factory<T, S>,
     service: &Arc<str>,
     (role, max): (Role, usize),
     create: impl Fn() -> Result<P, E>,

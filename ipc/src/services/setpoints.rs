@@ -19,14 +19,18 @@ use super::{Role, LIVENESS_CHECK_INTERVAL, MAX_LOOKAHEAD};
 use crate::names::Namespace;
 use crate::wire::{Setpoint, SETPOINT_TYPE_NAME};
 use crate::{IpcError, IpcService};
+use iceoryx2::service::Service;
 
 /// `checked` value meaning: look at the controllers before the next send.
 const UNCHECKED: usize = usize::MAX;
 
-/// The opened `<ns>/setpoints` service; makes the planner's publisher or the controller's subscriber.
+/// The opened `<ns>/setpoints` service; makes the planner's publisher or the controller's
+/// subscriber. `S` is the service flavour of the node that opened it: the thread-safe
+/// [`IpcService`] by default, [`crate::TickService`] for a subscriber that stays on the thread
+/// that made it (no mutex around its port state).
 #[derive(Debug)]
-pub struct SetpointService {
-    factory: Arc<Factory<Setpoint>>,
+pub struct SetpointService<S: Service = IpcService> {
+    factory: Arc<Factory<Setpoint, S>>,
     name: Arc<str>,
     lookahead: usize,
     /// How many controllers were connected when their buffers were last checked (shared with
@@ -37,16 +41,16 @@ pub struct SetpointService {
 /// Opens (or creates) `<ns>/setpoints` with lookahead `lookahead`; an existing service with
 /// another lookahead, QoS or setpoint layout is refused with an error that says what differs,
 /// and so, for the planner, is a connected controller whose buffer is not `lookahead`.
-pub fn open_setpoint_service(
-    node: &Node<IpcService>,
+pub fn open_setpoint_service<S: Service>(
+    node: &Node<S>,
     namespace: &Namespace,
     lookahead: usize,
     role: Role,
-) -> Result<SetpointService, IpcError> {
+) -> Result<SetpointService<S>, IpcError> {
     if lookahead == 0 || lookahead > MAX_LOOKAHEAD {
         return Err(IpcError::InvalidLookahead { lookahead });
     }
-    let (name, factory) = open_pubsub::<Setpoint>(
+    let (name, factory) = open_pubsub::<Setpoint, S>(
         node,
         &namespace.setpoints(),
         &setpoint_qos(lookahead),
@@ -65,7 +69,7 @@ pub fn open_setpoint_service(
     Ok(service)
 }
 
-impl SetpointService {
+impl<S: Service> SetpointService<S> {
     /// The service name, e.g. `deburr/m16ib/setpoints`.
     pub fn name(&self) -> &str {
         &self.name
@@ -102,6 +106,27 @@ impl SetpointService {
         check_buffers(&self.factory, &self.name, self.lookahead, &self.checked)
     }
 
+    /// Creates the (single) controller subscriber with a buffer of `lookahead` setpoints, already
+    /// connected to the publisher if there is one. A second one is refused with
+    /// [`IpcError::AnotherSubscriber`].
+    pub fn subscriber(&self) -> Result<SetpointSubscriber<S>, IpcError> {
+        let subscriber = create_port(&self.factory, &self.name, (Role::Controller, 1), || {
+            self.factory
+                .subscriber_builder()
+                .buffer_size(self.lookahead)
+                .create()
+        })?;
+        let s = SetpointSubscriber {
+            subscriber,
+            factory: Arc::clone(&self.factory),
+            service: self.name.clone(),
+        };
+        s.connect()?;
+        Ok(s)
+    }
+}
+
+impl SetpointService {
     /// Creates the (single) planner publisher; each `send` waits at most `max_wait` on a full
     /// controller buffer. A second live publisher is refused with [`IpcError::AnotherPublisher`].
     pub fn publisher(&self, max_wait: Duration) -> Result<SetpointPublisher, IpcError> {
@@ -133,30 +158,11 @@ impl SetpointService {
             checked: Arc::clone(&self.checked),
         })
     }
-
-    /// Creates the (single) controller subscriber with a buffer of `lookahead` setpoints, already
-    /// connected to the publisher if there is one. A second one is refused with
-    /// [`IpcError::AnotherSubscriber`].
-    pub fn subscriber(&self) -> Result<SetpointSubscriber, IpcError> {
-        let subscriber = create_port(&self.factory, &self.name, (Role::Controller, 1), || {
-            self.factory
-                .subscriber_builder()
-                .buffer_size(self.lookahead)
-                .create()
-        })?;
-        let s = SetpointSubscriber {
-            subscriber,
-            factory: Arc::clone(&self.factory),
-            service: self.name.clone(),
-        };
-        s.connect()?;
-        Ok(s)
-    }
 }
 
 /// The number of controllers; a number other than the one last checked forces a check before
 /// the next send (a controller replaced between two sends shows as 0 in between).
-fn controller_count(factory: &Factory<Setpoint>, checked: &AtomicUsize) -> usize {
+fn controller_count<S: Service>(factory: &Factory<Setpoint, S>, checked: &AtomicUsize) -> usize {
     let n = factory.dynamic_config().number_of_subscribers();
     if n != checked.load(Ordering::Relaxed) {
         checked.store(UNCHECKED, Ordering::Relaxed);
@@ -165,8 +171,8 @@ fn controller_count(factory: &Factory<Setpoint>, checked: &AtomicUsize) -> usize
 }
 
 /// Every connected subscriber's buffer must be `lookahead`; records how many were checked.
-fn check_buffers(
-    factory: &Factory<Setpoint>,
+fn check_buffers<S: Service>(
+    factory: &Factory<Setpoint, S>,
     service: &Arc<str>,
     lookahead: usize,
     checked: &AtomicUsize,
@@ -398,15 +404,15 @@ impl SetpointPublisher {
     }
 }
 
-/// The controller's end of `<ns>/setpoints`.
+/// The controller's end of `<ns>/setpoints`, of the service flavour `S` (see [`SetpointService`]).
 #[derive(Debug)]
-pub struct SetpointSubscriber {
-    subscriber: Subscriber<IpcService, Setpoint, ()>,
-    factory: Arc<Factory<Setpoint>>,
+pub struct SetpointSubscriber<S: Service = IpcService> {
+    subscriber: Subscriber<S, Setpoint, ()>,
+    factory: Arc<Factory<Setpoint, S>>,
     service: Arc<str>,
 }
 
-impl SetpointSubscriber {
+impl<S: Service> SetpointSubscriber<S> {
     /// Takes the oldest buffered setpoint (a 136-byte copy; the slot is freed at once), or `None`
     /// if the buffer is empty. Does not allocate unless a planner (re)connected since the last call.
     pub fn receive(&self) -> Result<Option<Setpoint>, IpcError> {

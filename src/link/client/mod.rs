@@ -538,6 +538,7 @@ impl RobotLink {
             cycle_time_ns: link.cycle_time.summary(),
             status_to_queued_ns: link.status_to_queued.summary(),
             tick_allocations: tick_end.allocations,
+            tick_locks: tick_end.locks,
             tick_longest_pause_us: tick_end.longest_pause.as_micros() as u64,
             rt_refused: tick_end.rt_refused.or(link.rt_refused),
             finished,

@@ -113,6 +113,9 @@ pub struct LinkReport {
     pub status_to_queued_ns: LatencySummary,
     /// Heap allocations on the tick thread after warm-up (None without the counting allocator).
     pub tick_allocations: Option<u64>,
+    /// POSIX mutex locks on the tick thread after warm-up (`crate::lock_count`; should be 0).
+    #[serde(default)]
+    pub tick_locks: Option<u64>,
     /// The longest the tick thread went between two wake-ups, microseconds: at most a cycle or
     /// an eighth of the silence timeout when the host runs it; tens of ms when the host paused
     /// the process (a robot then faults: its queue holds START_MOVE cycles).

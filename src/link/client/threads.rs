@@ -3,10 +3,11 @@
 
 use super::{LinkEnd, LinkError, LinkOptions};
 use crate::alloc_count::thread_allocations;
+use crate::latency::Latencies;
 use crate::link::limits::MaxRatios;
 use crate::link::session::{Command, CycleSource, Session, SessionCounts, SessionState};
 use crate::link::telemetry::Telemetry;
-use crate::latency::Latencies;
+use crate::lock_count::thread_locks;
 use crossbeam::queue::ArrayQueue;
 use fanuc_ucl::joints::{JointFormat, JointTemplate};
 use fanuc_ucl::stmo::proto::MotionCommandPacket;
@@ -57,6 +58,8 @@ pub(super) struct TickEnd {
     pub(super) counts: SessionCounts,
     pub(super) ratios: MaxRatios,
     pub(super) allocations: Option<u64>,
+    /// POSIX mutex locks on the tick thread after warm-up (`None`: it never warmed up).
+    pub(super) locks: Option<u64>,
     /// The longest the tick went between two wake-ups (it waits at most `silence / 8`).
     pub(super) longest_pause: Duration,
 }
@@ -77,6 +80,7 @@ pub(super) fn tick_loop<S: CycleSource>(
     link.unpark();
     let mut seen = 0u64;
     let mut counted_from: Option<u64> = None;
+    let mut locks_from: Option<u64> = None;
     let running = |s: SessionState| matches!(s, SessionState::Running | SessionState::Ending);
     // One clock read a wake-up: the statuses it drains count as received then, and the
     // silence and the pause are measured from it.
@@ -110,6 +114,7 @@ pub(super) fn tick_loop<S: CycleSource>(
             link.unpark();
             if seen >= TICK_WARMUP_STATUSES && counted_from.is_none() {
                 counted_from = thread_allocations();
+                locks_from = Some(thread_locks());
             }
         }
         let silent_for = woke - last_status;
@@ -124,6 +129,7 @@ pub(super) fn tick_loop<S: CycleSource>(
         }
     }
     let allocations = counted_from.and_then(|from| thread_allocations().map(|now| now - from));
+    let locks = locks_from.map(|from| thread_locks() - from);
     let _ = shared.outcome.push(state);
     link.unpark();
     TickEnd {
@@ -132,6 +138,7 @@ pub(super) fn tick_loop<S: CycleSource>(
         counts: session.counts(),
         ratios: session.commanded_ratios(),
         allocations,
+        locks,
         longest_pause,
     }
 }
