@@ -36,7 +36,7 @@
 //! job          -> kinematics, motion
 //! stream       -> job, kinematics, motion, trj, alloc_count, lock_count (never report, app, link)
 //! latency      -> (nothing of the project)
-//! link         -> kinematics, alloc_count, latency                (never report, stream, iceoryx2 / deburr-ipc)
+//! link         -> kinematics, motion, alloc_count, lock_count, latency (never report, stream, iceoryx2 / deburr-ipc)
 //! report       -> stream, link, job, kinematics, motion, trj, latency
 //! offline      -> job, report, kinematics, motion, trj
 //! app          -> stream, report, link, job, kinematics, motion, trj

@@ -1,9 +1,10 @@
 //! Per-axis motion limits in the controller's joint space (degrees), and a streaming check of a
 //! sequence of positions one robot cycle apart: velocity, acceleration and jerk by finite
-//! differences against those limits. Both the emulator (what the robot enforces) and the link
+//! differences against those limits, measured by `motion`'s one limit meter. Both the emulator (what the robot enforces) and the link
 //! client (whether a job fits before it starts) use it. Allocation-free.
 
 use crate::kinematics::{JointConvention, Joints, RobotModel, JOINTS};
+use crate::motion::{JointLimits, RatioMeter};
 use fanuc_ucl::stmo::JointMovementLimits;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -74,28 +75,27 @@ pub struct CycleRatios {
     pub step: (f64, usize),
 }
 
-/// Finite differences of positions one cycle apart, starting at rest: after `start(p)`, each
-/// `push(p)` gives that cycle's velocity, acceleration and jerk ratios against the limits.
+/// Finite differences of positions one cycle apart, starting at rest: after `new(.., p)`, each
+/// `push(p)` gives that cycle's velocity, acceleration and jerk ratios against the limits. The
+/// one limit meter of the project ([`RatioMeter`], `motion`'s) in the controller's degrees.
 #[derive(Clone, Copy, Debug)]
 pub struct MotionCheck {
     limits: AxisLimits,
-    dt: f64,
-    last: [f64; JOINTS],
-    velocity: [f64; JOINTS],
-    acceleration: [f64; JOINTS],
-    max: MaxRatios,
+    meter: RatioMeter,
 }
 
 impl MotionCheck {
     /// A check at cycle `dt` seconds, at rest at `position` (controller degrees).
     pub fn new(limits: AxisLimits, dt: f64, position: [f64; JOINTS]) -> MotionCheck {
+        // The meter's ratios are unit-free: degrees against limits in degrees.
+        let in_degrees = JointLimits {
+            speed: Joints::from(limits.velocity),
+            accel: Joints::from(limits.acceleration),
+            jerk: Joints::from(limits.jerk),
+        };
         MotionCheck {
             limits,
-            dt,
-            last: position,
-            velocity: [0.0; JOINTS],
-            acceleration: [0.0; JOINTS],
-            max: MaxRatios::default(),
+            meter: RatioMeter::from_rest(in_degrees, dt, &Joints::from(position)),
         }
     }
 
@@ -105,55 +105,34 @@ impl MotionCheck {
     }
 
     /// The next cycle's position; returns its ratios.
-    #[allow(clippy::needless_range_loop)] // one index over five parallel arrays
     pub fn push(&mut self, position: [f64; JOINTS]) -> CycleRatios {
-        let mut out = CycleRatios {
-            velocity: (0.0, 0),
-            acceleration: (0.0, 0),
-            jerk: (0.0, 0),
-            step: (0.0, 0),
-        };
-        let keep = |slot: &mut (f64, usize), ratio: f64, axis: usize| {
-            // A NaN ratio (a NaN position) must win, so that it is reported.
-            if ratio > slot.0 || ratio.is_nan() && !slot.0.is_nan() {
-                *slot = (ratio, axis);
-            }
-        };
-        for i in 0..JOINTS {
-            let v = (position[i] - self.last[i]) / self.dt;
-            let a = (v - self.velocity[i]) / self.dt;
-            let j = (a - self.acceleration[i]) / self.dt;
-            keep(&mut out.velocity, v.abs() / self.limits.velocity[i], i);
-            keep(
-                &mut out.acceleration,
-                a.abs() / self.limits.acceleration[i],
-                i,
-            );
-            keep(&mut out.jerk, j.abs() / self.limits.jerk[i], i);
-            keep(&mut out.step, v.abs() / self.limits.velocity[i], i);
-            self.velocity[i] = v;
-            self.acceleration[i] = a;
+        let r = self.meter.push(&Joints::from(position));
+        CycleRatios {
+            velocity: r.speed,
+            acceleration: r.accel,
+            jerk: r.jerk,
+            step: r.speed,
         }
-        self.last = position;
-        self.max.velocity = self.max.velocity.max(out.velocity.0);
-        self.max.acceleration = self.max.acceleration.max(out.acceleration.0);
-        self.max.jerk = self.max.jerk.max(out.jerk.0);
-        out
     }
 
     /// The largest ratios so far.
     pub fn max(&self) -> MaxRatios {
-        self.max
+        let r = self.meter.ratios();
+        MaxRatios {
+            velocity: r.speed.ratio,
+            acceleration: r.accel.ratio,
+            jerk: r.jerk.ratio,
+        }
     }
 
     /// The last position pushed.
     pub fn position(&self) -> [f64; JOINTS] {
-        self.last
+        self.meter.last().into()
     }
 
     /// Whether the last three cycles were at rest (velocity and acceleration zero).
     pub fn at_rest(&self) -> bool {
-        self.velocity.iter().all(|v| *v == 0.0) && self.acceleration.iter().all(|a| *a == 0.0)
+        self.meter.at_rest()
     }
 }
 

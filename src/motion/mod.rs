@@ -22,7 +22,7 @@ pub use interpolate::{
     for_each_servo_sample, interpolant_peaks, Peaks, Sample, ServoInterpolator, WindowError, LEAD,
     WINDOW,
 };
-pub use ratios::{limit_ratios, JointLimits, LimitRatios, Peak, RatioMeter};
+pub use ratios::{limit_ratios, JointLimits, LimitRatios, Peak, RatioMeter, SampleRatios};
 pub use streaming::StreamingCheck;
 pub use time_scale::{BoundsError, PlanMaxima, ScaleBounds, ScaleStep, TimeScale};
 
@@ -37,7 +37,9 @@ pub const SERVO_CYCLES_S: [f64; 2] = [0.008, 0.004];
 /// it falls in is `floor(sample * cycle / period)` ([`servo_row`]).
 pub fn servo_ratios(rows: &[Joints], period: f64, cycle: f64, limits: &JointLimits) -> LimitRatios {
     let mut meter = RatioMeter::new(*limits, cycle);
-    for_each_servo_sample(rows, period, cycle, |_, s| meter.push(&s.position));
+    for_each_servo_sample(rows, period, cycle, |_, s| {
+        meter.push(&s.position);
+    });
     meter.ratios()
 }
 

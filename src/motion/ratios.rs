@@ -96,12 +96,26 @@ impl LimitRatios {
     }
 }
 
+/// One sample's ratios: per derivative, the largest ratio over the joints and that joint
+/// (0-based); `(0.0, 0)` where the sample ends no such difference yet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleRatios {
+    /// Velocity (ratio, joint).
+    pub speed: (f64, usize),
+    /// Acceleration (ratio, joint).
+    pub accel: (f64, usize),
+    /// Jerk (ratio, joint).
+    pub jerk: (f64, usize),
+}
+
 /// Measures [`LimitRatios`] one sample at a time, keeping only the last three: no allocation.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct RatioMeter {
     limits: JointLimits,
     inv_dt: [f64; 3],
     history: [Joints; 3],
+    /// How many of `history` are samples (or the rest a motion starts from).
+    known: usize,
     result: LimitRatios,
 }
 
@@ -112,6 +126,7 @@ impl RatioMeter {
             limits,
             inv_dt: [1.0 / dt, 1.0 / (dt * dt), 1.0 / (dt * dt * dt)],
             history: [Joints::zeros(); 3],
+            known: 0,
             result: LimitRatios {
                 dt,
                 samples: 0,
@@ -125,31 +140,69 @@ impl RatioMeter {
         }
     }
 
-    /// Takes the next sample.
-    pub fn push(&mut self, q: &Joints) {
+    /// A meter of a motion that starts at rest at `q`: its first sample's velocity,
+    /// acceleration and jerk are differences from standing still there (what a robot measures
+    /// of a command stream that starts from the arm at rest).
+    pub fn from_rest(limits: JointLimits, dt: f64, q: &Joints) -> RatioMeter {
+        RatioMeter {
+            history: [*q; 3],
+            known: 3,
+            ..RatioMeter::new(limits, dt)
+        }
+    }
+
+    /// Takes the next sample; returns its own ratios.
+    pub fn push(&mut self, q: &Joints) -> SampleRatios {
         let i = self.result.samples;
+        let known = self.known;
         let [h1, h2, h3] = self.history;
         let r = &mut self.result;
         let l = &self.limits;
+        let mut out = SampleRatios {
+            speed: (0.0, 0),
+            accel: (0.0, 0),
+            jerk: (0.0, 0),
+        };
+        // As `Peak::note`: a NaN ratio wins, so that it is reported.
+        let keep = |slot: &mut (f64, usize), ratio: f64, joint: usize| {
+            if ratio > slot.0 || ratio.is_nan() && !slot.0.is_nan() {
+                *slot = (ratio, joint);
+            }
+        };
         for j in 0..JOINTS {
-            if i >= 1 {
+            if known >= 1 {
                 let v = ((q[j] - h1[j]) * self.inv_dt[0]).abs();
                 r.max_speed[j] = r.max_speed[j].max(v);
                 r.speed.note(v / l.speed[j], j, i);
+                keep(&mut out.speed, v / l.speed[j], j);
             }
-            if i >= 2 {
+            if known >= 2 {
                 let a = ((q[j] - 2.0 * h1[j] + h2[j]) * self.inv_dt[1]).abs();
                 r.max_accel[j] = r.max_accel[j].max(a);
                 r.accel.note(a / l.accel[j], j, i);
+                keep(&mut out.accel, a / l.accel[j], j);
             }
-            if i >= 3 {
+            if known >= 3 {
                 let k = ((q[j] - 3.0 * h1[j] + 3.0 * h2[j] - h3[j]) * self.inv_dt[2]).abs();
                 r.max_jerk[j] = r.max_jerk[j].max(k);
                 r.jerk.note(k / l.jerk[j], j, i);
+                keep(&mut out.jerk, k / l.jerk[j], j);
             }
         }
         self.history = [*q, h1, h2];
+        self.known = (known + 1).min(3);
         r.samples += 1;
+        out
+    }
+
+    /// The last sample taken (or the rest a motion starts from).
+    pub fn last(&self) -> Joints {
+        self.history[0]
+    }
+
+    /// Whether the last three positions are equal: velocity and acceleration zero.
+    pub fn at_rest(&self) -> bool {
+        self.known >= 3 && self.history[0] == self.history[1] && self.history[1] == self.history[2]
     }
 
     /// The ratios of the samples taken so far.
