@@ -7,10 +7,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+pub(crate) const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-const ROOMS: [&str; 12] = [
+pub(crate) const ROOMS: [&str; 12] = [
     "alloc_count",
     "app",
     "job",
@@ -25,7 +25,7 @@ const ROOMS: [&str; 12] = [
     "trj",
 ];
 
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+pub(crate) fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
         let path = entry.unwrap().path();
         if path.is_dir() {
@@ -38,7 +38,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The code of a file without its comments (line comments and doc comments), so that a doc
 /// naming another module is not an import.
-fn code_of(path: &Path) -> String {
+pub(crate) fn code_of(path: &Path) -> String {
     let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
         .map(|line| match line.find("//") {
@@ -50,14 +50,14 @@ fn code_of(path: &Path) -> String {
 }
 
 /// The room a library file belongs to (`None` for lib.rs, main.rs and the command line).
-fn room_of(src: &Path, file: &Path) -> Option<&'static str> {
+pub(crate) fn room_of(src: &Path, file: &Path) -> Option<&'static str> {
     let first = file.strip_prefix(src).ok()?.components().next()?;
     let name = first.as_os_str().to_str()?.trim_end_matches(".rs");
     ROOMS.iter().copied().find(|room| *room == name)
 }
 
 /// For each room, the other rooms it names by `crate::ROOM`, with the first file that does.
-fn arrows() -> BTreeMap<&'static str, BTreeMap<&'static str, PathBuf>> {
+pub(crate) fn arrows() -> BTreeMap<&'static str, BTreeMap<&'static str, PathBuf>> {
     let src = Path::new(ROOT).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);

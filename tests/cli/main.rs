@@ -7,6 +7,7 @@
 mod common;
 
 mod architecture;
+mod architecture_table;
 mod bad_input;
 mod bad_input_job;
 mod config;
