@@ -95,7 +95,6 @@ pub fn plan(
         Profile::Seed => None,
         Profile::Exact => match search_cached(model, &job) {
             Ok(c) => Some(c),
-            Err(NoConfiguration::NoClosedForm(_)) => None,
             Err(e) => return Err(PlanRequestError::NoConfiguration(e)),
         },
     };
@@ -414,9 +413,14 @@ impl PlanReport {
             let chosen = c.candidates.iter().find(|k| k.branch == c.branch);
             let able = c.candidates.iter().filter(|k| k.failure.is_none()).count();
             free_spin.push_str(&format!(
-                "  branch                  {} of the {able} that can do the job ({} searched){}\n",
+                "  branch                  {} of the {able} that can do the job ({} searched{}){}\n",
                 chosen.map_or_else(|| c.branch.to_string(), |k| k.to_string()),
                 c.candidates.len(),
+                if c.closed_form {
+                    ""
+                } else {
+                    " by a numerical multi-start: the model has no closed form"
+                },
                 if c.spin.is_active() {
                     ", the spin searched with it"
                 } else {

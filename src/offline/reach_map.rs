@@ -113,7 +113,6 @@ pub enum ReachMapError {
 /// The shortest account of a search's refusal: each candidate's failure, one a line.
 fn why_no_configuration(e: &NoConfiguration) -> String {
     match e {
-        NoConfiguration::NoClosedForm(text) => text.clone(),
         NoConfiguration::Unreachable { candidates, .. } => candidates
             .iter()
             .map(|c| c.to_string())

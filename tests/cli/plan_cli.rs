@@ -409,3 +409,46 @@ proptest! {
         prop_assert_eq!(again, bytes);
     }
 }
+
+/// A table without the OPW structure (the seed's with an offset wrist, a4 = 10 mm): no closed
+/// form, so the branch search takes its candidates from a numerical multi-start. The plan says
+/// so, and it and `deburr check` pass, in both tasks.
+#[test]
+fn a_model_without_a_closed_form_is_planned_by_a_numerical_multi_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/robots/m16ib.toml"),
+    )
+    .unwrap();
+    let mut joints: Vec<&str> = seed.split("[[joint]]").collect();
+    let wrist = joints[4].replacen("a_m = 0.0\n", "a_m = 0.01\n", 1);
+    assert_ne!(wrist, joints[4], "joint 4's a_m is 0 in the seed's table");
+    joints[4] = &wrist;
+    std::fs::write(dir.path().join("offset.toml"), joints.join("[[joint]]")).unwrap();
+    for task in ["full", "free-spin"] {
+        let out = deburr(
+            dir.path(),
+            &[
+                "plan",
+                "--robot",
+                "offset.toml",
+                "--task",
+                task,
+                "--out",
+                "off.trj",
+            ],
+        );
+        assert_success(&out, "deburr plan");
+        let stdout = text(&out.stdout);
+        assert!(
+            stdout.contains("searched by a numerical multi-start: the model has no closed form"),
+            "{stdout}"
+        );
+        let check = deburr(
+            dir.path(),
+            &["check", "--robot", "offset.toml", "--task", task, "off.trj"],
+        );
+        assert_success(&check, "deburr check");
+        assert!(text(&check.stdout).contains("verdict                 ok"));
+    }
+}

@@ -8,15 +8,17 @@
 //! the planner's reach follows it row by row. Every turn repeats it, so 40 turns cost one.
 
 mod refine;
+mod solver;
 mod walk;
 
 use super::path::{spun, BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use super::planner::{JobSpec, Profile};
 use crate::kinematics::{
-    reach, Branch, ClosedForm, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS,
+    reach, Branch, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS,
 };
 use refine::{check_branch, smoothed_track, Checked, SMOOTHING_PASSES};
 use serde::Serialize;
+use solver::RowSolver;
 use std::sync::Mutex;
 use walk::{dh_margin, judge, lifts, walk, Layers, Node, StepBounds};
 
@@ -191,14 +193,14 @@ pub struct Configuration {
     pub candidates: Vec<Candidate>,
     /// Whether the job's guess, reached at the first row, lands on the chosen start.
     pub guess_agrees: bool,
+    /// Whether the candidates are the closed form's solutions (else a numerical multi-start's:
+    /// the model's table has no OPW structure).
+    pub closed_form: bool,
 }
 
 /// Why no configuration can do a job: every candidate's failure.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum NoConfiguration {
-    /// The model's table has no closed form (the planner then starts from the job's guess).
-    #[error("{0}")]
-    NoClosedForm(String),
     /// Every branch fails somewhere on the turn.
     #[error("no IK branch{} can do this job at block centre {centre:?}: {}", if *.free_spin { " and no spin" } else { "" }, grouped_failures(.candidates))]
     Unreachable {
@@ -255,7 +257,6 @@ fn row_near(job: &JobSpec, e: u32, u: f64) -> u64 {
 /// The search for `job` on `model`: the chosen configuration, or every candidate's failure.
 /// The job's `initial_guess`, refined by a reach, breaks ties (a branch's lifts, equal costs).
 pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConfiguration> {
-    let ik = ClosedForm::of(model).map_err(|e| NoConfiguration::NoClosedForm(e.to_string()))?;
     let free_spin = job.reach.task == TaskMode::FreeSpin;
     let path = BlockPath {
         spin: SpinProfile::NONE,
@@ -281,6 +282,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
     };
     let guess_on_path = guess.is_some();
     let guess = guess.unwrap_or(job.initial_guess);
+    let ik = RowSolver::of(model, job, &guess);
     let spins = if free_spin { SPINS } else { 1 };
     let spin_of = |k: usize| {
         if free_spin {
@@ -309,11 +311,17 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
             refusals: Vec::with_capacity(layers_count),
             spins,
         };
+        // The branch's joints at each spin a layer before: where a numerical solver continues
+        // from (at the first layer, from the spin before; the closed form needs none).
+        let mut before: Vec<Option<Joints>> = vec![None; spins];
         for layer in &targets {
             let mut nodes = Vec::new();
             let mut refusal = None;
             for (k, (r, p)) in layer.iter().enumerate() {
-                let Some(q) = ik.solve(r, p, branch) else {
+                let near = before[k].or(if k > 0 { before[k - 1] } else { None });
+                let solved = ik.solve(r, p, branch, near.as_ref());
+                before[k] = solved.or(before[k]);
+                let Some(q) = solved else {
                     refusal.get_or_insert(Refusal::OutOfReach);
                     continue;
                 };
@@ -418,6 +426,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
     match best {
         Some((_, checked, spin, branch)) => Ok(Configuration {
             guess_agrees: guess_on_path && (checked.start - guess).amax() < 1e-2,
+            closed_form: ik.is_closed_form(),
             branch: branch.index() as u8,
             start_rad: std::array::from_fn(|i| checked.start[i]),
             spin,
@@ -436,7 +445,7 @@ pub fn search(model: &RobotModel, job: &JobSpec) -> Result<Configuration, NoConf
 impl JobSpec {
     /// The job with the branch search's choice ([`search_cached`]): the first row's start and,
     /// for the free spin, the path's spin track. The seed profile keeps its own start, and a
-    /// job the search cannot configure (no closed form, no candidate) keeps the job's guess: its
+    /// job the search cannot configure (no candidate) keeps the job's guess: its
     /// plan then says where it fails. Idempotent.
     pub fn configured(&self, model: &RobotModel) -> JobSpec {
         if self.profile != Profile::Exact || self.searched_start.is_some() {

@@ -1,13 +1,12 @@
 //! The search's refinement: a walk's spins smoothed into a spin track, and the fine check of a
 //! branch along the path with that track (margins, wrist, speed, the turn's closure).
 
+use super::solver::RowSolver;
 use super::walk::{judge, margin_of, step_cost, StepBounds};
 use super::{row_near, Failure, Refusal, CHECK_POINTS_PER_EDGE, LAYERS_PER_EDGE};
 use crate::job::path::{BlockPath, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use crate::job::planner::JobSpec;
-use crate::kinematics::{
-    wrap_pi, wrist_clearance_rad, Branch, ClosedForm, Joints, RobotModel, JOINTS,
-};
+use crate::kinematics::{wrap_pi, wrist_clearance_rad, Branch, Joints, RobotModel, JOINTS};
 use std::f64::consts::PI;
 
 /// The spins of a closed walk (radians, one a layer, each within a few samples of the one
@@ -56,7 +55,7 @@ pub(super) struct Checked {
 /// checks the margins, the wrist, the speed bound and that the turn closes.
 pub(super) fn check_branch(
     model: &RobotModel,
-    ik: &ClosedForm,
+    ik: &RowSolver,
     job: &JobSpec,
     path: &BlockPath,
     branch: Branch,
@@ -87,7 +86,12 @@ pub(super) fn check_branch(
     for i in 0..=total {
         let (e, u) = at(i);
         let t = path.target_on_edge(e, u);
-        let Some(q) = ik.solve(&t.rotation, &t.position, branch) else {
+        let Some(q) = ik.solve(
+            &t.rotation,
+            &t.position,
+            branch,
+            Some(prev.as_ref().unwrap_or(start)),
+        ) else {
             return Err(fail(i, Refusal::OutOfReach));
         };
         let q = match prev {
@@ -123,7 +127,7 @@ pub(super) fn check_branch(
     // The start itself, as the closed form gives it at the spun first target.
     let t = path.target_on_edge(0, 0.0);
     let q0 = ik
-        .solve(&t.rotation, &t.position, branch)
+        .solve(&t.rotation, &t.position, branch, Some(start))
         .ok_or_else(|| fail(0, Refusal::OutOfReach))?;
     Ok(Checked {
         start: *start + Joints::from_fn(|j, _| wrap_pi(q0[j] - start[j])),
