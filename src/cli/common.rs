@@ -76,6 +76,11 @@ pub struct PlanArgs {
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
+    /// The tool's speed along the edge, mm/s (the job config's `[path] feed_mm_s`): each edge
+    /// gets the rows its time needs, slowed only where a joint limit binds (--points-per-edge
+    /// is then not used) [default: none: --points-per-edge rows per edge; 66.6 is the seed program's mean feed].
+    #[arg(long, value_name = "MM_S", allow_negative_numbers = true)]
+    pub feed: Option<f64>,
     /// The block's sphere centre in the robot's base frame, metres, as X,Y,Z (the job config's
     /// `[path] centre`) [default: 0,1,0.3].
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
@@ -114,6 +119,9 @@ impl PlanArgs {
         if let Some(v) = self.block_centre {
             cfg.path.centre = v;
         }
+        if let Some(v) = self.feed {
+            cfg.path.feed_mm_s = Some(v);
+        }
         cfg.job_spec().validate().map_err(|e| {
             // Name the command-line flag where the setting is one and was given.
             let flag = match e.key {
@@ -123,6 +131,7 @@ impl PlanArgs {
                 }
                 "path.turns" if self.turns.is_some() => Some("--turns"),
                 "path.centre" if self.block_centre.is_some() => Some("--block-centre"),
+                "path.feed_mm_s" if self.feed.is_some() => Some("--feed"),
                 "task" if self.task.is_some() || self.profile.is_some() => Some("--task"),
                 _ => None,
             };
@@ -177,6 +186,21 @@ pub struct TrajectoryArgs {
     /// The block's sphere centre the rows were planned for, metres, as X,Y,Z [default: 0,1,0.3].
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
     pub block_centre: Option<[f64; 3]>,
+    /// The feed the rows were planned with, mm/s (their layout is then the feed-timed law's)
+    /// [default: none: --points-per-edge rows per edge].
+    #[arg(long, value_name = "MM_S", value_parser = parse_feed)]
+    pub feed: Option<f64>,
+}
+
+/// A feed in mm/s: a finite number above 0 and at most `MAX_FEED_MM_S`.
+pub fn parse_feed(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= deburr::job::MAX_FEED_MM_S => Ok(v),
+        _ => Err(format!(
+            "{text:?} is not a feed: give the tool's speed in mm/s, above 0 and at most {}",
+            deburr::job::MAX_FEED_MM_S
+        )),
+    }
 }
 
 impl TrajectoryArgs {
@@ -191,6 +215,7 @@ impl TrajectoryArgs {
         BlockPath {
             points_per_edge: self.points_per_edge,
             centre: self.block_centre.unwrap_or(defaults.centre),
+            feed_mm_s: self.feed,
             ..defaults
         }
     }
@@ -203,8 +228,8 @@ impl TrajectoryArgs {
     /// The default path with `points_per_edge`, if `t`'s rows are a whole number of its turns,
     /// its rows spaced by the timing for `model` at `t`'s dt (the reach in `task`).
     pub fn layout(&self, model: &RobotModel, t: &Trajectory, task: TaskMode) -> Option<BlockPath> {
-        let path = self.path();
-        whole_turns(&path, t.rows.len()).map(|l| timed_layout(model, &l, t.dt, task, self.timing()))
+        let timed = timed_layout(model, &self.path(), t.dt, task, self.timing());
+        whole_turns(&timed, t.rows.len())
     }
 }
 

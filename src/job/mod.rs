@@ -5,6 +5,7 @@
 pub(crate) mod check;
 mod closed_turn;
 pub(crate) mod config;
+pub(crate) mod feed_check;
 pub(crate) mod fingerprint;
 pub(crate) mod path;
 pub(crate) mod planner;
@@ -19,12 +20,14 @@ pub use check::{
     Tolerances, TrajectoryStats,
 };
 pub use closed_turn::ClosedTurn;
+pub use feed_check::{feed_report, tool_speeds, FeedReport, FeedStretch, FEED_TOLERANCE};
 pub use config::{
     parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
     STREAM_MOTION_PORT,
 };
 pub use path::{
     smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing, SpinProfile,
+    MAX_FEED_MM_S,
 };
 pub use planner::{warm_start_for, JobSpec, PlannedRow, Planner, Profile, POLISH, SEED_GUESS};
 pub use search::{
@@ -32,4 +35,6 @@ pub use search::{
     MIN_MARGIN_RAD, MIN_WRIST_DEG,
 };
 pub use setting::InvalidValue;
-pub use timing::{timed_layout, RampChoice, Timing, TimingSummary};
+pub use timing::{
+    timed_layout, EdgeLaw, FeedLaw, RampChoice, Timing, TimingSummary, ToppLaw, DEFAULT_FEED_MM_S,
+};

@@ -8,6 +8,7 @@
 //! second) is constant speed in `phi`, so the smooth law needs no numerical arc-length inverse.
 
 use super::setting::InvalidValue;
+use super::timing::FeedLaw;
 pub use super::spin::{spun, SpinProfile, SPIN_KNOTS_PER_EDGE};
 use crate::kinematics::Target;
 use nalgebra::{Matrix3, Vector3};
@@ -29,6 +30,11 @@ pub struct BlockPath {
     pub points_per_edge: u32,
     /// Continuous turns around the block.
     pub turns: u32,
+    /// The tool point's speed along the edge, mm/s: with it (and the exact profile's smooth
+    /// timing) each edge gets as many rows as its feed-timed law needs (`Spacing::Feed`), and
+    /// `points_per_edge` is not used; `None`: `points_per_edge` rows per edge.
+    #[serde(default)]
+    pub feed_mm_s: Option<f64>,
     /// Where along its edge row `e*N + k` lies. Derived from the job's timing and the robot
     /// (see `JobSpec::path_for`); the default is the uniform steps of the first version.
     #[serde(default)]
@@ -55,6 +61,10 @@ pub enum Spacing {
         /// The share of the edge's time each ramp takes, in (0, 0.5].
         ramp_fraction: f64,
     },
+    /// The feed-timed law (`timing::feed`): row k of edge e at time k dt of that edge's law,
+    /// each edge with its own row count. Derived for a job with a feed; never written.
+    #[serde(skip)]
+    Feed(&'static FeedLaw),
 }
 
 /// The fraction of the edge's arc covered at fraction `x` of its time under the smooth law with
@@ -124,6 +134,7 @@ impl Default for BlockPath {
             spin_reference: [0.0, -1.0, 0.0],
             points_per_edge: 100,
             turns: 4,
+            feed_mm_s: None,
             spacing: Spacing::Uniform,
             spin: SpinProfile::NONE,
         }
@@ -156,6 +167,8 @@ pub enum PathKey {
     PointsPerEdge,
     /// `turns`.
     Turns,
+    /// `feed_mm_s`.
+    FeedMmS,
 }
 
 impl PathKey {
@@ -168,6 +181,7 @@ impl PathKey {
             PathKey::SpinReference => "spin_reference",
             PathKey::PointsPerEdge => "points_per_edge",
             PathKey::Turns => "turns",
+            PathKey::FeedMmS => "feed_mm_s",
         }
     }
 
@@ -180,6 +194,7 @@ impl PathKey {
             PathKey::SpinReference => "path.spin_reference",
             PathKey::PointsPerEdge => "path.points_per_edge",
             PathKey::Turns => "path.turns",
+            PathKey::FeedMmS => "path.feed_mm_s",
         }
     }
 }
@@ -201,6 +216,9 @@ impl From<PathError> for InvalidValue {
         InvalidValue::new(e.key.dotted(), e.value, e.accepted)
     }
 }
+
+/// The fastest feed accepted, mm/s (5 m/s: beyond any deburring process).
+pub const MAX_FEED_MM_S: f64 = 5000.0;
 
 /// Corner directions in xy, in the seed's order: (-,+) -> (-,-) -> (+,-) -> (+,+).
 const CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0], [1.0, 1.0]];
@@ -261,6 +279,15 @@ impl BlockPath {
         if self.turns == 0 {
             return bad(PathKey::Turns, "0".into(), "must be at least 1");
         }
+        if let Some(feed) = self.feed_mm_s {
+            if !(feed.is_finite() && feed > 0.0 && feed <= MAX_FEED_MM_S) {
+                return bad(
+                    PathKey::FeedMmS,
+                    feed.to_string(),
+                    &format!("must be a tool speed in mm/s above 0 and at most {MAX_FEED_MM_S}"),
+                );
+            }
+        }
         // The spin reference must not be parallel to the tool axis anywhere: the axis is at most
         // the corner's angle away from vertical, so check the tool axes at the corners and centre.
         let mut worst = f64::INFINITY;
@@ -286,9 +313,20 @@ impl BlockPath {
         Ok(())
     }
 
-    /// Rows in one turn (4 N).
+    /// Rows in one turn (4 N; with the feed-timed law, the sum of its edges' rows).
     pub fn rows_per_turn(&self) -> u64 {
-        4 * self.points_per_edge as u64
+        match self.spacing {
+            Spacing::Feed(law) => law.rows_per_turn(),
+            _ => 4 * self.points_per_edge as u64,
+        }
+    }
+
+    /// Rows of edge `e` (N; with the feed-timed law, that edge's own).
+    pub fn edge_rows(&self, e: u32) -> u32 {
+        match self.spacing {
+            Spacing::Feed(law) => law.edge_rows(e),
+            _ => self.points_per_edge,
+        }
     }
 
     /// Rows in the whole job.
@@ -298,10 +336,19 @@ impl BlockPath {
 
     /// Where row `row` sits: row `e*N + k` of a turn is k steps of 1/N along edge e.
     pub fn place(&self, row: u64) -> RowPlace {
-        let n = self.points_per_edge as u64;
         let in_turn = row % self.rows_per_turn();
+        let turn = (row / self.rows_per_turn()) as u32;
+        if let Spacing::Feed(law) = self.spacing {
+            let (edge, index_in_edge) = law.place_in_turn(in_turn);
+            return RowPlace {
+                turn,
+                edge,
+                index_in_edge,
+            };
+        }
+        let n = self.points_per_edge as u64;
         RowPlace {
-            turn: (row / self.rows_per_turn()) as u32,
+            turn,
             edge: (in_turn / n) as u32,
             index_in_edge: (in_turn % n) as u32,
         }
@@ -402,7 +449,7 @@ impl BlockPath {
     pub fn turn_targets(&self) -> impl Iterator<Item = Target> + '_ {
         (0..4u32).flat_map(move |edge| {
             let arc = self.edge_arc(edge);
-            (0..self.points_per_edge).map(move |k| self.target_in_edge(edge, k, || arc))
+            (0..self.edge_rows(edge)).map(move |k| self.target_in_edge(edge, k, || arc))
         })
     }
 
@@ -433,8 +480,12 @@ impl BlockPath {
                     rotation,
                 }
             }
-            Spacing::Smooth { ramp_fraction } => {
-                let u = smooth_arc_fraction(f, ramp_fraction);
+            Spacing::Smooth { .. } | Spacing::Feed(_) => {
+                let u = match self.spacing {
+                    Spacing::Feed(law) => law.arc_fraction(edge, index_in_edge),
+                    Spacing::Smooth { ramp_fraction } => smooth_arc_fraction(f, ramp_fraction),
+                    Spacing::Uniform => f,
+                };
                 let point = self.point_on_arc(edge, u, arc);
                 let target = self.target_at(point);
                 Target {

@@ -6,7 +6,7 @@
 use crate::job::check::{
     trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats, SINGULAR_CONDITION,
 };
-use crate::job::{timed_layout, BlockPath, Spacing, Timing};
+use crate::job::{feed_report, timed_layout, BlockPath, FeedReport, Spacing, Timing};
 use crate::kinematics::{RobotModel, TaskMode};
 use crate::motion::{motion_check, MotionCheck};
 use crate::trj::Trajectory;
@@ -31,6 +31,8 @@ pub struct CheckReport {
     pub stats: TrajectoryStats,
     /// Velocity, acceleration and jerk against the limits, at dt and at the servo cycles.
     pub motion: MotionCheck,
+    /// With a feed-timed layout: the tool's feed by FK of the rows, and where it is below.
+    pub feed: Option<FeedReport>,
 }
 
 /// Checks `trajectory` (read from `file`) on `model`: against `path` (the block and its rows
@@ -47,8 +49,8 @@ pub fn check_trajectory(
 ) -> CheckReport {
     let points_per_edge = path.points_per_edge;
     let tolerances = Tolerances::default();
-    let layout = whole_turns(path, trajectory.rows.len())
-        .map(|l| timed_layout(model, &l, trajectory.dt, task, timing));
+    let timed = timed_layout(model, path, trajectory.dt, task, timing);
+    let layout = whole_turns(&timed, trajectory.rows.len());
     let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
     CheckReport {
         file: file.display().to_string(),
@@ -59,6 +61,7 @@ pub fn check_trajectory(
         tolerances,
         stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
         motion: motion_check(model, &trajectory.rows, trajectory.dt),
+        feed: layout.and_then(|l| feed_report(model, &trajectory.rows, trajectory.dt, &l)),
     }
 }
 
@@ -152,10 +155,25 @@ impl CheckReport {
                     ramp_fraction * path.points_per_edge as f64 * self.dt
                 ),
                 Spacing::Uniform => "uniform timing".to_string(),
+                Spacing::Feed(law) => format!(
+                    "feed-timed at {:.1} mm/s (--feed), edges of {:.3} {:.3} {:.3} {:.3} s",
+                    law.feed_m_s * 1000.0,
+                    law.edges[0].duration_s(),
+                    law.edges[1].duration_s(),
+                    law.edges[2].duration_s(),
+                    law.edges[3].duration_s()
+                ),
+            };
+            let rows = match path.spacing {
+                Spacing::Feed(_) => (0..4)
+                    .map(|e| path.edge_rows(e).to_string())
+                    .collect::<Vec<_>>()
+                    .join(" + "),
+                _ => format!("4 x {}", path.points_per_edge),
             };
             line(format!(
-                "targets                 {} turns of 4 x {} rows, {timing} (--timing)",
-                path.turns, path.points_per_edge
+                "targets                 {} turns of {rows} rows, {timing} (--timing)",
+                path.turns
             ));
             line(format!(
                 "position error          max {:.3e} m (line {})  mean {:.3e} m",
@@ -174,6 +192,9 @@ impl CheckReport {
                     "spin used               {:.1} .. {:.1} deg about the tool axis from the path's spin reference (free: only the tool point and the tool axis are compared), at most {:.1} deg/s",
                     spin.min_deg, spin.max_deg, spin.peak_rate_deg_s
                 ));
+            }
+            for feed_line in self.feed.iter().flat_map(FeedReport::lines) {
+                line(feed_line);
             }
             if s.rows_out_of_tolerance > 0 {
                 line(format!(

@@ -4,8 +4,8 @@
 
 use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
 use crate::job::{
-    search_cached, ClosedTurn, Configuration, JobSpec, NoConfiguration, PlannedRow, Planner,
-    Profile, TimingSummary,
+    feed_report, search_cached, ClosedTurn, Configuration, FeedReport, JobSpec, NoConfiguration,
+    PlannedRow, Planner, Profile, TimingSummary,
 };
 use crate::kinematics::{Joints, RobotModel, TaskMode};
 use crate::motion::check::summary as motion_summary;
@@ -198,6 +198,8 @@ pub struct PlanReport {
     pub servo: Vec<RatioSet>,
     /// The timing law of the rows.
     pub timing: TimingSummary,
+    /// Feed-timed plans: the tool's feed by FK of the rows, and where it is below the command.
+    pub feed: Option<FeedReport>,
     /// Smallest distance to either limit per joint, radians.
     pub joint_limit_margin_rad: [f64; 6],
     /// The same margins, under the name issue 14 gives them.
@@ -303,9 +305,10 @@ impl Plan {
     /// angles as written (nine decimals) against the job's path and the reach's tolerances.
     pub fn report(&self, model: &RobotModel, job: &JobSpec, out: &Path) -> PlanReport {
         let written: Vec<Joints> = self.rows.iter().map(trj::as_written).collect();
+        let check_layout = job.path_for(model);
         let check = PathCheck::new(
             model,
-            job.path_for(model),
+            check_layout,
             job.reach.task,
             Tolerances::from(&job.reach),
         );
@@ -346,6 +349,7 @@ impl Plan {
             ratios: motion.at_dt,
             servo: motion.servo,
             timing: job.timing_summary(model),
+            feed: feed_report(model, &written, job.dt, &check_layout),
             joint_limit_margin_rad: stats.joint_limit_margin_rad,
             min_joint_margin_rad: stats.joint_limit_margin_rad,
             peak_joint_speed_deg_s: stats.peak_joint_speed_deg_s,
@@ -451,6 +455,11 @@ impl PlanReport {
         }
         let t = &self.timing;
         let mut motion = match (t.ramp_s, t.cruise_feed_m_s) {
+            _ if t.law == "feed" => format!(
+                "  timing                  feed-timed: at rest at each corner, time-optimal under the joints' limits where the path is, edges of {} rows, jerk windows {} s\n",
+                t.edge_rows.unwrap_or_default().map(|r| r.to_string()).join(" + "),
+                t.jerk_window_s.unwrap_or_default().map(|w| format!("{w:.3}")).join(" ")
+            ),
             (Some(ramp), Some(feed)) => format!(
                 "  timing                  smooth: at rest at each corner, ramps of {ramp:.3} s ({:.1} rows), cruise feed {feed:.4} m/s\n",
                 ramp / self.dt
@@ -471,6 +480,9 @@ impl PlanReport {
                 servo.cycle_ms,
                 servo.line()
             ));
+        }
+        for line in self.feed.iter().flat_map(FeedReport::lines) {
+            motion.push_str(&format!("  {line}\n"));
         }
         let s = &self.solve_ns;
         format!(

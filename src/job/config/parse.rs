@@ -125,6 +125,7 @@ struct RawPath {
     spin_reference: Leaf,
     points_per_edge: Leaf,
     turns: Leaf,
+    feed_mm_s: Leaf,
 }
 
 #[derive(Deserialize)]
@@ -183,6 +184,9 @@ impl Parser<'_> {
             }
             if let Some(v) = &p.turns {
                 path.turns = self.whole("path.turns", v, "turns")? as u32;
+            }
+            if let Some(v) = &p.feed_mm_s {
+                path.feed_mm_s = Some(self.number("path.feed_mm_s", v, "mm/s")?);
             }
         }
         if let Some(s) = &raw.stream {

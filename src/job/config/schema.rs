@@ -30,13 +30,14 @@ pub(super) const TOP_KEYS: [&str; 8] = [
     "robot_link",
 ];
 /// The keys of the `[path]` table.
-pub(super) const PATH_KEYS: [&str; 6] = [
+pub(super) const PATH_KEYS: [&str; 7] = [
     "centre",
     "radius",
     "half_width",
     "spin_reference",
     "points_per_edge",
     "turns",
+    "feed_mm_s",
 ];
 /// The keys of the `[stream]` table.
 pub(super) const STREAM_KEYS: [&str; 4] = ["period_ms", "lookahead", "service", "iox_config"];

@@ -66,6 +66,10 @@ spin_reference = {spin_reference}
 points_per_edge = {points_per_edge}
 # Continuous turns around the block, a whole number of at least 1.
 turns = {turns}
+# The tool point's speed along the edge, mm/s (smooth timing, exact profile): each edge then
+# gets as many setpoints as its time needs, slowed only where a joint limit binds
+# (points_per_edge is not used). Left out: points_per_edge setpoints per edge.
+{feed_mm_s}
 
 # The setpoint stream from `deburr planner` to `deburr controller` (iceoryx2 shared memory).
 [stream]
@@ -109,6 +113,10 @@ approach_speed_pct = {approach_speed_pct}
             spin_reference = v3(p.spin_reference),
             points_per_edge = p.points_per_edge,
             turns = p.turns,
+            feed_mm_s = match p.feed_mm_s {
+                Some(v) => format!("feed_mm_s = {}", f(v)),
+                None => format!("# feed_mm_s = {}", f(crate::job::timing::DEFAULT_FEED_MM_S)),
+            },
             min_period = MIN_PERIOD_MS,
             max_period = MAX_PERIOD_MS,
             period_ms = f(st.period_ms),

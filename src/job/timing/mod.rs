@@ -3,11 +3,17 @@
 //! ramps are, chosen from the robot's joint limits.
 //!
 //!
-//! How the smooth law's ramps are chosen is [`ramp`]'s.
+//! How the smooth law's ramps are chosen is [`ramp`]'s; the feed-timed law (a job with a feed:
+//! time-optimal under the joints' bounds where the path is, jerk-limited) is [`feed`]'s, on
+//! [`topp`]'s profile.
 
+pub(crate) mod feed;
 pub(crate) mod ramp;
+pub(crate) mod topp;
 
+pub use feed::{feed_law_cached, EdgeLaw, FeedLaw, DEFAULT_FEED_MM_S};
 pub use ramp::{smooth_ramp_cached, RampChoice};
+pub use topp::ToppLaw;
 
 use super::path::{BlockPath, Spacing};
 use super::planner::{JobSpec, Profile};
@@ -103,8 +109,16 @@ pub fn timed_layout(
 /// What a job's timing law is, for reports.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TimingSummary {
-    /// `smooth`, `uniform`, or `seed` (the seed profile's own rows).
+    /// `smooth`, `uniform`, `feed` (smooth with a feed), or `seed` (the seed profile's own rows).
     pub law: &'static str,
+    /// Feed law: the commanded feed, m/s.
+    pub feed_m_s: Option<f64>,
+    /// Feed law: each edge's rows.
+    pub edge_rows: Option<[u32; 4]>,
+    /// Feed law: each edge's duration, s.
+    pub edge_s: Option<[f64; 4]>,
+    /// Feed law: each edge's jerk window, s.
+    pub jerk_window_s: Option<[f64; 4]>,
     /// Arc length of one edge, metres.
     pub edge_length_m: f64,
     /// Smooth law: the share of each edge's time each ramp takes.
@@ -121,17 +135,31 @@ impl JobSpec {
     /// What the rows' timing is for this robot, for reports.
     pub fn timing_summary(&self, model: &RobotModel) -> TimingSummary {
         let length = self.path.edge_arc(0).length();
-        let duration = self.path.points_per_edge as f64 * self.dt;
-        let law = match (self.profile, self.timing) {
-            (Profile::Seed, _) => "seed",
-            (_, t) => t.name(),
+        let spacing = self.spacing_for(model);
+        let law = match (self.profile, self.timing, spacing) {
+            (Profile::Seed, _, _) => "seed",
+            (_, _, Spacing::Feed(_)) => "feed",
+            (_, t, _) => t.name(),
         };
-        let ramp = match self.spacing_for(model) {
+        let ramp = match spacing {
             Spacing::Smooth { ramp_fraction } => Some(ramp_fraction),
-            Spacing::Uniform => None,
+            Spacing::Uniform | Spacing::Feed(_) => None,
+        };
+        let feed = match spacing {
+            Spacing::Feed(law) => Some(law),
+            _ => None,
+        };
+        let each = |f: &dyn Fn(&EdgeLaw) -> f64| feed.map(|l| std::array::from_fn(|e| f(&l.edges[e])));
+        let duration = match feed {
+            Some(l) => l.rows_per_turn() as f64 * self.dt / 4.0,
+            None => self.path.points_per_edge as f64 * self.dt,
         };
         TimingSummary {
             law,
+            feed_m_s: feed.map(|l| l.feed_m_s),
+            edge_rows: feed.map(|l| std::array::from_fn(|e| l.edges[e].rows)),
+            edge_s: each(&|e| e.duration_s()),
+            jerk_window_s: each(&|e| e.filter_s),
             edge_length_m: length,
             ramp_fraction: ramp,
             ramp_s: ramp.map(|r| r * duration),
@@ -140,11 +168,15 @@ impl JobSpec {
         }
     }
 
-    /// The spacing the rows of this job get with this robot: the smooth law's ramps for
-    /// `Timing::Smooth`, uniform steps for `Timing::Uniform` and for the seed profile (which
+    /// The spacing the rows of this job get with this robot: the feed-timed law for
+    /// `Timing::Smooth` with a feed, the smooth law's ramps for `Timing::Smooth`, uniform steps for `Timing::Uniform` and for the seed profile (which
     /// keeps the 2006 program's own rows).
     pub fn spacing_for(&self, model: &RobotModel) -> Spacing {
         match (self.profile, self.timing) {
+            (Profile::Exact, Timing::Smooth) if self.path.feed_mm_s.is_some() => {
+                let feed = self.path.feed_mm_s.unwrap_or(DEFAULT_FEED_MM_S);
+                Spacing::Feed(feed_law_cached(model, &self.configured(model), feed))
+            }
             (Profile::Exact, Timing::Smooth) => Spacing::Smooth {
                 ramp_fraction: smooth_ramp_cached(model, &self.configured(model)).ramp_fraction,
             },
