@@ -25,8 +25,9 @@ pub struct FeedStretch {
     pub turn: u32,
     /// The edge of its first row, 0..4.
     pub edge: u32,
-    /// Whether it holds a corner (where the law rests: the ramps from and to rest).
-    pub at_corner: bool,
+    /// `ramp from the corner`, `ramp to the corner` (the law rests at each corner), `slowed`
+    /// (a dip inside the edge) or `whole edge` (the edge never reaches the feed).
+    pub kind: &'static str,
     /// The lowest tool speed in it, mm/s.
     pub lowest_mm_s: f64,
     /// The step (its later row) where the speed is lowest.
@@ -93,32 +94,56 @@ pub fn feed_report(
         .map(|(t, w)| if *t > 0.0 { w / t } else { 0.0 })
         .collect();
     let limits = JointLimits::of(model);
+    let slow = |k: usize| speeds[k] < (1.0 - FEED_TOLERANCE) * feed;
     let mut stretches = Vec::new();
     let mut k = 0;
     while k < speeds.len() {
-        if speeds[k] >= (1.0 - FEED_TOLERANCE) * feed {
+        if !slow(k) {
             k += 1;
             continue;
         }
+        // Steps first..k (rows first ..= k), never past the end of the first step's edge.
         let first = k;
-        while k < speeds.len() && speeds[k] < (1.0 - FEED_TOLERANCE) * feed {
+        let run = run_of(first as u64);
+        while k < speeds.len() && slow(k) && run_of(k as u64) == run {
             k += 1;
         }
-        // Steps first..k: rows first ..= k.
         let (first_row, last_row) = (first as u64, k as u64);
         let (lowest_step, lowest) = (first..k)
             .map(|s| (s, speeds[s]))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .expect("a stretch has a step");
         let place = layout.place(first_row);
-        let at_corner = (first_row..=last_row).any(|r| layout.place(r).index_in_edge == 0);
-        let (joint, limit, ratio) = binding(rows, dt, &limits, first_row, last_row);
+        let starts_at_corner = place.index_in_edge == 0;
+        let ends_at_corner =
+            last_row as usize >= rows.len() - 1 || layout.place(last_row).index_in_edge == 0;
+        // What bounds it: a ramp from or to rest, its acceleration and jerk (all its rows); a
+        // whole edge below the feed, its fastest rows (where the cap holds it); a dip inside
+        // the edge, its slowest rows.
+        let peak = (first..k).map(|s| speeds[s]).fold(0.0f64, f64::max);
+        let bounding: Vec<u64> = match (starts_at_corner, ends_at_corner) {
+            (true, true) => (first..k)
+                .filter(|&s| speeds[s] >= 0.9 * peak)
+                .map(|s| s as u64 + 1)
+                .collect(),
+            (false, false) => (first..k)
+                .filter(|&s| speeds[s] <= lowest + 0.1 * (peak - lowest))
+                .map(|s| s as u64 + 1)
+                .collect(),
+            _ => (first_row..=last_row).collect(),
+        };
+        let (joint, limit, ratio) = binding(rows, dt, &limits, &bounding);
         stretches.push(FeedStretch {
             first_row,
             last_row,
             turn: place.turn,
             edge: place.edge,
-            at_corner,
+            kind: match (starts_at_corner, ends_at_corner) {
+                (true, true) => "whole edge",
+                (true, false) => "ramp from the corner",
+                (false, true) => "ramp to the corner",
+                (false, false) => "slowed",
+            },
             lowest_mm_s: lowest * 1000.0,
             lowest_row: lowest_step as u64 + 1,
             joint,
@@ -134,18 +159,17 @@ pub fn feed_report(
     })
 }
 
-/// The joint and limit with the largest ratio over its planning target among rows
-/// `first ..= last` (backward differences, as the checks take them), and that ratio to the limit.
-fn binding(
-    rows: &[Joints],
-    dt: f64,
-    limits: &JointLimits,
-    first: u64,
-    last: u64,
-) -> (usize, &'static str, f64) {
+/// The joint and limit with the largest ratio over its planning target at `at` (rows; backward
+/// differences, as the checks take them, and the forward ones ending within three rows), and
+/// that ratio to the limit.
+fn binding(rows: &[Joints], dt: f64, limits: &JointLimits, at: &[u64]) -> (usize, &'static str, f64) {
     let mut best = (0usize, "speed", 0.0f64, 0.0f64);
     let q = |i: usize| rows[i];
-    for i in first as usize..=(last as usize).min(rows.len() - 1) {
+    let ends = at
+        .iter()
+        .flat_map(|&r| r as usize..=(r as usize + 3))
+        .filter(|&i| i < rows.len());
+    for i in ends {
         for j in 0..JOINTS {
             let mut note = |name: &'static str, value: f64, limit: f64, target: f64| {
                 let ratio = value.abs() / limit;
@@ -188,16 +212,12 @@ impl FeedReport {
         let first_turn: Vec<&FeedStretch> =
             self.stretches.iter().filter(|s| s.turn == 0).collect();
         for s in &first_turn {
-            let kind = if s.at_corner {
-                "corner (rest)"
-            } else {
-                "slowed"
-            };
             out.push(format!(
-                "feed below command      rows {}..{} (edge {}, {kind}): lowest {:.1} mm/s at row {}; bound by J{} {} at {:.2} of its limit",
+                "feed below command      rows {}..{} (edge {}, {}): lowest {:.1} mm/s at row {}; bound by J{} {} at {:.2} of its limit",
                 s.first_row,
                 s.last_row,
                 s.edge,
+                s.kind,
                 s.lowest_mm_s,
                 s.lowest_row,
                 s.joint + 1,

@@ -12,5 +12,6 @@ mod bad_input_job;
 mod config;
 mod deploy;
 mod docs;
+mod feed;
 mod plan_cli;
 mod plots;

@@ -119,6 +119,8 @@ pub struct TimingSummary {
     pub edge_s: Option<[f64; 4]>,
     /// Feed law: each edge's jerk window, s.
     pub jerk_window_s: Option<[f64; 4]>,
+    /// Feed law: each edge's predicted largest speed, acceleration and jerk ratio.
+    pub edge_predicted: Option<[[f64; 3]; 4]>,
     /// Arc length of one edge, metres.
     pub edge_length_m: f64,
     /// Smooth law: the share of each edge's time each ramp takes.
@@ -160,6 +162,7 @@ impl JobSpec {
             edge_rows: feed.map(|l| std::array::from_fn(|e| l.edges[e].rows)),
             edge_s: each(&|e| e.duration_s()),
             jerk_window_s: each(&|e| e.filter_s),
+            edge_predicted: feed.map(|l| std::array::from_fn(|e| l.edges[e].predicted)),
             edge_length_m: length,
             ramp_fraction: ramp,
             ramp_s: ramp.map(|r| r * duration),
