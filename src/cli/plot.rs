@@ -7,8 +7,8 @@ use clap::{Args, Subcommand};
 use deburr::job::{PathCheck, Tolerances};
 use deburr::kinematics::TaskMode;
 use deburr::report::plot::{
-    self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot, LatencyReport,
-    RobotPlot,
+    self, default_moments, ErrorsPlot, FeedPlot, ImageFormat, JointsPlot, LatencyPlot,
+    LatencyReport, RobotPlot,
 };
 use deburr::trj::Trajectory;
 use std::path::{Path, PathBuf};
@@ -31,6 +31,17 @@ enum PlotWhat {
     Latency(LatencyArgs),
     /// Position and orientation error of every row against its target, with the tolerances.
     Errors(ErrorsArgs),
+    /// The tool's speed against time (by FK of the rows) with the commanded feed (`--feed`)
+    /// and each stretch below it marked.
+    Feed(FeedArgs),
+}
+
+#[derive(Args)]
+struct FeedArgs {
+    #[command(flatten)]
+    input: TrajectoryArgs,
+    #[command(flatten)]
+    out: OutArgs,
 }
 
 /// Output options every picture takes.
@@ -206,6 +217,31 @@ impl PlotCmd {
                 };
                 picture.panels()?;
                 plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Feed(a) => {
+                let size = a.out.resolve(FeedPlot::SIZE)?;
+                if a.input.feed.is_none() {
+                    bail!("deburr plot feed needs the plan's --feed MM_S (the commanded feed and the rows' layout)");
+                }
+                let model = load_model(a.input.robot.as_deref())?;
+                let t = read_to_plot(&a.input)?;
+                let Some(layout) = a.input.layout(&model, &t, TaskMode::Full) else {
+                    bail!(
+                        "{}: {} rows is not a whole number of turns of the feed-timed layout at --feed {} mm/s; pass the plan's --feed, --robot and --dt",
+                        a.input.file.display(),
+                        t.rows.len(),
+                        a.input.feed.unwrap_or_default()
+                    );
+                };
+                let picture = FeedPlot {
+                    model: &model,
+                    trajectory: &t,
+                    layout,
+                    title: title(&a.input.file),
+                };
+                plot::render(&picture, &a.out.out, size)
+                    .with_context(|| format!("plotting {}", a.input.file.display()))?;
                 done(&a.out.out, size)
             }
             PlotWhat::Errors(a) => {

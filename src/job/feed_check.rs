@@ -32,6 +32,8 @@ pub struct FeedStretch {
     pub lowest_mm_s: f64,
     /// The step (its later row) where the speed is lowest.
     pub lowest_row: u64,
+    /// The highest tool speed in it, mm/s (for a whole edge below the feed: the edge's best).
+    pub highest_mm_s: f64,
     /// The joint that bounds it, 0-based.
     pub joint: usize,
     /// `speed`, `acceleration` or `jerk`.
@@ -146,6 +148,7 @@ pub fn feed_report(
             },
             lowest_mm_s: lowest * 1000.0,
             lowest_row: lowest_step as u64 + 1,
+            highest_mm_s: peak * 1000.0,
             joint,
             limit,
             ratio,
@@ -212,14 +215,16 @@ impl FeedReport {
         let first_turn: Vec<&FeedStretch> =
             self.stretches.iter().filter(|s| s.turn == 0).collect();
         for s in &first_turn {
+            let speed = match s.kind {
+                "whole edge" => format!("at most {:.1} mm/s", s.highest_mm_s),
+                _ => format!("lowest {:.1} mm/s at row {}", s.lowest_mm_s, s.lowest_row),
+            };
             out.push(format!(
-                "feed below command      rows {}..{} (edge {}, {}): lowest {:.1} mm/s at row {}; bound by J{} {} at {:.2} of its limit",
+                "feed below command      rows {}..{} (edge {}, {}): {speed}; bound by J{} {} at {:.2} of its limit (at dt)",
                 s.first_row,
                 s.last_row,
                 s.edge,
                 s.kind,
-                s.lowest_mm_s,
-                s.lowest_row,
                 s.joint + 1,
                 s.limit,
                 s.ratio

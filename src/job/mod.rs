@@ -37,4 +37,5 @@ pub use search::{
 pub use setting::InvalidValue;
 pub use timing::{
     timed_layout, EdgeLaw, FeedLaw, RampChoice, Timing, TimingSummary, ToppLaw, DEFAULT_FEED_MM_S,
+    TARGET_RATIO, TARGET_SPEED_RATIO,
 };

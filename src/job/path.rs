@@ -329,6 +329,11 @@ impl BlockPath {
         }
     }
 
+    /// The first row of edge `e` (0..=4: 4 is the next turn's first) within a turn.
+    pub fn edge_first_row(&self, e: u32) -> u64 {
+        (0..e.min(4)).map(|k| self.edge_rows(k) as u64).sum()
+    }
+
     /// Rows in the whole job.
     pub fn rows(&self) -> u64 {
         self.rows_per_turn() * self.turns as u64

@@ -37,6 +37,8 @@ struct Job<'a> {
     points: &'a str,
     dt: &'a str,
     robot: Option<&'a str>,
+    /// `--feed`, mm/s (issue 23's feed-timed law); `None`: `points` rows per edge.
+    feed: Option<&'a str>,
 }
 
 impl Job<'_> {
@@ -51,6 +53,9 @@ impl Job<'_> {
         ];
         if let Some(r) = self.robot {
             a.extend(["--robot".into(), r.into()]);
+        }
+        if let Some(f) = self.feed {
+            a.extend(["--feed".into(), f.into()]);
         }
         a
     }
@@ -319,6 +324,7 @@ const ONE_TURN: Job = Job {
     points: "100",
     dt: "0.04",
     robot: None,
+    feed: None,
 };
 
 const FOUR_TURNS: Job = Job {
@@ -326,6 +332,7 @@ const FOUR_TURNS: Job = Job {
     turns: "4",
     dt: "0.04",
     robot: None,
+    feed: None,
 };
 
 // The real M-16iB/20 at the mission's 40 ms per row, in the branch the search chooses (issue 22;
@@ -336,6 +343,7 @@ const M16IB20_ONE_TURN: Job = Job {
     points: "100",
     dt: "0.04",
     robot: Some(M16IB20),
+    feed: None,
 };
 
 const M16IB20_FOUR_TURNS: Job = Job {
@@ -343,6 +351,7 @@ const M16IB20_FOUR_TURNS: Job = Job {
     points: "100",
     dt: "0.04",
     robot: Some(M16IB20),
+    feed: None,
 };
 
 // At 4 ms, the default job too: its last row is one row before its closing corner, still
@@ -385,6 +394,42 @@ fn the_real_m16ib20_four_turns_at_8_ms() {
 #[ignore = "four turns take ~100 s on two cores; run with --ignored (figures in the closing note)"]
 fn the_real_m16ib20_four_turns_at_4_ms() {
     clean("link_ctl_m20_4t_4", M16IB20_FOUR_TURNS, "4");
+}
+
+/// The seed's table as a file (the built-in model may be another).
+const M16IB: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib.toml");
+
+/// One turn of the feed-timed law at `feed` mm/s on `robot`, rows of 40 ms.
+const fn fed(robot: &'static str, feed: &'static str, turns: &'static str) -> Job<'static> {
+    Job {
+        turns,
+        points: "100",
+        dt: "0.04",
+        robot: Some(robot),
+        feed: Some(feed),
+    }
+}
+
+#[test]
+fn the_seed_table_at_66_6_and_150_mm_s_one_turn_each_through_the_emulator_at_4_ms() {
+    clean("link_feed_seed_66", fed(M16IB, "66.6", "1"), "4");
+    clean("link_feed_seed_150", fed(M16IB, "150", "1"), "4");
+}
+
+#[test]
+fn the_real_m16ib20_at_66_6_and_150_mm_s_one_turn_each_through_the_emulator_at_4_ms() {
+    clean("link_feed_m20_66", fed(M16IB20, "66.6", "1"), "4");
+    clean("link_feed_m20_150", fed(M16IB20, "150", "1"), "4");
+}
+
+#[test]
+#[ignore = "four turns at two feeds on two models take ~4 min on two cores; run with --ignored"]
+fn both_models_four_turns_at_two_feeds_through_the_emulator_at_4_ms() {
+    for robot in [M16IB, M16IB20] {
+        for feed in ["66.6", "150"] {
+            clean("link_feed_4t", fed(robot, feed, "4"), "4");
+        }
+    }
 }
 
 #[test]

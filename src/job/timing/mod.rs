@@ -12,7 +12,7 @@ pub(crate) mod ramp;
 pub(crate) mod topp;
 
 pub use feed::{feed_law_cached, EdgeLaw, FeedLaw, DEFAULT_FEED_MM_S};
-pub use ramp::{smooth_ramp_cached, RampChoice};
+pub use ramp::{smooth_ramp_cached, RampChoice, TARGET_RATIO, TARGET_SPEED_RATIO};
 pub use topp::ToppLaw;
 
 use super::path::{BlockPath, Spacing};

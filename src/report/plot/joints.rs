@@ -418,10 +418,12 @@ where
 
 /// The rows at which corners are reached and turns start: `(row, is_turn_start)`.
 fn corner_rows(layout: &BlockPath, rows: usize) -> impl Iterator<Item = (usize, bool)> {
-    let n = layout.points_per_edge as usize;
-    let per_turn = 4 * n;
-    (1..rows.div_ceil(n.max(1)))
-        .map(move |e| e * n)
+    let per_turn = layout.rows_per_turn().max(1) as usize;
+    let layout = *layout;
+    (1..rows.div_ceil(per_turn) * 4)
+        .map(move |c| {
+            (c / 4) * per_turn + layout.edge_first_row((c % 4) as u32) as usize
+        })
         .filter(move |&r| r < rows)
         .map(move |r| (r, r % per_turn == 0))
 }
@@ -469,8 +471,7 @@ where
         .margin_right(right)
         .y_label_area_size(y_labels)
         .build_cartesian_2d(0f64..end, 0f64..2.0)?;
-    let n = layout.points_per_edge as usize;
-    let per_turn = 4 * n;
+    let per_turn = layout.rows_per_turn().max(1) as usize;
     let turns = rows.div_ceil(per_turn);
     for k in 0..turns {
         let a = (k * per_turn) as f64 * dt;
@@ -490,10 +491,11 @@ where
             anchored(bold(TICK, &INK), HPos::Center, VPos::Center),
         )))?;
         for e in 0..4 {
-            let s = k * per_turn + e * n;
+            let s = k * per_turn + layout.edge_first_row(e) as usize;
             if s >= rows {
                 break;
             }
+            let n = layout.edge_rows(e) as usize;
             let ea = s as f64 * dt;
             let eb = ((s + n).min(rows - 1)) as f64 * dt;
             chart.draw_series(std::iter::once(Text::new(
