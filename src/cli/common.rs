@@ -80,7 +80,7 @@ pub struct PlanArgs {
     /// gets the rows its time needs, slowed only where a joint limit binds (--points-per-edge
     /// is then not used) [default: none: --points-per-edge rows per edge; 66.6 is the seed program's mean feed].
     #[arg(long, value_name = "MM_S", allow_negative_numbers = true)]
-    pub feed: Option<f64>,
+    pub feed_mm_s: Option<f64>,
     /// The block's sphere centre in the robot's base frame, metres, as X,Y,Z (the job config's
     /// `[path] centre`) [default: 0,1,0.3].
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
@@ -119,7 +119,7 @@ impl PlanArgs {
         if let Some(v) = self.block_centre {
             cfg.path.centre = v;
         }
-        if let Some(v) = self.feed {
+        if let Some(v) = self.feed_mm_s {
             cfg.path.feed_mm_s = Some(v);
         }
         cfg.job_spec().validate().map_err(|e| {
@@ -131,7 +131,7 @@ impl PlanArgs {
                 }
                 "path.turns" if self.turns.is_some() => Some("--turns"),
                 "path.centre" if self.block_centre.is_some() => Some("--block-centre"),
-                "path.feed_mm_s" if self.feed.is_some() => Some("--feed"),
+                "path.feed_mm_s" if self.feed_mm_s.is_some() => Some("--feed-mm-s"),
                 "task" if self.task.is_some() || self.profile.is_some() => Some("--task"),
                 _ => None,
             };
@@ -189,7 +189,7 @@ pub struct TrajectoryArgs {
     /// The feed the rows were planned with, mm/s (their layout is then the feed-timed law's)
     /// [default: none: --points-per-edge rows per edge].
     #[arg(long, value_name = "MM_S", value_parser = parse_feed)]
-    pub feed: Option<f64>,
+    pub feed_mm_s: Option<f64>,
 }
 
 /// A feed in mm/s: a finite number above 0 and at most `MAX_FEED_MM_S`.
@@ -215,7 +215,7 @@ impl TrajectoryArgs {
         BlockPath {
             points_per_edge: self.points_per_edge,
             centre: self.block_centre.unwrap_or(defaults.centre),
-            feed_mm_s: self.feed,
+            feed_mm_s: self.feed_mm_s,
             ..defaults
         }
     }

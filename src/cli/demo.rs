@@ -163,8 +163,8 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
     if let Some(v) = plan.timing {
         push("--timing", v.to_string());
     }
-    if let Some(v) = plan.feed {
-        push("--feed", v.to_string());
+    if let Some(v) = plan.feed_mm_s {
+        push("--feed-mm-s", v.to_string());
     }
     if let Some(v) = &plan.robot {
         args.push("--robot".into());

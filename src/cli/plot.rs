@@ -31,7 +31,7 @@ enum PlotWhat {
     Latency(LatencyArgs),
     /// Position and orientation error of every row against its target, with the tolerances.
     Errors(ErrorsArgs),
-    /// The tool's speed against time (by FK of the rows) with the commanded feed (`--feed`)
+    /// The tool's speed against time (by FK of the rows) with the commanded feed (`--feed-mm-s`)
     /// and each stretch below it marked.
     Feed(FeedArgs),
 }
@@ -221,17 +221,17 @@ impl PlotCmd {
             }
             PlotWhat::Feed(a) => {
                 let size = a.out.resolve(FeedPlot::SIZE)?;
-                if a.input.feed.is_none() {
-                    bail!("deburr plot feed needs the plan's --feed MM_S (the commanded feed and the rows' layout)");
+                if a.input.feed_mm_s.is_none() {
+                    bail!("deburr plot feed needs the plan's --feed-mm-s MM_S (the commanded feed and the rows' layout)");
                 }
                 let model = load_model(a.input.robot.as_deref())?;
                 let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(&model, &t, TaskMode::Full) else {
                     bail!(
-                        "{}: {} rows is not a whole number of turns of the feed-timed layout at --feed {} mm/s; pass the plan's --feed, --robot and --dt",
+                        "{}: {} rows is not a whole number of turns of the feed-timed layout at --feed-mm-s {}; pass the plan's --feed-mm-s, --robot and --dt",
                         a.input.file.display(),
                         t.rows.len(),
-                        a.input.feed.unwrap_or_default()
+                        a.input.feed_mm_s.unwrap_or_default()
                     );
                 };
                 let picture = FeedPlot {

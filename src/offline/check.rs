@@ -156,7 +156,7 @@ impl CheckReport {
                 ),
                 Spacing::Uniform => "uniform timing".to_string(),
                 Spacing::Feed(law) => format!(
-                    "feed-timed at {:.1} mm/s (--feed), edges of {:.3} {:.3} {:.3} {:.3} s",
+                    "feed-timed at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
                     law.feed_m_s * 1000.0,
                     law.edges[0].duration_s(),
                     law.edges[1].duration_s(),

@@ -1,4 +1,4 @@
-//! `deburr plan --feed` and `deburr check --feed` through the real binary on real robot files:
+//! `deburr plan --feed-mm-s` and `deburr check --feed-mm-s` through the real binary on real robot files:
 //! the seed's table holds 66.6 mm/s (by forward kinematics of the rows as written, in the
 //! test) over at least 90 % of each edge's length within every limit at 40, 8 and 4 ms; the
 //! M-16iB/20 at the seed's placement passes the check and its report names each stretch below
@@ -38,13 +38,13 @@ fn robot(file: &str) -> String {
         .to_string()
 }
 
-/// Plans `--feed feed` on `robot_file` (full task, 40 ms) in `dir`; the report's JSON.
+/// Plans `--feed-mm-s feed` on `robot_file` (full task, 40 ms) in `dir`; the report's JSON.
 fn plan(dir: &Path, robot_file: &str, feed: &str) -> Value {
     let robot = robot(robot_file);
     let out = deburr(
         dir,
         &[
-            "plan", "--robot", &robot, "--feed", feed, "--task", "full", "--out", "f.trj",
+            "plan", "--robot", &robot, "--feed-mm-s", feed, "--task", "full", "--out", "f.trj",
             "--report", "r.json",
         ],
     );
@@ -52,10 +52,10 @@ fn plan(dir: &Path, robot_file: &str, feed: &str) -> Value {
     common::json(&dir.join("r.json"))
 }
 
-/// `deburr check f.trj --feed feed` on `robot_file`: exit status and output.
+/// `deburr check f.trj --feed-mm-s feed` on `robot_file`: exit status and output.
 fn check(dir: &Path, robot_file: &str, feed: &str) -> (bool, String) {
     let robot = robot(robot_file);
-    let out = deburr(dir, &["check", "f.trj", "--robot", &robot, "--feed", feed]);
+    let out = deburr(dir, &["check", "f.trj", "--robot", &robot, "--feed-mm-s", feed]);
     (out.status.success(), text(&out))
 }
 
@@ -175,19 +175,19 @@ fn a_feed_is_refused_where_the_rows_are_not_feed_timed() {
     let dir = tempfile::tempdir().unwrap();
     let robot = robot("m16ib.toml");
     for extra in [["--timing", "uniform"], ["--profile", "seed"]] {
-        let mut args = vec!["plan", "--robot", &robot, "--feed", "66.6", "--out", "f.trj"];
+        let mut args = vec!["plan", "--robot", &robot, "--feed-mm-s", "66.6", "--out", "f.trj"];
         args.extend(extra);
         let out = deburr(dir.path(), &args);
         assert!(!out.status.success());
         let message = text(&out);
-        assert!(message.contains("--feed") && message.contains("66.6"), "{message}");
+        assert!(message.contains("--feed-mm-s") && message.contains("66.6"), "{message}");
     }
     for bad in ["0", "-5", "nan", "1e9"] {
         let out = deburr(
             dir.path(),
-            &["plan", "--robot", &robot, "--feed", bad, "--out", "f.trj"],
+            &["plan", "--robot", &robot, "--feed-mm-s", bad, "--out", "f.trj"],
         );
-        assert!(!out.status.success(), "--feed {bad} accepted");
-        assert!(text(&out).contains("--feed"), "{}", text(&out));
+        assert!(!out.status.success(), "--feed-mm-s {bad} accepted");
+        assert!(text(&out).contains("--feed-mm-s"), "{}", text(&out));
     }
 }

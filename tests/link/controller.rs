@@ -37,7 +37,7 @@ struct Job<'a> {
     points: &'a str,
     dt: &'a str,
     robot: Option<&'a str>,
-    /// `--feed`, mm/s (issue 23's feed-timed law); `None`: `points` rows per edge.
+    /// `--feed-mm-s` (issue 23's feed-timed law); `None`: `points` rows per edge.
     feed: Option<&'a str>,
 }
 
@@ -55,7 +55,7 @@ impl Job<'_> {
             a.extend(["--robot".into(), r.into()]);
         }
         if let Some(f) = self.feed {
-            a.extend(["--feed".into(), f.into()]);
+            a.extend(["--feed-mm-s".into(), f.into()]);
         }
         a
     }

@@ -8,6 +8,7 @@ mod common;
 
 mod alloc_cores;
 mod alloc_reach;
+mod feed;
 mod freespin;
 mod kinematics;
 mod motion;

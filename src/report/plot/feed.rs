@@ -52,7 +52,7 @@ impl Picture for FeedPlot<'_> {
         DB::ErrorType: 'static,
     {
         let Some(report) = self.report() else {
-            return Err("the layout is not feed-timed: pass the plan's --feed".into());
+            return Err("the layout is not feed-timed: pass the plan's --feed-mm-s".into());
         };
         let rows = self.trajectory.rows.len();
         let dt = self.trajectory.dt;

@@ -50,8 +50,8 @@ pub fn default_moments(rows: usize, layout: Option<&BlockPath>) -> Vec<f64> {
     match layout {
         Some(p) => (0..4u64)
             .map(|e| {
-                let n = p.points_per_edge as u64;
-                ((e * n + n / 2) as f64 / last).min(1.0)
+                let middle = p.edge_first_row(e as u32) + p.edge_rows(e as u32) as u64 / 2;
+                (middle as f64 / last).min(1.0)
             })
             .collect(),
         None => vec![0.0, 0.25, 0.5, 0.75],
@@ -160,7 +160,7 @@ impl RobotPlot<'_> {
                 place.edge + 1,
                 (place.edge + 1) % 4 + 1,
                 place.index_in_edge,
-                self.block.points_per_edge
+                self.block.edge_rows(place.edge)
             )
         };
         (
