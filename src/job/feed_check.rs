@@ -59,7 +59,10 @@ pub struct FeedReport {
 /// The tool point's speed over each step (row k to k + 1), m/s, by forward kinematics.
 pub fn tool_speeds(model: &RobotModel, rows: &[Joints], dt: f64) -> Vec<f64> {
     let points: Vec<_> = rows.iter().map(|q| forward(model, q).position).collect();
-    points.windows(2).map(|p| (p[1] - p[0]).norm() / dt).collect()
+    points
+        .windows(2)
+        .map(|p| (p[1] - p[0]).norm() / dt)
+        .collect()
 }
 
 /// The feed report of `rows` (every `dt`) against `layout`, if its spacing is feed-timed.
@@ -74,7 +77,9 @@ pub fn feed_report(
     };
     let feed = law.feed_m_s;
     let speeds = tool_speeds(model, rows, dt);
-    let turns = (rows.len() as u64).div_ceil(layout.rows_per_turn().max(1)).max(1);
+    let turns = (rows.len() as u64)
+        .div_ceil(layout.rows_per_turn().max(1))
+        .max(1);
     let mut total = vec![0.0f64; 4 * turns as usize];
     let mut within = vec![0.0f64; 4 * turns as usize];
     let last_run = total.len() - 1;
@@ -165,7 +170,12 @@ pub fn feed_report(
 /// The joint and limit with the largest ratio over its planning target at `at` (rows; backward
 /// differences, as the checks take them, and the forward ones ending within three rows), and
 /// that ratio to the limit.
-fn binding(rows: &[Joints], dt: f64, limits: &JointLimits, at: &[u64]) -> (usize, &'static str, f64) {
+fn binding(
+    rows: &[Joints],
+    dt: f64,
+    limits: &JointLimits,
+    at: &[u64],
+) -> (usize, &'static str, f64) {
     let mut best = (0usize, "speed", 0.0f64, 0.0f64);
     let q = |i: usize| rows[i];
     let ends = at
@@ -212,8 +222,7 @@ impl FeedReport {
             FEED_TOLERANCE * 100.0,
             self.min_within_share * 100.0
         )];
-        let first_turn: Vec<&FeedStretch> =
-            self.stretches.iter().filter(|s| s.turn == 0).collect();
+        let first_turn: Vec<&FeedStretch> = self.stretches.iter().filter(|s| s.turn == 0).collect();
         for s in &first_turn {
             let speed = match s.kind {
                 "whole edge" => format!("at most {:.1} mm/s", s.highest_mm_s),

@@ -20,11 +20,11 @@ pub use check::{
     Tolerances, TrajectoryStats,
 };
 pub use closed_turn::ClosedTurn;
-pub use feed_check::{feed_report, tool_speeds, FeedReport, FeedStretch, FEED_TOLERANCE};
 pub use config::{
     parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides,
     STREAM_MOTION_PORT,
 };
+pub use feed_check::{feed_report, tool_speeds, FeedReport, FeedStretch, FEED_TOLERANCE};
 pub use path::{
     smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing, SpinProfile,
     MAX_FEED_MM_S,

@@ -8,8 +8,8 @@
 //! second) is constant speed in `phi`, so the smooth law needs no numerical arc-length inverse.
 
 use super::setting::InvalidValue;
-use super::timing::FeedLaw;
 pub use super::spin::{spun, SpinProfile, SPIN_KNOTS_PER_EDGE};
+use super::timing::FeedLaw;
 use crate::kinematics::Target;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};

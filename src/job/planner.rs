@@ -175,15 +175,7 @@ impl JobSpec {
                 "must be six finite angles in radians",
             );
         }
-        if let Some(feed) = self.path.feed_mm_s {
-            if self.profile != Profile::Exact || self.timing != Timing::Smooth {
-                return bad(
-                    PathKey::FeedMmS.dotted(),
-                    feed.to_string(),
-                    "times the rows by the feed, which only the exact profile's smooth timing does; leave the feed out for --profile seed or --timing uniform",
-                );
-            }
-        }
+        self.validate_feed()?;
         if self.profile == Profile::Seed && r.task != TaskMode::Full {
             return bad(
                 "task",
@@ -197,11 +189,13 @@ impl JobSpec {
     /// The smooth timing's polish of each row ([`POLISH`] in the rows' task mode): `None`
     /// unless the job's path has the smooth spacing.
     pub fn polish(&self) -> Option<ReachConfig> {
-        matches!(self.path.spacing, Spacing::Smooth { .. } | Spacing::Feed(_)).then_some(ReachConfig {
-            task: self.row_reach().task,
-            limit_gradient_gain: self.reach.limit_gradient_gain,
-            ..POLISH
-        })
+        matches!(self.path.spacing, Spacing::Smooth { .. } | Spacing::Feed(_)).then_some(
+            ReachConfig {
+                task: self.row_reach().task,
+                limit_gradient_gain: self.reach.limit_gradient_gain,
+                ..POLISH
+            },
+        )
     }
 
     fn rows_overflow(&self) -> bool {
@@ -212,17 +206,7 @@ impl JobSpec {
     /// they plan the same job. It covers the timing: the law and the spacing it gives the rows.
     pub fn fingerprint(&self, model: &RobotModel) -> u64 {
         let mut h = Fnv1a::new();
-        h.ints(&[self.timing.code()]);
-        match self.spacing_for(model) {
-            Spacing::Smooth { ramp_fraction } => h.floats(&[ramp_fraction]),
-            Spacing::Feed(law) => {
-                h.floats(&[law.feed_m_s]);
-                for e in &law.edges {
-                    h.ints(&[e.rows as u64]);
-                }
-            }
-            Spacing::Uniform => {}
-        }
+        self.hash_timing(model, &mut h);
         let p = &self.path;
         h.floats(&p.centre);
         h.floats(&[p.radius, p.half_width]);

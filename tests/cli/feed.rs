@@ -44,8 +44,17 @@ fn plan(dir: &Path, robot_file: &str, feed: &str) -> Value {
     let out = deburr(
         dir,
         &[
-            "plan", "--robot", &robot, "--feed-mm-s", feed, "--task", "full", "--out", "f.trj",
-            "--report", "r.json",
+            "plan",
+            "--robot",
+            &robot,
+            "--feed-mm-s",
+            feed,
+            "--task",
+            "full",
+            "--out",
+            "f.trj",
+            "--report",
+            "r.json",
         ],
     );
     assert!(out.status.success(), "plan failed:\n{}", text(&out));
@@ -55,7 +64,10 @@ fn plan(dir: &Path, robot_file: &str, feed: &str) -> Value {
 /// `deburr check f.trj --feed-mm-s feed` on `robot_file`: exit status and output.
 fn check(dir: &Path, robot_file: &str, feed: &str) -> (bool, String) {
     let robot = robot(robot_file);
-    let out = deburr(dir, &["check", "f.trj", "--robot", &robot, "--feed-mm-s", feed]);
+    let out = deburr(
+        dir,
+        &["check", "f.trj", "--robot", &robot, "--feed-mm-s", feed],
+    );
     (out.status.success(), text(&out))
 }
 
@@ -119,7 +131,10 @@ fn the_seed_table_holds_66_6_mm_s_over_90_percent_of_each_edge_within_the_limits
         }
         // Every edge of every turn: its length (0.2665 m) and at least 90 % of it at the feed.
         if row + n < p.len() {
-            assert!((length - 0.2665).abs() < 1e-3, "edge {edge} at row {row}: {length} m");
+            assert!(
+                (length - 0.2665).abs() < 1e-3,
+                "edge {edge} at row {row}: {length} m"
+            );
         }
         assert!(
             at_feed >= 0.9 * length,
@@ -131,7 +146,10 @@ fn the_seed_table_holds_66_6_mm_s_over_90_percent_of_each_edge_within_the_limits
     // The check, from the file and the flags, agrees and lists the corners' ramps.
     let (ok, out) = check(dir.path(), "m16ib.toml", "66.6");
     assert!(ok, "{out}");
-    assert!(out.contains("feed                    66.6 mm/s commanded"), "{out}");
+    assert!(
+        out.contains("feed                    66.6 mm/s commanded"),
+        "{out}"
+    );
     assert!(out.contains("ramp from the corner") && out.contains("verdict                 ok"));
 }
 
@@ -167,7 +185,10 @@ fn the_real_arm_passes_the_check_at_the_feed_and_the_report_says_where_it_drops(
         assert!(s["joint"].as_u64().unwrap() < 6 && s["ratio"].as_f64().unwrap() > 0.0);
         assert!(["speed", "acceleration", "jerk"].contains(&s["limit"].as_str().unwrap()));
     }
-    assert!(out.contains("whole edge") || out.contains("slowed"), "{out}");
+    assert!(
+        out.contains("whole edge") || out.contains("slowed"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -175,17 +196,36 @@ fn a_feed_is_refused_where_the_rows_are_not_feed_timed() {
     let dir = tempfile::tempdir().unwrap();
     let robot = robot("m16ib.toml");
     for extra in [["--timing", "uniform"], ["--profile", "seed"]] {
-        let mut args = vec!["plan", "--robot", &robot, "--feed-mm-s", "66.6", "--out", "f.trj"];
+        let mut args = vec![
+            "plan",
+            "--robot",
+            &robot,
+            "--feed-mm-s",
+            "66.6",
+            "--out",
+            "f.trj",
+        ];
         args.extend(extra);
         let out = deburr(dir.path(), &args);
         assert!(!out.status.success());
         let message = text(&out);
-        assert!(message.contains("--feed-mm-s") && message.contains("66.6"), "{message}");
+        assert!(
+            message.contains("--feed-mm-s") && message.contains("66.6"),
+            "{message}"
+        );
     }
     for bad in ["0", "-5", "nan", "1e9"] {
         let out = deburr(
             dir.path(),
-            &["plan", "--robot", &robot, "--feed-mm-s", bad, "--out", "f.trj"],
+            &[
+                "plan",
+                "--robot",
+                &robot,
+                "--feed-mm-s",
+                bad,
+                "--out",
+                "f.trj",
+            ],
         );
         assert!(!out.status.success(), "--feed-mm-s {bad} accepted");
         assert!(text(&out).contains("--feed-mm-s"), "{}", text(&out));

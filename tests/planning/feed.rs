@@ -44,7 +44,10 @@ fn a_binding_joint_speed_slows_the_feed_only_where_it_binds_and_is_named() {
     let free = seed_table();
     let (rows, layout) = plan(&free, 66.6);
     let report = feed_report(&free, &rows, 0.04, &layout).expect("a feed-timed layout");
-    assert!(report.stretches.iter().all(|s| s.kind.starts_with("ramp")), "{report:#?}");
+    assert!(
+        report.stretches.iter().all(|s| s.kind.starts_with("ramp")),
+        "{report:#?}"
+    );
     // J4 peaks at about 52 deg/s on this job: a limit of 40 deg/s binds where it is fast.
     let j4_peak = rows
         .windows(2)
@@ -52,7 +55,11 @@ fn a_binding_joint_speed_slows_the_feed_only_where_it_binds_and_is_named() {
         .fold(0.0, f64::max);
     let mut slow = free.clone();
     slow.joints[3].max_speed = 40f64.to_radians();
-    assert!(j4_peak > 40f64.to_radians(), "J4 at most {} deg/s", j4_peak.to_degrees());
+    assert!(
+        j4_peak > 40f64.to_radians(),
+        "J4 at most {} deg/s",
+        j4_peak.to_degrees()
+    );
     let (rows, layout) = plan(&slow, 66.6);
     let r = limit_ratios(&rows, 0.04, &JointLimits::of(&slow));
     assert!(r.within_limits(), "{r:?}");

@@ -15,8 +15,10 @@ pub use feed::{feed_law_cached, EdgeLaw, FeedLaw, DEFAULT_FEED_MM_S};
 pub use ramp::{smooth_ramp_cached, RampChoice, TARGET_RATIO, TARGET_SPEED_RATIO};
 pub use topp::ToppLaw;
 
-use super::path::{BlockPath, Spacing};
+use super::fingerprint::Fnv1a;
+use super::path::{BlockPath, PathKey, Spacing};
 use super::planner::{JobSpec, Profile};
+use super::setting::InvalidValue;
 use crate::kinematics::{ReachConfig, RobotModel, TaskMode, UnknownName};
 
 /// How the rows are timed along each edge. Its names (job config, command line, reports) and
@@ -134,6 +136,36 @@ pub struct TimingSummary {
 }
 
 impl JobSpec {
+    /// Checks the feed: only the exact profile's smooth timing times rows by one (the path
+    /// checks its value).
+    pub(crate) fn validate_feed(&self) -> Result<(), InvalidValue> {
+        match self.path.feed_mm_s {
+            Some(feed) if self.profile != Profile::Exact || self.timing != Timing::Smooth => {
+                Err(InvalidValue::new(
+                    PathKey::FeedMmS.dotted(),
+                    feed.to_string(),
+                    "times the rows by the feed, which only the exact profile's smooth timing does; leave the feed out for --profile seed or --timing uniform",
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Hashes the timing into a fingerprint: the law's code and the spacing it gives the rows.
+    pub(crate) fn hash_timing(&self, model: &RobotModel, h: &mut Fnv1a) {
+        h.ints(&[self.timing.code()]);
+        match self.spacing_for(model) {
+            Spacing::Smooth { ramp_fraction } => h.floats(&[ramp_fraction]),
+            Spacing::Feed(law) => {
+                h.floats(&[law.feed_m_s]);
+                for e in &law.edges {
+                    h.ints(&[e.rows as u64]);
+                }
+            }
+            Spacing::Uniform => {}
+        }
+    }
+
     /// What the rows' timing is for this robot, for reports.
     pub fn timing_summary(&self, model: &RobotModel) -> TimingSummary {
         let length = self.path.edge_arc(0).length();
@@ -151,7 +183,8 @@ impl JobSpec {
             Spacing::Feed(law) => Some(law),
             _ => None,
         };
-        let each = |f: &dyn Fn(&EdgeLaw) -> f64| feed.map(|l| std::array::from_fn(|e| f(&l.edges[e])));
+        let each =
+            |f: &dyn Fn(&EdgeLaw) -> f64| feed.map(|l| std::array::from_fn(|e| f(&l.edges[e])));
         let duration = match feed {
             Some(l) => l.rows_per_turn() as f64 * self.dt / 4.0,
             None => self.path.points_per_edge as f64 * self.dt,

@@ -216,7 +216,7 @@ mod tests {
         let mut last_u = 0.0;
         for k in 0..=1000 {
             let [u, v, a, j] = law.filtered(end * k as f64 / 1000.0, filter);
-            assert!(u >= last_u - 1e-15 && v >= -1e-12 && v <= 1.0 + 1e-12);
+            assert!(u >= last_u - 1e-15 && (-1e-12..=1.0 + 1e-12).contains(&v));
             assert!(a.abs() <= 4.0 + 1e-9 && j.abs() <= 4.0 / filter + 1e-9);
             last_u = u;
         }

@@ -85,7 +85,14 @@ impl Picture for FeedPlot<'_> {
             text(17, &MUTED),
         ))?;
         let (ribbon, panel) = body.split_vertically(56);
-        draw_ribbon(&ribbon, &self.layout, rows, dt, end, (LEFT + Y_LABELS, RIGHT))?;
+        draw_ribbon(
+            &ribbon,
+            &self.layout,
+            rows,
+            dt,
+            end,
+            (LEFT + Y_LABELS, RIGHT),
+        )?;
         let mut chart = ChartBuilder::on(&panel)
             .margin_left(LEFT)
             .margin_right(RIGHT)
@@ -120,8 +127,16 @@ impl Picture for FeedPlot<'_> {
                 chart.draw_series(std::iter::once(Text::new(
                     format!(
                         "{} {:.1} mm/s: J{} {}",
-                        if s.kind == "whole edge" { "at most" } else { "down to" },
-                        if s.kind == "whole edge" { s.highest_mm_s } else { s.lowest_mm_s },
+                        if s.kind == "whole edge" {
+                            "at most"
+                        } else {
+                            "down to"
+                        },
+                        if s.kind == "whole edge" {
+                            s.highest_mm_s
+                        } else {
+                            s.lowest_mm_s
+                        },
                         s.joint + 1,
                         s.limit
                     ),

@@ -421,9 +421,7 @@ fn corner_rows(layout: &BlockPath, rows: usize) -> impl Iterator<Item = (usize, 
     let per_turn = layout.rows_per_turn().max(1) as usize;
     let layout = *layout;
     (1..rows.div_ceil(per_turn) * 4)
-        .map(move |c| {
-            (c / 4) * per_turn + layout.edge_first_row((c % 4) as u32) as usize
-        })
+        .map(move |c| (c / 4) * per_turn + layout.edge_first_row((c % 4) as u32) as usize)
         .filter(move |&r| r < rows)
         .map(move |r| (r, r % per_turn == 0))
 }
