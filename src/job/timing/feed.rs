@@ -485,3 +485,57 @@ pub fn feed_law_cached(model: &RobotModel, job: &JobSpec, feed_mm_s: f64) -> &'s
     laws.push((model.clone(), key, law));
     law
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::planner::JobSpec;
+
+    #[test]
+    fn each_edge_gets_the_rows_its_time_needs_at_rest_at_the_corners() {
+        let model = RobotModel::m16ib();
+        let job = JobSpec::default();
+        let law = feed_law(&model, &job, DEFAULT_FEED_MM_S);
+        assert!(law.analysed);
+        let edges = law.edges.len() as u32;
+        assert_eq!(edges, 4);
+        for (e, edge) in law.edges.iter().enumerate() {
+            let e = e as u32;
+            // Its rows cover its time, and no more than one dt beyond.
+            let rows_time = edge.rows as f64 * job.dt;
+            assert!(rows_time >= edge.duration_s() && rows_time < edge.duration_s() + job.dt);
+            // The edge at 66.6 mm/s (0.2665 m: 4.0 s) and ramps: under 4.5 s.
+            assert!(
+                edge.duration_s() > 4.0 && edge.duration_s() < 4.5,
+                "{}",
+                edge.duration_s()
+            );
+            // From rest at the corner to the next corner, forward only, at the feed between.
+            assert_eq!(law.arc_fraction(e, 0), 0.0);
+            assert_eq!(edge.at(edge.duration_s() + 1e-9)[..3], [1.0, 0.0, 0.0]);
+            let mut last = 0.0;
+            for k in 0..edge.rows {
+                let u = law.arc_fraction(e, k);
+                assert!(u >= last);
+                last = u;
+            }
+            let cruise = edge.at(edge.duration_s() / 2.0)[1] * edge.length_m;
+            assert!((cruise - 0.0666).abs() < 1e-6, "{cruise}");
+            assert!(edge.predicted[0] <= TARGETS[0] && edge.predicted[1] <= TARGETS[1]);
+            assert!(edge.predicted[2] <= TARGETS[2], "{:?}", edge.predicted);
+        }
+        // A row's place in the turn and back.
+        let mut row = 0u64;
+        for e in 0..4u32 {
+            for k in 0..law.edge_rows(e) {
+                assert_eq!(law.place_in_turn(row), (e, k));
+                row += 1;
+            }
+        }
+        assert_eq!(row, law.rows_per_turn());
+        // A faster feed: fewer rows, still within the targets.
+        let fast = feed_law(&model, &job, 150.0);
+        assert!(fast.rows_per_turn() < law.rows_per_turn());
+        assert!(fast.predicted().iter().zip(TARGETS).all(|(p, t)| *p <= t));
+    }
+}

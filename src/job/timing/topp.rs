@@ -171,6 +171,9 @@ impl ToppLaw {
             let [u, v, a, _] = self.at(t);
             return [u, v, a, 0.0];
         }
+        if t >= self.duration() + filter {
+            return [1.0, 0.0, 0.0, 0.0];
+        }
         let now = self.at(t);
         let then = self.at(t - filter);
         [
