@@ -23,6 +23,8 @@ pub struct CheckReport {
     pub robot: String,
     /// Rows per edge of the layout the rows were compared with (or would have been).
     pub points_per_edge: u32,
+    /// With a feed, the feed-timed layout's rows per turn (whether or not the rows fit it).
+    pub feed_turn_rows: Option<u64>,
     /// The layout the rows were compared with, if they are whole turns of it.
     pub layout: Option<BlockPath>,
     /// The tolerances a pose must meet.
@@ -51,12 +53,14 @@ pub fn check_trajectory(
     let tolerances = Tolerances::default();
     let timed = timed_layout(model, path, trajectory.dt, task, timing);
     let layout = whole_turns(&timed, trajectory.rows.len());
+    let feed_turn_rows = matches!(timed.spacing, Spacing::Feed(_)).then(|| timed.rows_per_turn());
     let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
     CheckReport {
         file: file.display().to_string(),
         dt: trajectory.dt,
         robot: model.name.clone(),
         points_per_edge,
+        feed_turn_rows,
         layout,
         tolerances,
         stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
@@ -202,6 +206,11 @@ impl CheckReport {
                     s.rows_out_of_tolerance, tol.position_m, tol.orientation_rad
                 ));
             }
+        } else if let Some(turn) = self.feed_turn_rows {
+            line(format!(
+                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned?)",
+                s.rows
+            ));
         } else {
             line(format!(
                 "path errors             not compared: {} rows is not a whole number of turns of 4 x {} rows",

@@ -151,6 +151,12 @@ fn the_seed_table_holds_66_6_mm_s_over_90_percent_of_each_edge_within_the_limits
         "{out}"
     );
     assert!(out.contains("ramp from the corner") && out.contains("verdict                 ok"));
+    // Checked with another feed, the rows do not fit its layout, and the check says so.
+    let (_, out) = check(dir.path(), "m16ib.toml", "70");
+    assert!(
+        out.contains("not a whole number of turns of the feed-timed layout's"),
+        "{out}"
+    );
 }
 
 #[test]
