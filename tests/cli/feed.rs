@@ -198,6 +198,38 @@ fn the_real_arm_passes_the_check_at_the_feed_and_the_report_says_where_it_drops(
 }
 
 #[test]
+fn plot_feed_draws_the_tool_speed_of_a_feed_timed_file_and_needs_its_feed() {
+    let dir = tempfile::tempdir().unwrap();
+    plan(dir.path(), "m16ib.toml", "150");
+    let robot = robot("m16ib.toml");
+    let out = deburr(
+        dir.path(),
+        &[
+            "plot",
+            "feed",
+            "f.trj",
+            "--robot",
+            &robot,
+            "--feed-mm-s",
+            "150",
+            "-o",
+            "feed.png",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let png = std::fs::read(dir.path().join("feed.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(png.len() > 20_000, "{} bytes", png.len());
+    // Without the plan's feed there is no commanded feed to draw against.
+    let out = deburr(
+        dir.path(),
+        &["plot", "feed", "f.trj", "--robot", &robot, "-o", "feed.png"],
+    );
+    assert!(!out.status.success());
+    assert!(text(&out).contains("--feed-mm-s"), "{}", text(&out));
+}
+
+#[test]
 fn a_feed_is_refused_where_the_rows_are_not_feed_timed() {
     let dir = tempfile::tempdir().unwrap();
     let robot = robot("m16ib.toml");
