@@ -8,7 +8,7 @@
 use super::path::{BlockPath, Spacing};
 use super::timing::ramp::{TARGET_RATIO, TARGET_SPEED_RATIO};
 use crate::kinematics::{forward, Joints, RobotModel, JOINTS};
-use crate::motion::JointLimits;
+use crate::motion::{interpolant_peaks, JointLimits};
 use serde::Serialize;
 
 /// How far below the commanded feed a step may be and still count as at the feed: 1 %.
@@ -26,7 +26,8 @@ pub struct FeedStretch {
     /// The edge of its first row, 0..4.
     pub edge: u32,
     /// `ramp from the corner`, `ramp to the corner` (the law rests at each corner), `slowed`
-    /// (a dip inside the edge) or `whole edge` (the edge never reaches the feed).
+    /// (a dip inside the edge), `whole edge` (the edge never reaches the feed) or `held below
+    /// the feed` (a level run inside one of the others: a cap that binds).
     pub kind: &'static str,
     /// The lowest tool speed in it, mm/s.
     pub lowest_mm_s: f64,
@@ -110,6 +111,7 @@ pub fn feed_report(
             continue;
         }
         // Steps first..k (rows first ..= k), never past the end of the first step's edge.
+        // (Sorted by first row at the end: a level run is pushed after its stretch.)
         let first = k;
         let run = run_of(first as u64);
         while k < speeds.len() && slow(k) && run_of(k as u64) == run {
@@ -158,7 +160,34 @@ pub fn feed_report(
             limit,
             ratio,
         });
+        // Inside a ramp or a whole edge, a run held level below the feed is a cap that binds
+        // (a ramp never holds its speed): its own stretch, with what bounds it there.
+        if starts_at_corner || ends_at_corner {
+            if let Some((a, b)) = longest_level_run(&speeds[first..k], feed) {
+                let (a, b) = (first + a, first + b);
+                let held: Vec<u64> = (a..b).map(|s| s as u64 + 1).collect();
+                let (joint, limit, ratio) = binding(rows, dt, &limits, &held);
+                let (low_step, low) = (a..b)
+                    .map(|s| (s, speeds[s]))
+                    .min_by(|x, y| x.1.total_cmp(&y.1))
+                    .expect("a run has a step");
+                stretches.push(FeedStretch {
+                    first_row: a as u64,
+                    last_row: b as u64,
+                    turn: place.turn,
+                    edge: place.edge,
+                    kind: "held below the feed",
+                    lowest_mm_s: low * 1000.0,
+                    lowest_row: low_step as u64 + 1,
+                    highest_mm_s: (a..b).map(|s| speeds[s]).fold(0.0, f64::max) * 1000.0,
+                    joint,
+                    limit,
+                    ratio,
+                });
+            }
+        }
     }
+    stretches.sort_by_key(|s| (s.first_row, s.kind == "held below the feed"));
     Some(FeedReport {
         commanded_mm_s: feed * 1000.0,
         min_within_share: within_share.iter().copied().fold(f64::INFINITY, f64::min),
@@ -167,9 +196,34 @@ pub fn feed_report(
     })
 }
 
+/// The longest run of steps (`a..b`) of `speeds` (m/s) held level (each within 0.5 % of the
+/// feed of the one before) between 5 % and 99 % of `feed`, if it is at least 5 steps long.
+fn longest_level_run(speeds: &[f64], feed: f64) -> Option<(usize, usize)> {
+    let level = |i: usize| {
+        i > 0
+            && (speeds[i] - speeds[i - 1]).abs() <= 0.005 * feed
+            && (0.05 * feed..(1.0 - FEED_TOLERANCE) * feed).contains(&speeds[i])
+    };
+    let (mut best, mut start) = (None::<(usize, usize)>, None::<usize>);
+    for i in 0..=speeds.len() {
+        match (i < speeds.len() && level(i), start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                if i - a >= 5 && best.is_none_or(|(x, y)| i - a > y - x) {
+                    best = Some((a, i));
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
 /// The joint and limit with the largest ratio over its planning target at `at` (rows; backward
-/// differences, as the checks take them, and the forward ones ending within three rows), and
-/// that ratio to the limit.
+/// differences, as the checks take them, the ones ending within three rows, and the C2
+/// interpolant's peaks on their segments, which bound every servo cycle's), and that ratio to
+/// the limit.
 fn binding(
     rows: &[Joints],
     dt: f64,
@@ -209,6 +263,28 @@ fn binding(
             }
         }
     }
+    // And the C2 interpolant's peaks over the same rows' segments (what the servo cycles see).
+    for &r in at {
+        let from = (r as usize).saturating_sub(1);
+        let p = interpolant_peaks(rows, dt, from, (r as usize + 1).min(rows.len()));
+        for j in 0..JOINTS {
+            for (name, value, limit, target) in [
+                ("speed", p.velocity[j], limits.speed[j], TARGET_SPEED_RATIO),
+                (
+                    "acceleration",
+                    p.acceleration[j],
+                    limits.accel[j],
+                    TARGET_RATIO,
+                ),
+                ("jerk", p.jerk[j], limits.jerk[j], TARGET_RATIO),
+            ] {
+                let ratio = value / limit;
+                if ratio / target > best.3 {
+                    best = (j, name, ratio, ratio / target);
+                }
+            }
+        }
+    }
     (best.0, best.1, best.2)
 }
 
@@ -229,7 +305,7 @@ impl FeedReport {
                 _ => format!("lowest {:.1} mm/s at row {}", s.lowest_mm_s, s.lowest_row),
             };
             out.push(format!(
-                "feed below command      rows {}..{} (edge {}, {}): {speed}; bound by J{} {} at {:.2} of its limit (at dt)",
+                "feed below command      rows {}..{} (edge {}, {}): {speed}; bound by J{} {} at {:.2} of its limit",
                 s.first_row,
                 s.last_row,
                 s.edge,

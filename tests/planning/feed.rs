@@ -66,16 +66,17 @@ fn a_binding_joint_speed_slows_the_feed_only_where_it_binds_and_is_named() {
     assert!(r.speed.ratio <= TARGET_SPEED_RATIO * 1.01, "{r:?}");
     let report = feed_report(&slow, &rows, 0.04, &layout).unwrap();
     // Slowed by J4's speed, held near its share of the limit (no slower than it needs), where
-    // J4 is fast: the stretch that says so may run on into a corner's ramp.
+    // J4 is fast: every stretch below the feed that is not a ramp says so.
     let bound: Vec<_> = report
         .stretches
         .iter()
-        .filter(|s| (s.joint, s.limit) == (3, "speed"))
+        .filter(|s| !s.kind.starts_with("ramp"))
         .collect();
     assert!(!bound.is_empty(), "{report:#?}");
     for s in &bound {
+        assert_eq!((s.joint, s.limit), (3, "speed"), "{s:?}");
         assert!(s.ratio >= 0.85 * TARGET_SPEED_RATIO, "{s:?}");
-        assert!(s.last_row - s.first_row > 20, "longer than a ramp: {s:?}");
+        assert!(s.last_row - s.first_row >= 5, "{s:?}");
     }
     // Elsewhere at the feed: the edges without a slow-down keep it over 90 % of their length.
     let slowed_edges: Vec<u32> = bound.iter().map(|s| s.edge).collect();
