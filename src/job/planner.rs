@@ -175,6 +175,7 @@ impl JobSpec {
                 "must be six finite angles in radians",
             );
         }
+        self.validate_feed()?;
         if self.profile == Profile::Seed && r.task != TaskMode::Full {
             return bad(
                 "task",
@@ -188,11 +189,13 @@ impl JobSpec {
     /// The smooth timing's polish of each row ([`POLISH`] in the rows' task mode): `None`
     /// unless the job's path has the smooth spacing.
     pub fn polish(&self) -> Option<ReachConfig> {
-        matches!(self.path.spacing, Spacing::Smooth { .. }).then_some(ReachConfig {
-            task: self.row_reach().task,
-            limit_gradient_gain: self.reach.limit_gradient_gain,
-            ..POLISH
-        })
+        matches!(self.path.spacing, Spacing::Smooth { .. } | Spacing::Feed(_)).then_some(
+            ReachConfig {
+                task: self.row_reach().task,
+                limit_gradient_gain: self.reach.limit_gradient_gain,
+                ..POLISH
+            },
+        )
     }
 
     fn rows_overflow(&self) -> bool {
@@ -203,10 +206,7 @@ impl JobSpec {
     /// they plan the same job. It covers the timing: the law and the spacing it gives the rows.
     pub fn fingerprint(&self, model: &RobotModel) -> u64 {
         let mut h = Fnv1a::new();
-        h.ints(&[self.timing.code()]);
-        if let Spacing::Smooth { ramp_fraction } = self.spacing_for(model) {
-            h.floats(&[ramp_fraction]);
-        }
+        self.hash_timing(model, &mut h);
         let p = &self.path;
         h.floats(&p.centre);
         h.floats(&[p.radius, p.half_width]);

@@ -6,7 +6,7 @@
 use crate::job::check::{
     trajectory_stats, whole_turns, PathCheck, Tolerances, TrajectoryStats, SINGULAR_CONDITION,
 };
-use crate::job::{timed_layout, BlockPath, Spacing, Timing};
+use crate::job::{feed_report, timed_layout, BlockPath, FeedReport, Spacing, Timing};
 use crate::kinematics::{RobotModel, TaskMode};
 use crate::motion::{motion_check, MotionCheck};
 use crate::trj::Trajectory;
@@ -23,6 +23,8 @@ pub struct CheckReport {
     pub robot: String,
     /// Rows per edge of the layout the rows were compared with (or would have been).
     pub points_per_edge: u32,
+    /// With a feed, the feed-timed layout's rows per turn (whether or not the rows fit it).
+    pub feed_turn_rows: Option<u64>,
     /// The layout the rows were compared with, if they are whole turns of it.
     pub layout: Option<BlockPath>,
     /// The tolerances a pose must meet.
@@ -31,6 +33,8 @@ pub struct CheckReport {
     pub stats: TrajectoryStats,
     /// Velocity, acceleration and jerk against the limits, at dt and at the servo cycles.
     pub motion: MotionCheck,
+    /// With a feed-timed layout: the tool's feed by FK of the rows, and where it is below.
+    pub feed: Option<FeedReport>,
 }
 
 /// Checks `trajectory` (read from `file`) on `model`: against `path` (the block and its rows
@@ -47,18 +51,21 @@ pub fn check_trajectory(
 ) -> CheckReport {
     let points_per_edge = path.points_per_edge;
     let tolerances = Tolerances::default();
-    let layout = whole_turns(path, trajectory.rows.len())
-        .map(|l| timed_layout(model, &l, trajectory.dt, task, timing));
+    let timed = timed_layout(model, path, trajectory.dt, task, timing);
+    let layout = whole_turns(&timed, trajectory.rows.len());
+    let feed_turn_rows = matches!(timed.spacing, Spacing::Feed(_)).then(|| timed.rows_per_turn());
     let check = layout.map(|l| PathCheck::new(model, l, task, tolerances));
     CheckReport {
         file: file.display().to_string(),
         dt: trajectory.dt,
         robot: model.name.clone(),
         points_per_edge,
+        feed_turn_rows,
         layout,
         tolerances,
         stats: trajectory_stats(model, &trajectory.rows, trajectory.dt, check.as_ref()),
         motion: motion_check(model, &trajectory.rows, trajectory.dt),
+        feed: layout.and_then(|l| feed_report(model, &trajectory.rows, trajectory.dt, &l)),
     }
 }
 
@@ -152,10 +159,25 @@ impl CheckReport {
                     ramp_fraction * path.points_per_edge as f64 * self.dt
                 ),
                 Spacing::Uniform => "uniform timing".to_string(),
+                Spacing::Feed(law) => format!(
+                    "feed-timed at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
+                    law.feed_m_s * 1000.0,
+                    law.edges[0].duration_s(),
+                    law.edges[1].duration_s(),
+                    law.edges[2].duration_s(),
+                    law.edges[3].duration_s()
+                ),
+            };
+            let rows = match path.spacing {
+                Spacing::Feed(_) => (0..4)
+                    .map(|e| path.edge_rows(e).to_string())
+                    .collect::<Vec<_>>()
+                    .join(" + "),
+                _ => format!("4 x {}", path.points_per_edge),
             };
             line(format!(
-                "targets                 {} turns of 4 x {} rows, {timing} (--timing)",
-                path.turns, path.points_per_edge
+                "targets                 {} turns of {rows} rows, {timing} (--timing)",
+                path.turns
             ));
             line(format!(
                 "position error          max {:.3e} m (line {})  mean {:.3e} m",
@@ -175,12 +197,20 @@ impl CheckReport {
                     spin.min_deg, spin.max_deg, spin.peak_rate_deg_s
                 ));
             }
+            for feed_line in self.feed.iter().flat_map(FeedReport::lines) {
+                line(feed_line);
+            }
             if s.rows_out_of_tolerance > 0 {
                 line(format!(
                     "TOLERANCE VIOLATION     {} rows beyond {:e} m or {:e} rad of their targets",
                     s.rows_out_of_tolerance, tol.position_m, tol.orientation_rad
                 ));
             }
+        } else if let Some(turn) = self.feed_turn_rows {
+            line(format!(
+                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned?)",
+                s.rows
+            ));
         } else {
             line(format!(
                 "path errors             not compared: {} rows is not a whole number of turns of 4 x {} rows",
