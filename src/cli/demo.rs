@@ -166,6 +166,10 @@ pub fn plan_arguments(plan: &PlanArgs) -> Vec<std::ffi::OsString> {
     if let Some(v) = plan.feed_mm_s {
         push("--feed-mm-s", v.to_string());
     }
+    if let Some([x, y, z]) = plan.block_centre {
+        // One argument: a negative coordinate must not read as a flag.
+        args.push(format!("--block-centre={x},{y},{z}").into());
+    }
     if let Some(v) = &plan.robot {
         args.push("--robot".into());
         args.push(v.into());

@@ -206,3 +206,38 @@ fn soak_real_40_ms_1600_setpoints() {
 fn soak_real_40_ms_16000_setpoints() {
     soak_passes("soak40ms16000", 1000, "40", Duration::from_secs(20 * 60));
 }
+
+/// The block elsewhere, on the real arm: the soak's planner child plans the block where the
+/// soak was told it stands (every plan flag goes to the child), and the arm is told exactly
+/// the rows `deburr plan` writes for that placement.
+#[test]
+fn a_soak_with_the_block_elsewhere_streams_that_placements_plan() {
+    let w = World::new("soakcentre");
+    let job = [
+        "--robot",
+        "m16ib20",
+        "--task",
+        "free-spin",
+        "--block-centre=0,1.2,0",
+        "--turns",
+        "2",
+    ];
+    let planned = w.path("plan.trj");
+    let run = w
+        .cmd("plan")
+        .args(job)
+        .arg("--out")
+        .arg(&planned)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    let mut args = job.to_vec();
+    args.extend(["--period-ms", "2"]);
+    let out = soak(&w, &args, Duration::from_secs(120));
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(
+        trj_rows(&w.path("record.trj")),
+        trj_rows(&planned),
+        "the soak streamed another placement's rows"
+    );
+}
