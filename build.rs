@@ -1,9 +1,10 @@
 //! Build script of `deburr`: only tells the foreign-controller tests
 //! (tests/stream/foreign_controller.rs) whether python3 with the iceoryx2 0.10.0 bindings is
-//! here, as `cfg(deburr_python_iceoryx2)`, so that without them those tests are `#[ignore]`d
-//! with the reason rather than passed silently. Under CI (`CI` set) the cfg is always on:
-//! .ci/run installs the bindings, and a missing install then fails the tests instead of hiding
-//! them.
+//! here, as `cfg(deburr_python_iceoryx2)`, and the recording tests (tests/stream/recording.rs)
+//! whether python3 with the `mcap` and `jsonschema` packages is, as `cfg(deburr_python_mcap)`,
+//! so that without them those tests are `#[ignore]`d with the reason rather than passed
+//! silently. Under CI (`CI` set) both cfgs are always on: .ci/run installs the packages, and a
+//! missing install then fails the tests instead of hiding them.
 
 use std::process::Command;
 
@@ -12,8 +13,12 @@ const PROBE: &str = "import sysconfig; print(sysconfig.get_paths()['purelib'], f
                      import importlib.metadata as m, sys, iceoryx2\n\
                      sys.exit(m.version('iceoryx2') != '0.10.0')";
 
+/// Exits 0 only if the `mcap` and `jsonschema` packages import.
+const MCAP_PROBE: &str = "import mcap, jsonschema";
+
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(deburr_python_iceoryx2)");
+    println!("cargo::rustc-check-cfg=cfg(deburr_python_mcap)");
     println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-env-changed=PATH");
     println!("cargo::rerun-if-env-changed=CI");
@@ -32,7 +37,15 @@ fn main() {
             println!("cargo::rerun-if-changed={watched}");
         }
     }
-    if found || std::env::var_os("CI").is_some() {
+    let ci = std::env::var_os("CI").is_some();
+    if found || ci {
         println!("cargo::rustc-cfg=deburr_python_iceoryx2");
+    }
+    let mcap = Command::new("python3")
+        .args(["-c", MCAP_PROBE])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if mcap || ci {
+        println!("cargo::rustc-cfg=deburr_python_mcap");
     }
 }

@@ -4,6 +4,7 @@
 use super::files::{write_atomically, OutputError};
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
+use crate::report::mcap::{is_mcap, Recorder};
 use crate::report::motion::{MotionLog, MotionReport};
 use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
 use crate::report::Latencies;
@@ -20,11 +21,13 @@ const QUEUE_CAPACITY: usize = 4096;
 
 /// Runs a whole controller: the reporter thread, the tick loop on this thread (with the
 /// feedback thread), then the report. Returns the report and the reporter's totals (consumed
-/// rows for `--record`, histograms). `status_line` prints a live status line to stderr.
+/// rows for `--record`, histograms, the MCAP `recording` to be finished with the report).
+/// `status_line` prints a live status line to stderr.
 pub fn run_controller(
     model: &RobotModel,
     options: &ControllerOptions,
     status_line: bool,
+    recording: Option<Recorder>,
 ) -> Result<(ControllerReport, ReporterTotals), deburr_ipc::IpcError> {
     let ports = controller::open_ports(options)?;
     let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
@@ -34,7 +37,7 @@ pub fn run_controller(
         options.speed_check_period.as_secs_f64(),
         options.keep_commanded,
     );
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion);
+    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion, recording);
     let run = controller::run(model, options, ports, &queue);
     let totals = reporter.finish();
     let run = run?;
@@ -133,7 +136,8 @@ pub fn write_link_hgrm(
 pub struct ControllerOutputs {
     /// The JSON report.
     pub report: Option<PathBuf>,
-    /// Every consumed setpoint's angles (.trj, header dt = the period).
+    /// Every consumed setpoint's angles (.trj, header dt = the period); a `.mcap` name is the
+    /// recording's, written as the run goes ([`Recorder`]) and finished here.
     pub record: Option<PathBuf>,
     /// What the arm was told at each tick (.trj, header dt = the commanded motion's time per
     /// tick: the plan's period).
@@ -143,11 +147,12 @@ pub struct ControllerOutputs {
 }
 
 impl ControllerOutputs {
-    /// Prints the `--rt` notes (stderr) and the final table (stdout), and writes the files.
+    /// Prints the `--rt` notes (stderr) and the final table (stdout), writes the files and
+    /// finishes the recording with the report.
     pub fn write(
         &self,
         report: &ControllerReport,
-        totals: &ReporterTotals,
+        totals: &mut ReporterTotals,
     ) -> Result<(), OutputError> {
         for line in &report.rt {
             eprintln!("rt: {line}");
@@ -157,7 +162,12 @@ impl ControllerOutputs {
             let json = serde_json::to_string_pretty(report).expect("the report serialises");
             write_atomically(path, json.as_bytes())?;
         }
-        if let Some(path) = &self.record {
+        if let Some(recording) = totals.recording.take() {
+            let path = recording.path().to_path_buf();
+            recording.finish(report)?;
+            println!("recording           {}", path.display());
+        }
+        if let Some(path) = self.record.as_ref().filter(|p| !is_mcap(p)) {
             trj::write_file(path, report.period_ns as f64 / 1e9, &totals.rows)?;
         }
         if let Some(path) = &self.record_commanded {

@@ -28,6 +28,9 @@ pub enum OutputError {
     /// A `.trj` file could not be written.
     #[error(transparent)]
     Trj(#[from] TrjError),
+    /// The MCAP recording could not be written.
+    #[error(transparent)]
+    Recording(#[from] crate::report::mcap::RecordError),
 }
 
 /// Writes `bytes` to `path` through a `.partial` file, so a file that exists is complete.

@@ -37,6 +37,7 @@ use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
 use crate::link::limits::AxisLimits;
 use crate::link::session::{CyclePosition, CycleSource};
+use crate::report::mcap::Recorder;
 use crate::report::motion::MotionLog;
 use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
 use crate::stream::controller::{open_ports, run_tick, ControllerOptions, ControllerRun};
@@ -232,13 +233,15 @@ impl CycleSource for CoreSource<'_> {
 }
 
 /// Runs a whole controller streaming to a robot (see the module docs). Returns the report
-/// (with its `link` section) and the reporter's totals; Err when the run was refused before
-/// anything was commanded.
+/// (with its `link` section) and the reporter's totals (with `recording`, the MCAP recorder,
+/// to be finished with the report); Err when the run was refused before anything was
+/// commanded.
 pub fn run_linked_controller(
     model: &RobotModel,
     options: &ControllerOptions,
     link: &LinkJob,
     status_line: bool,
+    recording: Option<Recorder>,
 ) -> Result<(ControllerReport, ReporterTotals, Option<LinkOutcome>), LinkRunError> {
     // 1. The job, planned here.
     let mut rows: Vec<Joints> = Vec::with_capacity(link.job.path.rows() as usize);
@@ -278,7 +281,13 @@ pub fn run_linked_controller(
     let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
     let tick_cpu = options.rt.map(rt::tick_cpu);
     let motion_log = MotionLog::new(&tight, cycle.as_secs_f64(), options.keep_commanded);
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion_log);
+    let reporter = Reporter::spawn(
+        Arc::clone(&queue),
+        status_line,
+        tick_cpu,
+        motion_log,
+        recording,
+    );
     let relay = match FeedbackRelay::spawn(ports.feedback, options.rt) {
         Ok(r) => r,
         Err(e) => {

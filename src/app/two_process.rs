@@ -4,6 +4,7 @@
 use super::controller::run_controller;
 use crate::job::StreamConfig;
 use crate::kinematics::RobotModel;
+use crate::report::mcap::Recorder;
 use crate::report::soak::PlannerExit;
 use crate::report::stream::{ControllerReport, ReporterTotals};
 use crate::stream::controller::ControllerOptions;
@@ -86,9 +87,11 @@ pub fn run_both_linked(
     model: &RobotModel,
     options: &ControllerOptions,
     link: &super::link_controller::LinkJob,
+    recording: Option<Recorder>,
 ) -> Result<(TwoProcessRun, Option<crate::link::client::LinkOutcome>), TwoProcessError> {
     let mut child = planner.spawn(stream)?;
-    let result = super::link_controller::run_linked_controller(model, options, link, true);
+    let result =
+        super::link_controller::run_linked_controller(model, options, link, true, recording);
     let planner_exit = match &result {
         Ok((report, _, _)) if report.finished => wait_for_planner(&mut child),
         _ => {
@@ -114,13 +117,14 @@ pub fn run_both(
     stream: &StreamConfig,
     model: &RobotModel,
     options: &ControllerOptions,
+    recording: Option<Recorder>,
 ) -> Result<TwoProcessRun, TwoProcessError> {
     let mut child = planner.spawn(stream)?;
     if let Some(request) = options.rt {
         // The planner child keeps off the real-time tick's CPU (its threads inherit this).
         rt::keep_off_cpu(child.id() as i32, rt::tick_cpu(request));
     }
-    let result = run_controller(model, options, true);
+    let result = run_controller(model, options, true, recording);
     let planner_exit = match &result {
         Ok((report, _)) if report.finished => wait_for_planner(&mut child),
         _ => {

@@ -1,12 +1,15 @@
 //! `deburr check`: reads any trajectory file and reports limit, speed, acceleration and jerk
 //! violations (at the file's dt and after servo-rate interpolation), and, where the rows follow
-//! the default path layout, the error against the targets.
+//! the default path layout, the error against the targets. A recording (`.mcap`) is checked by
+//! the setpoints it took, and what the arm was told by its motion against the limits.
 
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::Result;
 use clap::Args;
 use deburr::kinematics::TaskMode;
+use deburr::motion::motion_check;
 use deburr::offline;
+use deburr::report::mcap::{is_mcap, read_recording};
 use std::process::ExitCode;
 
 /// Options of `deburr check`.
@@ -34,7 +37,27 @@ impl CheckCmd {
             input.timing(),
         );
         print!("{}", report.text());
-        if let Some(violations) = report.violations() {
+        let mut failed = report.violations();
+        if is_mcap(&input.file) {
+            // A run's recording also holds what the arm was told: its motion against the limits.
+            let recording = read_recording(&input.file)?;
+            if recording.commanded.len() > 1 {
+                let dt = recording.commanded_dt_s;
+                let m = motion_check(&model, &recording.commanded, dt);
+                println!(
+                    "  commanded motion        {} commands {} s apart: {}",
+                    recording.commanded.len(),
+                    dt,
+                    m.at_dt.line()
+                );
+                let words = m.violations();
+                if !words.is_empty() {
+                    let words = format!("the commanded motion: {}", words.join("; "));
+                    failed = Some(failed.map_or(words.clone(), |f| format!("{f}; {words}")));
+                }
+            }
+        }
+        if let Some(violations) = failed {
             eprintln!("error: {violations}");
             return Ok(ExitCode::FAILURE);
         }

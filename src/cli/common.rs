@@ -157,7 +157,7 @@ pub fn job_for_model(mut job: JobSpec, model: &RobotModel) -> JobSpec {
 /// A trajectory file, the robot it is read with and the path layout it is compared with.
 #[derive(Args)]
 pub struct TrajectoryArgs {
-    /// The trajectory file.
+    /// The trajectory file (.trj), or a recording (.mcap: its setpoints taken or plan rows).
     pub file: PathBuf,
     /// Robot model TOML file [default: the built-in M-16iB].
     #[arg(long, value_name = "FILE")]
@@ -180,8 +180,12 @@ pub struct TrajectoryArgs {
 }
 
 impl TrajectoryArgs {
-    /// The trajectory, read strictly.
+    /// The trajectory, read strictly: a `.trj`, or a recording's rows (`.mcap`: the setpoints
+    /// a run took, or a plan's rows, at the plan's dt).
     pub fn read(&self) -> Result<Trajectory> {
+        if deburr::report::mcap::is_mcap(&self.file) {
+            return Ok(deburr::report::mcap::read_recording(&self.file)?.rows);
+        }
         Ok(trj::read_file(&self.file, None)?)
     }
 

@@ -6,6 +6,7 @@ use super::stream_args::{ControllerArgs, LinkArgs, ServiceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::{run_linked_controller, LinkJob};
+use deburr::report::mcap::is_mcap;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -48,26 +49,33 @@ impl ControllerCmd {
         };
         let stream = self.service.stream(&cfg, self.controller.period_ms)?;
         let options = self.controller.options_for(&stream, speed_check)?;
-        let (report, totals) = match self.link.options(&cfg)? {
+        let recording_of = |model: &_, job| self.controller.recording(model, job, &options);
+        let (report, mut totals) = match self.link.options(&cfg)? {
+            None if self.controller.record.as_deref().is_some_and(is_mcap) => {
+                let (model, job) = self.plan.resolve()?;
+                let recording = recording_of(&model, Some(&job))?;
+                deburr::app::run_controller(&model, &options, true, recording)?
+            }
             None => {
                 let model = load_model(cfg.robot.as_deref())?;
-                deburr::app::run_controller(&model, &options, true)?
+                deburr::app::run_controller(&model, &options, true, None)?
             }
             Some(link_options) => {
                 let (model, job) = self.plan.resolve()?;
+                let recording = recording_of(&model, Some(&job))?;
                 let link = LinkJob {
                     options: link_options,
                     job,
                 };
                 let (report, totals, outcome) =
-                    run_linked_controller(&model, &options, &link, true)?;
+                    run_linked_controller(&model, &options, &link, true, recording)?;
                 if let (Some(dir), Some(outcome)) = (&self.controller.hgrm_dir, &outcome) {
                     deburr::app::write_link_hgrm(dir, outcome)?;
                 }
                 (report, totals)
             }
         };
-        self.controller.outputs().write(&report, &totals)?;
+        self.controller.outputs().write(&report, &mut totals)?;
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);
         }

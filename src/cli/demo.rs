@@ -16,6 +16,7 @@ use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
 use deburr::link::LinkOutcome;
 use deburr::offline;
+use deburr::report::mcap::Recorder;
 use deburr::report::ControllerReport;
 use deburr::report::PlannerExit;
 use deburr::stream::ControllerOptions;
@@ -62,16 +63,18 @@ pub struct RobotEnd {
     pub sim: Option<SimEnd>,
 }
 
-/// Runs planner and controller, streaming to the robot `robot` says (None: no robot).
+/// Runs planner and controller, streaming to the robot `robot` says (None: no robot), the
+/// controller's ticks recorded by `recording` (`--record FILE.mcap`).
 pub fn run_two_process(
     plan: &PlanArgs,
     child: &PlannerChild,
     tp: &TwoProcessJob,
     robot: &RobotArgs,
+    recording: Option<Recorder>,
 ) -> Result<(TwoProcessRun, Option<RobotEnd>)> {
     let cfg = plan.resolve_config()?;
     if !robot.robot_sim && robot.link.options(&cfg)?.is_none() {
-        let run = run_both(child, &tp.stream, &tp.model, &tp.options)?;
+        let run = run_both(child, &tp.stream, &tp.model, &tp.options, recording)?;
         return Ok((run, None));
     }
     let dir = std::env::temp_dir().join(format!("deburr-robot-sim-{}", std::process::id()));
@@ -112,7 +115,7 @@ pub fn run_two_process(
         options,
         job: tp.job,
     };
-    let result = run_both_linked(child, &tp.stream, &tp.model, &tp.options, &link);
+    let result = run_both_linked(child, &tp.stream, &tp.model, &tp.options, &link, recording);
     let sim_end = sim.map(|s| s.finish(Duration::from_secs(5)));
     if let Some(end) = &sim_end {
         eprintln!("{}", end.summary);
@@ -293,15 +296,18 @@ impl DemoCmd {
             stream,
             options,
         };
+        let recording = self
+            .controller
+            .recording(&tp.model, Some(&tp.job), &tp.options)?;
         let (
             TwoProcessRun {
                 report,
-                totals,
+                mut totals,
                 planner: planner_exit,
             },
             robot,
-        ) = run_two_process(&self.plan, &child, &tp, &self.robot)?;
-        self.controller.outputs().write(&report, &totals)?;
+        ) = run_two_process(&self.plan, &child, &tp, &self.robot, recording)?;
+        self.controller.outputs().write(&report, &mut totals)?;
         if let (Some(dir), Some(Some(outcome))) = (
             &self.controller.hgrm_dir,
             robot.as_ref().map(|r| r.outcome.as_ref()),

@@ -4,6 +4,7 @@ use super::common::PlanArgs;
 use anyhow::{Context, Result};
 use clap::Args;
 use deburr::offline;
+use deburr::report::mcap::record_plan;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,12 +20,23 @@ pub struct PlanCmd {
     /// Also write the summary as JSON.
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
+    /// Also write the plan as an MCAP recording Foxglove opens: each row at its time, the arm,
+    /// the block, the tool's trail (docs/recording.md).
+    #[arg(long, value_name = "FILE.mcap")]
+    mcap: Option<PathBuf>,
 }
 
 impl PlanCmd {
     /// Runs the planner over the job.
     pub fn run(self) -> Result<ExitCode> {
         let (model, job) = self.plan.resolve()?;
+        let recording = match &self.mcap {
+            Some(path) => Some(
+                record_plan(path, &model, &job)
+                    .map_err(|e| anyhow::anyhow!("--mcap {}: {e}", path.display()))?,
+            ),
+            None => None,
+        };
         let bar = ProgressBar::new(job.path.rows());
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed_precise} eta {eta}")
@@ -35,6 +47,11 @@ impl PlanCmd {
         plan.write(&self.out)?;
         let report = plan.report(&model, &job, &self.out);
         print!("{}", report.text());
+        if let (Some(recording), Some(path)) = (recording, &self.mcap) {
+            let json = serde_json::to_value(&report).expect("report serialises");
+            recording.finish(&model, &job, &plan.rows, &json)?;
+            println!("recording           {}", path.display());
+        }
         if let Some(path) = &self.report {
             let json = serde_json::to_string_pretty(&report).expect("report serialises");
             std::fs::write(path, json + "\n")

@@ -65,16 +65,20 @@ impl SoakCmd {
             stream,
             options,
         };
+        let recording = self
+            .controller
+            .recording(&tp.model, Some(&tp.job), &tp.options)?;
+        let child = planner_child(&self.plan)?;
         let (
             TwoProcessRun {
                 report,
-                totals,
+                mut totals,
                 planner: planner_exit,
             },
             robot,
-        ) = run_two_process(&self.plan, &planner_child(&self.plan)?, &tp, &self.robot)?;
+        ) = run_two_process(&self.plan, &child, &tp, &self.robot, recording)?;
         let (model, job) = (tp.model, tp.job);
-        outputs.outputs().write(&report, &totals)?;
+        outputs.outputs().write(&report, &mut totals)?;
         let mut verdict = judge(&model, &job, &report, &totals, &planner_exit);
         if let Some(sim) = robot.as_ref().and_then(|r| r.sim.as_ref()) {
             let outcome = robot.as_ref().and_then(|r| r.outcome.as_ref());

@@ -4,8 +4,10 @@
 use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::ControllerOutputs;
-use deburr::job::{JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides};
+use deburr::job::{JobConfig, JobSpec, RobotLinkConfig, StreamConfig, StreamOverrides};
+use deburr::kinematics::RobotModel;
 use deburr::link::{parse_robot_link, LinkOptions};
+use deburr::report::mcap::{is_mcap, Recorder, RecordingSubject};
 use deburr::stream::ControllerOptions;
 use deburr::stream::RtRequest;
 use std::path::PathBuf;
@@ -49,8 +51,10 @@ pub struct ControllerArgs {
     /// Write the JSON report here.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
-    /// Write every consumed setpoint's angles here (.trj, header dt = the period).
-    #[arg(long, value_name = "FILE.trj")]
+    /// Write every consumed setpoint's angles here (.trj, header dt = the period); a name
+    /// ending in .mcap records every tick instead, as an MCAP file Foxglove opens
+    /// (docs/recording.md).
+    #[arg(long, value_name = "FILE.trj|FILE.mcap")]
     pub record: Option<PathBuf>,
     /// Write each histogram as an HdrHistogram percentile-distribution file (values in us).
     #[arg(long, value_name = "DIR")]
@@ -118,6 +122,27 @@ impl ControllerArgs {
             feed_percent: self.feed,
             keep_commanded: self.record_commanded.is_some(),
         })
+    }
+
+    /// The MCAP recorder of `--record FILE.mcap` for a run of `model` (the job streamed, when
+    /// known), its file created now: an unwritable path fails here, before anything streams.
+    pub fn recording(
+        &self,
+        model: &RobotModel,
+        job: Option<&JobSpec>,
+        options: &ControllerOptions,
+    ) -> Result<Option<Recorder>> {
+        let Some(path) = self.record.as_ref().filter(|p| is_mcap(p)) else {
+            return Ok(None);
+        };
+        let subject = RecordingSubject {
+            model,
+            job,
+            period_ns: u64::try_from(options.period.as_nanos()).unwrap_or(u64::MAX),
+        };
+        Ok(Some(Recorder::create(path, &subject).map_err(|e| {
+            anyhow::anyhow!("--record {}: {e}", path.display())
+        })?))
     }
 
     /// Where the run's report, record and .hgrm files go.

@@ -1,16 +1,17 @@
 //! Reports: latency histograms and their JSON and `.hgrm` files (`latency`, `hgrm`), the
 //! controller's reporter thread and its report ([`ControllerReport`], in `stream`), the log of
-//! stops and feed changes (`motion`), the soak run's verdict ([`judge`]) and the pictures
+//! stops and feed changes (`motion`), the MCAP recordings of runs and plans ([`mcap`]), the soak run's verdict ([`judge`]) and the pictures
 //! ([`plot`]). A trajectory's statistics against its path are the one path check's, in
 //! [`crate::job`].
 //!
 //! Imports go one way: `report` imports `stream` (the tick's records arrive through a queue),
-//! never the reverse. The submodules are private but [`plot`]; what other crates use is
+//! never the reverse. The submodules are private but [`plot`] and [`mcap`]; what other crates use is
 //! re-exported here.
 
 pub(crate) mod hgrm;
 pub(crate) mod latency;
 pub(crate) mod link;
+pub mod mcap;
 pub(crate) mod motion;
 pub mod plot;
 pub(crate) mod soak;

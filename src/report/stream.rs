@@ -1,6 +1,7 @@
 //! The controller's reporter thread: drains the tick queue, keeps the HdrHistograms (reach solve
 //! time, tick lateness, setpoint age), counts, the planner's reach errors and iterations as the
-//! setpoints carry them, the consumed rows for `--record`, the resident memory, and prints a live
+//! setpoints carry them, the consumed rows for `--record`, the resident memory, hands each
+//! record to the MCAP recorder (`--record FILE.mcap`, [`super::mcap`]) and prints a live
 //! status line. Also the controller's JSON report.
 //!
 //! It reads what `stream` produced ([`TickRecord`]s through the queue, the [`Rejection`]s and
@@ -8,6 +9,7 @@
 //! is the tick's side's business (`stream::feedback`).
 
 use super::latency::{HistogramReport, Latencies, LatencySummary};
+use super::mcap::Recorder;
 use super::motion::{MotionLog, MotionReport};
 
 use crate::kinematics::Joints;
@@ -41,6 +43,8 @@ pub struct ReporterTotals {
     pub rss: RssSamples,
     /// The commanded motion: what the arm was told, the stops, the feed overrides.
     pub motion: MotionLog,
+    /// The MCAP recording (`--record FILE.mcap`), to be finished with the report.
+    pub recording: Option<Recorder>,
 }
 
 /// The planner's reach of the consumed setpoints, from the errors and iterations each carries.
@@ -141,12 +145,13 @@ impl Reporter {
     /// Starts the reporter on `queue`; `status` prints a live status line to stderr.
     /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's). `motion` is
     /// the commanded motion's log to fill (its check made for the run's model and time step;
-    /// keeping the commanded rows or not).
+    /// keeping the commanded rows or not). `recording` takes in every record too.
     pub fn spawn(
         queue: Arc<ArrayQueue<TickRecord>>,
         status: bool,
         avoid_cpu: Option<usize>,
         motion: MotionLog,
+        recording: Option<Recorder>,
     ) -> Reporter {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
@@ -156,7 +161,7 @@ impl Reporter {
                 if let Some(cpu) = avoid_cpu {
                     crate::stream::rt::keep_off_cpu(0, cpu);
                 }
-                drain(&queue, &flag, status, motion)
+                drain(&queue, &flag, status, motion, recording)
             })
             .expect("spawning the reporter thread");
         Reporter { done, handle }
@@ -176,6 +181,7 @@ fn drain(
     done: &AtomicBool,
     status: bool,
     motion: MotionLog,
+    recording: Option<Recorder>,
 ) -> ReporterTotals {
     let mut t = ReporterTotals {
         solve: Latencies::new(),
@@ -187,6 +193,7 @@ fn drain(
         reach: PlannedReach::default(),
         rss: RssSamples::default(),
         motion,
+        recording,
     };
     let terminal = std::io::stderr().is_terminal();
     let status_every = if terminal {
@@ -225,6 +232,9 @@ fn drain(
 
 fn absorb(t: &mut ReporterTotals, rec: &TickRecord) {
     t.motion.absorb(rec);
+    if let Some(recording) = &mut t.recording {
+        recording.record(rec);
+    }
     t.counts.ticks += 1;
     t.lateness.record(rec.lateness_ns);
     t.counts.skipped_ticks += rec.skipped;

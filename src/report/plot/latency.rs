@@ -71,8 +71,20 @@ impl LatencyReport {
     /// Reads a report file; the label is the file stem.
     pub fn read(path: &Path) -> Result<LatencyReport, PlotError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| PlotError::Input(format!("{origin}: cannot read the report: {e}")))?;
+        let text = if crate::report::mcap::is_mcap(path) {
+            // A recording's report: the one written at its end (`/deburr/report`).
+            let recording = crate::report::mcap::read_recording(path)
+                .map_err(|e| PlotError::Input(e.to_string()))?;
+            let report = recording.report.ok_or_else(|| {
+                PlotError::Input(format!(
+                    "{origin}: the recording has no report (the run did not reach its end)"
+                ))
+            })?;
+            report.to_string()
+        } else {
+            std::fs::read_to_string(path)
+                .map_err(|e| PlotError::Input(format!("{origin}: cannot read the report: {e}")))?
+        };
         let label = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

@@ -144,6 +144,8 @@ pub struct TickRecord {
     pub feed_changed: bool,
     /// The scale arrived at the feed this tick, after a change or a stop.
     pub feed_reached: bool,
+    /// The feedback this tick hands to the feedback thread to publish (for the recording).
+    pub feedback: ControllerFeedback,
 }
 
 /// How the run ended.
@@ -486,6 +488,7 @@ impl ControllerCore {
         fb.publish_time_ns = 0;
 
         self.ended = ending.is_some();
+        self.record.feedback = self.feedback;
         TickOutput {
             command,
             record: self.record,
