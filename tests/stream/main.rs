@@ -13,6 +13,7 @@ mod controller_buffer;
 mod faults;
 mod foreign_controller;
 mod freespin_stream;
+mod recording;
 mod replay;
 mod soak;
 mod stop;

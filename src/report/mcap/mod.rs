@@ -17,7 +17,7 @@ pub(crate) mod scene;
 pub(crate) mod schemas;
 
 pub use file::{RecordError, Topic};
-pub use frames::{FrameSet, JOINT_NAMES};
+pub use frames::{urdf_positions, FrameSet, JOINT_NAMES};
 pub use plan::record_plan;
 pub use read::{read_recording, ReadError, Recording};
 pub use recorder::{Recorder, RecordingSubject};
