@@ -162,11 +162,6 @@ impl ControllerOutputs {
             let json = serde_json::to_string_pretty(report).expect("the report serialises");
             write_atomically(path, json.as_bytes())?;
         }
-        if let Some(recording) = totals.recording.take() {
-            let path = recording.path().to_path_buf();
-            recording.finish(report)?;
-            println!("recording           {}", path.display());
-        }
         if let Some(path) = self.record.as_ref().filter(|p| !is_mcap(p)) {
             trj::write_file(path, report.period_ns as f64 / 1e9, &totals.rows)?;
         }
@@ -186,6 +181,12 @@ impl ControllerOutputs {
                 let path = dir.join(format!("{name}.hgrm"));
                 write_atomically(&path, percentile_distribution(h.histogram()).as_bytes())?;
             }
+        }
+        // Last: a recording that failed during the run must not keep the other files back.
+        if let Some(recording) = totals.recording.take() {
+            let path = recording.path().to_path_buf();
+            recording.finish(report)?;
+            println!("recording           {}", path.display());
         }
         Ok(())
     }
