@@ -1,14 +1,16 @@
-//! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors) and of
-//! controller reports (latency percentiles), as PNG or SVG by the output's extension.
+//! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors; a `.trj`
+//! or a recording's setpoints), of controller reports (latency percentiles; a JSON report or a
+//! recording's) and of a recorded run's feed, as PNG or SVG by the output's extension.
 
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use deburr::job::{PathCheck, Tolerances};
 use deburr::kinematics::TaskMode;
+use deburr::report::mcap::read_recording;
 use deburr::report::plot::{
-    self, default_moments, ErrorsPlot, ImageFormat, JointsPlot, LatencyPlot, LatencyReport,
-    RobotPlot,
+    self, default_moments, ErrorsPlot, FeedPlot, ImageFormat, JointsPlot, LatencyPlot,
+    LatencyReport, RobotPlot,
 };
 use deburr::trj::Trajectory;
 use std::path::{Path, PathBuf};
@@ -31,6 +33,17 @@ enum PlotWhat {
     Latency(LatencyArgs),
     /// Position and orientation error of every row against its target, with the tolerances.
     Errors(ErrorsArgs),
+    /// A recorded run's feed aimed at, time scale, braking reserve and tick lateness against
+    /// the motion's time (from `--record FILE.mcap`).
+    Feed(FeedArgs),
+}
+
+#[derive(Args)]
+struct FeedArgs {
+    /// The run's recording (`deburr demo|controller|soak --record FILE.mcap`).
+    recording: PathBuf,
+    #[command(flatten)]
+    out: OutArgs,
 }
 
 /// Output options every picture takes.
@@ -205,6 +218,22 @@ impl PlotCmd {
                     log_y: a.log_y,
                 };
                 picture.panels()?;
+                plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Feed(a) => {
+                let size = a.out.resolve(FeedPlot::SIZE)?;
+                let recording = read_recording(&a.recording)?;
+                if recording.ticks.is_empty() {
+                    bail!(
+                        "{}: the recording has no ticks (a plan's recording?); plot feed draws a run's (--record FILE.mcap on demo, controller or soak)",
+                        a.recording.display()
+                    );
+                }
+                let picture = FeedPlot {
+                    ticks: &recording.ticks,
+                    title: title(&a.recording),
+                };
                 plot::render(&picture, &a.out.out, size)?;
                 done(&a.out.out, size)
             }

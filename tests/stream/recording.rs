@@ -159,9 +159,12 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
         rec.commanded_dt_s, 0.04,
         "the plan's period between commands"
     );
-    assert_eq!(
-        rec.lateness_ns.len() as u64,
-        report["ticks"].as_u64().unwrap()
+    assert_eq!(rec.ticks.len() as u64, report["ticks"].as_u64().unwrap());
+    assert!(rec.ticks.iter().all(|t| t.feed_percent == 100));
+    let reserve = rec.ticks.iter().filter_map(|t| t.reserve_setpoints);
+    assert!(
+        reserve.fold(0.0f64, f64::max) > 10.0,
+        "a braking reserve was kept"
     );
     assert_eq!(rec.report.as_ref().unwrap()["finished"], true);
 
@@ -213,6 +216,7 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
     for (what, file) in [
         ("joints", &mcap),
         ("latency", &mcap),
+        ("feed", &mcap),
         ("joints", &plan_mcap),
     ] {
         let png = w.path(&format!("{what}.png"));
@@ -290,6 +294,7 @@ fn a_file_that_is_not_a_recording_is_refused_clearly() {
         (vec!["check"], "is not a readable MCAP recording"),
         (vec!["plot", "joints"], "is not a readable MCAP recording"),
         (vec!["plot", "latency"], "is not a readable MCAP recording"),
+        (vec!["plot", "feed"], "is not a readable MCAP recording"),
     ] {
         for (file, expect) in [(&junk, says), (&missing, "cannot read the recording")] {
             let mut c = w.cmd(args[0]);

@@ -19,7 +19,7 @@ pub(crate) mod schemas;
 pub use file::{RecordError, Topic};
 pub use frames::{urdf_positions, FrameSet, JOINT_NAMES};
 pub use plan::record_plan;
-pub use read::{read_recording, ReadError, Recording};
+pub use read::{read_recording, ReadError, Recording, TickSample};
 pub use recorder::{Recorder, RecordingSubject};
 
 /// Whether `path` names an MCAP recording (its extension is `.mcap`).

@@ -1,7 +1,7 @@
 //! Reading a recording back (`deburr check RUN.mcap`, `deburr plot ... RUN.mcap`): the rows
 //! the controller took (`/deburr/setpoint`) or the plan's rows (`/deburr/plan_row`) as a
-//! trajectory at the plan's dt, what the arm was told (`/deburr/tick`'s command), and the
-//! report at the end (`/deburr/report`).
+//! trajectory at the plan's dt, what the arm was told and each tick's feed, scale, reserve and
+//! lateness (`/deburr/tick`), and the report at the end (`/deburr/report`).
 
 use super::file::Topic;
 use crate::kinematics::Joints;
@@ -64,12 +64,25 @@ pub struct Recording {
     /// The commanded motion's time between two commands, s (the median step of the ticks'
     /// motion clock: the plan's period, or a robot's cycle; 0 without commands).
     pub commanded_dt_s: f64,
-    /// Each tick's lateness, ns (empty for a plan).
-    pub lateness_ns: Vec<u64>,
-    /// Each tick's feed aimed at, % (empty for a plan).
-    pub feed_percent: Vec<u8>,
+    /// Each tick's figures, in order (empty for a plan).
+    pub ticks: Vec<TickSample>,
     /// The report written at the end, if the run got there.
     pub report: Option<Value>,
+}
+
+/// One tick of a run as the recording has it (for `plot feed`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickSample {
+    /// The commanded motion's clock, s.
+    pub time_s: f64,
+    /// Wake-up minus deadline, ns.
+    pub lateness_ns: u64,
+    /// The feed aimed at, %.
+    pub feed_percent: u8,
+    /// The time scale (the feed in normal running, 0 at rest), once commanding.
+    pub scale: Option<f64>,
+    /// Setpoints taken ahead of the commanded position (the braking reserve), once commanding.
+    pub reserve_setpoints: Option<f64>,
 }
 
 fn joints_of(v: &Value) -> Option<Joints> {
@@ -105,8 +118,7 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
         seqs: Vec::new(),
         commanded: Vec::new(),
         commanded_dt_s: 0.0,
-        lateness_ns: Vec::new(),
-        feed_percent: Vec::new(),
+        ticks: Vec::new(),
         report: None,
     };
     let mut counts: BTreeMap<&'static str, usize> = BTreeMap::new();
@@ -149,9 +161,18 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
                     out.commanded.push(q);
                     command_times.push(v["motion_time_ns"].as_u64().unwrap_or(0));
                 }
-                out.lateness_ns.push(v["lateness_ns"].as_u64().unwrap_or(0));
-                out.feed_percent
-                    .push(v["feed_percent"].as_u64().unwrap_or(0) as u8);
+                let number = |key: &str| {
+                    v[key]
+                        .as_u64()
+                        .ok_or_else(|| bad(format!("{key} is not a whole number")))
+                };
+                out.ticks.push(TickSample {
+                    time_s: number("motion_time_ns")? as f64 / 1e9,
+                    lateness_ns: number("lateness_ns")?,
+                    feed_percent: number("feed_percent")?.min(255) as u8,
+                    scale: v["scale"].as_f64(),
+                    reserve_setpoints: v["reserve_setpoints"].as_f64(),
+                });
             }
             Topic::Report => out.report = Some(v),
             _ => {}

@@ -1,12 +1,14 @@
 //! Pictures of plans and reports, drawn with plotters into PNG or SVG files: the joint angles
 //! against time ([`JointsPlot`]), the arm over the block in 3-D ([`RobotPlot`], drawn by the
 //! small 3-D renderer in `scene`), the path errors against the tolerances ([`ErrorsPlot`]) and
-//! the latency percentile plots of controller reports ([`LatencyPlot`]), where a block can
+//! the latency percentile plots of controller reports ([`LatencyPlot`]), a recorded run's feed,
+//! time scale, reserve and tick lateness ([`FeedPlot`]), where a block can
 //! stand ([`ReachMapPlot`]); each is a [`Picture`]
 //! that [`render`] writes. The text is set in DejaVu Sans compiled into the binary, so no system font is
 //! needed.
 
 mod errors;
+mod feed;
 mod joints;
 mod latency;
 mod reach_map;
@@ -19,6 +21,7 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 pub use errors::ErrorsPlot;
+pub use feed::FeedPlot;
 pub use joints::JointsPlot;
 pub use latency::{LatencyPlot, LatencyReport};
 pub use reach_map::ReachMapPlot;
