@@ -36,13 +36,13 @@ use crate::job::{JobSpec, Planner};
 use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
 use crate::link::limits::AxisLimits;
-use crate::link::session::{CyclePosition, CycleSource};
+use crate::link::session::{CyclePosition, CycleSource, StatusView};
 use crate::report::mcap::Recorder;
 use crate::report::motion::MotionLog;
 use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
 use crate::stream::controller::{open_ports, run_tick, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{
-    CommandStage, ControllerConfig, ControllerCore, Ending, TickInput, TickRecord,
+    CommandStage, ControllerConfig, ControllerCore, Ending, RobotStatus, TickInput, TickRecord,
 };
 use crate::stream::feed::FeedListener;
 use crate::stream::feedback::FeedbackRelay;
@@ -162,6 +162,8 @@ struct TickState {
     lost_records: u64,
     ticks: u64,
     last: [f64; JOINTS],
+    /// The robot's newest status not yet in a tick's record.
+    status: Option<RobotStatus>,
 }
 
 /// The controller core as the link's source of positions: one core tick per robot cycle.
@@ -198,7 +200,9 @@ impl CoreSource<'_> {
         // Announced before the arm is commanded past it (the link sends it `lead` cycles on).
         let took = out.record.consumed.map(|_| took_at_ns);
         self.relay.handoff(out.feedback, took);
-        if self.records.push(out.record).is_err() {
+        let mut record = out.record;
+        record.robot = self.state.status.take();
+        if self.records.push(record).is_err() {
             self.state.lost_records += 1;
         }
         if let Some(c) = out.command {
@@ -215,8 +219,14 @@ impl CoreSource<'_> {
 }
 
 impl CycleSource for CoreSource<'_> {
-    fn status_received(&mut self, received_unix_ns: u64) {
+    fn status_received(&mut self, received_unix_ns: u64, status: &StatusView) {
         self.state.status_unix_ns = received_unix_ns;
+        self.state.status = Some(RobotStatus {
+            seq: status.seq,
+            bits: status.bits,
+            joints_deg: status.joints_deg,
+            received_unix_ns,
+        });
     }
 
     fn position(&mut self, k: u64) -> CyclePosition {
@@ -333,6 +343,7 @@ pub fn run_linked_controller(
         lost_records: 0,
         ticks: 0,
         last: first_row.into(),
+        status: None,
     };
 
     // The first setpoint: core ticks at the robot's cycle (the arm not commanded yet).

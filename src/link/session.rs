@@ -42,10 +42,10 @@ pub trait CycleSource {
     /// The position for job cycle `k`.
     fn position(&mut self, k: u64) -> CyclePosition;
 
-    /// A robot status arrived at `received_unix_ns` (ns since the Unix epoch, the driver's
-    /// receive time); the positions it asks for follow. The default ignores it.
-    fn status_received(&mut self, received_unix_ns: u64) {
-        let _ = received_unix_ns;
+    /// A robot status (`status`) arrived at `received_unix_ns` (ns since the Unix epoch, the
+    /// driver's receive time); the positions it asks for follow. The default ignores it.
+    fn status_received(&mut self, received_unix_ns: u64, status: &StatusView) {
+        let _ = (received_unix_ns, status);
     }
 }
 

@@ -8,6 +8,7 @@ mod common;
 
 mod client;
 mod controller;
+mod recording;
 mod robot_sim;
 
 /// The tick's allocations are counted: the link's report's `tick_allocations` must be 0.

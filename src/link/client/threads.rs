@@ -98,7 +98,9 @@ pub(super) fn tick_loop<S: CycleSource>(
         while let Some(ev) = telemetry.next_status() {
             any = true;
             seen += 1;
-            session.source_mut().status_received(ev.received_ns);
+            session
+                .source_mut()
+                .status_received(ev.received_ns, &ev.view);
             let mut push = |c: Command| shared.positions.push((c, ev.received_ns)).is_ok();
             state = session.on_status(&ev.view, &mut push);
             if !running(state) {

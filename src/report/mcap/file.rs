@@ -65,11 +65,17 @@ pub enum Topic {
     Report,
     /// `deburr.PlanRow`: a plan's rows (`plan --mcap`).
     PlanRow,
+    /// `deburr.RobotStatus`: each robot status a linked tick answered.
+    RobotStatus,
+    /// `foxglove.JointStates` of the robot's reported joints.
+    RobotJoints,
+    /// `deburr.RobotCommand`: each command to the robot, in the controller's degrees.
+    RobotCommand,
 }
 
 impl Topic {
     /// Every topic, in channel order.
-    pub const ALL: [Topic; 9] = [
+    pub const ALL: [Topic; 12] = [
         Topic::Commanded,
         Topic::Transforms,
         Topic::Scene,
@@ -79,6 +85,9 @@ impl Topic {
         Topic::Feedback,
         Topic::Report,
         Topic::PlanRow,
+        Topic::RobotStatus,
+        Topic::RobotJoints,
+        Topic::RobotCommand,
     ];
 
     /// The channel's topic name.
@@ -93,6 +102,9 @@ impl Topic {
             Topic::Feedback => "/deburr/feedback",
             Topic::Report => "/deburr/report",
             Topic::PlanRow => "/deburr/plan_row",
+            Topic::RobotStatus => "/robot_link/status",
+            Topic::RobotJoints => "/robot_link/joint_states",
+            Topic::RobotCommand => "/robot_link/command",
         }
     }
 
@@ -107,6 +119,9 @@ impl Topic {
             Topic::Feedback => schemas::feedback(),
             Topic::Report => schemas::report(),
             Topic::PlanRow => schemas::plan_row(),
+            Topic::RobotStatus => schemas::robot_status(),
+            Topic::RobotJoints => schemas::joint_states(),
+            Topic::RobotCommand => schemas::robot_command(),
         }
     }
 }

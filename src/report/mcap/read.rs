@@ -66,6 +66,11 @@ pub struct Recording {
     pub commanded_dt_s: f64,
     /// Each tick's figures, in order (empty for a plan).
     pub ticks: Vec<TickSample>,
+    /// With a robot attached: each robot status a tick answered, as its cycle counter and its
+    /// joints in the controller's degrees.
+    pub robot_statuses: Vec<(u32, [f64; 6])>,
+    /// With a robot attached: each command to the robot, the controller's degrees.
+    pub robot_commands: Vec<[f64; 6]>,
     /// The report written at the end, if the run got there.
     pub report: Option<Value>,
 }
@@ -119,6 +124,8 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
         commanded: Vec::new(),
         commanded_dt_s: 0.0,
         ticks: Vec::new(),
+        robot_statuses: Vec::new(),
+        robot_commands: Vec::new(),
         report: None,
     };
     let mut counts: BTreeMap<&'static str, usize> = BTreeMap::new();
@@ -173,6 +180,20 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
                     scale: v["scale"].as_f64(),
                     reserve_setpoints: v["reserve_setpoints"].as_f64(),
                 });
+            }
+            Topic::RobotStatus | Topic::RobotCommand => {
+                let deg = joints_of(&v["joints_deg"])
+                    .ok_or_else(|| bad("joints_deg is not 6 numbers".into()))?;
+                let deg: [f64; 6] = std::array::from_fn(|i| deg[i]);
+                if topic == Topic::RobotCommand {
+                    out.robot_commands.push(deg);
+                } else {
+                    let seq = v["seq"]
+                        .as_u64()
+                        .and_then(|s| u32::try_from(s).ok())
+                        .ok_or_else(|| bad("seq is not a 32-bit whole number".into()))?;
+                    out.robot_statuses.push((seq, deg));
+                }
             }
             Topic::Report => out.report = Some(v),
             _ => {}

@@ -5,7 +5,9 @@
 //! Per tick: `/deburr/tick` (lateness, motion, feed, scale, reserve, refusals, the command in
 //! DH angles) and `/deburr/feedback`; per tick with a command: `/joint_states`, `/tf` and the
 //! tool point on `/scene` (with a piece of its trail and the block every 25 commands); per
-//! take: `/deburr/setpoint`; on events (a feed change, a refusal, a stop, the ending): `/log`;
+//! take: `/deburr/setpoint`; with a robot attached, each robot status a tick answered
+//! (`/robot_link/status`, its joints on `/robot_link/joint_states`) and each command in the
+//! controller's degrees (`/robot_link/command`); on events (a feed change, a refusal, a stop, the ending): `/log`;
 //! at the end: `/deburr/report`. Times are the recording's start on the wall clock plus the
 //! commanded motion's clock (`motion_time_ns`): a dry run plays back at the plan's pace.
 
@@ -15,7 +17,7 @@ use super::scene;
 use crate::job::JobSpec;
 use crate::kinematics::{forward, Joints, RobotModel};
 use crate::report::stream::ControllerReport;
-use crate::stream::controller_core::{MotionState, TickRecord};
+use crate::stream::controller_core::{MotionState, RobotStatus, TickRecord};
 use deburr_ipc::NO_SEQ_CONSUMED;
 use nalgebra::Vector3;
 use serde_json::{json, Value};
@@ -47,6 +49,8 @@ pub struct Recorder {
     last_motion: MotionState,
     trail: Vec<Vector3<f64>>,
     trail_pieces: u64,
+    /// A robot status was seen: the commands go to a robot too (`/robot_link/command`).
+    linked: bool,
     error: Option<RecordError>,
 }
 
@@ -103,6 +107,9 @@ impl Recorder {
             Topic::Setpoint,
             Topic::Feedback,
             Topic::Report,
+            Topic::RobotStatus,
+            Topic::RobotJoints,
+            Topic::RobotCommand,
         ];
         let file = RecordingFile::create(path, &topics, meta)?;
         let start_ns = wall_ns();
@@ -117,6 +124,7 @@ impl Recorder {
             last_motion: MotionState::Idle,
             trail: Vec::with_capacity(TRAIL_EVERY + 1),
             trail_pieces: 0,
+            linked: false,
             error: None,
         };
         if let Some(job) = &recorder.job {
@@ -161,8 +169,17 @@ impl Recorder {
             "state": fb.state().map_or("unknown".to_string(), |s| format!("{s:?}").to_lowercase()),
             "job_fingerprint": fb.job_fingerprint});
         self.file.write(Topic::Feedback, ns, &feedback)?;
+        if let Some(status) = &rec.robot {
+            self.linked = true;
+            self.write_robot_status(status, ns)?;
+        }
         if let Some(command) = &rec.command {
             let theta = Joints::from(command.joints);
+            if self.linked {
+                let deg = self.model.convention.to_controller_deg(&theta);
+                let message = json!({"timestamp": stamp(ns), "joints_deg": deg});
+                self.file.write(Topic::RobotCommand, ns, &message)?;
+            }
             let joints = scene::joint_states(&self.model, &theta, ns);
             self.file.write(Topic::Commanded, ns, &joints)?;
             let tf = scene::transforms(&self.model, self.frames, &theta, ns);
@@ -186,6 +203,21 @@ impl Recorder {
         }
         self.last_motion = rec.motion;
         Ok(())
+    }
+
+    /// The robot's status, and its joints as joint states (the URDF's names and convention).
+    fn write_robot_status(&mut self, status: &RobotStatus, ns: u64) -> Result<(), RecordError> {
+        let message = json!({"timestamp": stamp(ns), "seq": status.seq, "bits": status.bits,
+            "ready_for_commands": status.bits & 0x01 != 0, "sysrdy": status.bits & 0x04 != 0,
+            "in_motion": status.bits & 0x08 != 0, "joints_deg": status.joints_deg,
+            "received_unix_ns": status.received_unix_ns});
+        self.file.write(Topic::RobotStatus, ns, &message)?;
+        let theta = self
+            .model
+            .convention
+            .from_controller_deg(&status.joints_deg);
+        let joints = scene::joint_states(&self.model, &theta, ns);
+        self.file.write(Topic::RobotJoints, ns, &joints)
     }
 
     fn tick_message(&self, rec: &TickRecord, ns: u64) -> Value {

@@ -196,3 +196,27 @@ pub fn plan_row() -> Value {
         "status": {"type": "string"}},
         "required": ["timestamp", "row", "joints_rad"]})
 }
+
+fn controller_deg(what: &str) -> Value {
+    json!({"type": "array", "items": {"type": "number"}, "minItems": 6, "maxItems": 6,
+        "description": format!("{what}, the controller's degrees J1..J6 (J3 from the ground on a FANUC)")})
+}
+
+/// `deburr.RobotStatus`: a robot's Stream Motion status, as a linked tick answered it.
+pub fn robot_status() -> Value {
+    json!({"title": "deburr.RobotStatus", "type": "object", "properties": {
+        "timestamp": time(), "seq": integer("the robot's cycle counter"),
+        "bits": integer("status bits"), "ready_for_commands": {"type": "boolean"},
+        "sysrdy": {"type": "boolean", "description": "clear: an e-stop"},
+        "in_motion": {"type": "boolean"},
+        "joints_deg": controller_deg("the robot's joint positions"),
+        "received_unix_ns": integer("receive time, ns since the Unix epoch")},
+        "required": ["timestamp", "seq", "bits", "joints_deg"]})
+}
+
+/// `deburr.RobotCommand`: a command to the robot.
+pub fn robot_command() -> Value {
+    json!({"title": "deburr.RobotCommand", "type": "object", "properties": {
+        "timestamp": time(), "joints_deg": controller_deg("the commanded position")},
+        "required": ["timestamp", "joints_deg"]})
+}

@@ -146,6 +146,22 @@ pub struct TickRecord {
     pub feed_reached: bool,
     /// The feedback this tick hands to the feedback thread to publish (for the recording).
     pub feedback: ControllerFeedback,
+    /// With a robot attached: the robot's status this tick answers (filled in by the link's
+    /// loop, never by the core; once per status).
+    pub robot: Option<RobotStatus>,
+}
+
+/// A robot's status as a linked controller's tick saw it (the link's loop fills it in).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotStatus {
+    /// The robot's cycle counter.
+    pub seq: u32,
+    /// Its status bits (Stream Motion's: ready for commands 0x01, SYSRDY 0x04, in motion 0x08).
+    pub bits: u8,
+    /// Its joint positions, the controller's degrees.
+    pub joints_deg: [f64; 6],
+    /// When it was received, ns since the Unix epoch.
+    pub received_unix_ns: u64,
 }
 
 /// How the run ended.
