@@ -57,7 +57,7 @@ impl ControllerCmd {
                 deburr::app::run_controller(&model, &options, true, recording)?
             }
             None => {
-                let model = load_model(cfg.robot.as_deref())?;
+                let model = load_model(cfg.robot.as_deref(), cfg.profile)?;
                 deburr::app::run_controller(&model, &options, true, None)?
             }
             Some(link_options) => {

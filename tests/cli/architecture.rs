@@ -7,15 +7,17 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+pub(crate) const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-const ROOMS: [&str; 10] = [
+pub(crate) const ROOMS: [&str; 12] = [
     "alloc_count",
     "app",
     "job",
     "kinematics",
+    "latency",
     "link",
+    "lock_count",
     "motion",
     "offline",
     "report",
@@ -23,7 +25,7 @@ const ROOMS: [&str; 10] = [
     "trj",
 ];
 
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+pub(crate) fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
         let path = entry.unwrap().path();
         if path.is_dir() {
@@ -36,7 +38,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The code of a file without its comments (line comments and doc comments), so that a doc
 /// naming another module is not an import.
-fn code_of(path: &Path) -> String {
+pub(crate) fn code_of(path: &Path) -> String {
     let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
         .map(|line| match line.find("//") {
@@ -48,14 +50,14 @@ fn code_of(path: &Path) -> String {
 }
 
 /// The room a library file belongs to (`None` for lib.rs, main.rs and the command line).
-fn room_of(src: &Path, file: &Path) -> Option<&'static str> {
+pub(crate) fn room_of(src: &Path, file: &Path) -> Option<&'static str> {
     let first = file.strip_prefix(src).ok()?.components().next()?;
     let name = first.as_os_str().to_str()?.trim_end_matches(".rs");
     ROOMS.iter().copied().find(|room| *room == name)
 }
 
 /// For each room, the other rooms it names by `crate::ROOM`, with the first file that does.
-fn arrows() -> BTreeMap<&'static str, BTreeMap<&'static str, PathBuf>> {
+pub(crate) fn arrows() -> BTreeMap<&'static str, BTreeMap<&'static str, PathBuf>> {
     let src = Path::new(ROOT).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
@@ -125,6 +127,20 @@ fn the_forbidden_arrows_do_not_exist() {
         arrows.get("kinematics")
     );
     assert_eq!(imports("motion"), BTreeSet::from(["kinematics"]));
+    assert!(imports("latency").is_empty(), "{:?}", arrows.get("latency"));
+    assert!(
+        imports("lock_count").is_empty(),
+        "{:?}",
+        arrows.get("lock_count")
+    );
+    // The robot link measures with its own types: it knows neither the reports nor the stream.
+    for upper in ["report", "stream"] {
+        assert!(
+            !imports("link").contains(upper),
+            "link imports {upper}: {:?}",
+            arrows["link"][upper]
+        );
+    }
     for upper in ["report", "app", "link", "offline"] {
         assert!(
             !imports("stream").contains(upper),

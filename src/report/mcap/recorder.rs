@@ -18,7 +18,6 @@ use crate::job::JobSpec;
 use crate::kinematics::{forward, Joints, RobotModel};
 use crate::report::stream::ControllerReport;
 use crate::stream::controller_core::{MotionState, RobotStatus, TickRecord};
-use deburr_ipc::NO_SEQ_CONSUMED;
 use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -161,7 +160,8 @@ impl Recorder {
         self.file
             .write(Topic::Tick, ns, &self.tick_message(rec, ns))?;
         let fb = &rec.feedback;
-        let seq = |s: u64| (s != NO_SEQ_CONSUMED).then_some(s);
+        // u64::MAX is the wire's "no setpoint yet" (NO_SEQ_CONSUMED): null in the recording.
+        let seq = |s: u64| (s != u64::MAX).then_some(s);
         let feedback = json!({"timestamp": stamp(ns),
             "last_consumed_seq": seq(fb.last_consumed_seq),
             "last_executed_seq": seq(fb.last_executed_seq), "consumed": fb.consumed,
