@@ -3,8 +3,8 @@
 //! message valid against its schema, statistics agreeing) with one commanded-joint message per
 //! tick with a command, one setpoint message per take, the commands equal to
 //! `--record-commanded`'s; the same read back by deburr's own reader (`report::mcap`) and by
-//! `check` and `plot`; a recording finished on SIGINT; the tick's allocations 0 with the
-//! recorder on; unwritable paths and files that are not recordings refused clearly.
+//! `check` and `plot`; a recording finished on SIGINT; the tick's allocations and locks 0 with
+//! the recorder on; unwritable paths and files that are not recordings refused clearly.
 //! The Python test is ignored without python3's `mcap` and `jsonschema` packages (build.rs
 //! probes; CI installs them and always runs it).
 
@@ -65,6 +65,7 @@ fn one_turn_demo(w: &World) -> (PathBuf, PathBuf, serde_json::Value) {
     let report = json(&report);
     // The recorder runs on the reporter's thread: the tick still allocates nothing.
     assert_eq!(report["tick_loop_allocations"], 0, "{report}");
+    assert_eq!(report["tick_loop_locks"], 0, "{report}");
     assert_eq!(report["lost_records"], 0, "{report}");
     (mcap, commanded, report)
 }
