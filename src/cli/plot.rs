@@ -1,14 +1,16 @@
-//! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors) and of
-//! controller reports (latency percentiles), as PNG or SVG by the output's extension.
+//! `deburr plot`: pictures of a trajectory (joint angles, the arm in 3-D, path errors; a `.trj`
+//! or a recording's setpoints), of controller reports (latency percentiles; a JSON report or a
+//! recording's) and of a recorded run's feed, as PNG or SVG by the output's extension.
 
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use deburr::job::{PathCheck, Profile, Tolerances};
 use deburr::kinematics::TaskMode;
+use deburr::report::mcap::{is_mcap, read_recording};
 use deburr::report::plot::{
     self, default_moments, ErrorsPlot, FeedPlot, ImageFormat, JointsPlot, LatencyPlot,
-    LatencyReport, RobotPlot,
+    LatencyReport, RobotPlot, RunFeedPlot,
 };
 use deburr::trj::Trajectory;
 use std::path::{Path, PathBuf};
@@ -31,13 +33,16 @@ enum PlotWhat {
     Latency(LatencyArgs),
     /// Position and orientation error of every row against its target, with the tolerances.
     Errors(ErrorsArgs),
-    /// The tool's speed against time (by FK of the rows) with the commanded feed (`--feed-mm-s`)
-    /// and each stretch below it marked.
+    /// The tool's speed against time (by FK of a plan's rows) with the commanded feed
+    /// (`--feed-mm-s`) and each stretch below it marked; of a run's recording (`FILE.mcap`),
+    /// the feed override aimed at, the time scale, the braking reserve and the tick lateness.
     Feed(FeedArgs),
 }
 
 #[derive(Args)]
 struct FeedArgs {
+    /// A plan's `.trj` (with its `--feed-mm-s`), or a run's recording (`deburr
+    /// demo|controller|soak --record FILE.mcap`).
     #[command(flatten)]
     input: TrajectoryArgs,
     #[command(flatten)]
@@ -221,6 +226,21 @@ impl PlotCmd {
             }
             PlotWhat::Feed(a) => {
                 let size = a.out.resolve(FeedPlot::SIZE)?;
+                if is_mcap(&a.input.file) {
+                    let recording = read_recording(&a.input.file)?;
+                    if recording.ticks.is_empty() {
+                        bail!(
+                        "{}: the recording has no ticks (a plan's recording?); plot feed draws a run's (--record FILE.mcap on demo, controller or soak)",
+                        a.input.file.display()
+                    );
+                    }
+                    let picture = RunFeedPlot {
+                        ticks: &recording.ticks,
+                        title: title(&a.input.file),
+                    };
+                    plot::render(&picture, &a.out.out, size)?;
+                    return done(&a.out.out, size);
+                }
                 if a.input.feed_mm_s.is_none() {
                     bail!("deburr plot feed needs the plan's --feed-mm-s MM_S (the commanded feed and the rows' layout)");
                 }

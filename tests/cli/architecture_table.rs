@@ -79,6 +79,7 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
             "crossbeam",
             "dejavu",
             "hdrhistogram",
+            "mcap",
             "nalgebra",
             "plotters",
             "serde",

@@ -2,7 +2,9 @@
 //! against time ([`JointsPlot`]), the arm over the block in 3-D ([`RobotPlot`], drawn by the
 //! small 3-D renderer in `scene`), the path errors against the tolerances ([`ErrorsPlot`]) and
 //! the latency percentile plots of controller reports ([`LatencyPlot`]), where a block can
-//! stand ([`ReachMapPlot`]), the tool's speed against the commanded feed ([`FeedPlot`]); each is a [`Picture`]
+//! stand ([`ReachMapPlot`]), the tool's speed against the commanded feed ([`FeedPlot`]), a
+//! recorded run's feed override, time scale, reserve and tick lateness ([`RunFeedPlot`]); each
+//! is a [`Picture`]
 //! that [`render`] writes. The text is set in DejaVu Sans compiled into the binary, so no system font is
 //! needed.
 
@@ -12,6 +14,7 @@ mod joints;
 mod latency;
 mod reach_map;
 mod robot;
+mod run_feed;
 mod scene;
 mod style;
 
@@ -25,6 +28,7 @@ pub use joints::JointsPlot;
 pub use latency::{LatencyPlot, LatencyReport};
 pub use reach_map::ReachMapPlot;
 pub use robot::{default_moments, RobotPlot};
+pub use run_feed::RunFeedPlot;
 
 /// The result of drawing onto a backend (plotters' errors, boxed).
 pub type DrawResult = Result<(), Box<dyn std::error::Error>>;
