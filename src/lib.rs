@@ -17,6 +17,7 @@
 //! | [`alloc_count`] | the counting global allocator that proves the real-time loops allocate nothing |
 //! | [`trj`] | the `.trj` file format, written byte for byte as the 2006 program did, read strictly |
 //! | [`motion`] | limit ratios, the C2 servo-rate interpolator, the jerk-limited time scale, the motion check. Pure, no I/O |
+//! | [`geometry`] | the arm, the tool and the cell as solids (parry3d-f64): mesh hulls or DH capsules per link, the tool's cylinders, the block, the floor, obstacles; the pairs checked and the smallest clearance per pair |
 //! | [`job`] | the spherical-block path, its timing law, the planner that walks it with the reach, the one path check, the job config |
 //! | [`stream`] | the planner and controller protocols as sans-I/O cores, the thin iceoryx2 loops around them, the setpoint gate, real-time set-up, signals |
 //! | [`report`] | histograms, JSON reports, `.hgrm`, the reporter thread, the soak verdict, pictures ([`report::plot`]) |
@@ -30,11 +31,12 @@
 //! kinematics   -> (nothing of the project)
 //! trj          -> kinematics
 //! motion       -> kinematics
-//! job          -> kinematics, motion
+//! geometry     -> kinematics
+//! job          -> kinematics, motion, geometry
 //! stream       -> job, kinematics, motion, trj, alloc_count        (never report, app, link)
 //! report       -> stream, job, kinematics, motion, trj
 //! link         -> report, kinematics, alloc_count                 (never iceoryx2 / deburr-ipc)
-//! offline      -> job, report, kinematics, motion, trj
+//! offline      -> job, report, kinematics, motion, trj, geometry
 //! app          -> stream, report, link, job, kinematics, motion, trj
 //! ```
 //!
@@ -110,6 +112,7 @@
 
 pub mod alloc_count;
 pub mod app;
+pub mod geometry;
 pub mod job;
 pub mod kinematics;
 pub mod link;

@@ -19,7 +19,8 @@ pub use inverse::{
     jacobian_condition, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, NoClosedForm,
 };
 pub use model::{
-    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, JOINTS, M16IB_TOML,
+    BodyShape, BodySpec, DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel,
+    ToolSolids, JOINTS, M16IB_TOML, TOOL_BODY_NAMES,
 };
 pub use names::UnknownName;
 pub use reach::{

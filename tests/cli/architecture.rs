@@ -10,9 +10,10 @@ use std::path::{Path, PathBuf};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-const ROOMS: [&str; 10] = [
+const ROOMS: [&str; 11] = [
     "alloc_count",
     "app",
+    "geometry",
     "job",
     "kinematics",
     "link",
@@ -125,6 +126,7 @@ fn the_forbidden_arrows_do_not_exist() {
         arrows.get("kinematics")
     );
     assert_eq!(imports("motion"), BTreeSet::from(["kinematics"]));
+    assert_eq!(imports("geometry"), BTreeSet::from(["kinematics"]));
     for upper in ["report", "app", "link", "offline"] {
         assert!(
             !imports("stream").contains(upper),

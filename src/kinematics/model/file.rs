@@ -12,6 +12,10 @@ struct ModelFile {
     tool: ToolFile,
     controller: ControllerFile,
     joint: Vec<JointFile>,
+    #[serde(default)]
+    body: Vec<body::BodyFile>,
+    #[serde(default)]
+    allowed_contacts: Vec<[String; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -29,6 +33,11 @@ struct ControllerFile {
 struct ToolFile {
     translation_m: [f64; 3],
     rpy_deg: [f64; 3],
+    burr_radius_m: Option<f64>,
+    burr_length_m: Option<f64>,
+    burr_tip_zone_m: Option<f64>,
+    spindle_radius_m: Option<f64>,
+    spindle_length_m: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -174,6 +183,19 @@ impl RobotModel {
                 Some(Joints::from(guess))
             }
         };
+        let t = &file.tool;
+        let tool_solids = body::parse_tool_solids(
+            &[
+                t.burr_radius_m,
+                t.burr_length_m,
+                t.burr_tip_zone_m,
+                t.spindle_radius_m,
+                t.spindle_length_m,
+            ],
+            &err,
+        )?;
+        let bodies = body::parse_bodies(&file.body, &err)?;
+        body::check_allowed(&file.allowed_contacts, &bodies, &err)?;
         let [roll, pitch, yaw] = file.tool.rpy_deg.map(deg_to_rad);
         let model = RobotModel {
             name: file.name,
@@ -182,6 +204,9 @@ impl RobotModel {
             tool_translation: Vector3::from(file.tool.translation_m),
             convention,
             start_guess,
+            tool_solids,
+            bodies,
+            allowed_contacts: file.allowed_contacts,
         };
         if let Some(guess) = &model.start_guess {
             if let Some(v) = model.limit_violation(guess) {
@@ -256,7 +281,7 @@ fn parse_convention(
 }
 
 /// Rz(yaw) Ry(pitch) Rx(roll), with exact zeros and ones where an angle is zero.
-fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+pub(super) fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let rx = Matrix3::new(
         1.0,
         0.0,

@@ -190,6 +190,12 @@ pub struct RobotModel {
     /// A starting guess for the first reach of the default path with this arm, if the model
     /// file carries one (`start_guess_rad`); otherwise the job's own guess is used.
     pub start_guess: Option<Joints>,
+    /// The tool's spindle and burr as solids (`[tool]`'s sizes, defaults where not given).
+    pub tool_solids: ToolSolids,
+    /// The arm's collision bodies (`[[body]]`), none if the file has none.
+    pub bodies: Vec<BodySpec>,
+    /// Pairs of bodies that may touch by design beyond adjacent ones (`allowed_contacts`).
+    pub allowed_contacts: Vec<[String; 2]>,
 }
 
 /// Why a robot model was rejected; the message names the source and the offending key.
@@ -264,6 +270,9 @@ impl RobotModel {
     }
 }
 
+mod body;
 mod file;
+pub use body::{BodyShape, BodySpec, ToolSolids, TOOL_BODY_NAMES};
+use file::rpy_rotation;
 #[cfg(test)]
 mod tests;

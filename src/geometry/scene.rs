@@ -1,0 +1,236 @@
+//! The cell as bodies and the pairs of them that are checked: which body rides on which frame,
+//! which pairs are left out by design (as an SRDF does: adjacent links, the burr's tip zone
+//! against the block, the model's `allowed_contacts`, two fixed bodies), and one state's poses,
+//! distances and lower bounds.
+
+use super::solids::{
+    block_part, body_parts, obstacle_part, pose_of, tool_parts, BlockSolid, CellConfig,
+    GeometryError, Part,
+};
+use crate::kinematics::{frames, Joints, RobotModel, JOINTS};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::HalfSpace;
+use std::path::Path;
+
+/// What a body rides on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mount {
+    /// DH frame `i` of the arm (0 = the base, fixed).
+    Frame(usize),
+    /// The tool frame.
+    Tool,
+    /// The cell (the block, an obstacle): fixed in the base frame.
+    Cell,
+    /// The floor: fixed, and touching the base by design.
+    Floor,
+}
+
+impl Mount {
+    /// The place along the chain (the tool after frame 6; fixed bodies none).
+    fn link(self) -> Option<usize> {
+        match self {
+            Mount::Frame(i) => Some(i),
+            Mount::Tool => Some(JOINTS + 1),
+            Mount::Cell | Mount::Floor => None,
+        }
+    }
+
+    fn moves(self) -> bool {
+        !matches!(self, Mount::Cell | Mount::Floor | Mount::Frame(0))
+    }
+}
+
+/// One rigid body: its convex parts, its mount and its bounding box in its own frame.
+#[derive(Clone)]
+pub struct Body {
+    /// The body's name (`link_4`, `spindle`, `block`, `obstacle "beam"`).
+    pub name: String,
+    /// What it rides on.
+    pub mount: Mount,
+    /// Its convex parts in its mount's frame.
+    pub parts: Vec<Part>,
+    /// Its parts' bounding box in its mount's frame.
+    local_aabb: Aabb,
+}
+
+/// The cell's bodies and the pairs checked, ready for one state after another.
+#[derive(Clone)]
+pub struct Scene {
+    /// Every body: the arm's, the tool's, the block, the floor, the obstacles.
+    pub bodies: Vec<Body>,
+    /// The pairs checked (indices into `bodies`, the first the lower).
+    pub pairs: Vec<(usize, usize)>,
+    /// The pairs left out, with why.
+    pub excluded: Vec<(usize, usize, &'static str)>,
+    model: RobotModel,
+}
+
+/// Where each body is in one state (its mount's pose), reused from state to state.
+#[derive(Clone)]
+pub struct Poses {
+    /// The pose of each body's mount, base frame.
+    pub mounts: Vec<Pose>,
+}
+
+/// The name of the fixed block body.
+pub const BLOCK: &str = "block";
+/// The name of the floor body.
+pub const FLOOR: &str = "floor";
+
+impl Scene {
+    /// The arm of `model` (meshes read from `model_folder`, or built in), its tool, the block,
+    /// the floor and the cell's obstacles (`cell_key` names the config in errors).
+    pub fn build(
+        model: &RobotModel,
+        model_folder: Option<&Path>,
+        block: &BlockSolid,
+        cell: &CellConfig,
+    ) -> Result<Scene, GeometryError> {
+        let mut bodies = Vec::new();
+        let mut push = |name: String, mount: Mount, parts: Vec<Part>| {
+            if parts.is_empty() {
+                return;
+            }
+            let mut aabb = Aabb::new_invalid();
+            for p in &parts {
+                aabb.merge(&p.shape.compute_aabb(&p.local));
+            }
+            bodies.push(Body {
+                name,
+                mount,
+                parts,
+                local_aabb: aabb,
+            });
+        };
+        for (i, b) in model.bodies.iter().enumerate() {
+            push(b.name.clone(), Mount::Frame(b.frame), body_parts(model, i, model_folder)?);
+        }
+        for (name, part) in tool_parts(&model.tool_solids) {
+            push(name.to_string(), Mount::Tool, vec![part]);
+        }
+        push(BLOCK.to_string(), Mount::Cell, vec![block_part(block)]);
+        push(
+            FLOOR.to_string(),
+            Mount::Floor,
+            vec![Part {
+                local: Pose::translation(0.0, 0.0, cell.floor_z_m),
+                shape: parry3d_f64::shape::SharedShape::new(HalfSpace::new(Vector::Z)),
+            }],
+        );
+        for (i, o) in cell.obstacles.iter().enumerate() {
+            let key = format!("cell.obstacle[{}]", i + 1);
+            push(format!("obstacle {:?}", o.name), Mount::Cell, vec![obstacle_part(o, &key)?]);
+        }
+        let mut pairs = Vec::new();
+        let mut excluded = Vec::new();
+        for a in 0..bodies.len() {
+            for b in a + 1..bodies.len() {
+                match why_excluded(model, &bodies[a], &bodies[b]) {
+                    Some(why) => excluded.push((a, b, why)),
+                    None => pairs.push((a, b)),
+                }
+            }
+        }
+        Ok(Scene {
+            bodies,
+            pairs,
+            excluded,
+            model: model.clone(),
+        })
+    }
+
+    /// Poses for this scene, all at the identity until [`Scene::pose`] sets them.
+    pub fn poses(&self) -> Poses {
+        Poses {
+            mounts: vec![Pose::identity(); self.bodies.len()],
+        }
+    }
+
+    /// Sets every body's mount pose at joints `q`. Allocation-free.
+    pub fn pose(&self, q: &Joints, poses: &mut Poses) {
+        let f = frames(&self.model, q);
+        let joint = f.joint_frames.map(|p| pose_of(&p.rotation, &p.position));
+        let tool = pose_of(&f.tool.rotation, &f.tool.position);
+        for (body, pose) in self.bodies.iter().zip(&mut poses.mounts) {
+            *pose = match body.mount {
+                Mount::Frame(i) => joint[i],
+                Mount::Tool => tool,
+                Mount::Cell | Mount::Floor => Pose::identity(),
+            };
+        }
+    }
+
+    /// A lower bound of pair `(a, b)`'s distance (their bounding boxes' gap), metres.
+    pub fn lower_bound(&self, (a, b): (usize, usize), poses: &Poses) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        if ba.mount == Mount::Floor || bb.mount == Mount::Floor {
+            let (other, pose) = if ba.mount == Mount::Floor { (bb, &poses.mounts[b]) } else { (ba, &poses.mounts[a]) };
+            let floor_z = if ba.mount == Mount::Floor { ba.parts[0].local.translation.z } else { bb.parts[0].local.translation.z };
+            return other.local_aabb.transform_by(pose).mins.z - floor_z;
+        }
+        let x = ba.local_aabb.transform_by(&poses.mounts[a]);
+        let y = bb.local_aabb.transform_by(&poses.mounts[b]);
+        let gap = (x.mins - y.maxs).max(y.mins - x.maxs).max(Vector::ZERO);
+        gap.length()
+    }
+
+    /// Pair `(a, b)`'s distance, metres; negative: they overlap by that depth.
+    pub fn distance(&self, (a, b): (usize, usize), poses: &Poses) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let mut best = f64::INFINITY;
+        for pa in &ba.parts {
+            let wa = poses.mounts[a] * pa.local;
+            for pb in &bb.parts {
+                let wb = poses.mounts[b] * pb.local;
+                let d = query::distance(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref())
+                    .expect("parry measures every pair of convex shapes and half-spaces")
+                    .distance;
+                let d = if d > 0.0 {
+                    d
+                } else {
+                    query::contact(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), 0.0)
+                        .ok()
+                        .flatten()
+                        .map_or(0.0, |c| c.dist.min(0.0))
+                };
+                best = best.min(d);
+            }
+        }
+        best
+    }
+
+    /// The two bodies of a pair by name.
+    pub fn pair_names(&self, (a, b): (usize, usize)) -> (&str, &str) {
+        (&self.bodies[a].name, &self.bodies[b].name)
+    }
+}
+
+/// Why a pair is not checked, if it is not.
+fn why_excluded(model: &RobotModel, a: &Body, b: &Body) -> Option<&'static str> {
+    if !a.mount.moves() && !b.mount.moves() {
+        return Some("both fixed");
+    }
+    if let (Some(i), Some(j)) = (a.mount.link(), b.mount.link()) {
+        if i.abs_diff(j) <= 1 {
+            return Some("adjacent links");
+        }
+    }
+    let floor_next = |x: &Body, y: &Body| x.mount == Mount::Floor && matches!(y.mount, Mount::Frame(0 | 1));
+    if floor_next(a, b) || floor_next(b, a) {
+        return Some("the base stands on the floor");
+    }
+    let names = [a.name.as_str(), b.name.as_str()];
+    if names.contains(&BLOCK) && names.contains(&"burr tip") {
+        return Some("the burr's tip zone cuts the block");
+    }
+    if model
+        .allowed_contacts
+        .iter()
+        .any(|[x, y]| (x == names[0] && y == names[1]) || (x == names[1] && y == names[0]))
+    {
+        return Some("allowed_contacts of the robot model");
+    }
+    None
+}
