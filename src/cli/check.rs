@@ -2,7 +2,10 @@
 //! violations (at the file's dt and after servo-rate interpolation), and, where the rows follow
 //! the default path layout, the error against the targets.
 
+use super::collision_args::CollisionArgs;
 use super::common::{load_model, task_values, TrajectoryArgs};
+use deburr::job::JobConfig;
+use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use deburr::kinematics::TaskMode;
@@ -17,6 +20,11 @@ pub struct CheckCmd {
     /// Task mode the errors are measured in.
     #[arg(long, value_parser = task_values(), default_value = "full")]
     task: TaskMode,
+    #[command(flatten)]
+    collision: CollisionArgs,
+    /// A job config whose `[cell]` (floor and obstacles) the collision check uses.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 impl CheckCmd {
@@ -33,9 +41,26 @@ impl CheckCmd {
             self.task,
             input.timing(),
         );
-        print!("{}", report.text());
+        let cell = JobConfig::load(self.config.as_deref())?.cell;
+        let clearance = self.collision.check(
+            &model,
+            input.robot.as_deref(),
+            &input.path(),
+            &cell,
+            &t.rows,
+            t.dt,
+        )?;
+        print!("{}{}", report.text(), clearance.text());
+        let mut failed = false;
         if let Some(violations) = report.violations() {
             eprintln!("error: {violations}");
+            failed = true;
+        }
+        if let Some(collides) = clearance.violations() {
+            eprintln!("error: {collides}");
+            failed = true;
+        }
+        if failed {
             return Ok(ExitCode::FAILURE);
         }
         Ok(ExitCode::SUCCESS)

@@ -1,6 +1,7 @@
 //! The command line: clap definitions, one file per subcommand. Only the binary uses it.
 
 mod check;
+mod collision_args;
 mod common;
 mod config;
 mod controller;

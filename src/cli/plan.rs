@@ -1,5 +1,6 @@
 //! `deburr plan`: solves the whole job offline, writes the .trj file and prints a summary.
 
+use super::collision_args::CollisionArgs;
 use super::common::PlanArgs;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -19,12 +20,15 @@ pub struct PlanCmd {
     /// Also write the summary as JSON.
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 impl PlanCmd {
     /// Runs the planner over the job.
     pub fn run(self) -> Result<ExitCode> {
         let (model, job) = self.plan.resolve()?;
+        let cfg = self.plan.resolve_config()?;
         let bar = ProgressBar::new(job.path.rows());
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed_precise} eta {eta}")
@@ -33,14 +37,28 @@ impl PlanCmd {
         let plan = offline::plan(&model, job, |row| bar.set_position(row))?;
         bar.finish_and_clear();
         plan.write(&self.out)?;
-        let report = plan.report(&model, &job, &self.out);
-        print!("{}", report.text());
+        let mut report = plan.report(&model, &job, &self.out);
+        let clearance = self.collision.check(
+            &model,
+            cfg.robot.as_deref(),
+            &job.path,
+            &cfg.cell,
+            &plan.rows,
+            plan.dt,
+        )?;
+        print!("{}{}", report.text(), clearance.text());
+        let collides = clearance.violations();
+        report.clearance = Some(clearance);
         if let Some(path) = &self.report {
             let json = serde_json::to_string_pretty(&report).expect("report serialises");
             std::fs::write(path, json + "\n")
                 .with_context(|| format!("cannot write report {}", path.display()))?;
         }
         plan.verdict(&report)?;
+        if let Some(collides) = collides {
+            eprintln!("error: {collides}; {} is written but must not be run", self.out.display());
+            return Ok(ExitCode::FAILURE);
+        }
         Ok(ExitCode::SUCCESS)
     }
 }

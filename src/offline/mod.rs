@@ -5,9 +5,14 @@
 //! together; nothing of the library imports them.
 
 pub(crate) mod check;
+pub(crate) mod collision;
 pub(crate) mod plan;
 pub(crate) mod reach_map;
 
 pub use check::{check_trajectory, CheckReport};
+pub use collision::{
+    block_solid, check_collisions, scene_for, ClearanceReport, DEFAULT_CLEARANCE_MM,
+    DEFAULT_COLLISION_CYCLE_MS,
+};
 pub use plan::{plan, Plan, PlanFault, PlanReport, PlanRequestError, MAX_PLAN_ROWS};
 pub use reach_map::{reach_map, GridAxis, ReachMap, ReachMapError, ReachPoint, MAX_GRID_POINTS};

@@ -214,6 +214,9 @@ pub struct PlanReport {
     pub solve_ns: LatencySummary,
     /// Everything the path check found.
     pub trajectory: TrajectoryStats,
+    /// The collision check (set by the caller that ran it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<crate::offline::ClearanceReport>,
 }
 
 /// What the plan report says of the free spin's closed turn.
@@ -354,6 +357,7 @@ impl Plan {
             configuration: self.configuration.clone(),
             solve_ns: self.solve.summary(),
             trajectory: stats,
+            clearance: None,
         }
     }
 

@@ -17,6 +17,7 @@
 //! assert_eq!(back, cfg);
 //! ```
 
+mod cell;
 mod parse;
 mod schema;
 #[cfg(test)]

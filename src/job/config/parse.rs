@@ -54,6 +54,7 @@ impl JobConfig {
                 return Err(missing("robot", robot));
             }
         }
+        super::cell::check_meshes(&cfg.cell, &origin)?;
         if let Some(iox) = &cfg.stream.iox_config {
             if !iox.is_file() {
                 return Err(missing("stream.iox_config", iox));
@@ -107,6 +108,7 @@ struct RawConfig {
     path: Option<RawPath>,
     stream: Option<RawStream>,
     robot_link: Option<RawRobotLink>,
+    cell: Option<Value>,
 }
 
 #[derive(Deserialize)]
@@ -217,6 +219,9 @@ impl Parser<'_> {
                 link.max_approach_deg =
                     Some(self.number("robot_link.max_approach_deg", v, "degrees")?);
             }
+        }
+        if let Some(c) = &raw.cell {
+            cfg.cell = super::cell::parse_cell(c, &self.origin, &self.folder)?;
         }
         // A refused value is placed at its line; one refused only through another key's value
         // (half_width left at its default, radius made smaller) has no line of its own.

@@ -19,7 +19,7 @@ pub const MIN_PERIOD_MS: f64 = 0.1;
 pub const MAX_PERIOD_MS: f64 = 10_000.0;
 
 /// The keys of the top level, in the order they are written.
-pub(super) const TOP_KEYS: [&str; 8] = [
+pub(super) const TOP_KEYS: [&str; 9] = [
     "robot",
     "dt",
     "task",
@@ -28,6 +28,7 @@ pub(super) const TOP_KEYS: [&str; 8] = [
     "path",
     "stream",
     "robot_link",
+    "cell",
 ];
 /// The keys of the `[path]` table.
 pub(super) const PATH_KEYS: [&str; 6] = [
@@ -72,6 +73,8 @@ pub struct JobConfig {
     pub stream: StreamConfig,
     /// The robot the controller streams to, if any.
     pub robot_link: RobotLinkConfig,
+    /// The cell's floor and obstacles (`[cell]`), for the collision check.
+    pub cell: crate::geometry::CellConfig,
 }
 
 /// The `[robot_link]` table: the FANUC robot the controller streams to over Stream Motion
@@ -234,6 +237,7 @@ impl Default for JobConfig {
             timing: job.timing,
             stream: StreamConfig::default(),
             robot_link: RobotLinkConfig::default(),
+            cell: Default::default(),
         }
     }
 }

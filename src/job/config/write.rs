@@ -94,7 +94,7 @@ approach_speed_pct = {approach_speed_pct}
 # Refuse to approach when a joint is farther than this from the job's first position,
 # degrees (0 or more). Left out: no limit.
 {max_approach_deg}
-"#,
+{cell}"#,
             robot = optional_path("robot", &self.robot, "robots/m16ib.toml"),
             dt = f(self.dt),
             tasks = task_lines(),
@@ -126,6 +126,7 @@ approach_speed_pct = {approach_speed_pct}
                 Some(d) => format!("max_approach_deg = {}", f(d)),
                 None => format!("# max_approach_deg = {}", f(5.0)),
             },
+            cell = super::cell::cell_toml(&self.cell),
         )
     }
 }

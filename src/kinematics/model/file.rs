@@ -321,7 +321,8 @@ pub(super) fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 /// What a model file holds, appended to parse errors so the user sees what would be accepted.
 const MODEL_LAYOUT: &str = "a model file has `name`, a [tool] table with \
     `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, a [controller] table \
-    (`sign`, `offset_deg`, `j2_j3_coupled`) and six [[joint]] tables (see \
+    (`sign`, `offset_deg`, `j2_j3_coupled`), six [[joint]] tables, optionally \
+    [[body]] tables and `allowed_contacts` before the first table (see \
     deploy/robots/m16ib.toml)";
 
 /// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
