@@ -4,12 +4,12 @@
 
 use super::collision_args::CollisionArgs;
 use super::common::{load_model, task_values, TrajectoryArgs};
-use deburr::job::JobConfig;
-use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
+use deburr::job::JobConfig;
 use deburr::kinematics::TaskMode;
 use deburr::offline;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Options of `deburr check`.
@@ -30,6 +30,7 @@ pub struct CheckCmd {
 impl CheckCmd {
     /// Checks the file; exit 1 on any violation.
     pub fn run(self) -> Result<ExitCode> {
+        self.collision.validate()?;
         let input = &self.input;
         let model = load_model(input.robot.as_deref())?;
         let t = input.read()?;

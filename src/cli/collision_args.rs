@@ -22,17 +22,8 @@ pub struct CollisionArgs {
 }
 
 impl CollisionArgs {
-    /// Checks `rows` of `model` (read from `model_file`, or built in) against the block of
-    /// `path` and the `cell`.
-    pub fn check(
-        &self,
-        model: &RobotModel,
-        model_file: Option<&Path>,
-        path: &BlockPath,
-        cell: &CellConfig,
-        rows: &[Joints],
-        dt: f64,
-    ) -> Result<ClearanceReport> {
+    /// Refuses a margin or a cycle the check cannot use, naming the flag.
+    pub fn validate(&self) -> Result<()> {
         if !(self.clearance_mm.is_finite() && self.clearance_mm >= 0.0) {
             anyhow::bail!(
                 "--clearance-mm {}: the clearance margin must be a finite number of millimetres, 0 or more (default {DEFAULT_CLEARANCE_MM})",
@@ -45,6 +36,21 @@ impl CollisionArgs {
                 self.collision_cycle_ms
             );
         }
+        Ok(())
+    }
+
+    /// Checks `rows` of `model` (read from `model_file`, or built in) against the block of
+    /// `path` and the `cell`.
+    pub fn check(
+        &self,
+        model: &RobotModel,
+        model_file: Option<&Path>,
+        path: &BlockPath,
+        cell: &CellConfig,
+        rows: &[Joints],
+        dt: f64,
+    ) -> Result<ClearanceReport> {
+        self.validate()?;
         let scene = offline::scene_for(model, model_file, path, cell)
             .context("cannot build the collision bodies")?;
         Ok(offline::check_collisions(

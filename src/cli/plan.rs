@@ -27,6 +27,7 @@ pub struct PlanCmd {
 impl PlanCmd {
     /// Runs the planner over the job.
     pub fn run(self) -> Result<ExitCode> {
+        self.collision.validate()?;
         let (model, job) = self.plan.resolve()?;
         let cfg = self.plan.resolve_config()?;
         let bar = ProgressBar::new(job.path.rows());
@@ -56,7 +57,10 @@ impl PlanCmd {
         }
         plan.verdict(&report)?;
         if let Some(collides) = collides {
-            eprintln!("error: {collides}; {} is written but must not be run", self.out.display());
+            eprintln!(
+                "error: {collides}; {} is written but must not be run",
+                self.out.display()
+            );
             return Ok(ExitCode::FAILURE);
         }
         Ok(ExitCode::SUCCESS)

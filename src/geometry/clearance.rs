@@ -1,10 +1,21 @@
 //! The smallest clearance of every checked pair over a motion, and the first state where a
-//! pair comes closer than the margin: a pair's exact distance is computed only when its bounding
-//! boxes' gap (a lower bound) is below the margin or below that pair's smallest so far, so a
-//! state costs the broad phase plus the few pairs that matter. Allocation-free per state.
+//! pair comes closer than the margin. A pair's exact distance is computed only when a lower
+//! bound of it could be under the margin or under that pair's smallest so far: first the bound
+//! of conservative advancement (its last exact distance less how far any point of either body
+//! can have moved since: each body's mount displacement plus its turn times its reach), then its
+//! bounding boxes' gap. No state that could collide is skipped, and none that could lower a
+//! pair's smallest clearance by more than 0.1 mm + 2 % of it ([`MIN_TOLERANCE_M`],
+//! [`MIN_TOLERANCE_FRACTION`]), at the cost of a few exact distances a state. Allocation-free per state.
 
 use super::scene::{Poses, Scene};
 use serde::Serialize;
+
+/// How far a reported smallest clearance may lie above the true one: 0.1 mm plus this fraction
+/// of it (2 %: 2 mm of a clearance of 100 mm). A state is skipped when it cannot lower a pair's
+/// smallest clearance by more than that.
+pub const MIN_TOLERANCE_M: f64 = 1e-4;
+/// The part of the tolerance proportional to the clearance.
+pub const MIN_TOLERANCE_FRACTION: f64 = 0.02;
 
 /// Where in a motion a state lies: the row before it and the plan time.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -63,6 +74,12 @@ pub struct ClearanceTracker {
     margin: f64,
     min: Vec<(f64, Place)>,
     first: Vec<Option<(f64, Place)>>,
+    /// Per pair: its last exact distance and how far its bodies can have closed in since.
+    last: Vec<(f64, f64)>,
+    /// The mounts' poses of the previous state (meaningless before the first).
+    previous: Vec<parry3d_f64::math::Pose>,
+    /// Per body: how far its points can have moved since the previous state.
+    moved: Vec<f64>,
     /// States observed.
     pub states: u64,
     /// Exact distances computed (the rest were settled by their bounding boxes).
@@ -72,11 +89,17 @@ pub struct ClearanceTracker {
 impl ClearanceTracker {
     /// A tracker for `scene`'s pairs; a distance below `margin` metres is a collision.
     pub fn new(scene: &Scene, margin: f64) -> ClearanceTracker {
-        let start = Place { row: 0, time_s: 0.0 };
+        let start = Place {
+            row: 0,
+            time_s: 0.0,
+        };
         ClearanceTracker {
             margin,
             min: vec![(f64::INFINITY, start); scene.pairs.len()],
             first: vec![None; scene.pairs.len()],
+            last: vec![(f64::NEG_INFINITY, 0.0); scene.pairs.len()],
+            previous: vec![parry3d_f64::math::Pose::identity(); scene.bodies.len()],
+            moved: vec![f64::INFINITY; scene.bodies.len()],
             states: 0,
             exact: 0,
         }
@@ -85,13 +108,40 @@ impl ClearanceTracker {
     /// Takes one state (`poses` set by [`Scene::pose`]). Allocation-free.
     pub fn observe(&mut self, scene: &Scene, poses: &Poses, at: Place) {
         self.states += 1;
+        let first = self.states == 1;
+        for ((moved, (now, before)), body) in self
+            .moved
+            .iter_mut()
+            .zip(poses.mounts.iter().zip(self.previous.iter_mut()))
+            .zip(&scene.bodies)
+        {
+            if !first {
+                let dot = now.rotation.dot(before.rotation).abs().min(1.0);
+                let turn = 2.0 * dot.acos();
+                *moved = (now.translation - before.translation).length() + turn * body.reach;
+            }
+            *before = *now;
+        }
         for (k, &pair) in scene.pairs.iter().enumerate() {
-            let bound = scene.lower_bound(pair, poses);
-            if bound >= self.min[k].0 && bound >= self.margin {
+            let (last, closed) = &mut self.last[k];
+            *closed += self.moved[pair.0] + self.moved[pair.1];
+            // Skipped only if the bound shows the state can neither collide nor lower the pair's
+            // smallest clearance by more than the reporting tolerance.
+            let min = self.min[k].0;
+            let floor = if min.is_finite() {
+                (min - MIN_TOLERANCE_M - MIN_TOLERANCE_FRACTION * min.abs()).max(self.margin)
+            } else {
+                f64::INFINITY
+            };
+            if *last - *closed >= floor {
+                continue;
+            }
+            if scene.lower_bound(pair, poses) >= floor {
                 continue;
             }
             self.exact += 1;
             let d = scene.distance(pair, poses);
+            self.last[k] = (d, 0.0);
             if d < self.min[k].0 {
                 self.min[k] = (d, at);
             }

@@ -11,9 +11,9 @@ mod stl;
 #[cfg(test)]
 mod tests;
 
-pub use clearance::{ClearanceTracker, Collision, PairClearance, Place};
-pub use scene::{Body, Mount, Poses, Scene, BLOCK, FLOOR};
-pub use solids::{
-    pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part,
+pub use clearance::{
+    ClearanceTracker, Collision, PairClearance, Place, MIN_TOLERANCE_FRACTION, MIN_TOLERANCE_M,
 };
+pub use scene::{Body, Mount, Poses, Scene, BLOCK, FLOOR};
+pub use solids::{pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part};
 pub use stl::{parse_stl, read_stl_file, MeshError};

@@ -53,6 +53,9 @@ pub struct Body {
     pub parts: Vec<Part>,
     /// Its parts' bounding box in its mount's frame.
     local_aabb: Aabb,
+    /// The farthest any of its points lies from its mount's origin, metres (a turn of angle
+    /// `a` moves none of them farther than `a` times this).
+    pub reach: f64,
 }
 
 /// The cell's bodies and the pairs checked, ready for one state after another.
@@ -97,15 +100,26 @@ impl Scene {
             for p in &parts {
                 aabb.merge(&p.shape.compute_aabb(&p.local));
             }
+            let reach = if mount == Mount::Floor {
+                0.0
+            } else {
+                let far = aabb.mins.abs().max(aabb.maxs.abs());
+                far.length()
+            };
             bodies.push(Body {
                 name,
                 mount,
                 parts,
                 local_aabb: aabb,
+                reach,
             });
         };
         for (i, b) in model.bodies.iter().enumerate() {
-            push(b.name.clone(), Mount::Frame(b.frame), body_parts(model, i, model_folder)?);
+            push(
+                b.name.clone(),
+                Mount::Frame(b.frame),
+                body_parts(model, i, model_folder)?,
+            );
         }
         for (name, part) in tool_parts(&model.tool_solids) {
             push(name.to_string(), Mount::Tool, vec![part]);
@@ -121,7 +135,11 @@ impl Scene {
         );
         for (i, o) in cell.obstacles.iter().enumerate() {
             let key = format!("cell.obstacle[{}]", i + 1);
-            push(format!("obstacle {:?}", o.name), Mount::Cell, vec![obstacle_part(o, &key)?]);
+            push(
+                format!("obstacle {:?}", o.name),
+                Mount::Cell,
+                vec![obstacle_part(o, &key)?],
+            );
         }
         let mut pairs = Vec::new();
         let mut excluded = Vec::new();
@@ -166,8 +184,16 @@ impl Scene {
     pub fn lower_bound(&self, (a, b): (usize, usize), poses: &Poses) -> f64 {
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
         if ba.mount == Mount::Floor || bb.mount == Mount::Floor {
-            let (other, pose) = if ba.mount == Mount::Floor { (bb, &poses.mounts[b]) } else { (ba, &poses.mounts[a]) };
-            let floor_z = if ba.mount == Mount::Floor { ba.parts[0].local.translation.z } else { bb.parts[0].local.translation.z };
+            let (other, pose) = if ba.mount == Mount::Floor {
+                (bb, &poses.mounts[b])
+            } else {
+                (ba, &poses.mounts[a])
+            };
+            let floor_z = if ba.mount == Mount::Floor {
+                ba.parts[0].local.translation.z
+            } else {
+                bb.parts[0].local.translation.z
+            };
             return other.local_aabb.transform_by(pose).mins.z - floor_z;
         }
         let x = ba.local_aabb.transform_by(&poses.mounts[a]);
@@ -201,6 +227,42 @@ impl Scene {
         best
     }
 
+    /// Whether pair `(a, b)` is closer than `margin` (GJK stopped as soon as it proves a gap of
+    /// at least `margin`: cheaper than the distance).
+    pub fn within(&self, (a, b): (usize, usize), poses: &Poses, margin: f64) -> bool {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        ba.parts.iter().any(|pa| {
+            let wa = poses.mounts[a] * pa.local;
+            bb.parts.iter().any(|pb| {
+                let wb = poses.mounts[b] * pb.local;
+                !matches!(
+                    query::closest_points(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), margin),
+                    Ok(query::ClosestPoints::Disjoint)
+                )
+            })
+        })
+    }
+
+    /// Calls `each(pair, distance)` for every checked pair closer than `margin` in the state
+    /// `poses`: the bounding boxes first (the broad phase), the exact distance only for the pairs
+    /// whose boxes are closer than the margin. Allocation-free.
+    pub fn pairs_within(
+        &self,
+        poses: &Poses,
+        margin: f64,
+        mut each: impl FnMut((usize, usize), f64),
+    ) {
+        for &pair in &self.pairs {
+            if self.lower_bound(pair, poses) >= margin || !self.within(pair, poses, margin) {
+                continue;
+            }
+            let d = self.distance(pair, poses);
+            if d < margin {
+                each(pair, d);
+            }
+        }
+    }
+
     /// The two bodies of a pair by name.
     pub fn pair_names(&self, (a, b): (usize, usize)) -> (&str, &str) {
         (&self.bodies[a].name, &self.bodies[b].name)
@@ -217,7 +279,8 @@ fn why_excluded(model: &RobotModel, a: &Body, b: &Body) -> Option<&'static str> 
             return Some("adjacent links");
         }
     }
-    let floor_next = |x: &Body, y: &Body| x.mount == Mount::Floor && matches!(y.mount, Mount::Frame(0 | 1));
+    let floor_next =
+        |x: &Body, y: &Body| x.mount == Mount::Floor && matches!(y.mount, Mount::Frame(0 | 1));
     if floor_next(a, b) || floor_next(b, a) {
         return Some("the base stands on the floor");
     }

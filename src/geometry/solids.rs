@@ -129,7 +129,10 @@ pub fn rpy_deg_rotation(rpy_deg: [f64; 3]) -> Rotation {
 }
 
 fn hull(points: &[[f64; 3]], key: &str, file: &str) -> Result<SharedShape, GeometryError> {
-    let pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1], p[2])).collect();
+    let pts: Vec<Vector> = points
+        .iter()
+        .map(|p| Vector::new(p[0], p[1], p[2]))
+        .collect();
     ConvexPolyhedron::from_convex_hull(&pts)
         .map(SharedShape::new)
         .ok_or_else(|| GeometryError::FlatHull {
@@ -138,20 +141,27 @@ fn hull(points: &[[f64; 3]], key: &str, file: &str) -> Result<SharedShape, Geome
         })
 }
 
-/// The block's cap on its box as one convex hull: the cap sampled on a 17 x 17 grid over the
-/// square (the hull's chords lie at most 0.12 mm inside the sphere for the default block) and
-/// the box's four bottom corners.
+/// The block's cap on its box as one convex hull holding it: the cap sampled on a 9 x 9 grid
+/// over the square, each sample pushed out along the sphere's normal by the sagitta of the
+/// grid's diagonal (`(sqrt 2 spacing)^2 / 8r`, 0.98 mm for the default block) so that the hull's
+/// flat facets lie outside the sphere (a clearance to the cap reads at most that much low, never
+/// high), and the box's four bottom corners.
 pub fn block_part(block: &BlockSolid) -> Part {
-    const N: usize = 17;
+    const N: usize = 9;
     let [cx, cy, cz] = block.centre;
     let h = block.half_width;
+    let spacing = 2.0 * h / (N - 1) as f64;
+    let out = 2.0 * spacing * spacing / (8.0 * block.radius);
+    let scale = (block.radius + out) / block.radius;
     let mut pts = Vec::with_capacity(N * N + 4);
     for i in 0..N {
         for j in 0..N {
-            let dx = -h + 2.0 * h * i as f64 / (N - 1) as f64;
-            let dy = -h + 2.0 * h * j as f64 / (N - 1) as f64;
-            let dz = (block.radius * block.radius - dx * dx - dy * dy).max(0.0).sqrt();
-            pts.push([cx + dx, cy + dy, cz + dz]);
+            let dx = -h + spacing * i as f64;
+            let dy = -h + spacing * j as f64;
+            let dz = (block.radius * block.radius - dx * dx - dy * dy)
+                .max(0.0)
+                .sqrt();
+            pts.push([cx + dx * scale, cy + dy * scale, cz + dz * scale]);
         }
     }
     for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
@@ -175,7 +185,8 @@ pub fn obstacle_part(o: &Obstacle, key: &str) -> Result<Part, GeometryError> {
         ))),
         ObstacleShape::Cylinder { radius_m, length_m } => {
             // parry's cylinder stands along its y: turned onto the obstacle's z.
-            local = local * Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));
+            local =
+                local * Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));
             SharedShape::new(Cylinder::new(length_m / 2.0, *radius_m))
         }
         ObstacleShape::Sphere { radius_m } => SharedShape::new(Ball::new(*radius_m)),
@@ -204,10 +215,17 @@ pub fn tool_parts(t: &ToolSolids) -> [(&'static str, Part); 3] {
     let shank = (t.burr_length - t.burr_tip_zone).max(1e-6);
     [
         ("burr tip", cylinder(0.0, t.burr_tip_zone, t.burr_radius)),
-        ("burr", cylinder(t.burr_tip_zone, t.burr_tip_zone + shank, t.burr_radius)),
+        (
+            "burr",
+            cylinder(t.burr_tip_zone, t.burr_tip_zone + shank, t.burr_radius),
+        ),
         (
             "spindle",
-            cylinder(t.burr_length, t.burr_length + t.spindle_length, t.spindle_radius),
+            cylinder(
+                t.burr_length,
+                t.burr_length + t.spindle_length,
+                t.spindle_radius,
+            ),
         ),
     ]
 }
@@ -215,13 +233,34 @@ pub fn tool_parts(t: &ToolSolids) -> [(&'static str, Part); 3] {
 /// The M-16iB/20's meshes built in (deploy/robots/m16ib20/, BSD, ROS-Industrial), for a model
 /// read without a folder (a built-in model naming them).
 const EMBEDDED: [(&str, &[u8]); 7] = [
-    ("m16ib20/collision/base_link.stl", include_bytes!("../../deploy/robots/m16ib20/collision/base_link.stl")),
-    ("m16ib20/collision/link_1.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_1.stl")),
-    ("m16ib20/collision/link_2.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_2.stl")),
-    ("m16ib20/collision/link_3.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_3.stl")),
-    ("m16ib20/collision/link_4.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_4.stl")),
-    ("m16ib20/collision/link_5.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_5.stl")),
-    ("m16ib20/collision/link_6.stl", include_bytes!("../../deploy/robots/m16ib20/collision/link_6.stl")),
+    (
+        "m16ib20/collision/base_link.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/base_link.stl"),
+    ),
+    (
+        "m16ib20/collision/link_1.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_1.stl"),
+    ),
+    (
+        "m16ib20/collision/link_2.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_2.stl"),
+    ),
+    (
+        "m16ib20/collision/link_3.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_3.stl"),
+    ),
+    (
+        "m16ib20/collision/link_4.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_4.stl"),
+    ),
+    (
+        "m16ib20/collision/link_5.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_5.stl"),
+    ),
+    (
+        "m16ib20/collision/link_6.stl",
+        include_bytes!("../../deploy/robots/m16ib20/collision/link_6.stl"),
+    ),
 ];
 
 /// The parts of model body `index` in its DH frame; meshes are read from `folder` (the model

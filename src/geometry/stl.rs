@@ -32,7 +32,8 @@ pub fn parse_stl(bytes: &[u8], file: &str) -> Result<Vec<[f64; 3]>, MeshError> {
         message: format!("{m}; {ACCEPTED}"),
     };
     let points = if bytes.len() >= 84
-        && bytes.len() == 84 + 50 * u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize
+        && bytes.len()
+            == 84 + 50 * u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize
     {
         let n = (bytes.len() - 84) / 50;
         let mut points = Vec::with_capacity(3 * n);
@@ -102,7 +103,10 @@ mod tests {
     #[test]
     fn garbage_is_refused_naming_the_file() {
         let e = parse_stl(b"hello world", "x.stl").unwrap_err();
-        assert!(e.to_string().contains("x.stl") && e.to_string().contains("binary STL"), "{e}");
+        assert!(
+            e.to_string().contains("x.stl") && e.to_string().contains("binary STL"),
+            "{e}"
+        );
         let e = parse_stl(b"solid x\nvertex 1 2\nendsolid", "y.stl").unwrap_err();
         assert!(e.to_string().contains("line 2"), "{e}");
     }

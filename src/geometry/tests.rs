@@ -34,11 +34,10 @@ fn urdf_links(q: &[f64; 6]) -> [Matrix4<f64>; 7] {
     ];
     let mut out = [Matrix4::identity(); 7];
     for (i, (origin, axis)) in joints.iter().enumerate() {
-        let rot = Rotation3::from_axis_angle(
-            &nalgebra::Unit::new_normalize(Vector3::from(*axis)),
-            q[i],
-        );
-        out[i + 1] = out[i] * homogeneous(Matrix3::identity(), Vector3::from(*origin))
+        let rot =
+            Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(Vector3::from(*axis)), q[i]);
+        out[i + 1] = out[i]
+            * homogeneous(Matrix3::identity(), Vector3::from(*origin))
             * homogeneous(*rot.matrix(), Vector3::zeros());
     }
     out
@@ -71,10 +70,18 @@ fn the_m16ib20_meshes_ride_on_the_urdf_link_frames() {
             else {
                 panic!("the M-16iB/20's bodies are meshes");
             };
-            let link: usize = body.name.strip_prefix("link_").map_or(0, |n| n.parse().unwrap());
-            assert_eq!(body.frame, link, "{} rides on its own joint's frame", body.name);
+            let link: usize = body
+                .name
+                .strip_prefix("link_")
+                .map_or(0, |n| n.parse().unwrap());
+            assert_eq!(
+                body.frame, link,
+                "{} rides on its own joint's frame",
+                body.name
+            );
             let dh = &f.joint_frames[body.frame];
-            let posed = homogeneous(dh.rotation, dh.position) * homogeneous(*rotation, *translation);
+            let posed =
+                homogeneous(dh.rotation, dh.position) * homogeneous(*rotation, *translation);
             worst = worst.max((posed - urdf[link]).abs().max());
         }
     }
@@ -125,11 +132,17 @@ fn a_sphere_and_the_block_measure_their_closed_form_distance() {
     };
     let scene = scene_with(cell);
     let poses = scene.poses();
-    let ball = scene.bodies.iter().position(|b| b.name == "obstacle \"ball\"").unwrap();
+    let ball = scene
+        .bodies
+        .iter()
+        .position(|b| b.name == "obstacle \"ball\"")
+        .unwrap();
     let block = scene.bodies.iter().position(|b| b.name == BLOCK).unwrap();
-    // Both fixed: not a checked pair, but the distance is measurable.
+    // Both fixed: not a checked pair, but the distance is measurable. The block's hull holds
+    // the cap, at most the grid's sagitta (0.98 mm) outside it.
     let d = scene.distance((block, ball), &poses);
-    assert!((d - 0.10).abs() < 1e-9, "{d}");
+    let sagitta = 2.0 * (0.25f64 / 8.0).powi(2) / (8.0 * 0.25);
+    assert!(d <= 0.10 && d >= 0.10 - sagitta - 1e-9, "{d}");
 }
 
 #[test]
@@ -144,7 +157,11 @@ fn the_lower_bound_never_exceeds_the_distance() {
         for &pair in &scene.pairs {
             let bound = scene.lower_bound(pair, &poses);
             let d = scene.distance(pair, &poses);
-            assert!(bound <= d.max(0.0) + 1e-9, "{:?}: bound {bound} > distance {d}", scene.pair_names(pair));
+            assert!(
+                bound <= d.max(0.0) + 1e-9,
+                "{:?}: bound {bound} > distance {d}",
+                scene.pair_names(pair)
+            );
         }
     }
 }

@@ -4,8 +4,8 @@
 //! reported, and the plan refused where a pair comes closer than the clearance margin.
 
 use crate::geometry::{
-    BlockSolid, CellConfig, ClearanceTracker, Collision, GeometryError, PairClearance, Place,
-    Mount, Scene, BLOCK,
+    BlockSolid, CellConfig, ClearanceTracker, Collision, GeometryError, Mount, PairClearance,
+    Place, Scene, BLOCK,
 };
 use crate::job::BlockPath;
 use crate::kinematics::{Joints, RobotModel};
@@ -62,12 +62,25 @@ pub fn scene_for(
 }
 
 /// Checks `rows` (setpoints `dt` apart): every row, and the interpolant every `cycle` seconds.
-pub fn check_collisions(scene: &Scene, rows: &[Joints], dt: f64, cycle: f64, clearance_m: f64) -> ClearanceReport {
+pub fn check_collisions(
+    scene: &Scene,
+    rows: &[Joints],
+    dt: f64,
+    cycle: f64,
+    clearance_m: f64,
+) -> ClearanceReport {
     let mut tracker = ClearanceTracker::new(scene, clearance_m);
     let mut poses = scene.poses();
     for (row, q) in rows.iter().enumerate() {
         scene.pose(q, &mut poses);
-        tracker.observe(scene, &poses, Place { row, time_s: row as f64 * dt });
+        tracker.observe(
+            scene,
+            &poses,
+            Place {
+                row,
+                time_s: row as f64 * dt,
+            },
+        );
     }
     for_each_servo_sample(rows, dt, cycle, |t, sample| {
         scene.pose(&sample.position, &mut poses);
@@ -135,7 +148,10 @@ impl ClearanceReport {
                 } else {
                     "spindle, burr above its tip zone"
                 };
-                out.push_str(&format!("  {what}{:.1} mm at the least ({whose})\n", d * 1e3));
+                out.push_str(&format!(
+                    "  {what}{:.1} mm at the least ({whose})\n",
+                    d * 1e3
+                ));
             }
         }
         for p in sorted.iter().take(6) {

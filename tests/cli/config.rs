@@ -292,7 +292,9 @@ fn a_robot_flag_overrides_the_config_and_is_taken_from_the_working_directory() {
     let cfg = write(
         dir.path(),
         "cfg/job.toml",
-        "dt = 2.0\n[path]\npoints_per_edge = 2\nturns = 1\n",
+        // Not coarser: at 2 points an edge the motion between the corners takes the burr
+        // under the collision check's 5 mm margin from the block (issue 24).
+        "dt = 0.4\n[path]\npoints_per_edge = 10\nturns = 1\n",
     );
     let out = ok(deburr()
         .current_dir(dir.path())

@@ -9,6 +9,7 @@ mod common;
 mod architecture;
 mod bad_input;
 mod bad_input_job;
+mod collision_cli;
 mod config;
 mod deploy;
 mod docs;

@@ -18,7 +18,11 @@ const OBSTACLE_KEYS: [&str; 8] = [
 const SHAPES: &str = "\"box\" (size_m = [x, y, z], full lengths), \"cylinder\" (radius_m and length_m, along its z), \"sphere\" (radius_m), \"mesh\" (file = \"FILE.stl\", binary or ASCII STL in metres)";
 
 /// Parses the `[cell]` table's value; `origin` names the file, `folder` resolves mesh files.
-pub(super) fn parse_cell(value: &Value, origin: &str, folder: &Path) -> Result<CellConfig, ConfigError> {
+pub(super) fn parse_cell(
+    value: &Value,
+    origin: &str,
+    folder: &Path,
+) -> Result<CellConfig, ConfigError> {
     let err = |key: String, message: String| ConfigError {
         origin: origin.to_string(),
         line: None,
@@ -27,7 +31,13 @@ pub(super) fn parse_cell(value: &Value, origin: &str, folder: &Path) -> Result<C
         message,
     };
     let Value::Table(table) = value else {
-        return Err(err("cell".into(), format!("cell: expected the [cell] table, found {}", value.type_str())));
+        return Err(err(
+            "cell".into(),
+            format!(
+                "cell: expected the [cell] table, found {}",
+                value.type_str()
+            ),
+        ));
     };
     let mut cell = CellConfig::default();
     for (key, v) in table {
@@ -39,7 +49,10 @@ pub(super) fn parse_cell(value: &Value, origin: &str, folder: &Path) -> Result<C
             }
             "obstacle" => {
                 let Value::Array(items) = v else {
-                    return Err(err("cell.obstacle".into(), "cell.obstacle: expected [[cell.obstacle]] tables".into()));
+                    return Err(err(
+                        "cell.obstacle".into(),
+                        "cell.obstacle: expected [[cell.obstacle]] tables".into(),
+                    ));
                 };
                 for (i, item) in items.iter().enumerate() {
                     cell.obstacles.push(obstacle(item, i + 1, &err, folder)?);
@@ -48,7 +61,10 @@ pub(super) fn parse_cell(value: &Value, origin: &str, folder: &Path) -> Result<C
             other => {
                 return Err(err(
                     format!("cell.{other}"),
-                    format!("unknown key cell.{other}; accepted in [cell]: {}", CELL_KEYS.join(", ")),
+                    format!(
+                        "unknown key cell.{other}; accepted in [cell]: {}",
+                        CELL_KEYS.join(", ")
+                    ),
                 ))
             }
         }
@@ -78,37 +94,76 @@ fn obstacle(
         if !OBSTACLE_KEYS.contains(&key.as_str()) {
             return Err(err(
                 format!("{place}.{key}"),
-                format!("unknown key {place}.{key}; accepted in [[cell.obstacle]]: {}", OBSTACLE_KEYS.join(", ")),
+                format!(
+                    "unknown key {place}.{key}; accepted in [[cell.obstacle]]: {}",
+                    OBSTACLE_KEYS.join(", ")
+                ),
             ));
         }
     }
     let key = |k: &str| format!("{place}.{k}");
     let name = match t.get("name") {
         Some(Value::String(s)) if !s.is_empty() => s.clone(),
-        _ => return Err(err(key("name"), format!("{}: every obstacle needs a name, a non-empty string", key("name")))),
+        _ => {
+            return Err(err(
+                key("name"),
+                format!(
+                    "{}: every obstacle needs a name, a non-empty string",
+                    key("name")
+                ),
+            ))
+        }
     };
     let place = format!("{place} ({name:?})");
     let key = |k: &str| format!("{place}.{k}");
     let vec3 = |k: &str, required: bool| -> Result<Option<[f64; 3]>, ConfigError> {
         match t.get(k) {
-            None if required => Err(err(key(k), format!("{}: missing; expected three numbers [x, y, z] in metres (the base frame)", key(k)))),
+            None if required => Err(err(
+                key(k),
+                format!(
+                    "{}: missing; expected three numbers [x, y, z] in metres (the base frame)",
+                    key(k)
+                ),
+            )),
             None => Ok(None),
             Some(Value::Array(a)) if a.len() == 3 => {
-                let v: Vec<f64> = a.iter().filter_map(number).filter(|x| x.is_finite()).collect();
+                let v: Vec<f64> = a
+                    .iter()
+                    .filter_map(number)
+                    .filter(|x| x.is_finite())
+                    .collect();
                 if v.len() == 3 {
                     Ok(Some([v[0], v[1], v[2]]))
                 } else {
-                    Err(err(key(k), format!("{} = {}: expected three finite numbers", key(k), t[k])))
+                    Err(err(
+                        key(k),
+                        format!("{} = {}: expected three finite numbers", key(k), t[k]),
+                    ))
                 }
             }
-            Some(v) => Err(err(key(k), format!("{} = {v}: expected three numbers [x, y, z]", key(k)))),
+            Some(v) => Err(err(
+                key(k),
+                format!("{} = {v}: expected three numbers [x, y, z]", key(k)),
+            )),
         }
     };
     let length = |k: &str| -> Result<f64, ConfigError> {
         match t.get(k).and_then(number) {
             Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-            Some(x) => Err(err(key(k), format!("{} = {x}: a size must be a finite number of metres above 0", key(k)))),
-            None => Err(err(key(k), format!("{}: missing or not a number; expected a length in metres above 0", key(k)))),
+            Some(x) => Err(err(
+                key(k),
+                format!(
+                    "{} = {x}: a size must be a finite number of metres above 0",
+                    key(k)
+                ),
+            )),
+            None => Err(err(
+                key(k),
+                format!(
+                    "{}: missing or not a number; expected a length in metres above 0",
+                    key(k)
+                ),
+            )),
         }
     };
     let shape_name = match t.get("shape") {
@@ -119,7 +174,13 @@ fn obstacle(
         "box" => {
             let size = vec3("size_m", true)?.expect("required");
             if let Some(x) = size.iter().find(|x| **x <= 0.0) {
-                return Err(err(key("size_m"), format!("{} has {x}: every full length must be above 0 metres", key("size_m"))));
+                return Err(err(
+                    key("size_m"),
+                    format!(
+                        "{} has {x}: every full length must be above 0 metres",
+                        key("size_m")
+                    ),
+                ));
             }
             (ObstacleShape::Box { size_m: size }, &["size_m"])
         }
@@ -130,7 +191,12 @@ fn obstacle(
             },
             &["radius_m", "length_m"],
         ),
-        "sphere" => (ObstacleShape::Sphere { radius_m: length("radius_m")? }, &["radius_m"]),
+        "sphere" => (
+            ObstacleShape::Sphere {
+                radius_m: length("radius_m")?,
+            },
+            &["radius_m"],
+        ),
         "mesh" => {
             let file = match t.get("file") {
                 Some(Value::String(s)) if !s.is_empty() => folder.join(s),
@@ -139,12 +205,21 @@ fn obstacle(
             (ObstacleShape::Mesh { file }, &["file"])
         }
         other => {
-            return Err(err(key("shape"), format!("{} = {other:?}: accepted shapes: {SHAPES}", key("shape"))));
+            return Err(err(
+                key("shape"),
+                format!("{} = {other:?}: accepted shapes: {SHAPES}", key("shape")),
+            ));
         }
     };
     for k in ["size_m", "radius_m", "length_m", "file"] {
         if t.contains_key(k) && !keys.contains(&k) {
-            return Err(err(key(k), format!("{}: a {shape_name} takes no {k}; accepted shapes: {SHAPES}", key(k))));
+            return Err(err(
+                key(k),
+                format!(
+                    "{}: a {shape_name} takes no {k}; accepted shapes: {SHAPES}",
+                    key(k)
+                ),
+            ));
         }
     }
     Ok(Obstacle {
@@ -177,7 +252,14 @@ pub(super) fn cell_toml(cell: &CellConfig) -> String {
     if *cell == CellConfig::default() {
         return String::new();
     }
-    let v3 = |x: [f64; 3]| format!("[{}, {}, {}]", Value::Float(x[0]), Value::Float(x[1]), Value::Float(x[2]));
+    let v3 = |x: [f64; 3]| {
+        format!(
+            "[{}, {}, {}]",
+            Value::Float(x[0]),
+            Value::Float(x[1]),
+            Value::Float(x[2])
+        )
+    };
     let mut out = format!("\n[cell]\nfloor_z_m = {}\n", Value::Float(cell.floor_z_m));
     for o in &cell.obstacles {
         out.push_str(&format!(
@@ -193,8 +275,14 @@ pub(super) fn cell_toml(cell: &CellConfig) -> String {
                 Value::Float(*radius_m),
                 Value::Float(*length_m)
             ),
-            ObstacleShape::Sphere { radius_m } => format!("shape = \"sphere\"\nradius_m = {}\n", Value::Float(*radius_m)),
-            ObstacleShape::Mesh { file } => format!("shape = \"mesh\"\nfile = {}\n", Value::String(file.display().to_string())),
+            ObstacleShape::Sphere { radius_m } => format!(
+                "shape = \"sphere\"\nradius_m = {}\n",
+                Value::Float(*radius_m)
+            ),
+            ObstacleShape::Mesh { file } => format!(
+                "shape = \"mesh\"\nfile = {}\n",
+                Value::String(file.display().to_string())
+            ),
         });
     }
     out

@@ -51,6 +51,34 @@ fn every_value_round_trips_through_the_commented_text() {
             approach_speed_pct: 25.0,
             max_approach_deg: Some(2.5),
         },
+        cell: crate::geometry::CellConfig {
+            floor_z_m: -0.25,
+            obstacles: vec![
+                crate::geometry::Obstacle {
+                    name: "post".into(),
+                    shape: crate::geometry::ObstacleShape::Cylinder {
+                        radius_m: 0.05,
+                        length_m: 1.5,
+                    },
+                    centre_m: [1.0, 0.5, 0.75],
+                    rpy_deg: [0.0, 0.0, 30.0],
+                },
+                crate::geometry::Obstacle {
+                    name: "beam".into(),
+                    shape: crate::geometry::ObstacleShape::Box {
+                        size_m: [2.0, 0.1, 0.1],
+                    },
+                    centre_m: [0.0, 0.0, 2.5],
+                    rpy_deg: [0.0; 3],
+                },
+                crate::geometry::Obstacle {
+                    name: "ball".into(),
+                    shape: crate::geometry::ObstacleShape::Sphere { radius_m: 0.2 },
+                    centre_m: [-1.0, 0.0, 0.5],
+                    rpy_deg: [0.0; 3],
+                },
+            ],
+        },
     };
     let text = cfg.to_commented_toml();
     assert_eq!(parse(&text).unwrap(), cfg, "{text}");

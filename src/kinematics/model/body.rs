@@ -131,9 +131,17 @@ pub(super) fn parse_bodies(
 ) -> Result<Vec<BodySpec>, ModelError> {
     let mut bodies = Vec::with_capacity(files.len());
     for (i, b) in files.iter().enumerate() {
-        let at = |m: String| err(format!("[[body]] {} ({:?}): {m}; a body has {BODY_KEYS}", i + 1, b.name));
+        let at = |m: String| {
+            err(format!(
+                "[[body]] {} ({:?}): {m}; a body has {BODY_KEYS}",
+                i + 1,
+                b.name
+            ))
+        };
         if b.name.is_empty() || bodies.iter().any(|o: &BodySpec| o.name == b.name) {
-            return Err(at("name must be non-empty and unique among the bodies".into()));
+            return Err(at(
+                "name must be non-empty and unique among the bodies".into()
+            ));
         }
         if !(0..=JOINTS as i64).contains(&b.frame) {
             return Err(at(format!("frame = {} is not a DH frame", b.frame)));
