@@ -80,10 +80,14 @@ pub struct ClearanceTracker {
     previous: Vec<parry3d_f64::math::Pose>,
     /// Per body: how far its points can have moved since the previous state.
     moved: Vec<f64>,
+    /// Per pair: the last separation axis GJK found (its next start).
+    axes: Vec<parry3d_f64::math::Vector>,
+    simplex: parry3d_f64::query::gjk::VoronoiSimplex,
     /// States observed.
     pub states: u64,
-    /// Exact distances computed (the rest were settled by their bounding boxes).
+    /// Exact distances computed (the rest were settled by their bounds).
     pub exact: u64,
+    exact_pairs: Vec<u64>,
 }
 
 impl ClearanceTracker {
@@ -100,8 +104,11 @@ impl ClearanceTracker {
             last: vec![(f64::NEG_INFINITY, 0.0); scene.pairs.len()],
             previous: vec![parry3d_f64::math::Pose::identity(); scene.bodies.len()],
             moved: vec![f64::INFINITY; scene.bodies.len()],
+            axes: vec![parry3d_f64::math::Vector::X; scene.pairs.len()],
+            simplex: parry3d_f64::query::gjk::VoronoiSimplex::new(),
             states: 0,
             exact: 0,
+            exact_pairs: vec![0; scene.pairs.len()],
         }
     }
 
@@ -140,7 +147,8 @@ impl ClearanceTracker {
                 continue;
             }
             self.exact += 1;
-            let d = scene.distance(pair, poses);
+            self.exact_pairs[k] += 1;
+            let d = scene.distance_from(pair, poses, &mut self.axes[k], &mut self.simplex);
             self.last[k] = (d, 0.0);
             if d < self.min[k].0 {
                 self.min[k] = (d, at);
@@ -149,6 +157,20 @@ impl ClearanceTracker {
                 self.first[k] = Some((d, at));
             }
         }
+    }
+
+    /// The exact distances computed per pair, with the pair's names (the pairs that cost).
+    pub fn exact_per_pair<'s>(&self, scene: &'s Scene) -> Vec<(&'s str, &'s str, u64)> {
+        scene
+            .pairs
+            .iter()
+            .zip(&self.exact_pairs)
+            .filter(|(_, n)| **n > 0)
+            .map(|(&p, &n)| {
+                let (a, b) = scene.pair_names(p);
+                (a, b, n)
+            })
+            .collect()
     }
 
     /// Every pair's smallest clearance, in the scene's pair order.

@@ -11,6 +11,7 @@ use crate::kinematics::{frames, Joints, RobotModel, JOINTS};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
+use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::shape::HalfSpace;
 use std::path::Path;
 
@@ -128,10 +129,10 @@ impl Scene {
         push(
             FLOOR.to_string(),
             Mount::Floor,
-            vec![Part {
-                local: Pose::translation(0.0, 0.0, cell.floor_z_m),
-                shape: parry3d_f64::shape::SharedShape::new(HalfSpace::new(Vector::Z)),
-            }],
+            vec![Part::new(
+                Pose::translation(0.0, 0.0, cell.floor_z_m),
+                parry3d_f64::shape::SharedShape::new(HalfSpace::new(Vector::Z)),
+            )],
         );
         for (i, o) in cell.obstacles.iter().enumerate() {
             let key = format!("cell.obstacle[{}]", i + 1);
@@ -210,16 +211,46 @@ impl Scene {
             let wa = poses.mounts[a] * pa.local;
             for pb in &bb.parts {
                 let wb = poses.mounts[b] * pb.local;
-                let d = query::distance(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref())
-                    .expect("parry measures every pair of convex shapes and half-spaces")
-                    .distance;
-                let d = if d > 0.0 {
-                    d
+                best = best.min(self.part_distance(&wa, pa, &wb, pb));
+            }
+        }
+        best
+    }
+
+    /// Pair `(a, b)`'s distance as [`Scene::distance`], GJK started from `axis` (the unit
+    /// separation axis from `a` to `b` in the base frame, last found for this pair) and `axis`
+    /// updated: a pair measured state after state converges in a step or two.
+    pub fn distance_from(
+        &self,
+        (a, b): (usize, usize),
+        poses: &Poses,
+        axis: &mut Vector,
+        simplex: &mut VoronoiSimplex,
+    ) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let mut best = f64::INFINITY;
+        for pa in &ba.parts {
+            let wa = poses.mounts[a] * pa.local;
+            for pb in &bb.parts {
+                let wb = poses.mounts[b] * pb.local;
+                let (Some(g1), Some(g2)) = (pa.support_map(), pb.support_map()) else {
+                    best = best.min(self.part_distance(&wa, pa, &wb, pb));
+                    continue;
+                };
+                let pos12 = wa.inv_mul(&wb);
+                let dir = -(wa.rotation.inverse() * *axis);
+                let dir = if dir.length_squared() > 1e-24 {
+                    dir.normalize()
                 } else {
-                    query::contact(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), 0.0)
-                        .ok()
-                        .flatten()
-                        .map_or(0.0, |c| c.dist.min(0.0))
+                    Vector::X
+                };
+                simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
+                let d = match gjk::closest_points(&pos12, g1, g2, f64::MAX, true, simplex) {
+                    GJKResult::ClosestPoints(p1, p2, n) => {
+                        *axis = wa.rotation * n;
+                        (p1 - p2).length()
+                    }
+                    _ => self.part_distance(&wa, pa, &wb, pb),
                 };
                 best = best.min(d);
             }
@@ -227,17 +258,42 @@ impl Scene {
         best
     }
 
+    fn part_distance(&self, wa: &Pose, pa: &Part, wb: &Pose, pb: &Part) -> f64 {
+        let d = query::distance(wa, pa.shape.as_ref(), wb, pb.shape.as_ref())
+            .expect("parry measures every pair of convex shapes and half-spaces")
+            .distance;
+        if d > 0.0 {
+            return d;
+        }
+        query::contact(wa, pa.shape.as_ref(), wb, pb.shape.as_ref(), 0.0)
+            .ok()
+            .flatten()
+            .map_or(0.0, |c| c.dist.min(0.0))
+    }
+
     /// Whether pair `(a, b)` is closer than `margin` (GJK stopped as soon as it proves a gap of
     /// at least `margin`: cheaper than the distance).
     pub fn within(&self, (a, b): (usize, usize), poses: &Poses, margin: f64) -> bool {
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let mut simplex = VoronoiSimplex::new();
         ba.parts.iter().any(|pa| {
             let wa = poses.mounts[a] * pa.local;
             bb.parts.iter().any(|pb| {
                 let wb = poses.mounts[b] * pb.local;
+                let (Some(g1), Some(g2)) = (pa.support_map(), pb.support_map()) else {
+                    return self.part_distance(&wa, pa, &wb, pb) < margin;
+                };
+                let pos12 = wa.inv_mul(&wb);
+                let dir = -pos12.translation;
+                let dir = if dir.length_squared() > 1e-24 {
+                    dir.normalize()
+                } else {
+                    Vector::X
+                };
+                simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
                 !matches!(
-                    query::closest_points(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), margin),
-                    Ok(query::ClosestPoints::Disjoint)
+                    gjk::closest_points(&pos12, g1, g2, margin, false, &mut simplex),
+                    GJKResult::NoIntersection(_)
                 )
             })
         })

@@ -6,8 +6,11 @@ use super::stl::{parse_stl, read_stl_file, MeshError};
 use crate::kinematics::{BodyShape, RobotModel, ToolSolids};
 use nalgebra::{Matrix3, Vector3};
 use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::shape::SupportMap;
 use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
 
 /// The block as `[path]` defines it: the box `|x - cx|, |y - cy| <= half_width` from the floor
 /// up to the sphere of `centre` and `radius` (SPEC section 5).
@@ -80,6 +83,93 @@ pub struct Part {
     pub local: Pose,
     /// The convex shape.
     pub shape: SharedShape,
+    /// For a hull: its support by hill climbing (what GJK asks a hull most often).
+    pub climb: Option<Arc<HillClimb>>,
+}
+
+impl Part {
+    /// A part of `shape` posed at `local`.
+    pub fn new(local: Pose, shape: SharedShape) -> Part {
+        let climb = shape
+            .as_convex_polyhedron()
+            .map(|h| Arc::new(HillClimb::new(h)));
+        Part {
+            local,
+            shape,
+            climb,
+        }
+    }
+
+    /// The support map GJK uses: the hill climb of a hull, else the shape's own.
+    pub fn support_map(&self) -> Option<&dyn SupportMap> {
+        match &self.climb {
+            Some(c) => Some(c.as_ref()),
+            None => self.shape.as_support_map(),
+        }
+    }
+}
+
+/// A hull's support function by hill climbing on its vertex graph, from the vertex the last
+/// call ended at: a convex polytope's local maximum of `p . dir` over that graph is its maximum,
+/// and from state to state the answer moves by a vertex or two (parry's own scans every
+/// vertex).
+pub struct HillClimb {
+    points: Vec<Vector>,
+    /// Vertex `v`'s neighbours are `neighbours[first[v]..first[v + 1]]`.
+    first: Vec<u32>,
+    neighbours: Vec<u32>,
+    last: AtomicU32,
+}
+
+impl HillClimb {
+    fn new(hull: &ConvexPolyhedron) -> HillClimb {
+        let points = hull.points().to_vec();
+        let mut lists = vec![Vec::new(); points.len()];
+        for e in hull.edges() {
+            let [a, b] = e.vertices;
+            lists[a as usize].push(b);
+            lists[b as usize].push(a);
+        }
+        let mut first = Vec::with_capacity(points.len() + 1);
+        let mut neighbours = Vec::new();
+        for l in &mut lists {
+            l.sort_unstable();
+            l.dedup();
+            first.push(neighbours.len() as u32);
+            neighbours.extend_from_slice(l);
+        }
+        first.push(neighbours.len() as u32);
+        HillClimb {
+            points,
+            first,
+            neighbours,
+            last: AtomicU32::new(0),
+        }
+    }
+}
+
+impl SupportMap for HillClimb {
+    fn local_support_point(&self, dir: Vector) -> Vector {
+        let mut v = self.last.load(Ordering::Relaxed) as usize;
+        let mut best = self.points[v].dot(dir);
+        loop {
+            let mut moved = false;
+            let (from, to) = (self.first[v] as usize, self.first[v + 1] as usize);
+            for &n in &self.neighbours[from..to] {
+                let d = self.points[n as usize].dot(dir);
+                if d > best {
+                    best = d;
+                    v = n as usize;
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        self.last.store(v as u32, Ordering::Relaxed);
+        self.points[v]
+    }
 }
 
 /// Why the cell's solids could not be built.
@@ -167,10 +257,10 @@ pub fn block_part(block: &BlockSolid) -> Part {
     for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
         pts.push([cx + sx * h, cy + sy * h, block.bottom_z]);
     }
-    Part {
-        local: Pose::identity(),
-        shape: hull(&pts, "path", "the block").expect("a block with a positive size has volume"),
-    }
+    Part::new(
+        Pose::identity(),
+        hull(&pts, "path", "the block").expect("a block with a positive size has volume"),
+    )
 }
 
 /// An obstacle's part, posed in the base frame; `key` names it in errors.
@@ -198,19 +288,21 @@ pub fn obstacle_part(o: &Obstacle, key: &str) -> Result<Part, GeometryError> {
             hull(&points, &format!("{key}.file"), &file.display().to_string())?
         }
     };
-    Ok(Part { local, shape })
+    Ok(Part::new(local, shape))
 }
 
 /// The tool's parts in the tool frame (z along the tool axis, out of the tool point): the
 /// burr's tip zone, the rest of the burr, the spindle behind it, each a cylinder on the axis.
 pub fn tool_parts(t: &ToolSolids) -> [(&'static str, Part); 3] {
-    let cylinder = |from: f64, to: f64, radius: f64| Part {
+    let cylinder = |from: f64, to: f64, radius: f64| {
         // From `from` to `to` metres behind the tool point (along -z).
-        local: Pose::from_parts(
-            Vector::new(0.0, 0.0, -(from + to) / 2.0),
-            Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2),
-        ),
-        shape: SharedShape::new(Cylinder::new((to - from) / 2.0, radius)),
+        Part::new(
+            Pose::from_parts(
+                Vector::new(0.0, 0.0, -(from + to) / 2.0),
+                Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2),
+            ),
+            SharedShape::new(Cylinder::new((to - from) / 2.0, radius)),
+        )
     };
     let shank = (t.burr_length - t.burr_tip_zone).max(1e-6);
     [
@@ -289,10 +381,10 @@ pub fn body_parts(
                 key: key.clone(),
                 mesh,
             })?;
-            Ok(vec![Part {
-                local: pose_of(rotation, translation),
-                shape: hull(&points, &key, file)?,
-            }])
+            Ok(vec![Part::new(
+                pose_of(rotation, translation),
+                hull(&points, &key, file)?,
+            )])
         }
         BodyShape::DhCapsule { radius } => {
             // DH link i, seen from frame i: frame i-1's origin at Rx(-alpha) (-a, 0, -d), the
@@ -306,10 +398,10 @@ pub fn body_parts(
             let mut parts = Vec::new();
             for (from, to, len) in [(p0, p1, j.d), (p1, p2, j.a)] {
                 if len != 0.0 {
-                    parts.push(Part {
-                        local: Pose::identity(),
-                        shape: SharedShape::new(Capsule::new(from, to, *radius)),
-                    });
+                    parts.push(Part::new(
+                        Pose::identity(),
+                        SharedShape::new(Capsule::new(from, to, *radius)),
+                    ));
                 }
             }
             Ok(parts)

@@ -165,3 +165,48 @@ fn the_lower_bound_never_exceeds_the_distance() {
         }
     }
 }
+
+/// Equal to 10 um: both are GJK, stopped at its tolerance (they differ by about 1 um).
+#[test]
+fn the_warm_started_distance_equals_parrys_distance() {
+    let scene = scene_with(CellConfig::default());
+    let mut poses = scene.poses();
+    let mut axes = vec![parry3d_f64::math::Vector::X; scene.pairs.len()];
+    let mut simplex = parry3d_f64::query::gjk::VoronoiSimplex::new();
+    for k in 0..200 {
+        let q = Joints::from_fn(|i, _| (k as f64 * 0.01 + i as f64).sin() * 1.2);
+        scene.pose(&q, &mut poses);
+        for (n, &pair) in scene.pairs.iter().enumerate() {
+            let cold = scene.distance(pair, &poses);
+            let warm = scene.distance_from(pair, &poses, &mut axes[n], &mut simplex);
+            assert!(
+                (cold - warm).abs() < 1e-5,
+                "{:?} at {k}: {cold} vs {warm}",
+                scene.pair_names(pair)
+            );
+        }
+    }
+}
+
+#[test]
+fn the_broad_phase_finds_exactly_the_pairs_under_the_margin() {
+    let scene = scene_with(CellConfig::default());
+    let mut poses = scene.poses();
+    let margin = 0.08;
+    let mut hits = 0;
+    for k in 0..200 {
+        let q = Joints::from_fn(|i, _| (k as f64 * 0.05 + 2.0 * i as f64).sin() * 1.4);
+        scene.pose(&q, &mut poses);
+        let mut found = Vec::new();
+        scene.pairs_within(&poses, margin, |pair, _| found.push(pair));
+        let brute: Vec<_> = scene
+            .pairs
+            .iter()
+            .copied()
+            .filter(|&p| scene.distance(p, &poses) < margin)
+            .collect();
+        assert_eq!(found, brute, "state {k}");
+        hits += brute.len();
+    }
+    assert!(hits > 50, "the states bring some pairs close: {hits}");
+}

@@ -80,6 +80,16 @@ fn main() {
             }
             black_box(sum);
         }) / n;
+        if std::env::var_os("PER_PAIR_TRACKED").is_some() {
+            let mut tracker = ClearanceTracker::new(&scene, 0.005);
+            let mut last = vec![0u64; 1];
+            let _ = &mut last;
+            deburr::motion::for_each_servo_sample(rows, plan.dt, 0.004, |t, s| {
+                scene.pose(&s.position, &mut poses);
+                tracker.observe(&scene, &poses, Place { row: 0, time_s: t });
+            });
+            println!("{:?}", tracker.exact_per_pair(&scene));
+        }
         if std::env::var_os("PER_PAIR").is_some() {
             for &pair in &scene.pairs {
                 let t = quietest(3, || {
