@@ -275,8 +275,7 @@ pub fn obstacle_part(o: &Obstacle, key: &str) -> Result<Part, GeometryError> {
         ))),
         ObstacleShape::Cylinder { radius_m, length_m } => {
             // parry's cylinder stands along its y: turned onto the obstacle's z.
-            local =
-                local * Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));
+            local *= Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));
             SharedShape::new(Cylinder::new(length_m / 2.0, *radius_m))
         }
         ObstacleShape::Sphere { radius_m } => SharedShape::new(Ball::new(*radius_m)),
