@@ -37,7 +37,11 @@ fn model_with_five_joints() -> Vec<u8> {
 fn model_with_seven_joints() -> Vec<u8> {
     let base = m16ib();
     let last = base.rfind("[[joint]]").unwrap();
-    format!("{base}\n{}", &base[last..]).into_bytes()
+    // The last joint's table alone (the collision tables follow it).
+    let end = base[last..]
+        .find("\n\n")
+        .map_or(base.len(), |e| last + e + 1);
+    format!("{base}\n{}", &base[last..end]).into_bytes()
 }
 
 /// A valid trajectory of 16 rows (the seed guess, nudged so rows differ), which `deburr check`

@@ -230,7 +230,9 @@ fn a_relative_robot_path_is_taken_from_the_config_folder() {
     let cfg_path = write(
         dir.path(),
         "cell/job.toml",
-        "robot = \"robots/custom.toml\"\ndt = 0.8\n[path]\npoints_per_edge = 5\nturns = 1\n",
+        // Not coarser: at 5 points an edge and 0.8 s the motion between rows takes the burr to
+        // the collision check's 5 mm margin from the block (issue 24).
+        "robot = \"robots/custom.toml\"\ndt = 0.4\n[path]\npoints_per_edge = 10\nturns = 1\n",
     );
     let cfg = JobConfig::from_file(&cfg_path).unwrap();
     assert_eq!(
@@ -252,7 +254,7 @@ fn a_relative_robot_path_is_taken_from_the_config_folder() {
         .current_dir(&elsewhere)
         .args(["plan", "--out", "p.trj", "--config"])
         .arg(&cfg_path));
-    assert_eq!(header(&elsewhere.join("p.trj")), "        20    0.80000 ");
+    assert_eq!(header(&elsewhere.join("p.trj")), "        40    0.40000 ");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("calibrated cell 3"), "{text}");
     let checked = ok(deburr()

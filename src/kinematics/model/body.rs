@@ -192,7 +192,7 @@ pub(super) fn check_allowed(
                 let mut names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
                 names.extend(TOOL_BODY_NAMES);
                 return Err(err(format!(
-                    "allowed_contacts names {n:?}, which is no body; accepted: {}",
+                    "collision.allowed_contacts names {n:?}, which is no body; accepted: {}",
                     names.join(", ")
                 )));
             }

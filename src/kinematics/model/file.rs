@@ -14,7 +14,13 @@ struct ModelFile {
     joint: Vec<JointFile>,
     #[serde(default)]
     body: Vec<body::BodyFile>,
-    #[serde(default)]
+    collision: Option<CollisionFile>,
+}
+
+/// `[collision]`: the pairs of bodies that may touch beyond adjacent links.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CollisionFile {
     allowed_contacts: Vec<[String; 2]>,
 }
 
@@ -195,7 +201,11 @@ impl RobotModel {
             &err,
         )?;
         let bodies = body::parse_bodies(&file.body, &err)?;
-        body::check_allowed(&file.allowed_contacts, &bodies, &err)?;
+        let allowed_contacts = file
+            .collision
+            .map(|c| c.allowed_contacts)
+            .unwrap_or_default();
+        body::check_allowed(&allowed_contacts, &bodies, &err)?;
         let [roll, pitch, yaw] = file.tool.rpy_deg.map(deg_to_rad);
         let model = RobotModel {
             name: file.name,
@@ -206,7 +216,7 @@ impl RobotModel {
             start_guess,
             tool_solids,
             bodies,
-            allowed_contacts: file.allowed_contacts,
+            allowed_contacts,
         };
         if let Some(guess) = &model.start_guess {
             if let Some(v) = model.limit_violation(guess) {
@@ -321,8 +331,7 @@ pub(super) fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 /// What a model file holds, appended to parse errors so the user sees what would be accepted.
 const MODEL_LAYOUT: &str = "a model file has `name`, a [tool] table with \
     `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, a [controller] table \
-    (`sign`, `offset_deg`, `j2_j3_coupled`), six [[joint]] tables, optionally \
-    [[body]] tables and `allowed_contacts` before the first table (see \
+    (`sign`, `offset_deg`, `j2_j3_coupled`) and six [[joint]] tables (see \
     deploy/robots/m16ib.toml)";
 
 /// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
