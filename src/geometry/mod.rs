@@ -15,5 +15,7 @@ pub use clearance::{
     ClearanceTracker, Collision, PairClearance, Place, MIN_TOLERANCE_FRACTION, MIN_TOLERANCE_M,
 };
 pub use scene::{Body, Mount, Poses, Scene, BLOCK, FLOOR};
-pub use solids::{pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part};
+pub use solids::{
+    default_floor_z, pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part,
+};
 pub use stl::{parse_stl, read_stl_file, MeshError};

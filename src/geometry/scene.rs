@@ -130,7 +130,7 @@ impl Scene {
             FLOOR.to_string(),
             Mount::Floor,
             vec![Part::new(
-                Pose::translation(0.0, 0.0, cell.floor_z_m),
+                Pose::translation(0.0, 0.0, block.bottom_z),
                 parry3d_f64::shape::SharedShape::new(HalfSpace::new(Vector::Z)),
             )],
         );

@@ -69,11 +69,23 @@ pub struct Obstacle {
 /// The `[cell]` table: the floor and the obstacles.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct CellConfig {
-    /// The floor's height in the base frame, metres (default 0: the robot's base plane, where
-    /// the DH base frame sits, the bottom of the base as the URDF's base_link has it).
-    pub floor_z_m: f64,
+    /// The floor's height in the base frame, metres; `None`: the robot's base plane (z = 0,
+    /// where the DH base frame sits, the bottom of the base as the URDF's base_link has it),
+    /// or lower where the block stands lower (see [`default_floor_z`]).
+    pub floor_z_m: Option<f64>,
     /// The fixed obstacles.
     pub obstacles: Vec<Obstacle>,
+}
+
+/// The floor where `[cell]` names none: the robot's base plane (z = 0), or, for a block whose
+/// edge corners stand less than its side (2 x `half_width`) above that plane (a block below a
+/// robot on a pedestal), the block's side below those corners.
+pub fn default_floor_z(centre: [f64; 3], radius: f64, half_width: f64) -> f64 {
+    let corner = centre[2]
+        + (radius * radius - 2.0 * half_width * half_width)
+            .max(0.0)
+            .sqrt();
+    (corner - 2.0 * half_width).min(0.0)
 }
 
 /// A convex part of a body, posed in the body's frame.

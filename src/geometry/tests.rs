@@ -122,7 +122,7 @@ fn adjacent_links_and_the_burr_tip_on_the_block_are_not_checked() {
 #[test]
 fn a_sphere_and_the_block_measure_their_closed_form_distance() {
     let cell = CellConfig {
-        floor_z_m: 0.0,
+        floor_z_m: None,
         obstacles: vec![Obstacle {
             name: "ball".into(),
             shape: ObstacleShape::Sphere { radius_m: 0.05 },

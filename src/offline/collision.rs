@@ -4,8 +4,8 @@
 //! reported, and the plan refused where a pair comes closer than the clearance margin.
 
 use crate::geometry::{
-    BlockSolid, CellConfig, ClearanceTracker, Collision, GeometryError, Mount, PairClearance,
-    Place, Scene, BLOCK,
+    default_floor_z, BlockSolid, CellConfig, ClearanceTracker, Collision, GeometryError, Mount,
+    PairClearance, Place, Scene, BLOCK,
 };
 use crate::job::BlockPath;
 use crate::kinematics::{Joints, RobotModel};
@@ -45,7 +45,9 @@ pub fn block_solid(path: &BlockPath, cell: &CellConfig) -> BlockSolid {
         centre: path.centre,
         radius: path.radius,
         half_width: path.half_width,
-        bottom_z: cell.floor_z_m,
+        bottom_z: cell
+            .floor_z_m
+            .unwrap_or_else(|| default_floor_z(path.centre, path.radius, path.half_width)),
     }
 }
 

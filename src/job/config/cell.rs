@@ -43,9 +43,9 @@ pub(super) fn parse_cell(
     for (key, v) in table {
         match key.as_str() {
             "floor_z_m" => {
-                cell.floor_z_m = number(v).filter(|x| x.is_finite()).ok_or_else(|| {
-                    err("cell.floor_z_m".into(), format!("cell.floor_z_m = {v}: expected a finite number of metres (the floor's height in the base frame; default 0, the robot's base plane)"))
-                })?;
+                cell.floor_z_m = Some(number(v).filter(|x| x.is_finite()).ok_or_else(|| {
+                    err("cell.floor_z_m".into(), format!("cell.floor_z_m = {v}: expected a finite number of metres (the floor's height in the base frame; default: the robot's base plane)"))
+                })?);
             }
             "obstacle" => {
                 let Value::Array(items) = v else {
@@ -260,7 +260,10 @@ pub(super) fn cell_toml(cell: &CellConfig) -> String {
             Value::Float(x[2])
         )
     };
-    let mut out = format!("\n[cell]\nfloor_z_m = {}\n", Value::Float(cell.floor_z_m));
+    let mut out = match cell.floor_z_m {
+        Some(z) => format!("\n[cell]\nfloor_z_m = {}\n", Value::Float(z)),
+        None => String::new(),
+    };
     for o in &cell.obstacles {
         out.push_str(&format!(
             "\n[[cell.obstacle]]\nname = {}\ncentre_m = {}\nrpy_deg = {}\n",

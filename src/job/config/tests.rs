@@ -52,7 +52,7 @@ fn every_value_round_trips_through_the_commented_text() {
             max_approach_deg: Some(2.5),
         },
         cell: crate::geometry::CellConfig {
-            floor_z_m: -0.25,
+            floor_z_m: Some(-0.25),
             obstacles: vec![
                 crate::geometry::Obstacle {
                     name: "post".into(),
