@@ -19,6 +19,7 @@
 //! | [`latency`] | latency histograms (HdrHistogram) and their summaries: what the stream, the link and the reports record |
 //! | [`trj`] | the `.trj` file format, written byte for byte as the 2006 program did, read strictly |
 //! | [`motion`] | limit ratios, the C2 servo-rate interpolator, the jerk-limited time scale, the motion check. Pure, no I/O |
+//! | [`geometry`] | the arm, the tool and the cell as solids (parry3d-f64): mesh hulls or DH capsules per link, the tool's cylinders, the block, the floor, obstacles; the pairs checked and the smallest clearance per pair |
 //! | [`job`] | the spherical-block path, its timing law, the planner that walks it with the reach, the one path check, the job config |
 //! | [`stream`] | the planner and controller protocols as sans-I/O cores, the thin iceoryx2 loops around them, the setpoint gate, real-time set-up, signals |
 //! | [`link`] | the robot side: FANUC Stream Motion over UDP (fanuc_ucl), its sans-I/O session, the robot emulator |
@@ -33,12 +34,13 @@
 //! lock_count   -> (nothing of the project)
 //! trj          -> kinematics
 //! motion       -> kinematics
-//! job          -> kinematics, motion
+//! geometry     -> kinematics
+//! job          -> kinematics, motion, geometry
 //! stream       -> job, kinematics, motion, trj, alloc_count, lock_count (never report, app, link)
 //! latency      -> (nothing of the project)
 //! link         -> kinematics, motion, alloc_count, lock_count, latency (never report, stream, iceoryx2 / deburr-ipc)
 //! report       -> stream, link, job, kinematics, motion, trj, latency
-//! offline      -> job, report, kinematics, motion, trj
+//! offline      -> job, report, kinematics, motion, trj, geometry
 //! app          -> stream, report, link, job, kinematics, motion, trj
 //! ```
 //!
@@ -114,6 +116,7 @@
 
 pub mod alloc_count;
 pub mod app;
+pub mod geometry;
 pub mod job;
 pub mod kinematics;
 pub mod latency;

@@ -3,14 +3,16 @@
 //! the default path layout, the error against the targets. A recording (`.mcap`) is checked by
 //! the setpoints it took, and what the arm was told by its motion against the limits.
 
+use super::collision_args::CollisionArgs;
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::Result;
 use clap::Args;
-use deburr::job::Profile;
+use deburr::job::{JobConfig, Profile};
 use deburr::kinematics::TaskMode;
 use deburr::motion::motion_check;
 use deburr::offline;
 use deburr::report::mcap::{is_mcap, read_recording};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Options of `deburr check`.
@@ -21,11 +23,17 @@ pub struct CheckCmd {
     /// Task mode the errors are measured in.
     #[arg(long, value_parser = task_values(), default_value = "full")]
     task: TaskMode,
+    #[command(flatten)]
+    collision: CollisionArgs,
+    /// A job config whose `[cell]` (floor and obstacles) the collision check uses.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 impl CheckCmd {
     /// Checks the file; exit 1 on any violation.
     pub fn run(self) -> Result<ExitCode> {
+        self.collision.validate()?;
         let input = &self.input;
         let model = load_model(input.robot.as_deref(), Profile::Exact)?;
         let t = input.read()?;
@@ -37,8 +45,17 @@ impl CheckCmd {
             self.task,
             input.timing(),
         );
-        print!("{}", report.text());
-        let mut failed = report.violations();
+        let cell = JobConfig::load(self.config.as_deref())?.cell;
+        let clearance = self.collision.check(
+            &model,
+            input.robot.as_deref(),
+            &input.path(),
+            &cell,
+            &t.rows,
+            t.dt,
+        )?;
+        print!("{}{}", report.text(), clearance.text());
+        let mut violations = report.violations();
         if is_mcap(&input.file) {
             // A run's recording also holds what the arm was told: its motion against the limits.
             let recording = read_recording(&input.file)?;
@@ -54,12 +71,21 @@ impl CheckCmd {
                 let words = m.violations();
                 if !words.is_empty() {
                     let words = format!("the commanded motion: {}", words.join("; "));
-                    failed = Some(failed.map_or(words.clone(), |f| format!("{f}; {words}")));
+                    violations =
+                        Some(violations.map_or(words.clone(), |f| format!("{f}; {words}")));
                 }
             }
         }
-        if let Some(violations) = failed {
+        let mut failed = false;
+        if let Some(violations) = violations {
             eprintln!("error: {violations}");
+            failed = true;
+        }
+        if let Some(collides) = clearance.violations() {
+            eprintln!("error: {collides}");
+            failed = true;
+        }
+        if failed {
             return Ok(ExitCode::FAILURE);
         }
         Ok(ExitCode::SUCCESS)

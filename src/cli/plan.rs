@@ -1,5 +1,6 @@
 //! `deburr plan`: solves the whole job offline, writes the .trj file and prints a summary.
 
+use super::collision_args::CollisionArgs;
 use super::common::PlanArgs;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -24,11 +25,14 @@ pub struct PlanCmd {
     /// the block, the tool's trail (docs/recording.md).
     #[arg(long, value_name = "FILE.mcap")]
     mcap: Option<PathBuf>,
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 impl PlanCmd {
     /// Runs the planner over the job.
     pub fn run(self) -> Result<ExitCode> {
+        self.collision.validate()?;
         let (model, job) = self.plan.resolve()?;
         let recording = match &self.mcap {
             Some(path) => Some(
@@ -37,6 +41,7 @@ impl PlanCmd {
             ),
             None => None,
         };
+        let cfg = self.plan.resolve_config()?;
         let bar = ProgressBar::new(job.path.rows());
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed_precise} eta {eta}")
@@ -45,8 +50,18 @@ impl PlanCmd {
         let plan = offline::plan(&model, job, |row| bar.set_position(row))?;
         bar.finish_and_clear();
         plan.write(&self.out)?;
-        let report = plan.report(&model, &job, &self.out);
-        print!("{}", report.text());
+        let mut report = plan.report(&model, &job, &self.out);
+        let clearance = self.collision.check(
+            &model,
+            cfg.robot.as_deref(),
+            &job.path,
+            &cfg.cell,
+            &plan.rows,
+            plan.dt,
+        )?;
+        print!("{}{}", report.text(), clearance.text());
+        let collides = clearance.violations();
+        report.clearance = Some(clearance);
         if let (Some(recording), Some(path)) = (recording, &self.mcap) {
             let json = serde_json::to_value(&report).expect("report serialises");
             recording.finish(&model, &job, &plan.rows, &json)?;
@@ -58,6 +73,13 @@ impl PlanCmd {
                 .with_context(|| format!("cannot write report {}", path.display()))?;
         }
         plan.verdict(&report)?;
+        if let Some(collides) = collides {
+            eprintln!(
+                "error: {collides}; {} is written but must not be run",
+                self.out.display()
+            );
+            return Ok(ExitCode::FAILURE);
+        }
         Ok(ExitCode::SUCCESS)
     }
 }

@@ -19,8 +19,8 @@ pub use inverse::{
     jacobian_condition, wrap_pi, wrist_clearance_rad, Branch, ClosedForm, NoClosedForm,
 };
 pub use model::{
-    DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel, BUILT_IN_MODELS,
-    JOINTS, M16IB20_TOML, M16IB_TOML,
+    BodyShape, BodySpec, DhJoint, JointConvention, Joints, LimitViolation, ModelError, RobotModel,
+    ToolSolids, BUILT_IN_MODELS, JOINTS, M16IB20_TOML, M16IB_TOML, TOOL_BODY_NAMES,
 };
 pub use names::UnknownName;
 pub use reach::{

@@ -10,9 +10,10 @@ use std::path::{Path, PathBuf};
 pub(crate) const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-pub(crate) const ROOMS: [&str; 12] = [
+pub(crate) const ROOMS: [&str; 13] = [
     "alloc_count",
     "app",
+    "geometry",
     "job",
     "kinematics",
     "latency",
@@ -141,6 +142,7 @@ fn the_forbidden_arrows_do_not_exist() {
             arrows["link"][upper]
         );
     }
+    assert_eq!(imports("geometry"), BTreeSet::from(["kinematics"]));
     for upper in ["report", "app", "link", "offline"] {
         assert!(
             !imports("stream").contains(upper),

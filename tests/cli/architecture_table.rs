@@ -18,11 +18,16 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
     ("latency", &[], &["hdrhistogram", "serde"]),
     ("trj", &["kinematics"], &["thiserror"]),
     ("motion", &["kinematics"], &["serde", "thiserror"]),
+    (
+        "geometry",
+        &["kinematics"],
+        &["parry3d_f64", "nalgebra", "serde", "thiserror"],
+    ),
     // The job config is part of `job` until it is a room of its own: it holds the stream's
     // settings (deburr_ipc's names and limits) and the robot link's address (the link parses it).
     (
         "job",
-        &["kinematics", "motion", "link"],
+        &["kinematics", "motion", "geometry", "link"],
         &[
             "nalgebra",
             "serde",
@@ -89,7 +94,7 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
     ),
     (
         "offline",
-        &["job", "report", "kinematics", "motion", "trj"],
+        &["job", "report", "kinematics", "motion", "trj", "geometry"],
         &["serde", "thiserror"],
     ),
     (

@@ -10,6 +10,7 @@ mod architecture;
 mod architecture_table;
 mod bad_input;
 mod bad_input_job;
+mod collision_cli;
 mod config;
 mod deploy;
 mod docs;

@@ -12,6 +12,16 @@ struct ModelFile {
     tool: ToolFile,
     controller: ControllerFile,
     joint: Vec<JointFile>,
+    #[serde(default)]
+    body: Vec<body::BodyFile>,
+    collision: Option<CollisionFile>,
+}
+
+/// `[collision]`: the pairs of bodies that may touch beyond adjacent links.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CollisionFile {
+    allowed_contacts: Vec<[String; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -29,6 +39,11 @@ struct ControllerFile {
 struct ToolFile {
     translation_m: [f64; 3],
     rpy_deg: [f64; 3],
+    burr_radius_m: Option<f64>,
+    burr_length_m: Option<f64>,
+    burr_tip_zone_m: Option<f64>,
+    spindle_radius_m: Option<f64>,
+    spindle_length_m: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -190,6 +205,23 @@ impl RobotModel {
                 Some(Joints::from(guess))
             }
         };
+        let t = &file.tool;
+        let tool_solids = body::parse_tool_solids(
+            &[
+                t.burr_radius_m,
+                t.burr_length_m,
+                t.burr_tip_zone_m,
+                t.spindle_radius_m,
+                t.spindle_length_m,
+            ],
+            &err,
+        )?;
+        let bodies = body::parse_bodies(&file.body, &err)?;
+        let allowed_contacts = file
+            .collision
+            .map(|c| c.allowed_contacts)
+            .unwrap_or_default();
+        body::check_allowed(&allowed_contacts, &bodies, &err)?;
         let [roll, pitch, yaw] = file.tool.rpy_deg.map(deg_to_rad);
         let model = RobotModel {
             name: file.name,
@@ -198,6 +230,9 @@ impl RobotModel {
             tool_translation: Vector3::from(file.tool.translation_m),
             convention,
             start_guess,
+            tool_solids,
+            bodies,
+            allowed_contacts,
         };
         if let Some(guess) = &model.start_guess {
             if let Some(v) = model.limit_violation(guess) {
@@ -272,7 +307,7 @@ fn parse_convention(
 }
 
 /// Rz(yaw) Ry(pitch) Rx(roll), with exact zeros and ones where an angle is zero.
-fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+pub(super) fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let rx = Matrix3::new(
         1.0,
         0.0,
@@ -311,9 +346,8 @@ fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 
 /// What a model file holds, appended to parse errors so the user sees what would be accepted.
 const MODEL_LAYOUT: &str = "a model file has `name`, a [tool] table with \
-    `translation_m = [x, y, z]` and `rpy_deg = [roll, pitch, yaw]`, a [controller] table \
-    (`sign`, `offset_deg`, `j2_j3_coupled`) and six [[joint]] tables (see \
-    deploy/robots/m16ib.toml)";
+    `translation_m = [x, y, z]` and `rpy_deg`, a [controller] table, six [[joint]] tables and \
+    optional [[body]] and [collision] tables (deploy/robots/m16ib20.toml)";
 
 /// A TOML parser error on one line: `line L, column C: what is wrong; what a model file has`.
 fn toml_message(text: &str, e: &toml::de::Error) -> String {
