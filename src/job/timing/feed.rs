@@ -18,11 +18,12 @@
 //!
 //! The result depends only on the model and the job; it is remembered per process.
 
+use super::joint_grid::{edge_grids, JointGrid};
 use super::ramp::{TARGET_RATIO, TARGET_SPEED_RATIO};
 use super::topp::{topp, ToppInput, ToppLaw};
 use crate::job::path::{BlockPath, Spacing};
 use crate::job::planner::JobSpec;
-use crate::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS};
+use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::motion::{interpolant_peaks, limit_ratios, JointLimits};
 use std::sync::Mutex;
 
@@ -126,82 +127,6 @@ impl FeedLaw {
     }
 }
 
-/// The joint path of one edge on the grid: q (two points beyond each end) and Q', Q'', Q'''.
-struct EdgeGrid {
-    q: Vec<Joints>,
-    d1: Vec<Joints>,
-    d2: Vec<Joints>,
-    d3: Vec<Joints>,
-}
-
-impl EdgeGrid {
-    /// Linear interpolation of the derivatives at u.
-    fn derivatives_at(&self, u: f64) -> (Joints, Joints, Joints) {
-        let g = FEED_GRID as f64;
-        let x = (u.clamp(0.0, 1.0) * g).min(g - 1e-9);
-        let i = x.floor() as usize;
-        let f = x - i as f64;
-        let lerp = |d: &Vec<Joints>| d[i] * (1.0 - f) + d[i + 1] * f;
-        (lerp(&self.d1), lerp(&self.d2), lerp(&self.d3))
-    }
-
-    /// The joint path at u by Taylor expansion from the nearest grid point.
-    fn position_at(&self, u: f64) -> Joints {
-        let g = FEED_GRID as f64;
-        let i = (u.clamp(0.0, 1.0) * g).round() as usize;
-        let d = u - i as f64 / g;
-        self.q[i + 2] + self.d1[i] * d + self.d2[i] * (d * d / 2.0) + self.d3[i] * (d * d * d / 6.0)
-    }
-}
-
-/// The first turn's four edges solved precisely (see the module doc); `None` if a reach fails.
-fn edge_grids(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgeGrid>> {
-    let path = BlockPath {
-        spacing: Spacing::Uniform,
-        ..job.path
-    };
-    let precise = ReachConfig {
-        gain: 1.0,
-        position_tolerance: 1e-10,
-        orientation_tolerance: 1e-10,
-        max_iterations: 100,
-        task: TaskMode::Full,
-        ..job.reach
-    };
-    let solve = |e: u32, u: f64, start: &Joints| {
-        let outcome = reach(model, &precise, &path.target_on_edge(e, u), start);
-        matches!(
-            outcome.status,
-            ReachStatus::Converged | ReachStatus::OutsideJointLimits
-        )
-        .then_some(outcome.joints)
-    };
-    let g = FEED_GRID;
-    let h = 1.0 / g as f64;
-    let mut joints = job.first_guess();
-    let mut edges = Vec::with_capacity(4);
-    for e in 0..4u32 {
-        let mut q = vec![Joints::zeros(); g + 5];
-        q[2] = solve(e, 0.0, &joints)?;
-        for i in 1..=g + 2 {
-            q[i + 2] = solve(e, i as f64 * h, &q[i + 1])?;
-        }
-        for i in [1usize, 0] {
-            q[i] = solve(e, (i as f64 - 2.0) * h, &q[i + 1])?;
-        }
-        joints = q[g + 2];
-        let (mut d1, mut d2, mut d3) = (Vec::new(), Vec::new(), Vec::new());
-        for i in 0..=g {
-            let (m2, m1, c, p1, p2) = (q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]);
-            d1.push((p1 - m1) / (2.0 * h));
-            d2.push((p1 - c * 2.0 + m1) / (h * h));
-            d3.push((p2 - p1 * 2.0 + m1 * 2.0 - m2) / (2.0 * h * h * h));
-        }
-        edges.push(EdgeGrid { q, d1, d2, d3 });
-    }
-    Some(edges)
-}
-
 /// The targets: speed, acceleration and jerk ratios the law may ask.
 const TARGETS: [f64; 3] = [TARGET_SPEED_RATIO, TARGET_RATIO, TARGET_RATIO];
 
@@ -226,7 +151,7 @@ impl Prediction {
 }
 
 /// The ratios of `law` on `grid` (see the module doc), continuous and at the rows.
-fn predict(grid: &EdgeGrid, limits: &JointLimits, law: &EdgeLaw, dt: f64) -> Prediction {
+fn predict(grid: &JointGrid, limits: &JointLimits, law: &EdgeLaw, dt: f64) -> Prediction {
     let mut worst = [0.0f64; 3];
     let mut over = vec![1.0f64; FEED_GRID + 1];
     let mut note = |u: f64, kind: usize, ratio: f64, over: &mut Vec<f64>| {
@@ -272,7 +197,7 @@ fn predict(grid: &EdgeGrid, limits: &JointLimits, law: &EdgeLaw, dt: f64) -> Pre
 }
 
 /// One edge's law: the quickest (share, window) pair meeting the targets (module doc).
-fn edge_law(grid: &EdgeGrid, limits: &JointLimits, length: f64, feed: f64, dt: f64) -> EdgeLaw {
+fn edge_law(grid: &JointGrid, limits: &JointLimits, length: f64, feed: f64, dt: f64) -> EdgeLaw {
     let g = FEED_GRID;
     let du = 1.0 / g as f64;
     let feed_u = feed / length;
@@ -431,7 +356,7 @@ pub fn feed_law(model: &RobotModel, job: &JobSpec, feed_mm_s: f64) -> FeedLaw {
     let feed = feed_mm_s / 1000.0;
     let limits = JointLimits::of(model);
     let lengths: Vec<f64> = (0..4).map(|e| job.path.edge_arc(e).length()).collect();
-    match edge_grids(model, job) {
+    match edge_grids(model, job, FEED_GRID) {
         Some(grids) => FeedLaw {
             feed_m_s: feed,
             dt: job.dt,

@@ -8,6 +8,7 @@
 //! [`topp`]'s profile.
 
 pub(crate) mod feed;
+mod joint_grid;
 pub(crate) mod ramp;
 pub(crate) mod topp;
 

@@ -10,7 +10,7 @@
 //! ```
 //!
 //! [`smooth_ramp`] solves `Q_e` precisely (reach to 1e-10, in the full task whatever the job's:
-//! see `edge_paths`) at [`GRID`] + 1 points of each edge of the first turn and takes Q', Q'',
+//! see `joint_grid`) at [`GRID`] + 1 points of each edge of the first turn and takes Q', Q'',
 //! Q''' by central differences. For a candidate ramp it then predicts what the checks will
 //! measure: those sums, continuous, in and between the ramps of every edge; and the rows of the
 //! first turn (Taylor-expanded from the grid) with their finite differences at dt and their C2
@@ -25,10 +25,11 @@
 //! (a few hundred reach calls and a dozen candidate ramps: about 2 ms in a release build), and
 //! it is remembered per process ([`smooth_ramp_cached`]).
 
+use super::joint_grid::{edge_grids, JointGrid};
 use super::Timing;
 use crate::job::path::{smooth_arc_law, BlockPath, Spacing};
 use crate::job::planner::JobSpec;
-use crate::kinematics::{reach, Joints, ReachConfig, ReachStatus, RobotModel, TaskMode, JOINTS};
+use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::motion::{interpolant_peaks, limit_ratios, JointLimits};
 use std::sync::Mutex;
 
@@ -65,98 +66,10 @@ pub struct RampChoice {
     pub analysed: bool,
 }
 
-/// The joint path of one edge: q at the grid points and its first three derivatives there
-/// (with respect to the arc fraction u).
-struct EdgePath {
-    /// `q[i + 2]` is the joint path at u = i / GRID, i = -2 ..= GRID + 2.
-    q: [Joints; GRID + 5],
-    d1: [Joints; GRID + 1],
-    d2: [Joints; GRID + 1],
-    d3: [Joints; GRID + 1],
-}
-
-impl EdgePath {
-    /// Linear interpolation of the derivatives at u in [0, 1].
-    fn derivatives_at(&self, u: f64) -> (Joints, Joints, Joints) {
-        let x = (u.clamp(0.0, 1.0) * GRID as f64).min(GRID as f64 - 1e-9);
-        let i = x.floor() as usize;
-        let f = x - i as f64;
-        let lerp = |g: &[Joints; GRID + 1]| g[i] * (1.0 - f) + g[i + 1] * f;
-        (lerp(&self.d1), lerp(&self.d2), lerp(&self.d3))
-    }
-
-    /// The joint path at u in [0, 1], by Taylor expansion from the nearest grid point (error
-    /// about `Q'''' (1 / 2 GRID)^4 / 24`, far below the reach's tolerance).
-    fn position_at(&self, u: f64) -> Joints {
-        let i = (u.clamp(0.0, 1.0) * GRID as f64).round() as usize;
-        let d = u - i as f64 / GRID as f64;
-        self.q[i + 2] + self.d1[i] * d + self.d2[i] * (d * d / 2.0) + self.d3[i] * (d * d * d / 6.0)
-    }
-}
-
-/// The joint path of the first turn's four edges, solved precisely at the grid points (and two
-/// beyond each end, for central differences); `None` if a reach fails.
-fn edge_paths(model: &RobotModel, job: &JobSpec) -> Option<Vec<EdgePath>> {
-    let path = BlockPath {
-        spacing: Spacing::Uniform,
-        ..job.path
-    };
-    // The full task's joint path, whatever the job's task: a free task's null-space motion
-    // depends on how the rows are stepped, not on the path alone, so a precise solve would not
-    // follow the planner's; and the full task's wrist moves most (the free spin spares it), so
-    // its ramps are the conservative ones.
-    let precise = ReachConfig {
-        gain: 1.0,
-        position_tolerance: 1e-10,
-        orientation_tolerance: 1e-10,
-        max_iterations: 100,
-        task: TaskMode::Full,
-        ..job.reach
-    };
-    // The joint path's shape is what counts here: a point beyond a joint limit is the plan's
-    // to refuse, with the row, so the analysis takes it as it comes.
-    let solve = |(e, u): (u32, f64), start: &Joints| {
-        let outcome = reach(model, &precise, &path.target_on_edge(e, u), start);
-        matches!(
-            outcome.status,
-            ReachStatus::Converged | ReachStatus::OutsideJointLimits
-        )
-        .then_some(outcome.joints)
-    };
-    let h = 1.0 / GRID as f64;
-    let mut joints = job.first_guess();
-    let mut edges = Vec::with_capacity(4);
-    for e in 0..4u32 {
-        let mut q = [Joints::zeros(); GRID + 5];
-        q[2] = solve((e, 0.0), &joints)?;
-        for i in 1..=GRID + 2 {
-            q[i + 2] = solve((e, i as f64 * h), &q[i + 1])?;
-        }
-        for i in [1usize, 0] {
-            q[i] = solve((e, (i as f64 - 2.0) * h), &q[i + 1])?;
-        }
-        joints = q[GRID + 2];
-        let mut edge = EdgePath {
-            q,
-            d1: [Joints::zeros(); GRID + 1],
-            d2: [Joints::zeros(); GRID + 1],
-            d3: [Joints::zeros(); GRID + 1],
-        };
-        for i in 0..=GRID {
-            let (m2, m1, c, p1, p2) = (q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]);
-            edge.d1[i] = (p1 - m1) / (2.0 * h);
-            edge.d2[i] = (p1 - c * 2.0 + m1) / (h * h);
-            edge.d3[i] = (p2 - p1 * 2.0 + m1 * 2.0 - m2) / (2.0 * h * h * h);
-        }
-        edges.push(edge);
-    }
-    Some(edges)
-}
-
 /// The largest speed, acceleration and jerk ratio of the smooth law with `ramp`, continuous:
 /// the chain rule of the module doc, in and between the ramps of every edge.
 fn continuous_ratios(
-    edges: &[EdgePath],
+    edges: &[JointGrid],
     limits: &JointLimits,
     ramp: f64,
     duration: f64,
@@ -191,7 +104,7 @@ fn continuous_ratios(
 /// differences at dt, and after interpolation at any servo cycle (by the interpolant's own
 /// peaks, which bound its finite differences at every cycle).
 fn sampled_ratios(
-    edges: &[EdgePath],
+    edges: &[JointGrid],
     limits: &JointLimits,
     ramp: f64,
     n: usize,
@@ -249,7 +162,7 @@ pub fn smooth_ramp(model: &RobotModel, job: &JobSpec) -> RampChoice {
     let n = job.path.points_per_edge as usize;
     let duration = n as f64 * job.dt;
     let limits = JointLimits::of(model);
-    let Some(edges) = edge_paths(model, job) else {
+    let Some(edges) = edge_grids(model, job, GRID) else {
         return RampChoice {
             ramp_fraction: FALLBACK_RAMP,
             predicted: [f64::NAN; 3],
