@@ -84,12 +84,18 @@ impl JobConfig {
     /// The robot model file or built-in name the job runs with: `robot`, or the default built-in
     /// model's name for the job's profile (what another process is told with `--robot`).
     pub fn robot_source(&self) -> PathBuf {
-        self.robot.clone().unwrap_or_else(|| {
-            PathBuf::from(match self.profile {
-                Profile::Seed => "seed",
-                Profile::Exact => "m16ib20",
-            })
-        })
+        self.robot
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(default_robot(self.profile)))
+    }
+}
+
+/// The built-in model a job of `profile` runs with when it names none: the seed's table for the
+/// seed profile (the 2006 program's arm), the M-16iB/20 otherwise.
+fn default_robot(profile: Profile) -> &'static str {
+    match profile {
+        Profile::Seed => "seed",
+        Profile::Exact => "m16ib20",
     }
 }
 
@@ -103,13 +109,7 @@ pub fn built_in_name(robot: &Path) -> Option<&'static str> {
 /// table) or a model file. Left out: the seed's table for the seed profile (the 2006 program's
 /// arm), the M-16iB/20 otherwise.
 pub fn load_robot_model(robot: Option<&Path>, profile: Profile) -> Result<RobotModel, ConfigError> {
-    let Some(path) = robot else {
-        let defaults = JobConfig {
-            profile,
-            ..JobConfig::default()
-        };
-        return load_robot_model(Some(&defaults.robot_source()), profile);
-    };
+    let path = robot.unwrap_or(Path::new(default_robot(profile)));
     if let Some(model) = built_in_name(path).and_then(RobotModel::built_in) {
         return Ok(model);
     }
