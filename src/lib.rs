@@ -20,9 +20,10 @@
 //! | [`trj`] | the `.trj` file format, written byte for byte as the 2006 program did, read strictly |
 //! | [`motion`] | limit ratios, the C2 servo-rate interpolator, the jerk-limited time scale, the motion check. Pure, no I/O |
 //! | [`geometry`] | the arm, the tool and the cell as solids (parry3d-f64): mesh hulls or DH capsules per link, the tool's cylinders, the block, the floor, obstacles; the pairs checked and the smallest clearance per pair |
-//! | [`job`] | the spherical-block path, its timing law, the planner that walks it with the reach, the one path check, the job config |
+//! | [`job`] | the spherical-block path, its timing law, the planner that walks it with the reach, the one path check |
 //! | [`stream`] | the planner and controller protocols as sans-I/O cores, the thin iceoryx2 loops around them, the setpoint gate, real-time set-up, signals |
 //! | [`link`] | the robot side: FANUC Stream Motion over UDP (fanuc_ucl), its sans-I/O session, the robot emulator |
+//! | [`config`] | the job config file (TOML): robot, path, task, `[stream]`, `[robot_link]`, `[cell]`; schema, parse with errors naming file, line and key, the commented default; above the rooms whose settings it holds |
 //! | [`report`] | histograms, JSON reports, `.hgrm`, the reporter thread, the soak verdict, pictures ([`report::plot`]) |
 //! | [`offline`] | the offline pipelines: a whole job planned into a `.trj` with its summary; any `.trj` checked |
 //! | [`app`] | the process runners that wire `stream`, `report`, `link` and the I/O: controller (with or without a robot link), streaming planner, the two-process run, the emulator child |
@@ -39,9 +40,10 @@
 //! stream       -> job, kinematics, motion, trj, alloc_count, lock_count (never report, app, link)
 //! latency      -> (nothing of the project)
 //! link         -> kinematics, motion, alloc_count, lock_count, latency (never report, stream, iceoryx2 / deburr-ipc)
+//! config       -> job, kinematics, geometry, link (never read by job, stream or link)
 //! report       -> stream, link, job, kinematics, motion, trj, latency
-//! offline      -> job, report, kinematics, motion, trj, geometry
-//! app          -> stream, report, link, job, kinematics, motion, trj
+//! offline      -> job, config, report, kinematics, motion, trj, geometry
+//! app          -> stream, report, link, job, config, kinematics, motion, trj
 //! ```
 //!
 //! Nothing in the library imports `app`, `offline` or the command line; `deburr-ipc` knows
@@ -116,6 +118,7 @@
 
 pub mod alloc_count;
 pub mod app;
+pub mod config;
 pub mod geometry;
 pub mod job;
 pub mod kinematics;

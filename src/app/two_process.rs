@@ -2,7 +2,7 @@
 //! the controller in this process for the whole job, then a bounded wait for the planner's exit.
 
 use super::controller::run_controller;
-use crate::job::StreamConfig;
+use crate::config::StreamConfig;
 use crate::kinematics::RobotModel;
 use crate::report::mcap::Recorder;
 use crate::report::soak::PlannerExit;

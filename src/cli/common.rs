@@ -3,9 +3,8 @@
 use anyhow::Result;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use deburr::job::{
-    load_robot_model, timed_layout, whole_turns, BlockPath, JobConfig, JobSpec, Profile, Timing,
-};
+use deburr::config::{load_robot_model, JobConfig};
+use deburr::job::{timed_layout, whole_turns, BlockPath, JobSpec, Profile, Timing};
 use deburr::kinematics::{RobotModel, TaskMode};
 use deburr::trj::{self, Trajectory};
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use deburr::job::JobConfig;
+use deburr::config::JobConfig;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -66,7 +66,7 @@ impl ConfigCmd {
             return Ok(ExitCode::SUCCESS);
         }
         let cfg = JobConfig {
-            stream: deburr::job::StreamConfig {
+            stream: deburr::config::StreamConfig {
                 iox_config: self.iox_config.clone(),
                 ..Default::default()
             },

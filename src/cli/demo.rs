@@ -11,8 +11,9 @@ use deburr::app::{
     self, run_both, run_both_linked, LinkJob, PlannerChild, SimChild, SimEnd, SimSetup,
     TwoProcessRun,
 };
+use deburr::config::StreamConfig;
+use deburr::job::JobSpec;
 use deburr::job::Planner;
-use deburr::job::{JobSpec, StreamConfig};
 use deburr::kinematics::RobotModel;
 use deburr::link::LinkOutcome;
 use deburr::offline;

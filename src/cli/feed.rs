@@ -4,7 +4,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use deburr::job::{JobConfig, StreamOverrides};
+use deburr::config::{JobConfig, StreamOverrides};
 use deburr_ipc::{build_config, create_node, open_feed_service, Role};
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -4,7 +4,8 @@
 use anyhow::{bail, Result};
 use clap::Args;
 use deburr::app::ControllerOutputs;
-use deburr::job::{JobConfig, JobSpec, RobotLinkConfig, StreamConfig, StreamOverrides};
+use deburr::config::{JobConfig, RobotLinkConfig, StreamConfig, StreamOverrides};
+use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
 use deburr::link::{parse_robot_link, LinkOptions};
 use deburr::report::mcap::{is_mcap, Recorder, RecordingSubject};

@@ -1,10 +1,9 @@
 //! The job: the spherical-block path, its timing law, the planner that walks it with the reach
 //! step (exact and seed profiles), yielding one solved setpoint at a time, the one check of rows
-//! against the path, and the job config file.
+//! against the path.
 
 pub(crate) mod check;
 mod closed_turn;
-pub(crate) mod config;
 pub(crate) mod feed_check;
 pub(crate) mod fingerprint;
 pub(crate) mod path;
@@ -20,10 +19,6 @@ pub use check::{
     Tolerances, TrajectoryStats,
 };
 pub use closed_turn::ClosedTurn;
-pub use config::{
-    built_in_name, load_robot_model, parse_stmo_address, ConfigError, JobConfig, RobotLinkConfig,
-    StreamConfig, StreamOverrides, STREAM_MOTION_PORT,
-};
 pub use feed_check::{feed_report, tool_speeds, FeedReport, FeedStretch, FEED_TOLERANCE};
 pub use path::{
     smooth_arc_fraction, BlockPath, EdgeArc, PathError, PathKey, RowPlace, Spacing, SpinProfile,

@@ -61,7 +61,7 @@ pub fn scene_for(
 ) -> Result<Scene, GeometryError> {
     // A model file's meshes lie beside it; a built-in model's (`--robot m16ib20`) are built in.
     let folder = model_file
-        .filter(|f| crate::job::built_in_name(f).is_none())
+        .filter(|f| crate::config::built_in_name(f).is_none())
         .map(|f| f.parent().unwrap_or(Path::new("")).to_path_buf());
     Scene::build(model, folder.as_deref(), &block_solid(path, cell), cell)
 }

@@ -10,9 +10,10 @@ use std::path::{Path, PathBuf};
 pub(crate) const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The library's top-level modules (the binary's `cli` is not one of them).
-pub(crate) const ROOMS: [&str; 13] = [
+pub(crate) const ROOMS: [&str; 14] = [
     "alloc_count",
     "app",
+    "config",
     "geometry",
     "job",
     "kinematics",
@@ -143,6 +144,14 @@ fn the_forbidden_arrows_do_not_exist() {
         );
     }
     assert_eq!(imports("geometry"), BTreeSet::from(["kinematics"]));
+    // The job config sits above the rooms whose settings it holds: none of them reads it.
+    for lower in ["job", "stream", "link", "motion", "geometry", "kinematics"] {
+        assert!(
+            !imports(lower).contains("config"),
+            "{lower} imports config: {:?}",
+            arrows[lower]["config"]
+        );
+    }
     for upper in ["report", "app", "link", "offline"] {
         assert!(
             !imports("stream").contains(upper),

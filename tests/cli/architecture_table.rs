@@ -23,19 +23,17 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
         &["kinematics"],
         &["parry3d_f64", "nalgebra", "serde", "thiserror"],
     ),
-    // The job config is part of `job` until it is a room of its own: it holds the stream's
-    // settings (deburr_ipc's names and limits) and the robot link's address (the link parses it).
     (
         "job",
-        &["kinematics", "motion", "geometry", "link"],
-        &[
-            "nalgebra",
-            "serde",
-            "thiserror",
-            "toml",
-            "quanta",
-            "deburr_ipc",
-        ],
+        &["kinematics", "motion", "geometry"],
+        &["nalgebra", "serde", "thiserror", "toml", "quanta"],
+    ),
+    // The job config sits above the rooms whose settings it holds: the job's, the stream's
+    // (deburr_ipc's names and limits) and the robot link's address (parsed by the link).
+    (
+        "config",
+        &["job", "kinematics", "geometry", "link"],
+        &["deburr_ipc", "serde", "thiserror", "toml"],
     ),
     (
         "stream",
@@ -94,7 +92,15 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
     ),
     (
         "offline",
-        &["job", "report", "kinematics", "motion", "trj", "geometry"],
+        &[
+            "job",
+            "config",
+            "report",
+            "kinematics",
+            "motion",
+            "trj",
+            "geometry",
+        ],
         &["serde", "thiserror"],
     ),
     (
@@ -104,6 +110,7 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
             "report",
             "link",
             "job",
+            "config",
             "kinematics",
             "motion",
             "trj",

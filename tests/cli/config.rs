@@ -2,7 +2,8 @@
 //! same job (the same plan file, byte for byte), command-line flags override the file, and
 //! unknown keys and bad values are errors naming the file, line and key.
 
-use deburr::job::{JobConfig, JobSpec};
+use deburr::config::JobConfig;
+use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

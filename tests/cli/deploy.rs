@@ -3,7 +3,8 @@
 //! the shipped job config is `deburr config`'s output, and the shipped iceoryx2.toml is one that
 //! iceoryx2 0.10 reads, key for key, and runs a real service with.
 
-use deburr::job::{JobConfig, JobSpec};
+use deburr::config::JobConfig;
+use deburr::job::JobSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

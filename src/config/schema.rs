@@ -1,10 +1,10 @@
 //! What a job config is: its types, defaults, accepted keys and the checks of every value, each
 //! refusal an [`InvalidValue`] naming its dotted key (or, for a command-line override, its flag).
 
-use crate::job::path::BlockPath;
-use crate::job::planner::{JobSpec, Profile};
-use crate::job::setting::InvalidValue;
-use crate::job::timing::Timing;
+use crate::job::BlockPath;
+use crate::job::InvalidValue;
+use crate::job::Timing;
+use crate::job::{JobSpec, Profile};
 use crate::kinematics::{ReachConfig, TaskMode};
 use deburr_ipc::{Namespace, DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE, MAX_LOOKAHEAD};
 use std::fmt;

@@ -4,9 +4,9 @@
 //! refused values are this module's own typed errors.
 
 use super::schema::{ConfigError, JobConfig, PATH_KEYS, ROBOT_LINK_KEYS, STREAM_KEYS, TOP_KEYS};
-use crate::job::planner::Profile;
-use crate::job::setting::InvalidValue;
-use crate::job::timing::Timing;
+use crate::job::InvalidValue;
+use crate::job::Profile;
+use crate::job::Timing;
 use crate::kinematics::{RobotModel, TaskMode, BUILT_IN_MODELS};
 use serde::Deserialize;
 use std::collections::HashMap;

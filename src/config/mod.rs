@@ -8,7 +8,7 @@
 //! Precedence everywhere: a command-line flag > the config file > the built-in default.
 //!
 //! ```
-//! use deburr::job::JobConfig;
+//! use deburr::config::JobConfig;
 //! let cfg = JobConfig::load(None).unwrap(); // no --config: the built-in defaults
 //! assert_eq!(cfg.job_spec(), deburr::job::JobSpec::default());
 //! assert_eq!(cfg.stream.period_ms, 40.0);

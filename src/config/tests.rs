@@ -1,8 +1,8 @@
 //! Unit tests of the job config: round trips, relative paths, errors at their key and line.
 
 use super::*;
-use crate::job::planner::{JobSpec, Profile};
 use crate::job::{BlockPath, Timing};
+use crate::job::{JobSpec, Profile};
 use crate::kinematics::TaskMode;
 use deburr_ipc::{DEFAULT_LOOKAHEAD, DEFAULT_NAMESPACE};
 use std::path::Path;

@@ -3,8 +3,8 @@
 //! which parses back to the same config.
 
 use super::schema::{JobConfig, MAX_PERIOD_MS, MIN_PERIOD_MS};
-use crate::job::planner::Profile;
-use crate::job::timing::Timing;
+use crate::job::Profile;
+use crate::job::Timing;
 use crate::kinematics::TaskMode;
 use deburr_ipc::MAX_LOOKAHEAD;
 use std::path::PathBuf;
@@ -116,7 +116,7 @@ approach_speed_pct = {approach_speed_pct}
             turns = p.turns,
             feed_mm_s = match p.feed_mm_s {
                 Some(v) => format!("feed_mm_s = {}", f(v)),
-                None => format!("# feed_mm_s = {}", f(crate::job::timing::DEFAULT_FEED_MM_S)),
+                None => format!("# feed_mm_s = {}", f(crate::job::DEFAULT_FEED_MM_S)),
             },
             min_period = MIN_PERIOD_MS,
             max_period = MAX_PERIOD_MS,
