@@ -177,7 +177,8 @@ fn a_job_streams_to_its_end_at_8_ms() {
 
 #[test]
 fn a_job_streams_to_its_end_at_4_ms() {
-    run_clean(None, "4", 3, &[]);
+    // START_MOVE 5: 20 ms of queue at 4 ms, as 3 at 8 ms (tests/link/controller.rs says why).
+    run_clean(None, "4", 5, &[]);
 }
 
 #[test]
