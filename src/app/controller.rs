@@ -1,26 +1,21 @@
-//! The controller process as a whole: its ports, the reporter thread, the tick loop with its
-//! feedback thread, then the report and its files.
+//! The controller process as a whole, on its own tick: the runtime (ports and threads,
+//! [`super::runtime`]), the tick loop, then the report and its files.
 
 use super::files::{write_atomically, OutputError};
+use super::runtime::ControllerRuntime;
 use crate::kinematics::RobotModel;
 use crate::report::hgrm::percentile_distribution;
 use crate::report::mcap::{is_mcap, Recorder};
 use crate::report::motion::{MotionLog, MotionReport};
-use crate::report::stream::{ControllerHistograms, ControllerReport, Reporter, ReporterTotals};
+use crate::report::stream::{ControllerHistograms, ControllerReport, ReporterTotals};
 use crate::report::Latencies;
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
-use crate::stream::controller_core::{Ending, TickRecord};
-use crate::stream::rt;
+use crate::stream::controller_core::Ending;
 use crate::trj;
-use crossbeam::queue::ArrayQueue;
 use std::path::PathBuf;
-use std::sync::Arc;
 
-/// Tick records the queue holds before the reporter must have drained it (~160 s at 40 ms).
-const QUEUE_CAPACITY: usize = 4096;
-
-/// Runs a whole controller: the reporter thread, the tick loop on this thread (with the
-/// feedback thread), then the report. Returns the report and the reporter's totals (consumed
+/// Runs a whole controller: the runtime (ports, reporter, feedback and feed threads), the tick
+/// loop on this thread, then the report. Returns the report and the reporter's totals (consumed
 /// rows for `--record`, histograms, the MCAP `recording` to be finished with the report).
 /// `status_line` prints a live status line to stderr.
 pub fn run_controller(
@@ -29,20 +24,26 @@ pub fn run_controller(
     status_line: bool,
     recording: Option<Recorder>,
 ) -> Result<(ControllerReport, ReporterTotals), deburr_ipc::IpcError> {
-    let ports = controller::open_ports(options)?;
-    let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
-    let tick_cpu = options.rt.map(rt::tick_cpu);
     let motion = MotionLog::new(
         model,
         options.speed_check_period.as_secs_f64(),
         options.keep_commanded,
     );
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion, recording);
-    let run = controller::run(model, options, ports, &queue);
-    let totals = reporter.finish();
-    let run = run?;
-    let report = controller_report(&run, &totals, options);
-    Ok((report, totals))
+    let runtime = ControllerRuntime::start(options, motion, status_line, recording)?;
+    let mut run = controller::run_tick_loop(
+        model,
+        options,
+        &runtime.subscriber,
+        runtime.relay(),
+        runtime.feed(),
+        &runtime.queue,
+    );
+    run.rt = runtime.rt.clone();
+    let done = runtime.finish();
+    run.feedback = done.feedback;
+    run.feed = done.feed;
+    let report = controller_report(&run, &done.totals, options);
+    Ok((report, done.totals))
 }
 
 /// The report of a finished run.

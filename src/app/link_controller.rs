@@ -32,6 +32,7 @@
 //! the core's tick, the conversion and the queue to the link thread allocate nothing.
 
 use super::controller::{controller_report, ending_text};
+use super::runtime::ControllerRuntime;
 use crate::job::{JobSpec, Planner};
 use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::link::client::{LinkError, LinkOptions, LinkOutcome, RobotLink};
@@ -39,24 +40,18 @@ use crate::link::limits::AxisLimits;
 use crate::link::session::{CyclePosition, CycleSource, StatusView};
 use crate::report::mcap::Recorder;
 use crate::report::motion::MotionLog;
-use crate::report::stream::{ControllerReport, Reporter, ReporterTotals};
-use crate::stream::controller::{
-    open_ports, run_tick, ControllerOptions, ControllerRun, TickSubscriber,
-};
+use crate::report::stream::{ControllerReport, ReporterTotals};
+use crate::stream::controller::{run_tick, ControllerOptions, ControllerRun, TickSubscriber};
 use crate::stream::controller_core::{
     CommandStage, ControllerConfig, ControllerCore, Ending, RobotStatus, TickInput, TickRecord,
 };
 use crate::stream::feed::FeedListener;
 use crate::stream::feedback::FeedbackRelay;
-use crate::stream::{rt, signals};
+use crate::stream::signals;
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::Setpoint;
 use deburr_ipc::{monotonic_ns, IpcError, Ticker};
-use std::sync::Arc;
 use std::time::Duration;
-
-/// Tick records the reporter's queue holds (~33 s at 8 ms).
-const QUEUE_CAPACITY: usize = 4096;
 
 /// The robot a controller streams to, and the job it checks against the robot first.
 #[derive(Clone, Debug)]
@@ -288,46 +283,10 @@ pub fn run_linked_controller(
     drop(rows);
 
     // 3. The ports, the reporter, the feedback and feed threads.
-    let ports = open_ports(options)?;
     let cycle_ns = u64::try_from(cycle.as_nanos()).unwrap_or(u64::MAX).max(1);
-    let queue = Arc::new(ArrayQueue::<TickRecord>::new(QUEUE_CAPACITY));
-    let tick_cpu = options.rt.map(rt::tick_cpu);
     let motion_log = MotionLog::new(&tight, cycle.as_secs_f64(), options.keep_commanded);
-    let reporter = Reporter::spawn(
-        Arc::clone(&queue),
-        status_line,
-        tick_cpu,
-        motion_log,
-        recording,
-    );
-    let relay = match FeedbackRelay::spawn(ports.feedback, options.rt) {
-        Ok(r) => r,
-        Err(e) => {
-            reporter.finish();
-            return Err(LinkRunError::Ipc(IpcError::Service {
-                service: options.namespace.feedback(),
-                reason: format!("cannot start the feedback thread: {e}"),
-            }));
-        }
-    };
-    let feed = match FeedListener::spawn(ports.feed) {
-        Ok(f) => f,
-        Err(e) => {
-            relay.finish();
-            reporter.finish();
-            return Err(LinkRunError::Ipc(IpcError::Service {
-                service: options.namespace.feed(),
-                reason: format!("cannot start the feed thread: {e}"),
-            }));
-        }
-    };
-    let subscriber = ports.subscriber;
-    signals::install_stop_handlers();
-    // SAFETY: prctl on the calling thread with an integer argument (see stream::controller).
-    unsafe {
-        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
-    }
-    let rt_outcome = options.rt.map(rt::apply);
+    // From here on every return ends the runtime's threads (its drop guard).
+    let runtime = ControllerRuntime::start(options, motion_log, status_line, recording)?;
     let mut core = ControllerCore::new(
         &tight,
         ControllerConfig {
@@ -353,10 +312,10 @@ pub fn run_linked_controller(
     let mut refused: Option<LinkRunError> = None;
     let mut source = CoreSource {
         core: &mut core,
-        subscriber: &subscriber,
-        relay: &relay,
-        feed: &feed,
-        records: &queue,
+        subscriber: &runtime.subscriber,
+        relay: runtime.relay(),
+        feed: runtime.feed(),
+        records: &runtime.queue,
         cycle_ns,
         state: &mut state,
     };
@@ -392,12 +351,9 @@ pub fn run_linked_controller(
         robot.close();
         None
     };
-    let feedback = relay.finish();
-    let feed_stats = feed.finish();
-    drop(subscriber);
-    drop(ports.tick_node);
-    drop(ports.node);
-    let totals = reporter.finish();
+    let rt_outcome = runtime.rt.clone();
+    let done = runtime.finish();
+    let totals = done.totals;
     if let Some(e) = refused {
         return Err(e);
     }
@@ -412,8 +368,8 @@ pub fn run_linked_controller(
         tick_loop_allocations: outcome.as_ref().and_then(|o| o.report.tick_allocations),
         tick_loop_locks: outcome.as_ref().and_then(|o| o.report.tick_locks),
         period_ns: cycle_ns,
-        feedback,
-        feed: feed_stats,
+        feedback: done.feedback,
+        feed: done.feed,
         reserve: core.stage().reserve(),
         motion_dt_s: cycle.as_secs_f64(),
     };

@@ -12,6 +12,8 @@
 //!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
 //! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
 //!   --robot-sim`, `soak --robot-sim`).
+//! - `runtime`: the controller's ports and threads, one runtime for both loops above, ended by
+//!   a drop guard on every path.
 //! - [`write_atomically`] (`files`): output files written atomically.
 //!
 //! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
@@ -22,6 +24,7 @@ pub(crate) mod files;
 pub(crate) mod link_controller;
 pub(crate) mod planner;
 pub(crate) mod robot_sim_child;
+pub(crate) mod runtime;
 pub(crate) mod two_process;
 
 pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};

@@ -58,6 +58,8 @@ pub struct StatusView {
     pub bits: u8,
     /// Joint positions in the controller's degrees.
     pub joints_deg: [f64; JOINTS],
+    /// The robot's own clock at this status, ms (J519's time stamp).
+    pub time_stamp_ms: u32,
 }
 
 /// One command for the driver: controller degrees, and the last-data flag.

@@ -169,6 +169,7 @@ impl TelemetrySink<TxPackets, RxPackets> for Sink {
                         seq: status.seq,
                         bits: status.status,
                         joints_deg: std::array::from_fn(|i| deg[i] as f64),
+                        time_stamp_ms: status.time_stamp,
                     },
                     received_ns: at,
                 };

@@ -132,36 +132,17 @@ pub fn open_ports(options: &ControllerOptions) -> Result<ControllerPorts, IpcErr
     })
 }
 
-/// Runs the controller until the job ends: the feedback thread, and the tick loop on the
-/// calling thread; every tick's record goes to `records`.
-pub fn run(
-    model: &RobotModel,
-    options: &ControllerOptions,
-    ports: ControllerPorts,
-    records: &ArrayQueue<TickRecord>,
-) -> Result<ControllerRun, IpcError> {
-    let ControllerPorts {
-        subscriber,
-        feedback,
-        feed,
-        tick_node,
-        node,
-    } = ports;
-    let relay = FeedbackRelay::spawn(feedback, options.rt).map_err(|e| IpcError::Service {
-        service: options.namespace.feedback(),
-        reason: format!("cannot start the feedback thread: {e}"),
-    })?;
-    let feed = FeedListener::spawn(feed).map_err(|e| IpcError::Service {
-        service: options.namespace.feed(),
-        reason: format!("cannot start the feed thread: {e}"),
-    })?;
-    let mut run = run_tick_loop(model, options, &subscriber, &relay, &feed, records);
-    run.feedback = relay.finish();
-    run.feed = feed.finish();
-    drop(subscriber);
-    drop(tick_node);
-    drop(node);
-    Ok(run)
+/// Sets the calling thread up for the tick: the stop signals' handlers, a 1 ns timer slack and,
+/// with `--rt`, the real-time request. Returns what the OS granted.
+pub fn prepare_tick_thread(options: &ControllerOptions) -> Option<RtOutcome> {
+    signals::install_stop_handlers();
+    // SCHED_OTHER threads get 50 µs of timer slack by default, which the kernel may add to every
+    // wake-up of the ticker (SCHED_FIFO ignores it); the tick wants its deadline exactly.
+    // SAFETY: prctl on the calling thread with an integer argument.
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+    }
+    options.rt.map(rt::apply)
 }
 
 /// One tick of `core` against the ring: begins it with `input`, answers what the core asks
@@ -197,8 +178,10 @@ pub fn run_tick(
     (core.end_tick(stop_requested), took_at_ns)
 }
 
-/// The tick loop on the calling thread.
-fn run_tick_loop(
+/// The tick loop on the calling thread (set up by [`prepare_tick_thread`]), until the job
+/// ends: each tick's feedback to `relay`, its record to `records`, the feed override from `feed`.
+/// The run's `rt`, `feedback` and `feed` are the runtime's to fill in.
+pub fn run_tick_loop(
     model: &RobotModel,
     options: &ControllerOptions,
     subscriber: &TickSubscriber,
@@ -206,15 +189,6 @@ fn run_tick_loop(
     feed: &FeedListener,
     records: &ArrayQueue<TickRecord>,
 ) -> ControllerRun {
-    signals::install_stop_handlers();
-    // SCHED_OTHER threads get 50 µs of timer slack by default, which the kernel may add to every
-    // wake-up of the ticker (SCHED_FIFO ignores it); the tick wants its deadline exactly.
-    // SAFETY: prctl on the calling thread with an integer argument.
-    unsafe {
-        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
-    }
-    let rt = options.rt.map(rt::apply);
-
     let mut ticker = Ticker::new(options.period);
     let period_ns = ticker.period_ns();
     let mut core = ControllerCore::new(
@@ -275,7 +249,7 @@ fn run_tick_loop(
     };
     ControllerRun {
         ending,
-        rt,
+        rt: None,
         lost_records,
         tick_loop_allocations,
         tick_loop_locks: locks_start.map(|start| thread_locks() - start),

@@ -281,11 +281,17 @@ impl RobotLink {
         self.latest.map(|e| e.view)
     }
 
-    /// The robot's cycle from its statuses: the median inter-arrival of consecutive statuses
-    /// received so far, rounded to 0.5 ms (or checked against the one given in the options).
+    /// The robot's cycle from its statuses: by the robot's own clock (the time stamps of 20
+    /// consecutive statuses, per status), or where the stamps say nothing (standing still, or
+    /// out of 0.5-100 ms a cycle) the median inter-arrival; rounded to 0.5 ms, or checked
+    /// against the one given in the options. The robot's clock first: a host that runs this
+    /// process late stretches arrivals (seen: statuses of an 8 ms robot 13.5 ms apart in the
+    /// median on a loaded 2-core guest), and commands sized for a longer cycle than the robot's
+    /// break its limits.
     fn measure_cycle(&mut self) -> Result<Duration, LinkError> {
         let deadline = Instant::now() + Duration::from_millis(500);
         let mut previous: Option<StatusEvent> = None;
+        let mut first: Option<StatusEvent> = None;
         let mut intervals: Vec<u64> = Vec::with_capacity(256);
         while intervals.len() < 20 {
             while let Some(ev) = self.shared.telemetry.next_status() {
@@ -294,6 +300,7 @@ impl RobotLink {
                         intervals.push(ev.received_ns.saturating_sub(p.received_ns));
                     }
                 }
+                first.get_or_insert(ev);
                 previous = Some(ev);
                 self.latest = Some(ev);
             }
@@ -308,10 +315,20 @@ impl RobotLink {
             }
             thread::sleep(Duration::from_millis(5));
         }
+        let by_clock = match (first, previous) {
+            (Some(a), Some(b)) => {
+                let statuses = b.view.seq.wrapping_sub(a.view.seq);
+                let ms = b.view.time_stamp_ms.wrapping_sub(a.view.time_stamp_ms);
+                (statuses > 0)
+                    .then(|| f64::from(ms) / f64::from(statuses) / 1e3)
+                    .filter(|s| (0.0005..=0.1).contains(s))
+            }
+            _ => None,
+        };
         // The median: a host that runs late stretches some intervals and squeezes the next,
         // and leaves most of them alone.
         intervals.sort_unstable();
-        let measured = intervals[intervals.len() / 2] as f64 / 1e9;
+        let measured = by_clock.unwrap_or(intervals[intervals.len() / 2] as f64 / 1e9);
         match self.options.cycle {
             Some(given) => {
                 let g = given.as_secs_f64();

@@ -46,6 +46,7 @@ fn status(seq: u32, deg: [f64; JOINTS], bits: u8) -> StatusView {
         seq,
         bits,
         joints_deg: deg,
+        time_stamp_ms: seq.wrapping_mul(8),
     }
 }
 
