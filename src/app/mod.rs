@@ -8,6 +8,8 @@
 //!   replaying a checked file.
 //! - [`run_both`] (`two_process`): the planner as a child process and the controller here, as
 //!   `deburr demo` and `deburr soak` run them.
+//! - [`run_with_robot`] (`with_robot`): the same with its robot: none, a robot's link, or the
+//!   emulator started as a third process with its own temporary folder.
 //! - [`run_linked_controller`] (`link_controller`): the controller with a robot attached over
 //!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
 //! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
@@ -26,6 +28,7 @@ pub(crate) mod planner;
 pub(crate) mod robot_sim_child;
 pub(crate) mod runtime;
 pub(crate) mod two_process;
+pub(crate) mod with_robot;
 
 pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
@@ -37,3 +40,4 @@ pub use robot_sim_child::{free_loopback_address, SimChild, SimEnd, SimSetup};
 pub use two_process::{
     dry_run_speed_check, run_both, run_both_linked, PlannerChild, TwoProcessError, TwoProcessRun,
 };
+pub use with_robot::{run_with_robot, RobotEnd, RobotRunError, RunJob, RunRobot};

@@ -7,15 +7,10 @@ use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, LinkArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use deburr::app::{
-    self, run_both, run_both_linked, LinkJob, PlannerChild, SimChild, SimEnd, SimSetup,
-    TwoProcessRun,
-};
+use deburr::app::{self, PlannerChild, RobotEnd, RunJob, RunRobot, TwoProcessRun};
 use deburr::config::StreamConfig;
 use deburr::job::JobSpec;
-use deburr::job::Planner;
 use deburr::kinematics::RobotModel;
-use deburr::link::LinkOutcome;
 use deburr::offline;
 use deburr::report::mcap::Recorder;
 use deburr::report::ControllerReport;
@@ -56,16 +51,9 @@ pub struct RobotArgs {
     pub link: LinkArgs,
 }
 
-/// What a run with a robot left besides the controller's report.
-pub struct RobotEnd {
-    /// The link's outcome (None: refused before the stream).
-    pub outcome: Option<LinkOutcome>,
-    /// The emulator's report and record, with --robot-sim.
-    pub sim: Option<SimEnd>,
-}
-
-/// Runs planner and controller, streaming to the robot `robot` says (None: no robot), the
-/// controller's ticks recorded by `recording` (`--record FILE.mcap`).
+/// Runs planner and controller (`deburr::app::run_with_robot`), streaming to the robot `robot`
+/// says (none, the emulator, a robot's link), the controller's ticks recorded by `recording`
+/// (`--record FILE.mcap`).
 pub fn run_two_process(
     plan: &PlanArgs,
     child: &PlannerChild,
@@ -74,62 +62,25 @@ pub fn run_two_process(
     recording: Option<Recorder>,
 ) -> Result<(TwoProcessRun, Option<RobotEnd>)> {
     let cfg = plan.resolve_config()?;
-    if !robot.robot_sim && robot.link.options(&cfg)?.is_none() {
-        let run = run_both(child, &tp.stream, &tp.model, &tp.options, recording)?;
-        return Ok((run, None));
-    }
-    let dir = std::env::temp_dir().join(format!("deburr-robot-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("a directory for the emulator's files: {}", dir.display()))?;
-    let sim = if robot.robot_sim {
-        if !(robot.sim_cycle_ms.is_finite() && robot.sim_cycle_ms >= 1.0) {
-            bail!(
-                "--sim-cycle-ms {}: accepted a cycle of 1 ms or more (a FANUC controller: 8, 4 or 2)",
-                robot.sim_cycle_ms
-            );
-        }
-        let first = Planner::new(&tp.model, tp.job)
-            .next()
-            .context("the job has no row")?
-            .outcome
-            .joints;
-        let setup = SimSetup {
-            exe: child.exe.clone(),
-            robot: Some(cfg.robot_source()),
+    let choice = if robot.robot_sim {
+        RunRobot::Emulator {
             cycle_ms: robot.sim_cycle_ms,
-            start_move: robot.link.start_move(&cfg),
-            start_deg: tp.model.convention.to_controller_deg(&first),
-            dir: dir.clone(),
-        };
-        Some(SimChild::start(&setup).map_err(|e| anyhow::anyhow!(e))?)
+            robot: cfg.robot_source(),
+            link: robot.link.options_for(&cfg, [127, 0, 0, 1].into()),
+        }
     } else {
-        None
+        match robot.link.options(&cfg)? {
+            Some(options) => RunRobot::Link(options),
+            None => RunRobot::None,
+        }
     };
-    let options = match &sim {
-        Some(s) => robot.link.options_for(&cfg, s.addr),
-        None => robot
-            .link
-            .options(&cfg)?
-            .expect("a robot link given (checked above)"),
-    };
-    let link = LinkJob {
-        options,
+    let run = RunJob {
+        model: &tp.model,
         job: tp.job,
+        stream: &tp.stream,
+        options: &tp.options,
     };
-    let result = run_both_linked(child, &tp.stream, &tp.model, &tp.options, &link, recording);
-    let sim_end = sim.map(|s| s.finish(Duration::from_secs(5)));
-    if let Some(end) = &sim_end {
-        eprintln!("{}", end.summary);
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-    let (run, outcome) = result?;
-    Ok((
-        run,
-        Some(RobotEnd {
-            outcome,
-            sim: sim_end,
-        }),
-    ))
+    Ok(app::run_with_robot(child, &run, &choice, recording)?)
 }
 
 /// The planner child for these plan options: this executable, the options as given.

@@ -227,9 +227,4 @@ impl LinkArgs {
             }
         }
     }
-
-    /// The robot's `$START_MOVE` these settings give.
-    pub fn start_move(&self, cfg: &JobConfig) -> u8 {
-        self.settings(cfg).start_move
-    }
 }

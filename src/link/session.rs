@@ -62,6 +62,18 @@ pub struct StatusView {
     pub time_stamp_ms: u32,
 }
 
+impl StatusView {
+    /// The robot's cycle by its own clock, s: the time stamps' advance from `earlier` per
+    /// status. `None` when the stamps say nothing (not advancing, or outside 0.5-100 ms a cycle).
+    pub fn cycle_since(&self, earlier: &StatusView) -> Option<f64> {
+        let statuses = self.seq.wrapping_sub(earlier.seq);
+        let ms = self.time_stamp_ms.wrapping_sub(earlier.time_stamp_ms);
+        (statuses > 0 && statuses < u32::MAX / 2)
+            .then(|| f64::from(ms) / f64::from(statuses) / 1e3)
+            .filter(|s| (0.0005..=0.1).contains(s))
+    }
+}
+
 /// One command for the driver: controller degrees, and the last-data flag.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {

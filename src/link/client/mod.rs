@@ -315,16 +315,9 @@ impl RobotLink {
             }
             thread::sleep(Duration::from_millis(5));
         }
-        let by_clock = match (first, previous) {
-            (Some(a), Some(b)) => {
-                let statuses = b.view.seq.wrapping_sub(a.view.seq);
-                let ms = b.view.time_stamp_ms.wrapping_sub(a.view.time_stamp_ms);
-                (statuses > 0)
-                    .then(|| f64::from(ms) / f64::from(statuses) / 1e3)
-                    .filter(|s| (0.0005..=0.1).contains(s))
-            }
-            _ => None,
-        };
+        let by_clock = first
+            .zip(previous)
+            .and_then(|(a, b)| b.view.cycle_since(&a.view));
         // The median: a host that runs late stretches some intervals and squeezes the next,
         // and leaves most of them alone.
         intervals.sort_unstable();

@@ -318,3 +318,26 @@ fn the_models_convention_is_fanuc_ucls_joint_format_to_the_bit() {
         }
     }
 }
+
+#[test]
+fn the_robots_cycle_is_read_off_its_own_clock_whatever_the_arrivals() {
+    let a = status(100, [0.0; JOINTS], 0);
+    let b = status(120, [0.0; JOINTS], 0);
+    // 20 statuses, 160 ms of the robot's clock: 8 ms, however late they came.
+    assert_eq!(b.cycle_since(&a), Some(0.008));
+    // A 4 ms robot's stamps across the u32 wrap.
+    let c = StatusView {
+        time_stamp_ms: u32::MAX - 7,
+        ..a
+    };
+    let d = StatusView {
+        seq: a.seq + 4,
+        time_stamp_ms: 8,
+        ..a
+    };
+    assert_eq!(d.cycle_since(&c), Some(0.004));
+    // Stamps that stand still or run backwards say nothing: the arrivals decide.
+    let still = StatusView { seq: 120, ..a };
+    assert_eq!(still.cycle_since(&a), None);
+    assert_eq!(a.cycle_since(&b), None);
+}
