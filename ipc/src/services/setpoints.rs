@@ -370,13 +370,21 @@ impl SetpointPublisher {
         sent
     }
 
-    /// Refuses a connected controller whose buffer is not the lookahead. Costs one read of the
+    /// Refuses a connected controller whose buffer is not the lookahead, and a send with no
+    /// controller ([`IpcError::NoController`], as iceoryx2 would have said after it). Costs one read of the
     /// number of controllers; lists them (allocates) only when something may have changed: their
     /// number differs from the last check (here or in any look of this process), a send failed,
     /// `connect` ran, or dead nodes were cleaned up.
     fn check_controllers(&self) -> Result<(), IpcError> {
         let n = controller_count(&self.wait.factory, &self.checked);
-        if n == 0 || self.checked.load(Ordering::Relaxed) == n {
+        if n == 0 {
+            // Not sent at all: a sample sent now would reach a controller that subscribes
+            // between this look and the send, unchecked (iceoryx2 connects it during the send).
+            return Err(IpcError::NoController {
+                service: self.service.clone(),
+            });
+        }
+        if self.checked.load(Ordering::Relaxed) == n {
             return Ok(());
         }
         check_buffers(
