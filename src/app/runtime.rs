@@ -106,12 +106,13 @@ impl ControllerRuntime {
                 reason: format!("cannot start the feedback thread: {e}"),
             })?,
         );
-        threads.feed = Some(
-            FeedListener::spawn(ports.feed).map_err(|e| IpcError::Service {
-                service: options.namespace.feed(),
-                reason: format!("cannot start the feed thread: {e}"),
-            })?,
-        );
+        threads.feed =
+            Some(
+                FeedListener::spawn(ports.feed, tick_cpu).map_err(|e| IpcError::Service {
+                    service: options.namespace.feed(),
+                    reason: format!("cannot start the feed thread: {e}"),
+                })?,
+            );
         let rt = prepare_tick_thread(options);
         Ok(ControllerRuntime {
             subscriber: ports.subscriber,

@@ -47,8 +47,12 @@ pub struct FeedListener {
 }
 
 impl FeedListener {
-    /// Starts the thread reading `subscriber`.
-    pub fn spawn(subscriber: FeedSubscriber) -> std::io::Result<FeedListener> {
+    /// Starts the thread reading `subscriber`; with `avoid_cpu` (the real-time tick's CPU) it
+    /// keeps off that CPU, so that the tick never has to preempt it to wake.
+    pub fn spawn(
+        subscriber: FeedSubscriber,
+        avoid_cpu: Option<usize>,
+    ) -> std::io::Result<FeedListener> {
         let shared = Arc::new(Shared {
             percent: AtomicU32::new(NONE),
             received: AtomicU64::new(0),
@@ -59,7 +63,12 @@ impl FeedListener {
         let theirs = Arc::clone(&shared);
         let handle = std::thread::Builder::new()
             .name("deburr-feed".into())
-            .spawn(move || read_loop(&theirs, &subscriber))?;
+            .spawn(move || {
+                if let Some(cpu) = avoid_cpu {
+                    super::rt::keep_off_cpu(0, cpu);
+                }
+                read_loop(&theirs, &subscriber)
+            })?;
         Ok(FeedListener { shared, handle })
     }
 
@@ -126,7 +135,7 @@ mod tests {
         let node = create_node(&config, "feed-test").unwrap();
         let ns = Namespace::new("deburr/unit/feed").unwrap();
         let service = open_feed_service(&node, &ns, Role::Controller).unwrap();
-        let listener = FeedListener::spawn(service.subscriber().unwrap()).unwrap();
+        let listener = FeedListener::spawn(service.subscriber().unwrap(), None).unwrap();
         assert_eq!(listener.latest(), None);
         let publisher = service.publisher().unwrap();
         let wait_for = |want: Option<u8>| {
