@@ -175,7 +175,7 @@ impl ServoInterpolator {
 }
 
 /// Setpoints a segment needs before its first knot.
-const LAG: i64 = 2;
+pub(super) const LAG: i64 = 2;
 /// Setpoints a segment needs after its first knot (its second knot and two more): to sample plan
 /// time t, setpoints up to `floor(t / period) + LEAD` must have been pushed.
 pub const LEAD: i64 = 3;
@@ -190,11 +190,11 @@ fn knot_derivatives(p: &[f64; 5]) -> (f64, f64) {
 }
 
 /// The six coefficients (in the segment's own time x in [0, 1]) of each joint's quintic.
-type Coefficients = [Joints; 6];
+pub(super) type Coefficients = [Joints; 6];
 
 /// The quintic Hermite of the segment from `p[2]` to `p[3]`, `p[0..6]` being knots k-2 ..= k+3.
 #[inline]
-fn segment(p: &[Joints; 6]) -> Coefficients {
+pub(super) fn segment(p: &[Joints; 6]) -> Coefficients {
     let mut c = [Joints::zeros(); 6];
     for j in 0..JOINTS {
         // Position, velocity and acceleration at both ends, in units of the segment's x.
@@ -231,87 +231,6 @@ fn evaluate(c: &Coefficients, x: f64, period: f64) -> Sample {
             * s2,
         jerk: (c[3] * 6.0 + c[4] * (24.0 * x) + c[5] * (60.0 * x2)) * s3,
     }
-}
-
-/// The largest |velocity|, |acceleration| and |jerk| per joint of an interpolated stretch.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Peaks {
-    /// Largest |velocity| per joint, rad/s (sampled at 17 points per segment).
-    pub velocity: Joints,
-    /// Largest |acceleration| per joint, rad/s^2 (exact: ends and turning points).
-    pub acceleration: Joints,
-    /// Largest |jerk| per joint, rad/s^3 (exact: ends and vertex of each segment's quadratic).
-    pub jerk: Joints,
-}
-
-/// The largest |velocity|, |acceleration| and |jerk| of the interpolant over segments
-/// `from .. to` of `rows` (setpoints `period` apart, at rest before the first and after the
-/// last). Finite differences of the interpolant's positions at any cycle never exceed its
-/// acceleration and jerk peaks (a difference is an average of the derivative), so these bound
-/// what a servo-rate check can measure, at every cycle at once.
-pub fn interpolant_peaks(rows: &[Joints], period: f64, from: usize, to: usize) -> Peaks {
-    let mut peaks = Peaks {
-        velocity: Joints::zeros(),
-        acceleration: Joints::zeros(),
-        jerk: Joints::zeros(),
-    };
-    if rows.is_empty() {
-        return peaks;
-    }
-    let last = rows.len() as i64 - 1;
-    let knot = |k: i64| rows[k.clamp(0, last) as usize];
-    let (s1, s2) = (1.0 / period, 1.0 / (period * period));
-    let s3 = s1 * s2;
-    for k in from as i64..to.min(rows.len()) as i64 {
-        let p: [Joints; 6] = std::array::from_fn(|i| knot(k - LAG + i as i64));
-        let c = segment(&p);
-        #[allow(clippy::needless_range_loop)] // j indexes six coefficient vectors and three peaks
-        for j in 0..JOINTS {
-            let (c1, c2, c3, c4, c5) = (c[1][j], c[2][j], c[3][j], c[4][j], c[5][j]);
-            let jerk = |x: f64| (6.0 * c3 + 24.0 * c4 * x + 60.0 * c5 * x * x).abs();
-            let accel = |x: f64| {
-                (2.0 * c2 + 6.0 * c3 * x + 12.0 * c4 * x * x + 20.0 * c5 * x * x * x).abs()
-            };
-            let mut jmax = jerk(0.0).max(jerk(1.0));
-            let mut amax = accel(0.0).max(accel(1.0));
-            if c5 != 0.0 {
-                let vertex = -c4 / (5.0 * c5);
-                if (0.0..=1.0).contains(&vertex) {
-                    jmax = jmax.max(jerk(vertex));
-                }
-            }
-            // The acceleration turns where the jerk is 0: 60 c5 x^2 + 24 c4 x + 6 c3 = 0.
-            let (qa, qb, qc) = (60.0 * c5, 24.0 * c4, 6.0 * c3);
-            let roots = if qa != 0.0 {
-                let disc = qb * qb - 4.0 * qa * qc;
-                if disc >= 0.0 {
-                    let r = disc.sqrt();
-                    [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)]
-                } else {
-                    [f64::NAN; 2]
-                }
-            } else if qb != 0.0 {
-                [-qc / qb, f64::NAN]
-            } else {
-                [f64::NAN; 2]
-            };
-            for x in roots {
-                if (0.0..=1.0).contains(&x) {
-                    amax = amax.max(accel(x));
-                }
-            }
-            let mut vmax = 0.0f64;
-            for i in 0..=16 {
-                let x = i as f64 / 16.0;
-                let v = c1 + x * (2.0 * c2 + x * (3.0 * c3 + x * (4.0 * c4 + x * 5.0 * c5)));
-                vmax = vmax.max(v.abs());
-            }
-            peaks.velocity[j] = peaks.velocity[j].max(vmax * s1);
-            peaks.acceleration[j] = peaks.acceleration[j].max(amax * s2);
-            peaks.jerk[j] = peaks.jerk[j].max(jmax * s3);
-        }
-    }
-    peaks
 }
 
 /// Feeds `rows` (setpoints `period` apart) through an interpolator and calls `each` with the
@@ -355,6 +274,7 @@ pub fn for_each_servo_sample(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::motion::interpolant_peaks;
 
     fn wave(t: f64) -> Joints {
         Joints::from_fn(|j, _| (0.7 * t + j as f64).sin() * (1.0 + 0.1 * j as f64) + 0.2 * t)

@@ -13,15 +13,16 @@
 
 pub(crate) mod check;
 pub(crate) mod interpolate;
+pub(crate) mod peaks;
 pub(crate) mod ratios;
 pub(crate) mod streaming;
 pub(crate) mod time_scale;
 
 pub use check::{motion_check, MotionCheck, RatioPeak, RatioSet};
 pub use interpolate::{
-    for_each_servo_sample, interpolant_peaks, Peaks, Sample, ServoInterpolator, WindowError, LEAD,
-    WINDOW,
+    for_each_servo_sample, Sample, ServoInterpolator, WindowError, LEAD, WINDOW,
 };
+pub use peaks::{interpolant_peaks, segment_peaks, Peaks};
 pub use ratios::{limit_ratios, JointLimits, LimitRatios, Peak, RatioMeter, SampleRatios};
 pub use streaming::StreamingCheck;
 pub use time_scale::{BoundsError, PlanMaxima, ScaleBounds, ScaleStep, TimeScale};

@@ -67,6 +67,15 @@ pub struct PlanMaxima {
 const RATE_STEPS: usize = 64;
 
 impl ScaleBounds {
+    /// The tighter of two pairs, bound by bound: whatever satisfies both satisfies this one
+    /// (the inequalities of the module doc are monotone in the rate and the acceleration).
+    pub fn tighter(&self, other: &ScaleBounds) -> ScaleBounds {
+        ScaleBounds {
+            max_rate: self.max_rate.min(other.max_rate),
+            max_accel: self.max_accel.min(other.max_accel),
+        }
+    }
+
     /// The bounds under which the commanded motion `q(tau(t))` of a plan with these maxima stays
     /// within `margin` x the limits: of the pairs (rate, accel) satisfying the inequalities of
     /// the module doc for every joint, the one with the shortest braking distance from full
@@ -202,6 +211,11 @@ impl TimeScale {
     /// The bounds it moves within.
     pub fn bounds(&self) -> ScaleBounds {
         self.bounds
+    }
+
+    /// Moves within `bounds` from now on (the state stays; the profile is made again from it).
+    pub fn set_bounds(&mut self, bounds: ScaleBounds) {
+        self.bounds = bounds;
     }
 
     /// The current scale.

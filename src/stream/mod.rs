@@ -32,8 +32,8 @@ pub(crate) mod source;
 
 pub use controller::ControllerOptions;
 pub use controller_core::{
-    Command, ControllerConfig, ControllerCore, Ending, MotionState, RobotStatus, StopReason,
-    TickInput, TickOutput, TickRecord,
+    Command, CommandStage, ControllerConfig, ControllerCore, Ending, MotionState, RobotStatus,
+    StopReason, TickInput, TickOutput, TickRecord,
 };
 pub use planner::PlannerOptions;
 pub use planner_core::{

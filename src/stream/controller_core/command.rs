@@ -32,12 +32,18 @@
 //! setpoints (a tick per setpoint at the feed), the motion runs at [`RECOVERY_SCALE`] of the
 //! feed until it is full again.
 //!
-//! **The bounds.** The time scale's rate and acceleration come from
-//! [`ScaleBounds::for_plan`] with what a streamed plan may ask of each joint: all of its speed
-//! (the gate refuses more) and [`PLAN_ACCEL_JERK_SHARE`] of its acceleration and jerk, the
-//! share the smooth timing law leaves the plan so that stops and the feed override have the
-//! rest (`job::timing::ramp::TARGET_RATIO`). A plan that asks more is not refused for that; the
-//! report measures what the commanded motion asked of the joints.
+//! **The bounds.** The time scale's rate and acceleration come from [`ScaleBounds::for_plan`]
+//! with the limits where the arm is: the interpolant's largest velocity, acceleration and jerk
+//! per joint over the segments the reserve holds ahead of the commanded position (the stop rule
+//! keeps every stop within them), so a stop or an override ramp on a slow stretch is quicker
+//! than on a fast one (`local.rs`; at most [`LOCAL_BOUNDS_CAP`] times the design's rate). A
+//! scale at rest takes the bounds of its window as they come; one under way only tightens its
+//! own. The reserve is sized for the design's bounds, those of a plan asking all of each
+//! joint's speed (the gate refuses more) and [`PLAN_ACCEL_JERK_SHARE`] of its acceleration and
+//! jerk (the share the timing laws leave the plan so that stops and the feed override have the
+//! rest, `job::timing::ramp::TARGET_RATIO`): no local stop is longer than that. A plan that
+//! asks more is not refused for that; the report measures what the commanded motion asked of
+//! the joints.
 //!
 //! **Start and resume.** The motion starts once the reserve is full (or holds the end of the
 //! job): at the feed when the job starts at seq 0 (a plan starts at rest, and its checks
@@ -58,12 +64,14 @@
 //! Nothing here allocates once made: the reserve is a queue with its capacity reserved, the
 //! interpolator and the time scale are fixed-size.
 
+mod local;
 mod states;
 
 use crate::job::timing::ramp::TARGET_RATIO;
 use crate::kinematics::{Joints, RobotModel, JOINTS};
 use crate::motion::{JointLimits, PlanMaxima, ScaleBounds, ServoInterpolator, TimeScale, LEAD};
 use deburr_ipc::Setpoint;
+use local::{ramp_braking_distance, SegmentWindow};
 pub use states::{MotionState, StopReason};
 use std::collections::VecDeque;
 
@@ -85,6 +93,10 @@ pub const RECOVER_AFTER: f64 = 1.5;
 /// The largest reserve, in setpoints (a plan with a tiny dt would otherwise ask a huge one; the
 /// stop rule keeps it safe with less, by running slower).
 pub const MAX_RESERVE: usize = 4096;
+/// How much quicker than the design's a local stop may be: the local bounds are at most this
+/// times its rate and its square times its acceleration (where the plan barely moves, the
+/// local maxima would allow a stop in a tick; capped, a change of bounds mid-profile stays small).
+pub const LOCAL_BOUNDS_CAP: f64 = 4.0;
 /// Interpolant knots before the first setpoint.
 const HISTORY: i64 = 2;
 /// Rounding allowance of the stop rule, in setpoints.
@@ -138,7 +150,14 @@ pub fn stop_bounds(model: &RobotModel) -> ScaleBounds {
 #[derive(Clone, Debug)]
 pub struct CommandStage {
     period_s: f64,
+    /// The bounds for any plan within the shares: what the reserve is sized for.
+    design: ScaleBounds,
+    /// The bounds in force: from the segments ahead ([`SegmentWindow`]), or the design's.
     bounds: ScaleBounds,
+    /// Whether the bounds come from the segments ahead (else the design's, as before).
+    local: bool,
+    /// The interpolant's peaks over the segments the reserve holds.
+    window: SegmentWindow,
     scale: TimeScale,
     feed: f64,
     /// Setpoints wanted ahead of the commanded position.
@@ -184,7 +203,15 @@ impl CommandStage {
         let target = wanted.min(MAX_RESERVE);
         CommandStage {
             period_s,
+            design: bounds,
             bounds,
+            local: true,
+            window: SegmentWindow::new(
+                period_s,
+                JointLimits::of(model),
+                BOUNDS_MARGIN,
+                target + 2 * LEAD as usize + 2,
+            ),
             scale: TimeScale::new(bounds, 0.0),
             feed: clamp_feed(feed),
             target_ahead: target as f64,
@@ -206,16 +233,31 @@ impl CommandStage {
         }
     }
 
-    /// The reserve and the stop from full scale it allows.
+    /// The same stage with the design's bounds everywhere (a stop as long as the most
+    /// demanding plan within the shares needs, wherever the arm is): the stop as it was before
+    /// the local bounds, for comparison.
+    pub fn with_design_bounds(mut self) -> Self {
+        self.local = false;
+        self
+    }
+
+    /// The reserve and the longest stop from full scale it allows (the design's bounds: the
+    /// stop where the arm is takes at most that, [`Self::bounds`]).
     pub fn reserve(&self) -> ReserveInfo {
-        let full = TimeScale::new(self.bounds, 1.0);
+        let full = TimeScale::new(self.design, 1.0);
         ReserveInfo {
             setpoints: self.target_ahead as usize,
             braking_distance_s: full.braking_distance(),
             braking_time_s: full.braking_time(),
-            ramp_braking_distance_s: ramp_braking_distance(self.bounds),
-            bounds: self.bounds,
+            ramp_braking_distance_s: ramp_braking_distance(self.design),
+            bounds: self.design,
         }
+    }
+
+    /// The time scale's bounds in force (as of the last `advance`): those of the segments the
+    /// reserve holds, capped at [`LOCAL_BOUNDS_CAP`] x the design's.
+    pub fn bounds(&self) -> ScaleBounds {
+        self.bounds
     }
 
     /// The feed (the scale aimed at in normal running), in (0, 1].
@@ -276,8 +318,14 @@ impl CommandStage {
         }
         self.newest += 1;
         self.queue.push_back(q);
+        if self.local && self.interpolator.is_some() {
+            self.window.push(q);
+        }
         if sp.end_of_job == 1 {
             self.end = Some(self.newest);
+            if self.local && self.interpolator.is_some() {
+                self.extrapolate_window();
+            }
         }
     }
 
@@ -350,6 +398,20 @@ impl CommandStage {
             interpolator.push(q);
         }
         self.interpolator = Some(interpolator);
+        if self.local {
+            self.window.clear();
+            self.window.push(before2);
+            self.window.push(before1);
+            self.window.push(self.first);
+            for i in 0..self.queue.len() {
+                self.window.push(self.queue[i]);
+            }
+            if self.end.is_some() {
+                self.extrapolate_window();
+            }
+            self.scale = TimeScale::new(self.bounds, 0.0);
+            self.refresh_bounds();
+        }
         let from_rest_at_feed = self.start_seq == 0;
         self.scale = TimeScale::new(self.bounds, if from_rest_at_feed { self.feed } else { 0.0 });
         self.state = if from_rest_at_feed {
@@ -375,6 +437,7 @@ impl CommandStage {
     }
 
     fn step(&mut self, dt: f64) {
+        self.refresh_bounds();
         let missing = self.target_ahead - (self.newest as f64 - self.u);
         if self.refilling && missing <= 0.0 {
             self.refilling = false;
@@ -498,23 +561,6 @@ impl CommandStage {
             scale: self.scale.scale(),
         });
     }
-}
-
-/// The longest braking distance (plan seconds) from any state of the ramp from rest to full
-/// scale: every ramp up to a feed (from rest or from a lower feed) passes states whose rate is
-/// at most that ramp's at the same scale, so this covers them all.
-fn ramp_braking_distance(bounds: ScaleBounds) -> f64 {
-    let mut ramp = TimeScale::new(bounds, 0.0);
-    ramp.set_target(1.0);
-    let mut worst = TimeScale::new(bounds, 1.0).braking_distance();
-    for _ in 0..100_000 {
-        if ramp.settled() {
-            break;
-        }
-        ramp.step(1e-3);
-        worst = worst.max(ramp.braking_distance());
-    }
-    worst
 }
 
 fn clamp_feed(feed: f64) -> f64 {
