@@ -1,23 +1,32 @@
 //! A jerk-limited joint move from rest to rest, all joints together: the approach that brings
 //! the arm from where the robot says it is to the job's first position.
 //!
-//! Each joint follows `from + (to - from) s(t / T)` with the septic
-//! `s(x) = 35 x^4 - 84 x^5 + 70 x^6 - 20 x^7`, whose velocity, acceleration and jerk start and
-//! end at zero. Its largest speed, acceleration and jerk are 2.1875 D/T, 7.5132 D/T^2 and
-//! 52.5 D/T^3 for a distance D, so the duration T is the smallest whole number of cycles that
-//! keeps every joint within the given limits. Sampled at the cycle, the finite differences the
-//! robot checks stay within those maxima (a backward difference is a weighted mean of the
-//! derivative over its stencil). Allocation-free.
+//! Each joint follows `from + (to - from) s(t)`, all joints on one normalised profile `s` (a
+//! straight line in joint space, every joint arriving together): a ramp up to a cruise speed
+//! `w`, the cruise, and the mirrored ramp down, each ramp `Tr` long with the speed
+//! `w g(t / Tr)`, `g(x) = 10 x^3 - 15 x^4 + 6 x^5` (the quintic smoothstep: its first two
+//! derivatives vanish at both ends, so acceleration and jerk start and end at zero and the jerk
+//! is continuous). With `w = 1 / (T - Tr)` the move covers the distance in `T`; a joint going D
+//! peaks at `D w` in speed, `1.875 D w / Tr` in acceleration and `5.7735 D w / Tr^2` in jerk.
+//! The duration is the smallest `T >= 2 Tr` those leave within every joint's limits, over `Tr`
+//! (convex in `Tr`: a ternary search), then rounded up to whole cycles (a longer `T` only lowers
+//! the peaks). With no cruise (`T = 2 Tr`) it is a speed bump about as quick as the septic
+//! `35 x^4 - 84 x^5 + 70 x^6 - 20 x^7` the link used before (46.2 against 52.5 D/T^3 in jerk);
+//! a long move cruises at the speed limit, where the septic peaked at 2.19 times its mean
+//! speed. `bench/README.md` compares both with Ruckig's time-optimal synchronized motion.
+//!
+//! Sampled at the cycle, the finite differences the robot checks stay within those maxima (a
+//! backward difference is a weighted mean of the derivative over its stencil). Allocation-free.
 
 use super::limits::AxisLimits;
 use crate::kinematics::JOINTS;
 
-/// Largest |s'| of the septic on [0, 1].
-const MAX_VELOCITY: f64 = 2.1875;
-/// Largest |s''|.
-const MAX_ACCELERATION: f64 = 7.513_188_403_8;
-/// Largest |s'''|.
-const MAX_JERK: f64 = 52.5;
+/// Largest |g'| of the quintic smoothstep on [0, 1] (at x = 1/2).
+const RAMP_ACCELERATION: f64 = 1.875;
+/// Largest |g''| (at x = (3 -+ sqrt 3) / 6).
+const RAMP_JERK: f64 = 5.773_502_691_9;
+/// Steps of the ternary search for the ramp time.
+const SEARCH_STEPS: usize = 100;
 
 /// A rest-to-rest joint move sampled at a robot cycle, in the controller's joint degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,30 +34,70 @@ pub struct JointMove {
     from: [f64; JOINTS],
     to: [f64; JOINTS],
     cycles: u64,
+    /// Each ramp's length, in cycles (at most half of `cycles`).
+    ramp: f64,
+}
+
+/// The shortest duration (s) of the profile with ramps `ramp` s long that keeps every joint of
+/// `distance` within `limits`.
+fn duration_with_ramp(distance: &[f64; JOINTS], limits: &AxisLimits, ramp: f64) -> f64 {
+    let mut cruise_and_ramp: f64 = 0.0;
+    for i in 0..JOINTS {
+        let d = distance[i];
+        if d == 0.0 {
+            continue;
+        }
+        // T - Tr = D / (peak speed), the peak speed held within each limit.
+        cruise_and_ramp = cruise_and_ramp
+            .max(d / limits.velocity[i])
+            .max(RAMP_ACCELERATION * d / (limits.acceleration[i] * ramp))
+            .max(RAMP_JERK * d / (limits.jerk[i] * ramp * ramp));
+    }
+    (ramp + cruise_and_ramp).max(2.0 * ramp)
 }
 
 impl JointMove {
     /// The shortest move from `from` to `to` (degrees) within `limits` at cycle `dt` seconds.
     /// A move of zero length takes zero cycles.
     pub fn plan(from: [f64; JOINTS], to: [f64; JOINTS], limits: &AxisLimits, dt: f64) -> JointMove {
-        let mut duration: f64 = 0.0;
-        for i in 0..JOINTS {
-            let d = (to[i] - from[i]).abs();
-            if d == 0.0 {
-                continue;
-            }
-            duration = duration
-                .max(MAX_VELOCITY * d / limits.velocity[i])
-                .max((MAX_ACCELERATION * d / limits.acceleration[i]).sqrt())
-                .max((MAX_JERK * d / limits.jerk[i]).cbrt());
+        let distance: [f64; JOINTS] = std::array::from_fn(|i| (to[i] - from[i]).abs());
+        if distance.iter().all(|d| *d == 0.0) {
+            return JointMove {
+                from,
+                to,
+                cycles: 0,
+                ramp: 0.0,
+            };
         }
-        let cycles = if duration > 0.0 {
-            // At least three cycles, so that the jerk of the first steps is sampled at all.
-            ((duration / dt).ceil() as u64).max(3)
-        } else {
-            0
-        };
-        JointMove { from, to, cycles }
+        // A bump (T = 2 Tr) within the limits bounds the optimum's ramp from above.
+        let mut bump: f64 = 0.0;
+        for i in 0..JOINTS {
+            let d = distance[i];
+            bump = bump
+                .max(2.0 * d / limits.velocity[i])
+                .max((4.0 * RAMP_ACCELERATION * d / limits.acceleration[i]).sqrt())
+                .max((8.0 * RAMP_JERK * d / limits.jerk[i]).cbrt());
+        }
+        let (mut lo, mut hi) = (0.0, 0.5 * bump);
+        for _ in 0..SEARCH_STEPS {
+            let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+            if duration_with_ramp(&distance, limits, a) <= duration_with_ramp(&distance, limits, b)
+            {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        let ramp = hi;
+        let duration = duration_with_ramp(&distance, limits, ramp);
+        // At least three cycles, so that the jerk of the first steps is sampled at all.
+        let cycles = ((duration / dt * (1.0 - 1e-12)).ceil() as u64).max(3);
+        JointMove {
+            from,
+            to,
+            cycles,
+            ramp: (ramp / dt).min(0.5 * cycles as f64),
+        }
     }
 
     /// Cycles the move takes (the position after the last one is `to`).
@@ -61,9 +110,23 @@ impl JointMove {
         if n >= self.cycles {
             return self.to;
         }
-        let x = n as f64 / self.cycles as f64;
-        let s = x * x * x * x * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)));
+        let s = self.progress(n as f64);
         std::array::from_fn(|i| self.from[i] + (self.to[i] - self.from[i]) * s)
+    }
+
+    /// The normalised profile at `t` cycles: 0 at the start, 1 at the end.
+    fn progress(&self, t: f64) -> f64 {
+        let (total, ramp) = (self.cycles as f64, self.ramp);
+        let speed = 1.0 / (total - ramp);
+        // The distance a ramp covers in its first x (of 1): Tr w G(x), G the integral of g.
+        let ramped = |x: f64| ramp * speed * x * x * x * x * (2.5 + x * (-3.0 + x));
+        if t <= ramp {
+            ramped(t / ramp)
+        } else if t < total - ramp {
+            0.5 * ramp * speed + (t - ramp) * speed
+        } else {
+            1.0 - ramped((total - t) / ramp)
+        }
     }
 
     /// The largest distance of a joint, in degrees, and the joint (0-based).

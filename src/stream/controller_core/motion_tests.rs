@@ -589,4 +589,6 @@ pub(super) fn assert_commands_are_the_plan_interpolated_in(
 #[cfg(test)]
 mod fast_cruise;
 #[cfg(test)]
+mod local_stop;
+#[cfg(test)]
 mod robot_cycle;
