@@ -95,7 +95,11 @@ pub const RECOVER_AFTER: f64 = 1.5;
 pub const MAX_RESERVE: usize = 4096;
 /// How much quicker than the design's a local stop may be: the local bounds are at most this
 /// times its rate and its square times its acceleration (where the plan barely moves, the
-/// local maxima would allow a stop in a tick; capped, a change of bounds mid-profile stays small).
+/// local maxima would allow a stop in a tick; capped, a change of bounds mid-profile stays
+/// small). A stop also spans at least as many ticks as the design's does at the plan's period
+/// (so at a tick of the plan's period it is the design's: the commands a robot interpolates
+/// from a coarse tick keep the limits only for a profile that slow; measured at 40 ms, a local
+/// stop 4 x quicker broke J1's jerk 2.3 x after interpolation at 8 ms).
 pub const LOCAL_BOUNDS_CAP: f64 = 4.0;
 /// Interpolant knots before the first setpoint.
 const HISTORY: i64 = 2;
@@ -158,6 +162,10 @@ pub struct CommandStage {
     local: bool,
     /// The interpolant's peaks over the segments the reserve holds.
     window: SegmentWindow,
+    /// The motion time of the last tick, s (the plan period before the first).
+    tick_s: f64,
+    /// How long a stop from full scale takes at the design's bounds, s.
+    design_braking_s: f64,
     scale: TimeScale,
     feed: f64,
     /// Setpoints wanted ahead of the commanded position.
@@ -206,6 +214,8 @@ impl CommandStage {
             design: bounds,
             bounds,
             local: true,
+            tick_s: period_s,
+            design_braking_s: TimeScale::new(bounds, 1.0).braking_time(),
             window: SegmentWindow::new(
                 period_s,
                 JointLimits::of(model),
@@ -437,6 +447,9 @@ impl CommandStage {
     }
 
     fn step(&mut self, dt: f64) {
+        if dt > 0.0 {
+            self.tick_s = dt;
+        }
         self.refresh_bounds();
         let missing = self.target_ahead - (self.newest as f64 - self.u);
         if self.refilling && missing <= 0.0 {

@@ -161,7 +161,18 @@ impl CommandStage {
             max_rate: self.design.max_rate * LOCAL_BOUNDS_CAP,
             max_accel: self.design.max_accel * LOCAL_BOUNDS_CAP * LOCAL_BOUNDS_CAP,
         };
-        let here = self.window.bounds().unwrap_or(self.design).tighter(&cap);
+        let mut here = self.window.bounds().unwrap_or(self.design).tighter(&cap);
+        // At least the design's number of ticks a stop (rate x k, accel x k^2 stretch the
+        // profile's time by 1 / k exactly).
+        let quickest = self.design_braking_s * self.tick_s / self.period_s;
+        let braking = TimeScale::new(here, 1.0).braking_time();
+        if braking < quickest && braking > 0.0 {
+            let k = braking / quickest;
+            here = ScaleBounds {
+                max_rate: here.max_rate * k,
+                max_accel: here.max_accel * k * k,
+            };
+        }
         if self.scale.settled() {
             self.bounds = here;
             self.scale.set_bounds(here);

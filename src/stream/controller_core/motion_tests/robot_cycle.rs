@@ -2,6 +2,7 @@
 //! between setpoints, and the end of a job as a stop on its last setpoint.
 
 use super::*;
+use crate::stream::controller_core::command::LOCAL_BOUNDS_CAP;
 
 /// A robot's cycle as the clock: ticks 8 ms apart, setpoints 40 ms apart. A take on one tick
 /// in five; a dry stream stops and resumes the same way; the commands at 8 ms within the limits.
@@ -58,7 +59,9 @@ fn the_end_of_a_job_is_a_stop_on_its_last_setpoint_at_a_4_ms_cycle() {
             "{label}"
         );
         let finishing = w.count(|r| r.motion == MotionState::Finishing);
-        let stop_ticks = (w.core.stage().reserve().braking_time_s / 0.004) as usize;
+        // The quickest stop the local bounds allow (LOCAL_BOUNDS_CAP x the design's rate).
+        let quickest_s = w.core.stage().reserve().braking_time_s / LOCAL_BOUNDS_CAP;
+        let stop_ticks = (quickest_s / 0.004) as usize;
         assert!(
             finishing >= stop_ticks / 2,
             "{label}: {finishing} ticks finishing"
