@@ -42,8 +42,7 @@ pub struct JointMove {
 /// `distance` within `limits`.
 fn duration_with_ramp(distance: &[f64; JOINTS], limits: &AxisLimits, ramp: f64) -> f64 {
     let mut cruise_and_ramp: f64 = 0.0;
-    for i in 0..JOINTS {
-        let d = distance[i];
+    for (i, &d) in distance.iter().enumerate() {
         if d == 0.0 {
             continue;
         }
@@ -71,8 +70,7 @@ impl JointMove {
         }
         // A bump (T = 2 Tr) within the limits bounds the optimum's ramp from above.
         let mut bump: f64 = 0.0;
-        for i in 0..JOINTS {
-            let d = distance[i];
+        for (i, &d) in distance.iter().enumerate() {
             bump = bump
                 .max(2.0 * d / limits.velocity[i])
                 .max((4.0 * RAMP_ACCELERATION * d / limits.acceleration[i]).sqrt())

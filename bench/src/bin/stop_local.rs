@@ -69,7 +69,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    if args.every == 0 || args.cycle_ms == 0 || !(args.dt > 0.0) {
+    if args.every == 0 || args.cycle_ms == 0 || args.dt.is_nan() || args.dt <= 0.0 {
         eprintln!("error: --every and --cycle-ms need at least 1, --dt more than 0");
         return ExitCode::FAILURE;
     }
