@@ -49,6 +49,10 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FEED_LAYOUT_VERSION 1u
 /** iceoryx2 type name of `FeedOverride`. */
 #define DEBURR_FEED_TYPE_NAME "deburr.FeedOverride.v1"
+/** Layout version of `Telemetry`; it is also the `.vN` suffix of its iceoryx2 type name. */
+#define DEBURR_TELEMETRY_LAYOUT_VERSION 1u
+/** iceoryx2 type name of `Telemetry`. */
+#define DEBURR_TELEMETRY_TYPE_NAME "deburr.Telemetry.v1"
 /** The lowest feed override, % of the plan's speed. */
 #define DEBURR_MIN_FEED_PERCENT 1u
 /** The highest feed override, % of the plan's speed (the plan itself). */
@@ -65,16 +69,18 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FEEDBACK_SIZE 64u
 /** Size of `FeedOverride` in bytes; part of layout version 1. */
 #define DEBURR_FEED_SIZE 16u
+/** Size of `Telemetry` in bytes; part of layout version 1. */
+#define DEBURR_TELEMETRY_SIZE 208u
 
 /* ---- Flags ---- */
-/* Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed. */
+/* Values of the 0/1 flag fields (`end_of_job`, `stream_start`, `has_command`, `took_setpoint`); any other value is malformed. */
 /** A flag field that is set. */
 #define DEBURR_FLAG_SET 1u
 /** A flag field that is clear. */
 #define DEBURR_FLAG_CLEAR 0u
 
 /* ---- Service names ---- */
-/* The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix. */
+/* The services are `<namespace>/setpoints`, `<namespace>/feedback`, `<namespace>/feed` and `<namespace>/telemetry`; processes meet only under the same iceoryx2 prefix. */
 /** The namespace used when none is given. */
 #define DEBURR_DEFAULT_NAMESPACE "deburr/m16ib"
 /** Longest accepted namespace, in bytes. */
@@ -85,6 +91,8 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 #define DEBURR_FEEDBACK_SUFFIX "feedback"
 /** Last segment of the feed-override service name. */
 #define DEBURR_FEED_SUFFIX "feed"
+/** Last segment of the telemetry service name. */
+#define DEBURR_TELEMETRY_SUFFIX "telemetry"
 /** Environment variable that overrides the iceoryx2 prefix when no prefix is passed explicitly. */
 #define DEBURR_PREFIX_ENV_VAR "DEBURR_IOX_PREFIX"
 /** Longest accepted iceoryx2 prefix, in bytes. */
@@ -156,6 +164,26 @@ DEBURR_STATIC_ASSERT(sizeof(double) == 8, "deburr's f64 fields are 8-byte IEEE-7
 /** What a feed publisher does on a full subscriber buffer: never wait. */
 #define DEBURR_FEED_BACKPRESSURE "DiscardData"
 
+/* ---- QoS of <namespace>/telemetry ---- */
+/* What each controller tick did, published off the tick for observers (`deburr monitor`); observers come and go, the publisher never waits. */
+/** Publishers of `<ns>/telemetry`: the one controller (its reporter thread). */
+#define DEBURR_TELEMETRY_MAX_PUBLISHERS 1u
+/** Subscribers of `<ns>/telemetry`: observers (`deburr monitor`, tests), which come and go. */
+#define DEBURR_TELEMETRY_MAX_SUBSCRIBERS 4u
+/**
+ * Buffer of each `<ns>/telemetry` subscriber: the ticks of 2.5 s at 40 ms (an observer polling
+ * every few ms sees every tick; one that stalls loses the oldest).
+ */
+#define DEBURR_TELEMETRY_SUBSCRIBER_BUFFER_SIZE 64u
+/** History of `<ns>/telemetry`: none (an observer sees the ticks after it subscribed). */
+#define DEBURR_TELEMETRY_HISTORY_SIZE 0u
+/** Telemetry samples a subscriber may hold borrowed at once. */
+#define DEBURR_TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES 1u
+/** `<ns>/telemetry` overwrites the oldest unread sample with the newest. */
+#define DEBURR_TELEMETRY_SAFE_OVERFLOW 1
+/** What the telemetry publisher does on a full subscriber buffer: never wait. */
+#define DEBURR_TELEMETRY_BACKPRESSURE "DiscardData"
+
 /* ---- iceoryx2 ---- */
 /* iceoryx2 opens a service only from the exact version that created it. */
 /** The iceoryx2 version deburr is built with; a peer must use exactly this one. */
@@ -192,6 +220,15 @@ enum deburr_controller_state {
      * failure marker ended it).
      */
     DEBURR_CONTROLLER_STATE_FINISHED = 3,
+};
+/** What the commanded motion does, as carried in `Telemetry::state`. */
+enum deburr_motion_phase {
+    /** At rest: before the first setpoint, held after a stop, or on the job's last setpoint. */
+    DEBURR_MOTION_PHASE_STOPPED = 0,
+    /** Moving at the feed, or ramping to it (filling the reserve, resuming, recovering). */
+    DEBURR_MOTION_PHASE_RUNNING = 1,
+    /** Slowing to rest (a stop, or the end of the job). */
+    DEBURR_MOTION_PHASE_STOPPING = 2,
 };
 
 /* ---- Setpoint (deburr.Setpoint.v2, 136 bytes) ---- */
@@ -407,10 +444,123 @@ DEBURR_STATIC_ASSERT(sizeof(((deburr_feed_override_t *)0)->sender_id) == 4, "deb
     X(deburr_feed_override_t, FeedOverride, percent, U32, 1) \
     X(deburr_feed_override_t, FeedOverride, sender_id, U32, 1)
 
+/* ---- Telemetry (deburr.Telemetry.v1, 208 bytes) ---- */
+/**
+ * What one controller tick did, published on `<ns>/telemetry` off the tick (by the reporter
+ * thread, from the tick's record) for observers such as `deburr monitor`: never read by the
+ * control path, and never waited for (a reader that falls behind loses the oldest samples).
+ *
+ * No padding: 208 bytes, alignment 8 (checked at compile time).
+ */
+typedef struct deburr_telemetry {
+    /** Controller tick counter, 0 upwards (skipped periods count). */
+    uint64_t tick;
+    /** Reporter's CLOCK_MONOTONIC in ns when this telemetry was published. */
+    uint64_t publish_time_ns;
+    /** The commanded motion's clock (plan time), ns. */
+    uint64_t plan_time_ns;
+    /** The tick's wake-up minus its deadline, ns. */
+    uint64_t lateness_ns;
+    /** `seq` of the last setpoint taken, or `NO_SEQ_CONSUMED` before the first one. */
+    uint64_t setpoint_seq;
+    /** Wall time of the planner's reach solve of that setpoint, ns. */
+    uint64_t setpoint_solve_ns;
+    /** What the arm is told this tick, rad, J1..J6 (valid when `has_command` is 1). */
+    double commanded[6];
+    /** The joints of the last setpoint taken, rad, J1..J6. */
+    double setpoint_joints[6];
+    /** Where in the plan the command is, in setpoints (seq plus the fraction to the next). */
+    double plan_seq;
+    /** The time scale: the plan's speed times this (the feed in normal running, 0 at rest). */
+    double scale;
+    /** The braking reserve: setpoints taken ahead of the commanded position. */
+    double reserve_setpoints;
+    /** Position error of the planner's reach solve of the last setpoint taken, m. */
+    double position_error_m;
+    /** Orientation error of that solve, rad. */
+    double orientation_error_rad;
+    /** Reach iterations of that solve (0 for a replayed file). */
+    uint32_t setpoint_iterations;
+    /** The feed override aimed at, % of the plan's speed (1..=100). */
+    uint32_t feed_percent;
+    /** What the commanded motion does, see `MotionPhase`. */
+    uint32_t state;
+    /** 1 when `commanded`, `plan_seq` and `scale` hold this tick's command, else 0. */
+    uint32_t has_command;
+    /** 1 when the tick took the setpoint `setpoint_seq`, else 0. */
+    uint32_t took_setpoint;
+    /** Whole periods overrun before this tick. */
+    uint32_t skipped;
+} deburr_telemetry_t;
+
+DEBURR_STATIC_ASSERT(sizeof(deburr_telemetry_t) == 208, "deburr_telemetry_t is 208 bytes (deburr.Telemetry.v1)");
+DEBURR_STATIC_ASSERT(DEBURR_ALIGNOF(deburr_telemetry_t) == 8, "deburr_telemetry_t is aligned to 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, tick) == 0, "deburr_telemetry_t.tick is at offset 0");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->tick) == 8, "deburr_telemetry_t.tick is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, publish_time_ns) == 8, "deburr_telemetry_t.publish_time_ns is at offset 8");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->publish_time_ns) == 8, "deburr_telemetry_t.publish_time_ns is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, plan_time_ns) == 16, "deburr_telemetry_t.plan_time_ns is at offset 16");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->plan_time_ns) == 8, "deburr_telemetry_t.plan_time_ns is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, lateness_ns) == 24, "deburr_telemetry_t.lateness_ns is at offset 24");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->lateness_ns) == 8, "deburr_telemetry_t.lateness_ns is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, setpoint_seq) == 32, "deburr_telemetry_t.setpoint_seq is at offset 32");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->setpoint_seq) == 8, "deburr_telemetry_t.setpoint_seq is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, setpoint_solve_ns) == 40, "deburr_telemetry_t.setpoint_solve_ns is at offset 40");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->setpoint_solve_ns) == 8, "deburr_telemetry_t.setpoint_solve_ns is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, commanded) == 48, "deburr_telemetry_t.commanded is at offset 48");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->commanded) == 48, "deburr_telemetry_t.commanded is 48 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, setpoint_joints) == 96, "deburr_telemetry_t.setpoint_joints is at offset 96");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->setpoint_joints) == 48, "deburr_telemetry_t.setpoint_joints is 48 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, plan_seq) == 144, "deburr_telemetry_t.plan_seq is at offset 144");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->plan_seq) == 8, "deburr_telemetry_t.plan_seq is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, scale) == 152, "deburr_telemetry_t.scale is at offset 152");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->scale) == 8, "deburr_telemetry_t.scale is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, reserve_setpoints) == 160, "deburr_telemetry_t.reserve_setpoints is at offset 160");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->reserve_setpoints) == 8, "deburr_telemetry_t.reserve_setpoints is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, position_error_m) == 168, "deburr_telemetry_t.position_error_m is at offset 168");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->position_error_m) == 8, "deburr_telemetry_t.position_error_m is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, orientation_error_rad) == 176, "deburr_telemetry_t.orientation_error_rad is at offset 176");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->orientation_error_rad) == 8, "deburr_telemetry_t.orientation_error_rad is 8 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, setpoint_iterations) == 184, "deburr_telemetry_t.setpoint_iterations is at offset 184");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->setpoint_iterations) == 4, "deburr_telemetry_t.setpoint_iterations is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, feed_percent) == 188, "deburr_telemetry_t.feed_percent is at offset 188");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->feed_percent) == 4, "deburr_telemetry_t.feed_percent is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, state) == 192, "deburr_telemetry_t.state is at offset 192");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->state) == 4, "deburr_telemetry_t.state is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, has_command) == 196, "deburr_telemetry_t.has_command is at offset 196");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->has_command) == 4, "deburr_telemetry_t.has_command is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, took_setpoint) == 200, "deburr_telemetry_t.took_setpoint is at offset 200");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->took_setpoint) == 4, "deburr_telemetry_t.took_setpoint is 4 bytes");
+DEBURR_STATIC_ASSERT(offsetof(deburr_telemetry_t, skipped) == 204, "deburr_telemetry_t.skipped is at offset 204");
+DEBURR_STATIC_ASSERT(sizeof(((deburr_telemetry_t *)0)->skipped) == 4, "deburr_telemetry_t.skipped is 4 bytes");
+
+/* X(c_type, rust_name, field, kind U32|U64|F64, element count) for each field, in order. */
+#define DEBURR_TELEMETRY_FIELDS(X) \
+    X(deburr_telemetry_t, Telemetry, tick, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, publish_time_ns, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, plan_time_ns, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, lateness_ns, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, setpoint_seq, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, setpoint_solve_ns, U64, 1) \
+    X(deburr_telemetry_t, Telemetry, commanded, F64, 6) \
+    X(deburr_telemetry_t, Telemetry, setpoint_joints, F64, 6) \
+    X(deburr_telemetry_t, Telemetry, plan_seq, F64, 1) \
+    X(deburr_telemetry_t, Telemetry, scale, F64, 1) \
+    X(deburr_telemetry_t, Telemetry, reserve_setpoints, F64, 1) \
+    X(deburr_telemetry_t, Telemetry, position_error_m, F64, 1) \
+    X(deburr_telemetry_t, Telemetry, orientation_error_rad, F64, 1) \
+    X(deburr_telemetry_t, Telemetry, setpoint_iterations, U32, 1) \
+    X(deburr_telemetry_t, Telemetry, feed_percent, U32, 1) \
+    X(deburr_telemetry_t, Telemetry, state, U32, 1) \
+    X(deburr_telemetry_t, Telemetry, has_command, U32, 1) \
+    X(deburr_telemetry_t, Telemetry, took_setpoint, U32, 1) \
+    X(deburr_telemetry_t, Telemetry, skipped, U32, 1)
+
 /* S(c_type, rust_name, field list macro, iceoryx2 type name) for each wire struct. */
 #define DEBURR_WIRE_STRUCTS(S) \
     S(deburr_setpoint_t, Setpoint, DEBURR_SETPOINT_FIELDS, "deburr.Setpoint.v2") \
     S(deburr_controller_feedback_t, ControllerFeedback, DEBURR_CONTROLLER_FEEDBACK_FIELDS, "deburr.ControllerFeedback.v2") \
-    S(deburr_feed_override_t, FeedOverride, DEBURR_FEED_OVERRIDE_FIELDS, "deburr.FeedOverride.v1")
+    S(deburr_feed_override_t, FeedOverride, DEBURR_FEED_OVERRIDE_FIELDS, "deburr.FeedOverride.v1") \
+    S(deburr_telemetry_t, Telemetry, DEBURR_TELEMETRY_FIELDS, "deburr.Telemetry.v1")
 
 #endif /* DEBURR_WIRE_H */

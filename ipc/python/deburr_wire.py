@@ -36,6 +36,10 @@ FEED_LAYOUT_VERSION = 1
 """Layout version of `FeedOverride`; it is also the `.vN` suffix of its iceoryx2 type name."""
 FEED_TYPE_NAME = "deburr.FeedOverride.v1"
 """iceoryx2 type name of `FeedOverride`."""
+TELEMETRY_LAYOUT_VERSION = 1
+"""Layout version of `Telemetry`; it is also the `.vN` suffix of its iceoryx2 type name."""
+TELEMETRY_TYPE_NAME = "deburr.Telemetry.v1"
+"""iceoryx2 type name of `Telemetry`."""
 MIN_FEED_PERCENT = 1
 """The lowest feed override, % of the plan's speed."""
 MAX_FEED_PERCENT = 100
@@ -51,9 +55,11 @@ FEEDBACK_SIZE = 64
 """Size of `ControllerFeedback` in bytes; part of layout version 2."""
 FEED_SIZE = 16
 """Size of `FeedOverride` in bytes; part of layout version 1."""
+TELEMETRY_SIZE = 208
+"""Size of `Telemetry` in bytes; part of layout version 1."""
 
 # ---- Flags ----
-# Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed.
+# Values of the 0/1 flag fields (`end_of_job`, `stream_start`, `has_command`, `took_setpoint`); any other value is malformed.
 
 FLAG_SET = 1
 """A flag field that is set."""
@@ -61,7 +67,7 @@ FLAG_CLEAR = 0
 """A flag field that is clear."""
 
 # ---- Service names ----
-# The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix.
+# The services are `<namespace>/setpoints`, `<namespace>/feedback`, `<namespace>/feed` and `<namespace>/telemetry`; processes meet only under the same iceoryx2 prefix.
 
 DEFAULT_NAMESPACE = "deburr/m16ib"
 """The namespace used when none is given."""
@@ -73,6 +79,8 @@ FEEDBACK_SUFFIX = "feedback"
 """Last segment of the feedback service name."""
 FEED_SUFFIX = "feed"
 """Last segment of the feed-override service name."""
+TELEMETRY_SUFFIX = "telemetry"
+"""Last segment of the telemetry service name."""
 PREFIX_ENV_VAR = "DEBURR_IOX_PREFIX"
 """Environment variable that overrides the iceoryx2 prefix when no prefix is passed explicitly."""
 MAX_PREFIX_LEN = 64
@@ -144,6 +152,26 @@ FEED_SAFE_OVERFLOW = True
 FEED_BACKPRESSURE = "DiscardData"
 """What a feed publisher does on a full subscriber buffer: never wait."""
 
+# ---- QoS of <namespace>/telemetry ----
+# What each controller tick did, published off the tick for observers (`deburr monitor`); observers come and go, the publisher never waits.
+
+TELEMETRY_MAX_PUBLISHERS = 1
+"""Publishers of `<ns>/telemetry`: the one controller (its reporter thread)."""
+TELEMETRY_MAX_SUBSCRIBERS = 4
+"""Subscribers of `<ns>/telemetry`: observers (`deburr monitor`, tests), which come and go."""
+TELEMETRY_SUBSCRIBER_BUFFER_SIZE = 64
+"""Buffer of each `<ns>/telemetry` subscriber: the ticks of 2.5 s at 40 ms (an observer polling
+every few ms sees every tick; one that stalls loses the oldest).
+"""
+TELEMETRY_HISTORY_SIZE = 0
+"""History of `<ns>/telemetry`: none (an observer sees the ticks after it subscribed)."""
+TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES = 1
+"""Telemetry samples a subscriber may hold borrowed at once."""
+TELEMETRY_SAFE_OVERFLOW = True
+"""`<ns>/telemetry` overwrites the oldest unread sample with the newest."""
+TELEMETRY_BACKPRESSURE = "DiscardData"
+"""What the telemetry publisher does on a full subscriber buffer: never wait."""
+
 # ---- iceoryx2 ----
 # iceoryx2 opens a service only from the exact version that created it.
 
@@ -190,6 +218,19 @@ class ControllerState(enum.IntEnum):
     """The job is over: the commanded motion reached the end-of-job setpoint (or the planner's
     failure marker ended it).
     """
+
+
+class MotionPhase(enum.IntEnum):
+    """What the commanded motion does, as carried in `Telemetry::state`."""
+
+    STOPPED = 0
+    """At rest: before the first setpoint, held after a stop, or on the job's last setpoint."""
+
+    RUNNING = 1
+    """Moving at the feed, or ramping to it (filling the reserve, resuming, recovering)."""
+
+    STOPPING = 2
+    """Slowing to rest (a stop, or the end of the job)."""
 
 
 class Setpoint(ctypes.Structure):
@@ -309,6 +350,61 @@ class FeedOverride(ctypes.Structure):
         return "deburr.FeedOverride.v1"
 
 
+class Telemetry(ctypes.Structure):
+    """What one controller tick did, published on `<ns>/telemetry` off the tick (by the reporter
+    thread, from the tick's record) for observers such as `deburr monitor`: never read by the
+    control path, and never waited for (a reader that falls behind loses the oldest samples).
+
+    No padding: 208 bytes, alignment 8 (checked at compile time).
+    """
+
+    _fields_ = [
+        # Controller tick counter, 0 upwards (skipped periods count).
+        ("tick", ctypes.c_uint64),
+        # Reporter's CLOCK_MONOTONIC in ns when this telemetry was published.
+        ("publish_time_ns", ctypes.c_uint64),
+        # The commanded motion's clock (plan time), ns.
+        ("plan_time_ns", ctypes.c_uint64),
+        # The tick's wake-up minus its deadline, ns.
+        ("lateness_ns", ctypes.c_uint64),
+        # `seq` of the last setpoint taken, or `NO_SEQ_CONSUMED` before the first one.
+        ("setpoint_seq", ctypes.c_uint64),
+        # Wall time of the planner's reach solve of that setpoint, ns.
+        ("setpoint_solve_ns", ctypes.c_uint64),
+        # What the arm is told this tick, rad, J1..J6 (valid when `has_command` is 1).
+        ("commanded", ctypes.c_double * 6),
+        # The joints of the last setpoint taken, rad, J1..J6.
+        ("setpoint_joints", ctypes.c_double * 6),
+        # Where in the plan the command is, in setpoints (seq plus the fraction to the next).
+        ("plan_seq", ctypes.c_double),
+        # The time scale: the plan's speed times this (the feed in normal running, 0 at rest).
+        ("scale", ctypes.c_double),
+        # The braking reserve: setpoints taken ahead of the commanded position.
+        ("reserve_setpoints", ctypes.c_double),
+        # Position error of the planner's reach solve of the last setpoint taken, m.
+        ("position_error_m", ctypes.c_double),
+        # Orientation error of that solve, rad.
+        ("orientation_error_rad", ctypes.c_double),
+        # Reach iterations of that solve (0 for a replayed file).
+        ("setpoint_iterations", ctypes.c_uint32),
+        # The feed override aimed at, % of the plan's speed (1..=100).
+        ("feed_percent", ctypes.c_uint32),
+        # What the commanded motion does, see `MotionPhase`.
+        ("state", ctypes.c_uint32),
+        # 1 when `commanded`, `plan_seq` and `scale` hold this tick's command, else 0.
+        ("has_command", ctypes.c_uint32),
+        # 1 when the tick took the setpoint `setpoint_seq`, else 0.
+        ("took_setpoint", ctypes.c_uint32),
+        # Whole periods overrun before this tick.
+        ("skipped", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name of this payload."""
+        return "deburr.Telemetry.v1"
+
+
 # The layout of the compiled Rust structs: name -> (size, alignment, ((field, offset, size), ...)).
 LAYOUT = {
     "Setpoint": (
@@ -357,9 +453,34 @@ LAYOUT = {
             ("sender_id", 12, 4),
         ),
     ),
+    "Telemetry": (
+        208,
+        8,
+        (
+            ("tick", 0, 8),
+            ("publish_time_ns", 8, 8),
+            ("plan_time_ns", 16, 8),
+            ("lateness_ns", 24, 8),
+            ("setpoint_seq", 32, 8),
+            ("setpoint_solve_ns", 40, 8),
+            ("commanded", 48, 48),
+            ("setpoint_joints", 96, 48),
+            ("plan_seq", 144, 8),
+            ("scale", 152, 8),
+            ("reserve_setpoints", 160, 8),
+            ("position_error_m", 168, 8),
+            ("orientation_error_rad", 176, 8),
+            ("setpoint_iterations", 184, 4),
+            ("feed_percent", 188, 4),
+            ("state", 192, 4),
+            ("has_command", 196, 4),
+            ("took_setpoint", 200, 4),
+            ("skipped", 204, 4),
+        ),
+    ),
 }
 
-STRUCTS = (Setpoint, ControllerFeedback, FeedOverride,)
+STRUCTS = (Setpoint, ControllerFeedback, FeedOverride, Telemetry,)
 """The wire structures, in the order of LAYOUT."""
 
 

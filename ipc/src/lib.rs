@@ -1,12 +1,12 @@
 //! `deburr-ipc`: the wire types of the deburr setpoint stream and the functions that open its
 //! iceoryx2 services with one agreed QoS, so that planner and controller cannot disagree.
 //!
-//! This crate owns: the shared-memory layout of [`Setpoint`], [`ControllerFeedback`] and
-//! [`FeedOverride`] (the public module [`wire`], which the C and Python generators read in
-//! full), the service names under a [`Namespace`], the iceoryx2 config and node set-up
-//! ([`build_config`], [`create_node`]), the three services and their ports
-//! ([`open_setpoint_service`], [`open_feedback_service`], [`open_feed_service`], with the QoS
-//! values they are opened with), the monotonic clock both processes stamp messages with
+//! This crate owns: the shared-memory layout of [`Setpoint`], [`ControllerFeedback`],
+//! [`FeedOverride`] and [`Telemetry`] (the public module [`wire`], which the C and Python
+//! generators read in full), the service names under a [`Namespace`], the iceoryx2 config and
+//! node set-up ([`build_config`], [`create_node`]), the four services and their ports
+//! ([`open_setpoint_service`], [`open_feedback_service`], [`open_feed_service`],
+//! [`open_telemetry_service`], with the QoS values they are opened with), the monotonic clock both processes stamp messages with
 //! ([`monotonic_ns`], [`Ticker`]), and its error type ([`IpcError`]). Everything but `wire` is
 //! re-exported here from private modules. It knows nothing of the `deburr` crate.
 //!
@@ -78,12 +78,14 @@ pub mod wire;
 pub use clock::{monotonic_ns, sleep_until_ns, Tick, Ticker};
 pub use error::IpcError;
 pub use names::{
-    Namespace, DEFAULT_NAMESPACE, FEEDBACK_SUFFIX, FEED_SUFFIX, MAX_NAMESPACE_LEN, SETPOINTS_SUFFIX,
+    Namespace, DEFAULT_NAMESPACE, FEEDBACK_SUFFIX, FEED_SUFFIX, MAX_NAMESPACE_LEN,
+    SETPOINTS_SUFFIX, TELEMETRY_SUFFIX,
 };
 pub use services::{
-    open_feed_service, open_feedback_service, open_setpoint_service, FeedPublisher, FeedService,
-    FeedSubscriber, FeedbackPublisher, FeedbackService, FeedbackSubscriber, Role,
-    SetpointPublisher, SetpointService, SetpointSubscriber, DEFAULT_LOOKAHEAD,
+    open_feed_service, open_feedback_service, open_setpoint_service, open_telemetry_service,
+    FeedPublisher, FeedService, FeedSubscriber, FeedbackPublisher, FeedbackService,
+    FeedbackSubscriber, Role, SetpointPublisher, SetpointService, SetpointSubscriber,
+    TelemetryPublisher, TelemetryService, TelemetrySubscriber, DEFAULT_LOOKAHEAD,
     DEFAULT_MAX_SEND_WAIT, MAX_LOOKAHEAD,
 };
 /// The QoS values the services are opened with (the contract a foreign peer must match).
@@ -94,15 +96,18 @@ pub use services::{
     FEED_SUBSCRIBER_BUFFER_SIZE, FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES, MAX_FEEDBACK_SUBSCRIBERS,
     MAX_NODES_PER_SERVICE, PUBLISHER_MAX_LOANED_SAMPLES, SETPOINT_BACKPRESSURE,
     SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
-    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES, TELEMETRY_BACKPRESSURE,
+    TELEMETRY_HISTORY_SIZE, TELEMETRY_MAX_PUBLISHERS, TELEMETRY_MAX_SUBSCRIBERS,
+    TELEMETRY_SAFE_OVERFLOW, TELEMETRY_SUBSCRIBER_BUFFER_SIZE,
+    TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
 pub use setup::{
     build_config, create_node, create_node_of, prefix_of, MAX_PREFIX_LEN, PREFIX_ENV_VAR,
 };
 pub use wire::{
-    ControllerFeedback, ControllerState, FeedOverride, ReachStatusCode, Setpoint, WireError,
-    FEEDBACK_LAYOUT_VERSION, FEED_LAYOUT_VERSION, MAX_FEED_PERCENT, MIN_FEED_PERCENT,
-    NO_SEQ_CONSUMED, SETPOINT_LAYOUT_VERSION,
+    ControllerFeedback, ControllerState, FeedOverride, MotionPhase, ReachStatusCode, Setpoint,
+    Telemetry, WireError, FEEDBACK_LAYOUT_VERSION, FEED_LAYOUT_VERSION, MAX_FEED_PERCENT,
+    MIN_FEED_PERCENT, NO_SEQ_CONSUMED, SETPOINT_LAYOUT_VERSION, TELEMETRY_LAYOUT_VERSION,
 };
 
 /// The iceoryx2 service flavour used by both processes: inter-process, with thread-safe ports
@@ -133,6 +138,8 @@ mod tests {
         send_sync::<crate::FeedPublisher>();
         send_sync::<crate::FeedSubscriber>();
         send_sync::<crate::FeedService>();
+        send_sync::<crate::TelemetryPublisher>();
+        send_sync::<crate::TelemetrySubscriber>();
         send_sync::<crate::IpcError>();
     }
 }

@@ -1,5 +1,6 @@
 //! Service names: a validated namespace (default `deburr/m16ib`) under which the setpoint,
-//! feedback and feed-override services live, `<ns>/setpoints`, `<ns>/feedback` and `<ns>/feed`.
+//! feedback, feed-override and telemetry services live, `<ns>/setpoints`, `<ns>/feedback`,
+//! `<ns>/feed` and `<ns>/telemetry`.
 
 use core::fmt;
 use core::str::FromStr;
@@ -18,6 +19,8 @@ pub const SETPOINTS_SUFFIX: &str = "setpoints";
 pub const FEEDBACK_SUFFIX: &str = "feedback";
 /// Last segment of the feed-override service name.
 pub const FEED_SUFFIX: &str = "feed";
+/// Last segment of the telemetry service name.
+pub const TELEMETRY_SUFFIX: &str = "telemetry";
 
 /// A validated service namespace: `/`-separated segments of ASCII letters, digits, `_`, `-`, `.`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -76,6 +79,11 @@ impl Namespace {
         format!("{}/{FEED_SUFFIX}", self.0)
     }
 
+    /// `<ns>/telemetry` as a string.
+    pub fn telemetry(&self) -> String {
+        format!("{}/{TELEMETRY_SUFFIX}", self.0)
+    }
+
     /// The iceoryx2 name of the setpoint service.
     pub fn setpoints_service_name(&self) -> Result<ServiceName, IpcError> {
         to_service_name(&self.setpoints())
@@ -129,6 +137,7 @@ mod tests {
         assert_eq!(ns.setpoints(), "deburr/m16ib/setpoints");
         assert_eq!(ns.feedback(), "deburr/m16ib/feedback");
         assert_eq!(ns.feed(), "deburr/m16ib/feed");
+        assert_eq!(ns.telemetry(), "deburr/m16ib/telemetry");
         assert_eq!(
             ns.setpoints_service_name().unwrap().as_str(),
             "deburr/m16ib/setpoints"

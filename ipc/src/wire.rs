@@ -26,6 +26,10 @@ pub const FEEDBACK_TYPE_NAME: &str = "deburr.ControllerFeedback.v2";
 pub const FEED_LAYOUT_VERSION: u32 = 1;
 /// iceoryx2 type name of [`FeedOverride`].
 pub const FEED_TYPE_NAME: &str = "deburr.FeedOverride.v1";
+/// Layout version of [`Telemetry`]; it is also the `.vN` suffix of its iceoryx2 type name.
+pub const TELEMETRY_LAYOUT_VERSION: u32 = 1;
+/// iceoryx2 type name of [`Telemetry`].
+pub const TELEMETRY_TYPE_NAME: &str = "deburr.Telemetry.v1";
 /// The lowest feed override, % of the plan's speed.
 pub const MIN_FEED_PERCENT: u32 = 1;
 /// The highest feed override, % of the plan's speed (the plan itself).
@@ -48,6 +52,11 @@ pub enum WireError {
     /// `FeedOverride::percent` is outside 1..=100.
     #[error("feed override of {0} %; accepted: 1 to 100")]
     FeedOutOfRange(u32),
+    /// `Telemetry::state` holds a value that is not a [`MotionPhase`].
+    #[error(
+        "unknown motion phase code {0} in telemetry (accepted: 0 stopped, 1 running, 2 stopping)"
+    )]
+    UnknownMotionPhase(u32),
     /// A 0/1 flag field holds another value.
     #[error("flag field `{field}` holds {value}; accepted: 0 or 1")]
     InvalidFlag {
@@ -340,6 +349,148 @@ impl FeedOverride {
     }
 }
 
+/// What the commanded motion does, as carried in [`Telemetry::state`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum MotionPhase {
+    /// At rest: before the first setpoint, held after a stop, or on the job's last setpoint.
+    Stopped = 0,
+    /// Moving at the feed, or ramping to it (filling the reserve, resuming, recovering).
+    Running = 1,
+    /// Slowing to rest (a stop, or the end of the job).
+    Stopping = 2,
+}
+
+impl MotionPhase {
+    /// The wire code of this phase.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The phase as a word (`stopped`, `running`, `stopping`).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Stopped => "stopped",
+            Self::Running => "running",
+            Self::Stopping => "stopping",
+        }
+    }
+}
+
+impl TryFrom<u32> for MotionPhase {
+    type Error = WireError;
+    fn try_from(value: u32) -> Result<Self, WireError> {
+        match value {
+            0 => Ok(Self::Stopped),
+            1 => Ok(Self::Running),
+            2 => Ok(Self::Stopping),
+            v => Err(WireError::UnknownMotionPhase(v)),
+        }
+    }
+}
+
+/// What one controller tick did, published on `<ns>/telemetry` off the tick (by the reporter
+/// thread, from the tick's record) for observers such as `deburr monitor`: never read by the
+/// control path, and never waited for (a reader that falls behind loses the oldest samples).
+///
+/// No padding: 208 bytes, alignment 8 (checked at compile time).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("deburr.Telemetry.v1")]
+#[repr(C)]
+pub struct Telemetry {
+    /// Controller tick counter, 0 upwards (skipped periods count).
+    pub tick: u64,
+    /// Reporter's CLOCK_MONOTONIC in ns when this telemetry was published.
+    pub publish_time_ns: u64,
+    /// The commanded motion's clock (plan time), ns.
+    pub plan_time_ns: u64,
+    /// The tick's wake-up minus its deadline, ns.
+    pub lateness_ns: u64,
+    /// `seq` of the last setpoint taken, or [`NO_SEQ_CONSUMED`] before the first one.
+    pub setpoint_seq: u64,
+    /// Wall time of the planner's reach solve of that setpoint, ns.
+    pub setpoint_solve_ns: u64,
+    /// What the arm is told this tick, rad, J1..J6 (valid when `has_command` is 1).
+    pub commanded: [f64; 6],
+    /// The joints of the last setpoint taken, rad, J1..J6.
+    pub setpoint_joints: [f64; 6],
+    /// Where in the plan the command is, in setpoints (seq plus the fraction to the next).
+    pub plan_seq: f64,
+    /// The time scale: the plan's speed times this (the feed in normal running, 0 at rest).
+    pub scale: f64,
+    /// The braking reserve: setpoints taken ahead of the commanded position.
+    pub reserve_setpoints: f64,
+    /// Position error of the planner's reach solve of the last setpoint taken, m.
+    pub position_error_m: f64,
+    /// Orientation error of that solve, rad.
+    pub orientation_error_rad: f64,
+    /// Reach iterations of that solve (0 for a replayed file).
+    pub setpoint_iterations: u32,
+    /// The feed override aimed at, % of the plan's speed (1..=100).
+    pub feed_percent: u32,
+    /// What the commanded motion does, see [`MotionPhase`]; read it with [`Telemetry::phase`].
+    pub state: u32,
+    /// 1 when `commanded`, `plan_seq` and `scale` hold this tick's command, else 0.
+    pub has_command: u32,
+    /// 1 when the tick took the setpoint `setpoint_seq`, else 0.
+    pub took_setpoint: u32,
+    /// Whole periods overrun before this tick.
+    pub skipped: u32,
+}
+
+/// Size of [`Telemetry`] in bytes; part of layout version 1.
+pub const TELEMETRY_SIZE: usize = 208;
+const _: () = assert!(core::mem::size_of::<Telemetry>() == TELEMETRY_SIZE);
+const _: () = assert!(core::mem::align_of::<Telemetry>() == 8);
+
+impl Default for Telemetry {
+    fn default() -> Self {
+        Self {
+            tick: 0,
+            publish_time_ns: 0,
+            plan_time_ns: 0,
+            lateness_ns: 0,
+            setpoint_seq: NO_SEQ_CONSUMED,
+            setpoint_solve_ns: 0,
+            commanded: [0.0; 6],
+            setpoint_joints: [0.0; 6],
+            plan_seq: 0.0,
+            scale: 0.0,
+            reserve_setpoints: 0.0,
+            position_error_m: 0.0,
+            orientation_error_rad: 0.0,
+            setpoint_iterations: 0,
+            feed_percent: MAX_FEED_PERCENT,
+            state: MotionPhase::Stopped.code(),
+            has_command: 0,
+            took_setpoint: 0,
+            skipped: 0,
+        }
+    }
+}
+
+impl Telemetry {
+    /// The typed motion phase, or an error for an unknown code.
+    pub fn phase(&self) -> Result<MotionPhase, WireError> {
+        MotionPhase::try_from(self.state)
+    }
+
+    /// Whether the tick commanded the arm, or an error if the flag is neither 0 nor 1.
+    pub fn has_command(&self) -> Result<bool, WireError> {
+        flag("has_command", self.has_command)
+    }
+
+    /// Whether the tick took a setpoint, or an error if the flag is neither 0 nor 1.
+    pub fn took_setpoint(&self) -> Result<bool, WireError> {
+        flag("took_setpoint", self.took_setpoint)
+    }
+
+    /// `seq` of the last setpoint taken, `None` before the first one.
+    pub fn setpoint(&self) -> Option<u64> {
+        (self.setpoint_seq != NO_SEQ_CONSUMED).then_some(self.setpoint_seq)
+    }
+}
+
 fn flag(field: &'static str, value: u32) -> Result<bool, WireError> {
     match value {
         0 => Ok(false),
@@ -349,97 +500,5 @@ fn flag(field: &'static str, value: u32) -> Result<bool, WireError> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use iceoryx2::prelude::ZeroCopySend;
-
-    #[test]
-    fn type_names_carry_the_layout_version() {
-        // SAFETY: `type_name` is only unsafe to discourage implementing it by hand.
-        let name = unsafe { <Setpoint as ZeroCopySend>::type_name() };
-        assert_eq!(name, SETPOINT_TYPE_NAME);
-        assert!(name.ends_with(&format!(".v{SETPOINT_LAYOUT_VERSION}")));
-        let name = unsafe { <ControllerFeedback as ZeroCopySend>::type_name() };
-        assert_eq!(name, FEEDBACK_TYPE_NAME);
-        assert!(name.ends_with(&format!(".v{FEEDBACK_LAYOUT_VERSION}")));
-        let name = unsafe { <FeedOverride as ZeroCopySend>::type_name() };
-        assert_eq!(name, FEED_TYPE_NAME);
-        assert!(name.ends_with(&format!(".v{FEED_LAYOUT_VERSION}")));
-    }
-
-    #[test]
-    fn a_feed_outside_1_to_100_is_an_error() {
-        let feed = |percent| FeedOverride {
-            percent,
-            ..FeedOverride::default()
-        };
-        assert_eq!(feed(1).percent(), Ok(1));
-        assert_eq!(feed(100).percent(), Ok(100));
-        for bad in [0, 101, u32::MAX] {
-            let e = feed(bad).percent().unwrap_err();
-            assert_eq!(e, WireError::FeedOutOfRange(bad));
-            assert!(e.to_string().contains("accepted: 1 to 100"), "{e}");
-        }
-    }
-
-    #[test]
-    fn codes_round_trip_and_unknown_values_are_errors() {
-        for s in [
-            ReachStatusCode::Converged,
-            ReachStatusCode::BudgetExhausted,
-            ReachStatusCode::Singular,
-            ReachStatusCode::OutsideJointLimits,
-        ] {
-            assert_eq!(ReachStatusCode::try_from(s.code()), Ok(s));
-        }
-        for s in [
-            ControllerState::Waiting,
-            ControllerState::Running,
-            ControllerState::Holding,
-            ControllerState::Finished,
-        ] {
-            assert_eq!(ControllerState::try_from(s.code()), Ok(s));
-        }
-        assert_eq!(
-            ReachStatusCode::try_from(4),
-            Err(WireError::UnknownReachStatus(4))
-        );
-        assert_eq!(
-            ControllerState::try_from(u32::MAX),
-            Err(WireError::UnknownControllerState(u32::MAX))
-        );
-        let sp = Setpoint {
-            end_of_job: 7,
-            status: 9,
-            ..Setpoint::default()
-        };
-        assert_eq!(
-            sp.is_end_of_job(),
-            Err(WireError::InvalidFlag {
-                field: "end_of_job",
-                value: 7
-            })
-        );
-        assert!(sp
-            .status()
-            .unwrap_err()
-            .to_string()
-            .contains("unknown reach status code 9"));
-    }
-
-    #[test]
-    fn feedback_none_yet() {
-        let fb = ControllerFeedback::default();
-        assert_eq!(fb.last_consumed(), None);
-        assert_eq!(fb.last_executed(), None);
-        assert_eq!(fb.next_seq(), 0);
-        assert_eq!(fb.state(), Ok(ControllerState::Waiting));
-        let fb = ControllerFeedback {
-            last_consumed_seq: 41,
-            last_executed_seq: 39,
-            ..fb
-        };
-        assert_eq!(fb.next_seq(), 42);
-        assert_eq!(fb.last_executed(), Some(39));
-    }
-}
+#[path = "wire_tests.rs"]
+mod tests;

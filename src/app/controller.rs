@@ -11,6 +11,7 @@ use crate::report::Latencies;
 use crate::stream::controller::{self, ControllerOptions, ControllerRun};
 use crate::stream::controller_core::{Ending, TickRecord};
 use crate::stream::rt;
+use crate::stream::TelemetryTap;
 use crate::trj;
 use crossbeam::queue::ArrayQueue;
 use std::path::PathBuf;
@@ -37,7 +38,15 @@ pub fn run_controller(
         options.speed_check_period.as_secs_f64(),
         options.keep_commanded,
     );
-    let reporter = Reporter::spawn(Arc::clone(&queue), status_line, tick_cpu, motion, recording);
+    let telemetry = TelemetryTap::open_or_warn(options);
+    let reporter = Reporter::spawn(
+        Arc::clone(&queue),
+        status_line,
+        tick_cpu,
+        motion,
+        recording,
+        telemetry,
+    );
     let run = controller::run(model, options, ports, &queue);
     let totals = reporter.finish();
     let run = run?;

@@ -48,7 +48,7 @@ use crate::stream::controller_core::{
 };
 use crate::stream::feed::FeedListener;
 use crate::stream::feedback::FeedbackRelay;
-use crate::stream::{rt, signals};
+use crate::stream::{rt, signals, TelemetryTap};
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::Setpoint;
 use deburr_ipc::{monotonic_ns, IpcError, Ticker};
@@ -299,6 +299,7 @@ pub fn run_linked_controller(
         tick_cpu,
         motion_log,
         recording,
+        TelemetryTap::open_or_warn(options),
     );
     let relay = match FeedbackRelay::spawn(ports.feedback, options.rt) {
         Ok(r) => r,

@@ -2,11 +2,12 @@
 //! time, tick lateness, setpoint age), counts, the planner's reach errors and iterations as the
 //! setpoints carry them, the consumed rows for `--record`, the resident memory, hands each
 //! record to the MCAP recorder (`--record FILE.mcap`, [`super::mcap`]) and prints a live
-//! status line. Also the controller's JSON report.
+//! status line; with a [`TelemetryTap`], publishes each record for observers. Also the
+//! controller's JSON report.
 //!
 //! It reads what `stream` produced ([`TickRecord`]s through the queue, the [`Rejection`]s and
-//! endings); `stream` never imports this module. It publishes nothing: the controller's feedback
-//! is the tick's side's business (`stream::feedback`).
+//! endings); `stream` never imports this module. The controller's feedback is the tick's side's
+//! business (`stream::feedback`); the telemetry is published from here, off the tick.
 
 use super::mcap::Recorder;
 use super::motion::{MotionLog, MotionReport};
@@ -15,6 +16,7 @@ use crate::latency::{HistogramReport, Latencies, LatencySummary};
 use crate::kinematics::Joints;
 use crate::stream::controller_core::TickRecord;
 use crate::stream::gate::Rejection;
+use crate::stream::TelemetryTap;
 use crossbeam::queue::ArrayQueue;
 use serde::{Deserialize, Serialize};
 use std::io::{IsTerminal, Write};
@@ -145,13 +147,15 @@ impl Reporter {
     /// Starts the reporter on `queue`; `status` prints a live status line to stderr.
     /// With `avoid_cpu`, the reporter keeps off that CPU (the real-time tick's). `motion` is
     /// the commanded motion's log to fill (its check made for the run's model and time step;
-    /// keeping the commanded rows or not). `recording` takes in every record too.
+    /// keeping the commanded rows or not). `recording` takes in every record too, and
+    /// `telemetry` publishes each for observers (`deburr monitor`).
     pub fn spawn(
         queue: Arc<ArrayQueue<TickRecord>>,
         status: bool,
         avoid_cpu: Option<usize>,
         motion: MotionLog,
         recording: Option<Recorder>,
+        telemetry: Option<TelemetryTap>,
     ) -> Reporter {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
@@ -161,7 +165,7 @@ impl Reporter {
                 if let Some(cpu) = avoid_cpu {
                     crate::stream::rt::keep_off_cpu(0, cpu);
                 }
-                drain(&queue, &flag, status, motion, recording)
+                drain(&queue, &flag, status, motion, recording, telemetry)
             })
             .expect("spawning the reporter thread");
         Reporter { done, handle }
@@ -182,6 +186,7 @@ fn drain(
     status: bool,
     motion: MotionLog,
     recording: Option<Recorder>,
+    mut telemetry: Option<TelemetryTap>,
 ) -> ReporterTotals {
     let mut t = ReporterTotals {
         solve: Latencies::new(),
@@ -206,6 +211,9 @@ fn drain(
     loop {
         let finishing = done.load(Ordering::Acquire);
         while let Some(rec) = queue.pop() {
+            if let Some(tap) = &mut telemetry {
+                tap.publish(&rec);
+            }
             absorb(&mut t, &rec);
         }
         if last_rss.elapsed() > Duration::from_secs(1) {

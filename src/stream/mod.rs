@@ -2,7 +2,8 @@
 //! ([`ControllerCore`] in `controller_core`, [`PlannerCore`] in `planner_core`), the thin
 //! iceoryx2 loops around them (`controller`, configured by [`ControllerOptions`]; `planner`,
 //! by [`PlannerOptions`]), the controller's feedback thread (`feedback`), the reader of the
-//! operator's feed override (`feed`), the setpoint check (`gate`), where setpoints come from
+//! operator's feed override (`feed`), the observers' telemetry published off the tick from the
+//! reporter's thread ([`TelemetryTap`]), the setpoint check (`gate`), where setpoints come from
 //! ([`SetpointSource`]: [`PlanSource`] solves the job, [`ReplaySource`] replays a checked
 //! `.trj`), the reach status wire codes (`codes`), real-time set-up ([`RtRequest`]) and the stop
 //! signals ([`install_stop_handlers`]). The submodules are private; what other crates use is
@@ -29,6 +30,7 @@ pub(crate) mod replay;
 pub(crate) mod rt;
 pub(crate) mod signals;
 pub(crate) mod source;
+pub(crate) mod telemetry;
 
 pub use controller::ControllerOptions;
 pub use controller_core::{
@@ -44,3 +46,4 @@ pub use replay::{replay_fingerprint, ReplayCheck, ReplayError, ReplaySource};
 pub use rt::RtRequest;
 pub use signals::{install_stop_handlers, stop_requested};
 pub use source::{setpoint_of, PlanSource, SetpointSource};
+pub use telemetry::TelemetryTap;

@@ -10,6 +10,9 @@
 //! * `<ns>/feed` ([`FeedService`]): the operator's feed override; a few short-lived publishers
 //!   (`deburr feed`, a pendant), the controller reads the latest value without blocking; safe
 //!   overflow; history 1.
+//! * `<ns>/telemetry` ([`TelemetryService`]): what each controller tick did, published by the
+//!   controller's reporter thread (off the tick) for observers (`deburr monitor`); observers come
+//!   and go, each buffers recent ticks, safe overflow, the publisher never waits; no history.
 //!
 //! `qos` holds the QoS tables, the one open function and the one port-creation helper (clean up
 //! dead nodes once and retry when the slots are taken); `setpoints` and `feedback` hold each
@@ -20,11 +23,15 @@ mod feed;
 mod feedback;
 mod qos;
 mod setpoints;
+mod telemetry;
 
 pub use feed::{open_feed_service, FeedPublisher, FeedService, FeedSubscriber};
 pub use feedback::{open_feedback_service, FeedbackPublisher, FeedbackService, FeedbackSubscriber};
 pub use setpoints::{
     open_setpoint_service, SetpointPublisher, SetpointService, SetpointSubscriber,
+};
+pub use telemetry::{
+    open_telemetry_service, TelemetryPublisher, TelemetryService, TelemetrySubscriber,
 };
 
 use core::time::Duration;
@@ -85,6 +92,21 @@ pub const FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
 pub const FEED_SAFE_OVERFLOW: bool = true;
 /// What a feed publisher does on a full subscriber buffer: never wait.
 pub const FEED_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::DiscardData;
+/// Publishers of `<ns>/telemetry`: the one controller (its reporter thread).
+pub const TELEMETRY_MAX_PUBLISHERS: usize = 1;
+/// Subscribers of `<ns>/telemetry`: observers (`deburr monitor`, tests), which come and go.
+pub const TELEMETRY_MAX_SUBSCRIBERS: usize = 4;
+/// Buffer of each `<ns>/telemetry` subscriber: the ticks of 2.5 s at 40 ms (an observer polling
+/// every few ms sees every tick; one that stalls loses the oldest).
+pub const TELEMETRY_SUBSCRIBER_BUFFER_SIZE: usize = 64;
+/// History of `<ns>/telemetry`: none (an observer sees the ticks after it subscribed).
+pub const TELEMETRY_HISTORY_SIZE: usize = 0;
+/// Telemetry samples a subscriber may hold borrowed at once.
+pub const TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+/// `<ns>/telemetry` overwrites the oldest unread sample with the newest.
+pub const TELEMETRY_SAFE_OVERFLOW: bool = true;
+/// What the telemetry publisher does on a full subscriber buffer: never wait.
+pub const TELEMETRY_BACKPRESSURE: BackpressureStrategy = BackpressureStrategy::DiscardData;
 /// Samples a publisher of any service may hold loaned at once.
 pub const PUBLISHER_MAX_LOANED_SAMPLES: usize = 1;
 

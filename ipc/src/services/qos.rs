@@ -23,7 +23,9 @@ use super::{
     FEED_MAX_PUBLISHERS, FEED_MAX_SUBSCRIBERS, FEED_SAFE_OVERFLOW, FEED_SUBSCRIBER_BUFFER_SIZE,
     FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES, MAX_FEEDBACK_SUBSCRIBERS, MAX_NODES_PER_SERVICE,
     SETPOINT_HISTORY_SIZE, SETPOINT_MAX_PUBLISHERS, SETPOINT_MAX_SUBSCRIBERS,
-    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+    SETPOINT_SAFE_OVERFLOW, SETPOINT_SUBSCRIBER_MAX_BORROWED_SAMPLES, TELEMETRY_HISTORY_SIZE,
+    TELEMETRY_MAX_PUBLISHERS, TELEMETRY_MAX_SUBSCRIBERS, TELEMETRY_SAFE_OVERFLOW,
+    TELEMETRY_SUBSCRIBER_BUFFER_SIZE, TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES,
 };
 use crate::{IpcError, IpcService};
 
@@ -83,6 +85,22 @@ pub(super) fn feed_qos() -> Qos {
         history: FEED_HISTORY_SIZE,
         subscriber_borrowed: FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES,
         safe_overflow: FEED_SAFE_OVERFLOW,
+        max_nodes: MAX_NODES_PER_SERVICE,
+        buffer_is_lookahead: false,
+    }
+}
+
+/// `<ns>/telemetry`: the controller's reporter publishes every tick; observers come and go,
+/// each with a buffer of recent ticks that overflows safely (the oldest is lost, the publisher
+/// never waits); no history.
+pub(super) fn telemetry_qos() -> Qos {
+    Qos {
+        max_publishers: TELEMETRY_MAX_PUBLISHERS,
+        max_subscribers: TELEMETRY_MAX_SUBSCRIBERS,
+        subscriber_buffer: TELEMETRY_SUBSCRIBER_BUFFER_SIZE,
+        history: TELEMETRY_HISTORY_SIZE,
+        subscriber_borrowed: TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES,
+        safe_overflow: TELEMETRY_SAFE_OVERFLOW,
         max_nodes: MAX_NODES_PER_SERVICE,
         buffer_is_lookahead: false,
     }

@@ -259,7 +259,7 @@ pub fn sections() -> Vec<Section> {
         },
         Section {
             title: "Flags",
-            note: "Values of the 0/1 flag fields (`end_of_job`, `stream_start`); any other value is malformed.",
+            note: "Values of the 0/1 flag fields (`end_of_job`, `stream_start`, `has_command`, `took_setpoint`); any other value is malformed.",
             consts: vec![
                 Const {
                     name: "FLAG_SET",
@@ -275,13 +275,14 @@ pub fn sections() -> Vec<Section> {
         },
         Section {
             title: "Service names",
-            note: "The services are `<namespace>/setpoints`, `<namespace>/feedback` and `<namespace>/feed`; processes meet only under the same iceoryx2 prefix.",
+            note: "The services are `<namespace>/setpoints`, `<namespace>/feedback`, `<namespace>/feed` and `<namespace>/telemetry`; processes meet only under the same iceoryx2 prefix.",
             consts: vec![
                 named("DEFAULT_NAMESPACE", Str(deburr_ipc::DEFAULT_NAMESPACE)),
                 named("MAX_NAMESPACE_LEN", Usize(deburr_ipc::MAX_NAMESPACE_LEN)),
                 named("SETPOINTS_SUFFIX", Str(deburr_ipc::SETPOINTS_SUFFIX)),
                 named("FEEDBACK_SUFFIX", Str(deburr_ipc::FEEDBACK_SUFFIX)),
                 named("FEED_SUFFIX", Str(deburr_ipc::FEED_SUFFIX)),
+                named("TELEMETRY_SUFFIX", Str(deburr_ipc::TELEMETRY_SUFFIX)),
                 named("PREFIX_ENV_VAR", Str(deburr_ipc::PREFIX_ENV_VAR)),
                 named("MAX_PREFIX_LEN", Usize(deburr_ipc::MAX_PREFIX_LEN)),
             ],
@@ -352,6 +353,28 @@ pub fn sections() -> Vec<Section> {
                 named(
                     "FEED_BACKPRESSURE",
                     Str(backpressure_name(deburr_ipc::FEED_BACKPRESSURE)),
+                ),
+            ],
+        },
+        Section {
+            title: "QoS of <namespace>/telemetry",
+            note: "What each controller tick did, published off the tick for observers (`deburr monitor`); observers come and go, the publisher never waits.",
+            consts: vec![
+                named("TELEMETRY_MAX_PUBLISHERS", Usize(deburr_ipc::TELEMETRY_MAX_PUBLISHERS)),
+                named("TELEMETRY_MAX_SUBSCRIBERS", Usize(deburr_ipc::TELEMETRY_MAX_SUBSCRIBERS)),
+                named(
+                    "TELEMETRY_SUBSCRIBER_BUFFER_SIZE",
+                    Usize(deburr_ipc::TELEMETRY_SUBSCRIBER_BUFFER_SIZE),
+                ),
+                named("TELEMETRY_HISTORY_SIZE", Usize(deburr_ipc::TELEMETRY_HISTORY_SIZE)),
+                named(
+                    "TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES",
+                    Usize(deburr_ipc::TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES),
+                ),
+                named("TELEMETRY_SAFE_OVERFLOW", Bool(deburr_ipc::TELEMETRY_SAFE_OVERFLOW)),
+                named(
+                    "TELEMETRY_BACKPRESSURE",
+                    Str(backpressure_name(deburr_ipc::TELEMETRY_BACKPRESSURE)),
                 ),
             ],
         },
