@@ -2,6 +2,8 @@
 //! (tests/stream/foreign_controller.rs) whether python3 with the iceoryx2 0.10.0 bindings is
 //! here, as `cfg(deburr_python_iceoryx2)`, and the recording tests (tests/stream/recording.rs)
 //! whether python3 with the `mcap` and `jsonschema` packages is, as `cfg(deburr_python_mcap)`,
+//! and the live-view tests (tests/stream/monitor.rs) whether python3 with the `websockets`
+//! package is, as `cfg(deburr_python_websockets)`,
 //! so that without them those tests are `#[ignore]`d with the reason rather than passed
 //! silently. Under CI (`CI` set) both cfgs are always on: .ci/run installs the packages, and a
 //! missing install then fails the tests instead of hiding them.
@@ -15,10 +17,13 @@ const PROBE: &str = "import sysconfig; print(sysconfig.get_paths()['purelib'], f
 
 /// Exits 0 only if the `mcap` and `jsonschema` packages import.
 const MCAP_PROBE: &str = "import mcap, jsonschema";
+/// Exits 0 only if the `websockets` package imports.
+const WEBSOCKETS_PROBE: &str = "import websockets";
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(deburr_python_iceoryx2)");
     println!("cargo::rustc-check-cfg=cfg(deburr_python_mcap)");
+    println!("cargo::rustc-check-cfg=cfg(deburr_python_websockets)");
     println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-env-changed=PATH");
     println!("cargo::rerun-if-env-changed=CI");
@@ -47,5 +52,12 @@ fn main() {
         .is_ok_and(|o| o.status.success());
     if mcap || ci {
         println!("cargo::rustc-cfg=deburr_python_mcap");
+    }
+    let websockets = Command::new("python3")
+        .args(["-c", WEBSOCKETS_PROBE])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if websockets || ci {
+        println!("cargo::rustc-cfg=deburr_python_websockets");
     }
 }

@@ -12,6 +12,8 @@
 //!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
 //! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
 //!   --robot-sim`, `soak --robot-sim`).
+//! - [`run_monitor`] (`monitor`): the live view, a Foxglove WebSocket server fed from the
+//!   controller's telemetry and feedback services, taking a viewer's feed override.
 //! - [`write_atomically`] (`files`): output files written atomically.
 //!
 //! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
@@ -20,6 +22,7 @@
 pub(crate) mod controller;
 pub(crate) mod files;
 pub(crate) mod link_controller;
+pub(crate) mod monitor;
 pub(crate) mod planner;
 pub(crate) mod robot_sim_child;
 pub(crate) mod two_process;
@@ -28,6 +31,9 @@ pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
 pub use link_controller::{
     motion_at_cycle, run_linked_controller, tightened_model, LinkJob, LinkRunError,
+};
+pub use monitor::{
+    run_monitor, MonitorError, MonitorOptions, MonitorSummary, DEFAULT_LISTEN, FEED_TOPIC,
 };
 pub use planner::{run_streaming_planner, PlannerInput, PlannerRunError};
 pub use robot_sim_child::{free_loopback_address, SimChild, SimEnd, SimSetup};

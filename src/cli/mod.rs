@@ -7,6 +7,7 @@ mod config;
 mod controller;
 mod demo;
 mod feed;
+mod monitor;
 mod plan;
 mod planner;
 mod plot;
@@ -47,6 +48,8 @@ enum Command {
     Demo(demo::DemoCmd),
     /// Change a running controller's feed override (1-100 % of the plan's speed).
     Feed(feed::FeedCmd),
+    /// Serve a running controller's live view to Foxglove (WebSocket, default 127.0.0.1:8765).
+    Monitor(monitor::MonitorCmd),
     /// Draw a picture (PNG or SVG) of a trajectory or of latency reports.
     Plot(plot::PlotCmd),
     /// Run the whole job with the real processes and check it: order, underruns, targets, memory.
@@ -78,6 +81,7 @@ pub fn main() -> ExitCode {
         Command::Controller(cmd) => cmd.run(),
         Command::Demo(cmd) => cmd.run(),
         Command::Feed(cmd) => cmd.run(),
+        Command::Monitor(cmd) => cmd.run(),
         Command::Plot(cmd) => cmd.run(),
         Command::Soak(cmd) => cmd.run(),
         Command::RobotSim(cmd) => cmd.run(),

@@ -108,7 +108,8 @@ impl Topic {
         }
     }
 
-    fn schema(self) -> Value {
+    /// The channel's JSON schema (its `title` is the schema name Foxglove recognises).
+    pub fn schema(self) -> Value {
         match self {
             Topic::Commanded => schemas::joint_states(),
             Topic::Transforms => schemas::frame_transforms(),
