@@ -115,9 +115,11 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
             "motion",
             "trj",
         ],
+        // foxglove: the live view's WebSocket server (`app::monitor`).
         &[
             "deburr_ipc",
             "crossbeam",
+            "foxglove",
             "libc",
             "serde_json",
             "thiserror",
