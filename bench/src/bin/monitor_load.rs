@@ -186,7 +186,11 @@ fn main() {
             };
             println!(
                 "| {i} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {ratio} | {} |",
-                if viewed { "monitor + 2 reading + 1 stalled" } else { "none" },
+                if viewed {
+                    "monitor + 2 reading + 1 stalled"
+                } else {
+                    "none"
+                },
                 run.ticks,
                 us(p50),
                 us(p99),

@@ -107,7 +107,7 @@ impl LiveChannels {
             self.log(Topic::Scene, || {
                 let tool = forward(&self.model, &theta).position;
                 let mut entities = vec![scene::tool_entity(&tool, ns)];
-                if let (Some(block), true) = (&self.block, t.tick % BLOCK_EVERY == 0) {
+                if let (Some(block), true) = (&self.block, t.tick.is_multiple_of(BLOCK_EVERY)) {
                     entities.extend(scene::block_entities(block, ns));
                 }
                 scene::scene_update(entities)
