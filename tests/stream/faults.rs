@@ -543,8 +543,8 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
     let stale = iox_files(root, &w.prefix);
     assert_eq!(
         node_states(&config),
-        (3, 0, 0),
-        "the killed planner and the controller's two nodes (its tick's and its threads') are dead nodes; files: {stale:#?}"
+        (4, 0, 0),
+        "the killed planner and the controller's three nodes (its tick's, its threads' and its reporter's telemetry) are dead nodes; files: {stale:#?}"
     );
     let node_files = |files: &BTreeSet<String>| {
         files
@@ -587,7 +587,7 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
         "stale resources left after a clean start and end: {left:#?} (before: {stale:#?})"
     );
     eprintln!(
-        "reclaimed: {} stale iceoryx2 files of 2 dead nodes before; after a clean job: {} ({:?})",
+        "reclaimed: {} stale iceoryx2 files of 4 dead nodes before; after a clean job: {} ({:?})",
         stale.len(),
         after.len(),
         after
