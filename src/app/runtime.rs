@@ -1,6 +1,7 @@
 //! The controller process's runtime, one for both of its loops (the tick loop on its own
 //! deadlines, [`super::controller`], and the robot's cycle, [`super::link_controller`]): its
-//! iceoryx2 ports, the reporter, feedback and feed threads, and the tick thread's set-up (stop
+//! iceoryx2 ports, the reporter (which also publishes the telemetry), feedback and feed threads,
+//! and the tick thread's set-up (stop
 //! signals, timer slack, real time). Started once and finished once; a runtime dropped on an
 //! early return still ends its threads in order (its drop guard), so that no error path leaves a
 //! thread running or a recording unflushed.
@@ -15,6 +16,7 @@ use crate::stream::controller_core::TickRecord;
 use crate::stream::feed::{FeedListener, FeedStats};
 use crate::stream::feedback::{delay_histogram, FeedbackRelay, FeedbackStats};
 use crate::stream::rt::{self, RtOutcome};
+use crate::stream::TelemetryTap;
 use crossbeam::queue::ArrayQueue;
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::{IpcError, IpcService, TickService};
@@ -98,6 +100,7 @@ impl ControllerRuntime {
                 tick_cpu,
                 motion,
                 recording,
+                TelemetryTap::open_or_warn(options),
             )),
         };
         threads.relay = Some(
