@@ -66,6 +66,9 @@ pub struct LinkJob {
     /// The job the planner streams (the same job options), checked against the robot's tables
     /// before anything moves.
     pub job: JobSpec,
+    /// The approach's collision check and route (`approach_route`); `None`: the direct joint
+    /// move, unchecked.
+    pub approach_check: Option<super::approach_route::ApproachCheck>,
 }
 
 /// Why a controller with a robot did not run. Nothing was commanded in any of these.
@@ -277,7 +280,10 @@ pub fn run_linked_controller(
         }
     }
     // 2. The robot: its tables, its cycle, the fit.
-    let robot = RobotLink::connect(model, link.options.clone())?;
+    let mut robot = RobotLink::connect(model, link.options.clone())?;
+    if let Some(check) = &link.approach_check {
+        robot.route_approach_with(super::approach_route::approach_router(model, check));
+    }
     let cycle = robot.cycle();
     let tight = tightened_model(model, &robot.limits());
     let motion = motion_at_cycle(&tight, &rows, link.job.dt, cycle);

@@ -10,13 +10,17 @@
 //!   `deburr demo` and `deburr soak` run them.
 //! - [`run_linked_controller`] (`link_controller`): the controller with a robot attached over
 //!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
+//! - [`route_approach`] (`approach_route`): the robot link's approach checked for collisions
+//!   before anything moves and routed through a via position above the block.
 //! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
 //!   --robot-sim`, `soak --robot-sim`).
 //! - [`write_atomically`] (`files`): output files written atomically.
 //!
-//! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
+//! Arrows: `app` imports `stream`, `report`, `link`, `job`, `config`, `geometry`, `kinematics`,
+//! `motion` and `trj`; nothing in the
 //! library imports `app` (the command line does).
 
+pub(crate) mod approach_route;
 pub(crate) mod controller;
 pub(crate) mod files;
 pub(crate) mod link_controller;
@@ -24,6 +28,10 @@ pub(crate) mod planner;
 pub(crate) mod robot_sim_child;
 pub(crate) mod two_process;
 
+pub use approach_route::{
+    approach_router, check_route, route_approach, via_position, ApproachCheck, RouteCheck,
+    DEFAULT_APPROACH_LIFT_MM,
+};
 pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
 pub use link_controller::{

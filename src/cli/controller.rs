@@ -65,6 +65,7 @@ impl ControllerCmd {
                 let recording = recording_of(&model, Some(&job))?;
                 let link = LinkJob {
                     options: link_options,
+                    approach_check: Some(self.link.approach.check(&cfg, &model, &job)?),
                     job,
                 };
                 let (report, totals, outcome) =

@@ -114,6 +114,7 @@ pub fn run_two_process(
     };
     let link = LinkJob {
         options,
+        approach_check: Some(robot.link.approach.check(&cfg, &tp.model, &tp.job)?),
         job: tp.job,
     };
     let result = run_both_linked(child, &tp.stream, &tp.model, &tp.options, &link, recording);

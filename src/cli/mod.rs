@@ -1,5 +1,6 @@
 //! The command line: clap definitions, one file per subcommand. Only the binary uses it.
 
+mod approach_args;
 mod check;
 mod collision_args;
 mod common;

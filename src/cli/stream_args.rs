@@ -180,6 +180,8 @@ pub struct LinkArgs {
     /// thread, the tick) [default: the normal scheduler].
     #[arg(long, value_name = "P")]
     pub link_rt_priority: Option<u8>,
+    #[command(flatten)]
+    pub approach: super::approach_args::ApproachArgs,
 }
 
 impl LinkArgs {

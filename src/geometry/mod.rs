@@ -14,7 +14,7 @@ mod tests;
 pub use clearance::{
     ClearanceTracker, Collision, PairClearance, Place, MIN_TOLERANCE_FRACTION, MIN_TOLERANCE_M,
 };
-pub use scene::{Body, Mount, Poses, Scene, BLOCK, FLOOR};
+pub use scene::{Body, Mount, Poses, Scene, BLOCK, BURR_TIP, FLOOR};
 pub use solids::{
     default_floor_z, pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part,
 };

@@ -80,6 +80,8 @@ pub struct Poses {
 
 /// The name of the fixed block body.
 pub const BLOCK: &str = "block";
+/// The name of the burr's tip zone (the part of the tool that cuts the edge).
+pub const BURR_TIP: &str = "burr tip";
 /// The name of the floor body.
 pub const FLOOR: &str = "floor";
 
@@ -319,6 +321,25 @@ impl Scene {
         }
     }
 
+    /// This scene with the excluded pair of bodies named `a` and `b` checked after all (e.g.
+    /// the burr's tip zone against the block, away from the edge it cuts); `None` when no such
+    /// pair is excluded.
+    pub fn with_pair_checked(&self, a: &str, b: &str) -> Option<Scene> {
+        let k = self.excluded.iter().position(|&(x, y, _)| {
+            let names = self.pair_names((x, y));
+            names == (a, b) || names == (b, a)
+        })?;
+        let mut scene = self.clone();
+        let (x, y, _) = scene.excluded.remove(k);
+        scene.pairs.push((x, y));
+        Some(scene)
+    }
+
+    /// The index of the body named `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+
     /// The two bodies of a pair by name.
     pub fn pair_names(&self, (a, b): (usize, usize)) -> (&str, &str) {
         (&self.bodies[a].name, &self.bodies[b].name)
@@ -341,7 +362,7 @@ fn why_excluded(model: &RobotModel, a: &Body, b: &Body) -> Option<&'static str> 
         return Some("the base stands on the floor");
     }
     let names = [a.name.as_str(), b.name.as_str()];
-    if names.contains(&BLOCK) && names.contains(&"burr tip") {
+    if names.contains(&BLOCK) && names.contains(&BURR_TIP) {
         return Some("the burr's tip zone cuts the block");
     }
     if model

@@ -1,5 +1,6 @@
-//! A jerk-limited joint move from rest to rest, all joints together: the approach that brings
-//! the arm from where the robot says it is to the job's first position.
+//! A jerk-limited joint move from rest to rest, all joints together, and the approach that
+//! brings the arm from where the robot says it is to the job's first position: one such move,
+//! or a few one after another through via positions ([`Approach`]).
 //!
 //! Each joint follows `from + (to - from) s(t / T)` with the septic
 //! `s(x) = 35 x^4 - 84 x^5 + 70 x^6 - 20 x^7`, whose velocity, acceleration and jerk start and
@@ -11,6 +12,8 @@
 
 use super::limits::AxisLimits;
 use crate::kinematics::JOINTS;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
 
 /// Largest |s'| of the septic on [0, 1].
 const MAX_VELOCITY: f64 = 2.1875;
@@ -66,6 +69,16 @@ impl JointMove {
         std::array::from_fn(|i| self.from[i] + (self.to[i] - self.from[i]) * s)
     }
 
+    /// Where the move starts (degrees).
+    pub fn from(&self) -> [f64; JOINTS] {
+        self.from
+    }
+
+    /// Where the move ends (degrees).
+    pub fn to(&self) -> [f64; JOINTS] {
+        self.to
+    }
+
     /// The largest distance of a joint, in degrees, and the joint (0-based).
     pub fn largest_distance(&self) -> (f64, usize) {
         (0..JOINTS)
@@ -73,6 +86,137 @@ impl JointMove {
             .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
     }
 }
+
+/// The most joint moves an approach strings together (the start, up to two via positions, the
+/// goal).
+pub const MAX_APPROACH_MOVES: usize = 3;
+
+/// The approach: rest-to-rest joint moves one after another, from where the robot is through
+/// via positions to the job's first position. Each move starts and ends at rest (speed,
+/// acceleration and jerk zero), so where two meet the motion's derivatives up to the jerk are
+/// continuous and zero, and the whole stays within the limits each move keeps. Copy and
+/// allocation-free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approach {
+    moves: [JointMove; MAX_APPROACH_MOVES],
+    count: usize,
+}
+
+impl Approach {
+    /// One move from `from` to `to` (degrees) within `limits` at cycle `dt` seconds.
+    pub fn direct(from: [f64; JOINTS], to: [f64; JOINTS], limits: &AxisLimits, dt: f64) -> Approach {
+        Approach::through(from, &[], to, limits, dt)
+    }
+
+    /// Moves from `from` through each of `vias` in turn to `to` (degrees), each the shortest
+    /// within `limits` at cycle `dt`. Vias past `MAX_APPROACH_MOVES - 1` are not used.
+    pub fn through(
+        from: [f64; JOINTS],
+        vias: &[[f64; JOINTS]],
+        to: [f64; JOINTS],
+        limits: &AxisLimits,
+        dt: f64,
+    ) -> Approach {
+        let vias = &vias[..vias.len().min(MAX_APPROACH_MOVES - 1)];
+        let none = JointMove {
+            from: to,
+            to,
+            cycles: 0,
+        };
+        let mut moves = [none; MAX_APPROACH_MOVES];
+        let mut at = from;
+        for (slot, &next) in moves.iter_mut().zip(vias.iter().chain([&to])) {
+            *slot = JointMove::plan(at, next, limits, dt);
+            at = next;
+        }
+        Approach {
+            moves,
+            count: vias.len() + 1,
+        }
+    }
+
+    /// Its moves, in order.
+    pub fn moves(&self) -> &[JointMove] {
+        &self.moves[..self.count]
+    }
+
+    /// Cycles the whole approach takes (the position after the last one is the goal).
+    pub fn cycles(&self) -> u64 {
+        self.moves().iter().map(JointMove::cycles).sum()
+    }
+
+    /// The position `n` cycles after the start (0 = the start; `cycles()` and after = the
+    /// goal).
+    pub fn at(&self, n: u64) -> [f64; JOINTS] {
+        let mut n = n;
+        for m in self.moves() {
+            if n < m.cycles() {
+                return m.at(n);
+            }
+            n -= m.cycles();
+        }
+        self.moves[self.count - 1].to
+    }
+
+    /// Where it starts (degrees).
+    pub fn start(&self) -> [f64; JOINTS] {
+        self.moves[0].from
+    }
+
+    /// Where it ends: the job's first position (degrees).
+    pub fn goal(&self) -> [f64; JOINTS] {
+        self.moves[self.count - 1].to
+    }
+}
+
+/// What an approach router is asked before anything moves: where the robot's status says the
+/// arm is and the job's first position (controller degrees), the approach's limits and the
+/// robot's cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ApproachRequest {
+    /// Where the arm is.
+    pub from_deg: [f64; JOINTS],
+    /// The job's first position.
+    pub to_deg: [f64; JOINTS],
+    /// The approach's speed, acceleration and jerk limits.
+    pub limits: AxisLimits,
+    /// The robot's cycle.
+    pub cycle: Duration,
+}
+
+/// A router's answer: the approach to run and what it says of it (for the link's report).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoutedApproach {
+    /// The approach; it must start at `from_deg` and end at `to_deg`.
+    pub approach: Approach,
+    /// What the router found of it.
+    pub summary: ApproachSummary,
+}
+
+/// What the router said of the approach it chose (the robot link's report, `link.approach`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ApproachSummary {
+    /// The route, in words (e.g. through a via position above the block, or direct).
+    pub route: String,
+    /// The via positions, controller degrees.
+    pub via_deg: Vec<[f64; JOINTS]>,
+    /// States of the approach checked (every robot cycle of it).
+    pub checked_states: u64,
+    /// The clearance margin it was checked against, millimetres.
+    pub margin_mm: f64,
+    /// The smallest clearance of any checked pair of bodies over the approach, millimetres.
+    pub min_clearance_mm: Option<f64>,
+    /// The pair of bodies at that clearance, e.g. `burr / block`.
+    pub closest_pair: Option<String>,
+    /// When along the approach, seconds from its start.
+    pub closest_at_s: Option<f64>,
+}
+
+/// Decides the approach before anything moves (e.g. checks it for collisions and routes it
+/// through a via position), or refuses it saying why. Called once, by the link's tick thread's
+/// caller before the first command; it may allocate.
+pub type ApproachRouter =
+    Box<dyn FnMut(&ApproachRequest) -> Result<RoutedApproach, String> + Send>;
 
 #[cfg(test)]
 mod tests {
@@ -110,6 +254,35 @@ mod tests {
             assert_eq!(m.at(m.cycles()), to);
             assert_eq!(m.largest_distance(), (200.0, 5));
         }
+    }
+
+    #[test]
+    fn an_approach_through_vias_stays_within_the_limits_and_passes_each_via_at_rest() {
+        let lim = limits().scaled(0.1);
+        let dt = 0.004;
+        let from = [0.0; JOINTS];
+        let via = [80.0, 10.0, -20.0, 5.0, -60.0, 30.0];
+        let to = [85.0, 12.0, -25.0, 0.0, -55.0, 40.0];
+        let a = Approach::through(from, &[via], to, &lim, dt);
+        assert_eq!(a.moves().len(), 2);
+        let first = a.moves()[0].cycles();
+        assert_eq!(a.cycles(), first + a.moves()[1].cycles());
+        assert_eq!(a.at(0), from);
+        assert_eq!(a.at(first), via);
+        assert_eq!(a.at(a.cycles()), to);
+        assert_eq!((a.start(), a.goal()), (from, to));
+        let mut check = MotionCheck::new(lim, dt, from);
+        for n in 1..=a.cycles() + 4 {
+            check.push(a.at(n));
+        }
+        let r = check.max();
+        assert!(
+            r.velocity <= 1.0 && r.acceleration <= 1.0 && r.jerk <= 1.0,
+            "{r:?}"
+        );
+        // Direct: the one move of JointMove::plan.
+        let d = Approach::direct(from, to, &lim, dt);
+        assert_eq!(d.moves(), &[JointMove::plan(from, to, &lim, dt)]);
     }
 
     #[test]

@@ -74,7 +74,10 @@ pub(crate) mod limits;
 pub(crate) mod session;
 pub(crate) mod telemetry;
 
-pub use approach::JointMove;
+pub use approach::{
+    Approach, ApproachRequest, ApproachRouter, ApproachSummary, JointMove, RoutedApproach,
+    MAX_APPROACH_MOVES,
+};
 pub use client::{
     parse_robot_link, DriverCounts, LinkEnd, LinkError, LinkOptions, LinkOutcome, LinkReport,
     RobotLink,

@@ -12,7 +12,7 @@
 //! cycle by cycle ("the position for job cycle k"), the last one flagged last-data. Everything
 //! here is allocation-free, lock-free and I/O-free.
 
-use super::approach::JointMove;
+use super::approach::Approach;
 use super::limits::{AxisLimits, MaxRatios, MotionCheck};
 use crate::kinematics::{JointConvention, Joints, JOINTS};
 use std::time::Duration;
@@ -156,7 +156,7 @@ pub struct SessionCounts {
 /// The link client's session (sans-I/O). See the module docs.
 pub struct Session<S: CycleSource> {
     convention: JointConvention,
-    approach: JointMove,
+    approach: Approach,
     source: S,
     lead: u32,
     last_seq: Option<u32>,
@@ -190,7 +190,7 @@ impl<S: CycleSource> Session<S> {
         let first = source.position(0);
         let to = convention.to_controller_deg(&first.joints);
         let dt = cycle.as_secs_f64();
-        let approach = JointMove::plan(status.joints_deg, to, approach_limits, dt);
+        let approach = Approach::direct(status.joints_deg, to, approach_limits, dt);
         let session = Session {
             convention,
             approach,
@@ -215,9 +215,35 @@ impl<S: CycleSource> Session<S> {
         &mut self.source
     }
 
-    /// The approach move planned.
-    pub fn approach(&self) -> &JointMove {
+    /// The approach planned.
+    pub fn approach(&self) -> &Approach {
         &self.approach
+    }
+
+    /// Replaces the approach (e.g. by one through via positions) before anything is produced:
+    /// it must start where the robot's status said the arm is and end at the job's first
+    /// position, else it is refused, saying which.
+    pub fn set_approach(&mut self, approach: Approach) -> Result<(), String> {
+        let apart = |a: [f64; JOINTS], b: [f64; JOINTS]| {
+            (0..JOINTS).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+        };
+        if self.counts.commands > 0 {
+            return Err("the approach was replaced after commands were produced".into());
+        }
+        let from = apart(approach.start(), self.last_command);
+        if from > 1e-9 {
+            return Err(format!(
+                "the approach starts {from:.3e} deg from where the robot's status said the arm is"
+            ));
+        }
+        let to = apart(approach.goal(), self.final_deg);
+        if to > 1e-9 {
+            return Err(format!(
+                "the approach ends {to:.3e} deg from the job's first position"
+            ));
+        }
+        self.approach = approach;
+        Ok(())
     }
 
     /// Where the session is.

@@ -111,6 +111,7 @@ const TABLE: &[(&str, &[&str], &[&str])] = &[
             "link",
             "job",
             "config",
+            "geometry",
             "kinematics",
             "motion",
             "trj",

@@ -1,21 +1,24 @@
-//! `approach_clearance`: what the collision check sees of the robot link's approach (issue 24,
-//! a measurement; the link does not check its approach yet): the jerk-limited joint move from
-//! the robot's home (all controller joints at 0, `deburr robot-sim`'s power-on position) to the
+//! `approach_clearance`: what the collision check sees of the robot link's approach (issue 24):
+//! first the direct jerk-limited joint move from the robot's home (all controller joints at 0, `deburr robot-sim`'s power-on position) to the
 //! default job's first row at 10 % of the model's limits, sampled at 4 ms, on both models. It
 //! prints the closest pairs over the move and the burr tip's distance to the block (a pair the
 //! job's check leaves out, as the tip cuts the edge) when the tool point is still 50 and 20 mm
-//! from its goal.
+//! from its goal; then the approach `deburr controller --robot-link` takes from there
+//! (`app::route_approach`: through the via position 50 mm above the first row when that is
+//! clear), its route, length and smallest clearance, and the time its check takes.
 //!
 //! ```text
 //! cargo run --release -p deburr-bench --bin approach_clearance
 //! ```
 
+use deburr::app::{route_approach, ApproachCheck, DEFAULT_APPROACH_LIFT_MM};
 use deburr::geometry::{CellConfig, ClearanceTracker, Place, BLOCK};
 use deburr::job::JobSpec;
 use deburr::kinematics::{forward, RobotModel};
-use deburr::link::{AxisLimits, JointMove};
+use deburr::link::{ApproachRequest, AxisLimits, JointMove};
 use deburr::offline;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -94,6 +97,38 @@ fn main() {
         }
         for c in tracker.collisions(&scene) {
             println!("  COLLISION {c}");
+        }
+        let check = ApproachCheck {
+            scene: scene.clone(),
+            clearance_m: 0.005,
+            lift_m: DEFAULT_APPROACH_LIFT_MM * 1e-3,
+            block_centre: path.centre,
+        };
+        let request = ApproachRequest {
+            from_deg: [0.0; 6],
+            to_deg: to,
+            limits: AxisLimits::of_model(model).scaled(0.10),
+            cycle: Duration::from_secs_f64(cycle),
+        };
+        let started = Instant::now();
+        let routed = route_approach(model, &check, &request);
+        let took = started.elapsed();
+        match routed {
+            Ok(r) => {
+                let s = &r.summary;
+                println!(
+                    "  routed: {} ({:.2} s, {} states checked in {:.1} ms): smallest clearance {:.1} mm, {} at t = {:.2} s; via {:?}",
+                    s.route,
+                    r.approach.cycles() as f64 * cycle,
+                    s.checked_states,
+                    took.as_secs_f64() * 1e3,
+                    s.min_clearance_mm.unwrap_or(f64::NAN),
+                    s.closest_pair.as_deref().unwrap_or("-"),
+                    s.closest_at_s.unwrap_or(f64::NAN),
+                    s.via_deg.iter().map(|v| v.map(|x| (x * 10.0).round() / 10.0)).collect::<Vec<_>>()
+                );
+            }
+            Err(e) => println!("  routed: REFUSED in {:.1} ms: {e}", took.as_secs_f64() * 1e3),
         }
     }
 }

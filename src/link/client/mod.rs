@@ -13,6 +13,7 @@ mod threads;
 
 pub use report::{DriverCounts, LinkEnd, LinkOutcome, LinkReport};
 
+use super::approach::{ApproachRequest, ApproachRouter, ApproachSummary};
 use super::limits::{check_motion, AxisLimits, FitReport};
 use super::session::{CycleSource, Session, SessionState, StatusView, READY_FOR_COMMANDS, SYSRDY};
 use super::telemetry::{StatusEvent, Telemetry};
@@ -131,6 +132,9 @@ pub enum LinkError {
         /// Each joint's distance, in words.
         distances: String,
     },
+    /// The approach router refused the approach (e.g. it collides).
+    #[error("{0}; refused before the start, nothing was commanded")]
+    ApproachRefused(String),
     /// The link thread ended unexpectedly.
     #[error("the link thread ended: {0}")]
     LinkThread(String),
@@ -149,6 +153,8 @@ pub struct RobotLink {
     thread: Option<JoinHandle<LinkThreadEnd>>,
     latest: Option<StatusEvent>,
     approach_cycles: u64,
+    router: Option<ApproachRouter>,
+    approach_summary: Option<ApproachSummary>,
 }
 
 impl RobotLink {
@@ -242,6 +248,8 @@ impl RobotLink {
             options,
             latest: None,
             approach_cycles: 0,
+            router: None,
+            approach_summary: None,
         };
         link.cycle = link.measure_cycle()?;
         Ok(link)
@@ -384,6 +392,13 @@ impl RobotLink {
         }
     }
 
+    /// Has `router` decide the approach before anything moves (else it is the direct joint
+    /// move): it is given where the arm is and the job's first position, and its refusal ends
+    /// the run with nothing commanded.
+    pub fn route_approach_with(&mut self, router: ApproachRouter) {
+        self.router = Some(router);
+    }
+
     /// Approaches the job's first position and streams the job from `source`, one position
     /// per robot cycle, ending with last-data; or refuses (nothing commanded) when the robot is
     /// not ready or the arm is farther from the start than `max_approach_deg`. Returns when the
@@ -450,7 +465,7 @@ impl RobotLink {
         }
         let limits = self.limits();
         let approach_limits = limits.scaled(self.options.approach_pct / 100.0);
-        let (session, first) = Session::new(
+        let (mut session, first) = Session::new(
             self.convention,
             source,
             &status,
@@ -473,6 +488,25 @@ impl RobotLink {
                     .join(", ");
                 self.shutdown();
                 return Err(LinkError::TooFar { max, distances });
+            }
+        }
+        if let Some(router) = self.router.as_mut() {
+            let request = ApproachRequest {
+                from_deg: status.joints_deg,
+                to_deg: self.convention.to_controller_deg(&first.joints),
+                limits: approach_limits,
+                cycle: self.cycle,
+            };
+            let routed = router(&request).and_then(|r| {
+                session.set_approach(r.approach)?;
+                Ok(r.summary)
+            });
+            match routed {
+                Ok(summary) => self.approach_summary = Some(summary),
+                Err(why) => {
+                    self.shutdown();
+                    return Err(LinkError::ApproachRefused(why));
+                }
             }
         }
         self.approach_cycles = session.approach().cycles();
@@ -531,6 +565,7 @@ impl RobotLink {
             statuses_stale: counts.stale,
             commands: counts.commands,
             approach_cycles: self.approach_cycles,
+            approach: self.approach_summary.take(),
             commands_sent: self.shared.telemetry.commands_sent.load(Ordering::Relaxed),
             driver: link.stats.into(),
             commanded_max_ratio: tick_end.ratios,

@@ -95,6 +95,10 @@ pub struct LinkReport {
     pub commands: u64,
     /// Of those, the approach's.
     pub approach_cycles: u64,
+    /// The approach's route and smallest clearance, when a router chose it (the collision
+    /// check of `deburr controller --robot-link`).
+    #[serde(default)]
+    pub approach: Option<crate::link::approach::ApproachSummary>,
     /// Motion commands on the wire (the driver's refills and fillers included).
     pub commands_sent: u64,
     /// The driver's counters.
