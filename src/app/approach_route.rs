@@ -261,3 +261,7 @@ pub fn approach_router(model: &RobotModel, check: &ApproachCheck) -> ApproachRou
     let (model, check) = (model.clone(), check.clone());
     Box::new(move |request| route_approach(&model, &check, request))
 }
+
+#[cfg(test)]
+#[path = "approach_route_tests.rs"]
+mod tests;

@@ -246,6 +246,26 @@ impl<S: CycleSource> Session<S> {
         Ok(())
     }
 
+    /// Takes `status`, the robot's latest, as the start instead of the one the session was
+    /// made with (after a pause before anything was produced, e.g. the approach's check): the
+    /// robot cycles in between are then not counted as cycles to fill. Refused, saying how
+    /// far, when the arm is no longer where it was (1e-6 deg).
+    pub fn resync(&mut self, status: &StatusView) -> Result<(), String> {
+        if self.counts.commands > 0 {
+            return Err("the session was resynchronised after commands were produced".into());
+        }
+        let moved = (0..JOINTS)
+            .map(|i| (status.joints_deg[i] - self.last_command[i]).abs())
+            .fold(0.0, f64::max);
+        if moved > 1e-6 {
+            return Err(format!(
+                "the arm moved {moved:.3e} deg while its approach was checked"
+            ));
+        }
+        self.last_seq = Some(status.seq);
+        Ok(())
+    }
+
     /// Where the session is.
     pub fn state(&self) -> SessionState {
         self.state

@@ -71,6 +71,18 @@ impl LinkSection {
             c.commanded_max_ratio.acceleration,
             c.commanded_max_ratio.jerk,
         );
+        if let Some(a) = &c.approach {
+            s.push_str(&format!(
+                "robot link approach: {}; smallest clearance {} over {} states (margin {:.1} mm)\n",
+                a.route,
+                match (a.min_clearance_mm, &a.closest_pair, a.closest_at_s) {
+                    (Some(d), Some(pair), Some(t)) => format!("{d:.1} mm, {pair} at t = {t:.2} s"),
+                    _ => "none measured".into(),
+                },
+                a.checked_states,
+                a.margin_mm
+            ));
+        }
         let us = |v: u64| format!("{:.1}", v as f64 / 1000.0);
         for (name, h) in [
             ("robot cycle", &self.histograms.cycle_time_ns),

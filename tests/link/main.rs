@@ -6,6 +6,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod approach;
 mod client;
 mod controller;
 mod recording;

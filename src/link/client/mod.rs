@@ -501,6 +501,13 @@ impl RobotLink {
                 session.set_approach(r.approach)?;
                 Ok(r.summary)
             });
+            // The check took robot cycles: start from the robot's latest status, the arm still
+            // where the approach starts.
+            let routed = routed.and_then(|summary| {
+                let now = self.latest_status().ok_or("no status from the robot")?;
+                session.resync(&now)?;
+                Ok(summary)
+            });
             match routed {
                 Ok(summary) => self.approach_summary = Some(summary),
                 Err(why) => {
