@@ -75,8 +75,14 @@ fn the_m16ib20_from_home_goes_through_the_via_position_clear_of_the_margin() {
     let at = |d: &[f64; JOINTS]| forward(&model, &model.convention.from_controller_deg(d));
     let (v, g) = (at(&via), at(&to));
     assert!(((v.position - g.position).norm() - 0.05).abs() < 1e-3);
-    let c = nalgebra::Vector3::from(check.block_centre);
-    assert!(((v.position - c).norm() - (g.position - c).norm() - 0.05).abs() < 1e-3);
+    let from_centre = |p: &crate::kinematics::Pose| {
+        let c = check.block_centre;
+        ((p.position.x - c[0]).powi(2)
+            + (p.position.y - c[1]).powi(2)
+            + (p.position.z - c[2]).powi(2))
+        .sqrt()
+    };
+    assert!((from_centre(&v) - from_centre(&g) - 0.05).abs() < 1e-3);
     assert!((v.rotation - g.rotation).abs().max() < 1e-3);
     let s = &r.summary;
     assert!(s.route.contains("via"), "{s:?}");
@@ -88,11 +94,18 @@ fn the_m16ib20_from_home_goes_through_the_via_position_clear_of_the_margin() {
 fn both_models_from_a_few_degrees_off_the_first_row_are_routed_clear() {
     for model in [RobotModel::m16ib(), RobotModel::m16ib20()] {
         let (to, check) = setup(&model, Vec::new());
-        for offset in [[2.0, -1.5, 1.0, 3.0, -2.0, 4.0], [0.5, -0.5, 0.5, 0.5, -0.5, 0.5]] {
+        for offset in [
+            [2.0, -1.5, 1.0, 3.0, -2.0, 4.0],
+            [0.5, -0.5, 0.5, 0.5, -0.5, 0.5],
+        ] {
             let from = std::array::from_fn(|i| to[i] + offset[i]);
             let r = route_approach(&model, &check, &request(&model, from, to));
             let r = r.unwrap_or_else(|e| panic!("{}: {e}", model.name));
-            assert!(r.summary.min_clearance_mm.unwrap() >= 5.0, "{:?}", r.summary);
+            assert!(
+                r.summary.min_clearance_mm.unwrap() >= 5.0,
+                "{:?}",
+                r.summary
+            );
         }
         // At the first row already: nothing to approach.
         let r = route_approach(&model, &check, &request(&model, to, to)).unwrap();
@@ -118,5 +131,8 @@ fn an_obstacle_on_both_routes_is_refused_naming_the_sample_the_bodies_and_the_cl
     ] {
         assert!(err.contains(part), "{part}: {err}");
     }
-    assert!(err.contains("overlap by") || err.contains("clearance "), "{err}");
+    assert!(
+        err.contains("overlap by") || err.contains("clearance "),
+        "{err}"
+    );
 }

@@ -27,7 +27,12 @@ pub struct ApproachArgs {
 impl ApproachArgs {
     /// The check of the approach to `job` on `model` in the cell of `cfg`; refuses a margin or
     /// a lift it cannot use, naming the flag.
-    pub fn check(&self, cfg: &JobConfig, model: &RobotModel, job: &JobSpec) -> Result<ApproachCheck> {
+    pub fn check(
+        &self,
+        cfg: &JobConfig,
+        model: &RobotModel,
+        job: &JobSpec,
+    ) -> Result<ApproachCheck> {
         if !(self.clearance_mm.is_finite() && self.clearance_mm >= 0.0) {
             bail!(
                 "--clearance-mm {}: the clearance margin must be a finite number of millimetres, 0 or more (default {DEFAULT_CLEARANCE_MM})",

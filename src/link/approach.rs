@@ -104,7 +104,12 @@ pub struct Approach {
 
 impl Approach {
     /// One move from `from` to `to` (degrees) within `limits` at cycle `dt` seconds.
-    pub fn direct(from: [f64; JOINTS], to: [f64; JOINTS], limits: &AxisLimits, dt: f64) -> Approach {
+    pub fn direct(
+        from: [f64; JOINTS],
+        to: [f64; JOINTS],
+        limits: &AxisLimits,
+        dt: f64,
+    ) -> Approach {
         Approach::through(from, &[], to, limits, dt)
     }
 
@@ -215,8 +220,7 @@ pub struct ApproachSummary {
 /// Decides the approach before anything moves (e.g. checks it for collisions and routes it
 /// through a via position), or refuses it saying why. Called once, by the link's tick thread's
 /// caller before the first command; it may allocate.
-pub type ApproachRouter =
-    Box<dyn FnMut(&ApproachRequest) -> Result<RoutedApproach, String> + Send>;
+pub type ApproachRouter = Box<dyn FnMut(&ApproachRequest) -> Result<RoutedApproach, String> + Send>;
 
 #[cfg(test)]
 mod tests {

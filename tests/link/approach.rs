@@ -57,7 +57,11 @@ fn first_row_deg(w: &World, model: &RobotModel) -> [f64; 6] {
 fn run_from_home(
     w: &World,
     extra: &[&str],
-) -> (std::process::Output, serde_json::Value, common::stmo::SimEnd) {
+) -> (
+    std::process::Output,
+    serde_json::Value,
+    common::stmo::SimEnd,
+) {
     let sim = RobotSim::start(&["--robot", M16IB20, "--start-move", "3"]);
     let _planner = w.spawn(planner(w, "planner", &JOB));
     let mut c = w.cmd("controller");
@@ -84,7 +88,12 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
     let model = model();
     let first = first_row_deg(&w, &model);
     let (out, report, sim) = run_from_home(&w, &[]);
-    assert!(out.status.success(), "{}\nsim: {:#}", text(&out), sim.report);
+    assert!(
+        out.status.success(),
+        "{}\nsim: {:#}",
+        text(&out),
+        sim.report
+    );
     let link = &report["link"];
     let approach = &link["approach"];
     assert!(
@@ -99,7 +108,12 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
         "{}",
         text(&out)
     );
-    assert_eq!(sim.report["faults"], serde_json::json!([]), "{:#}", sim.report);
+    assert_eq!(
+        sim.report["faults"],
+        serde_json::json!([]),
+        "{:#}",
+        sim.report
+    );
     for what in ["velocity", "acceleration", "jerk"] {
         let v = sim.report["max_ratio"][what].as_f64().unwrap();
         assert!(v <= 1.0, "robot {what} ratio {v}: {:#}", sim.report);
@@ -112,7 +126,10 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
     let deg = |q| model.convention.to_controller_deg(q);
     let via: [f64; 6] = serde_json::from_value(approach["via_deg"][0].clone()).unwrap();
     let near = |a: [f64; 6], b: [f64; 6]| (0..6).all(|i| (a[i] - b[i]).abs() < 1e-6);
-    assert!(executed.iter().any(|q| near(deg(q), via)), "the via was not executed");
+    assert!(
+        executed.iter().any(|q| near(deg(q), via)),
+        "the via was not executed"
+    );
     assert!(near(deg(&executed[cycles - 1]), first));
     let goal = forward(&model, &model.convention.from_controller_deg(&first)).position;
     let lifted = forward(&model, &model.convention.from_controller_deg(&via)).position;
@@ -133,9 +150,15 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
         s.pose(q, &mut poses);
         s.pairs_within(&poses, 0.005, |pair, d| {
             let (a, b) = s.pair_names(pair);
-            panic!("executed approach cycle {n}: {a} / {b} at {:.1} mm", d * 1e3);
+            panic!(
+                "executed approach cycle {n}: {a} / {b} at {:.1} mm",
+                d * 1e3
+            );
         });
-        let (tip, block) = (s.body_index(BURR_TIP).unwrap(), s.body_index(BLOCK).unwrap());
+        let (tip, block) = (
+            s.body_index(BURR_TIP).unwrap(),
+            s.body_index(BLOCK).unwrap(),
+        );
         if far {
             smallest = smallest.min(s.distance((tip.min(block), tip.max(block)), &poses));
         }

@@ -128,7 +128,10 @@ fn main() {
                     s.via_deg.iter().map(|v| v.map(|x| (x * 10.0).round() / 10.0)).collect::<Vec<_>>()
                 );
             }
-            Err(e) => println!("  routed: REFUSED in {:.1} ms: {e}", took.as_secs_f64() * 1e3),
+            Err(e) => println!(
+                "  routed: REFUSED in {:.1} ms: {e}",
+                took.as_secs_f64() * 1e3
+            ),
         }
     }
 }
