@@ -11,6 +11,7 @@ mod feed;
 mod plan;
 mod planner;
 mod plot;
+mod plot_shapes;
 mod reach_map;
 mod robot_sim;
 mod soak;

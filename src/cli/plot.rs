@@ -27,7 +27,8 @@ pub struct PlotCmd {
 enum PlotWhat {
     /// The six joint angles against time, each joint's limits shaded, turns and corners marked.
     Joints(JointsArgs),
-    /// The arm drawn in 3-D over the block at chosen moments of the job, one panel each.
+    /// The arm drawn in 3-D over the block at chosen moments of the job, one panel each; with
+    /// --shapes its collision bodies at one row, the closest pair marked.
     Robot(RobotArgs),
     /// Latency percentile plots (HdrHistogram convention) of one or more JSON reports, overlaid.
     Latency(LatencyArgs),
@@ -107,8 +108,10 @@ struct RobotArgs {
     input: TrajectoryArgs,
     /// Fractions of the job to draw, 0 = first row .. 1 = last row, comma-separated (1 to 9)
     /// [default: the middle of each edge of the first turn].
-    #[arg(long, value_name = "F,F,..", allow_hyphen_values = true)]
+    #[arg(long, value_name = "F,F,..", allow_hyphen_values = true, conflicts_with = "shapes")]
     at: Option<String>,
+    #[command(flatten)]
+    shapes: super::plot_shapes::ShapesArgs,
     #[command(flatten)]
     out: OutArgs,
 }
@@ -187,6 +190,20 @@ impl PlotCmd {
                     title: title(&a.input.file),
                     derivatives: a.derivatives,
                 };
+                plot::render(&picture, &a.out.out, size)?;
+                done(&a.out.out, size)
+            }
+            PlotWhat::Robot(a) if a.shapes.shapes => {
+                let size = a.out.resolve(plot::ShapesPlot::SIZE)?;
+                let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
+                let t = read_to_plot(&a.input)?;
+                let picture = super::plot_shapes::shapes_plot(
+                    &a.shapes,
+                    &a.input,
+                    &model,
+                    &t,
+                    title(&a.input.file),
+                )?;
                 plot::render(&picture, &a.out.out, size)?;
                 done(&a.out.out, size)
             }

@@ -5,6 +5,7 @@
 //! over a motion. Imports only `kinematics`; reads mesh files (STL) when a scene is built.
 
 mod clearance;
+mod outline;
 mod scene;
 mod solids;
 mod stl;

@@ -16,6 +16,7 @@ mod reach_map;
 mod robot;
 mod run_feed;
 mod scene;
+mod shapes;
 mod style;
 
 use plotters::coord::Shift;
@@ -29,6 +30,7 @@ pub use latency::{LatencyPlot, LatencyReport};
 pub use reach_map::ReachMapPlot;
 pub use robot::{default_moments, RobotPlot};
 pub use run_feed::RunFeedPlot;
+pub use shapes::{ClosestMark, ShapeKind, ShapeOutline, ShapesPlot};
 
 /// The result of drawing onto a backend (plotters' errors, boxed).
 pub type DrawResult = Result<(), Box<dyn std::error::Error>>;
