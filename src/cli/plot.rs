@@ -108,7 +108,12 @@ struct RobotArgs {
     input: TrajectoryArgs,
     /// Fractions of the job to draw, 0 = first row .. 1 = last row, comma-separated (1 to 9)
     /// [default: the middle of each edge of the first turn].
-    #[arg(long, value_name = "F,F,..", allow_hyphen_values = true, conflicts_with = "shapes")]
+    #[arg(
+        long,
+        value_name = "F,F,..",
+        allow_hyphen_values = true,
+        conflicts_with = "shapes"
+    )]
     at: Option<String>,
     #[command(flatten)]
     shapes: super::plot_shapes::ShapesArgs,

@@ -103,7 +103,10 @@ fn draw_row(scene: &Scene, t: &Trajectory, row: usize, title: String) -> ShapesP
         })
         .min_by(|x, y| x.distance_m.total_cmp(&y.distance_m));
     ShapesPlot {
-        title: format!("{title}: the collision bodies at row {row} (t = {:.2} s)", row as f64 * t.dt),
+        title: format!(
+            "{title}: the collision bodies at row {row} (t = {:.2} s)",
+            row as f64 * t.dt
+        ),
         bodies,
         floor_z,
         closest,

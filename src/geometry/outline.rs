@@ -65,15 +65,27 @@ impl Scene {
 
     /// The closest points of pair `(a, b)` (on `a`, on `b`, base frame) and their distance,
     /// metres; overlapping bodies give their deepest contact's points and a negative distance.
-    pub fn closest_points(&self, (a, b): (usize, usize), poses: &Poses) -> Option<([f64; 3], [f64; 3], f64)> {
+    pub fn closest_points(
+        &self,
+        (a, b): (usize, usize),
+        poses: &Poses,
+    ) -> Option<([f64; 3], [f64; 3], f64)> {
         let mut best: Option<([f64; 3], [f64; 3], f64)> = None;
         let arr = |v: Vector| [v.x, v.y, v.z];
         for pa in &self.bodies[a].parts {
             let wa = poses.mounts[a] * pa.local;
             for pb in &self.bodies[b].parts {
                 let wb = poses.mounts[b] * pb.local;
-                let found = match query::closest_points(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), f64::MAX) {
-                    Ok(ClosestPoints::WithinMargin(p1, p2)) => Some((arr(p1), arr(p2), (p1 - p2).length())),
+                let found = match query::closest_points(
+                    &wa,
+                    pa.shape.as_ref(),
+                    &wb,
+                    pb.shape.as_ref(),
+                    f64::MAX,
+                ) {
+                    Ok(ClosestPoints::WithinMargin(p1, p2)) => {
+                        Some((arr(p1), arr(p2), (p1 - p2).length()))
+                    }
                     _ => query::contact(&wa, pa.shape.as_ref(), &wb, pb.shape.as_ref(), 0.0)
                         .ok()
                         .flatten()

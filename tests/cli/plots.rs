@@ -700,3 +700,79 @@ fn bad_input_is_refused_clearly_and_leaves_no_picture() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+#[test]
+fn robot_shapes_draw_the_bodies_at_the_row_of_the_smallest_clearance_and_mark_the_closest_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("shapes.png");
+    plot(&[
+        os("robot"),
+        plan().as_os_str(),
+        os("--shapes"),
+        os("-o"),
+        png.as_os_str(),
+    ]);
+    assert_png(&png, (1800, 900), 50_000);
+
+    // The row `check` names for the smallest clearance is the row drawn by default.
+    let check = deburr().arg("check").arg(plan()).output().unwrap();
+    let report = text(&check.stdout);
+    let first = report
+        .lines()
+        .find(|l| l.trim_start().starts_with("clearance "))
+        .expect("a clearance line");
+    let row = first.rsplit("(row ").next().unwrap().trim_end_matches(')');
+    let svg_path = dir.path().join("shapes.svg");
+    plot(&[
+        os("robot"),
+        plan().as_os_str(),
+        os("--shapes"),
+        os("-o"),
+        svg_path.as_os_str(),
+    ]);
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    let texts = svg_texts(&svg);
+    let title = texts
+        .iter()
+        .find(|t| t.contains("the collision bodies at row"))
+        .expect("a title");
+    assert!(title.contains(&format!("at row {row} ")), "{row}: {title}");
+    assert!(title.contains("closest: "), "{title}");
+    for view in ["side view", "top view"] {
+        assert!(texts.iter().any(|t| t.starts_with(view)), "{texts:?}");
+    }
+    // The closest pair's distance at its line, in both views.
+    let marks = texts.iter().filter(|t| t.ends_with(" mm")).count();
+    assert_eq!(marks, 2, "{texts:?}");
+    // A filled outline per body and view: 7 links, 3 tool parts and the block, twice.
+    let polygons = svg.matches("<polygon").count();
+    assert!(polygons >= 22, "{polygons} polygons");
+
+    // --row N draws that row; a row past the end is refused naming the flag and the range.
+    let at = dir.path().join("row10.svg");
+    plot(&[
+        os("robot"),
+        plan().as_os_str(),
+        os("--shapes"),
+        os("--row"),
+        os("10"),
+        os("-o"),
+        at.as_os_str(),
+    ]);
+    let svg = std::fs::read_to_string(&at).unwrap();
+    assert!(svg_texts(&svg).iter().any(|t| t.contains("at row 10 ")));
+    let err = plot_fails(
+        &[
+            os("robot"),
+            plan().as_os_str(),
+            os("--shapes"),
+            os("--row"),
+            os("99999"),
+            os("-o"),
+            dir.path().join("no.png").as_os_str(),
+        ],
+        "--row 99999",
+    );
+    assert!(err.contains("accepted 0 to 1599"), "{err}");
+    assert!(!dir.path().join("no.png").exists());
+}

@@ -134,7 +134,12 @@ impl Picture for ShapesPlot {
         let panels = body.split_evenly((1, 2));
         // (panel, caption, horizontal axis, vertical axis)
         let views = [
-            (&panels[0], "side view (y-z, looking along -x)", 1usize, 2usize),
+            (
+                &panels[0],
+                "side view (y-z, looking along -x)",
+                1usize,
+                2usize,
+            ),
             (&panels[1], "top view (x-y, looking down)", 0, 1),
         ];
         let all = self.bodies.iter().flat_map(|b| b.points.iter());
@@ -218,7 +223,14 @@ mod tests {
 
     #[test]
     fn the_outline_is_the_convex_hull_of_the_projected_points() {
-        let pts = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, 0.5), (0.2, 0.8)];
+        let pts = [
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0),
+            (0.5, 0.5),
+            (0.2, 0.8),
+        ];
         let h = hull_2d(&pts);
         assert_eq!(h.len(), 4);
         assert!(!h.contains(&(0.5, 0.5)));
