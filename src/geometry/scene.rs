@@ -71,11 +71,17 @@ pub struct Scene {
     model: RobotModel,
 }
 
-/// Where each body is in one state (its mount's pose), reused from state to state.
+/// Where each body is in one state (its mount's pose), reused from state to state, with what
+/// [`Scene::pairs_within`] keeps between states (each body's box, each pair's last axis).
 #[derive(Clone)]
 pub struct Poses {
     /// The pose of each body's mount, base frame.
     pub mounts: Vec<Pose>,
+    /// Each body's bounding box in the base frame (set by [`Scene::pairs_within`]).
+    boxes: Vec<Aabb>,
+    /// Each checked pair's last separating axis found by [`Scene::pairs_within`], base frame.
+    axes: Vec<Vector>,
+    simplex: VoronoiSimplex,
 }
 
 /// The name of the fixed block body.
@@ -166,6 +172,9 @@ impl Scene {
     pub fn poses(&self) -> Poses {
         Poses {
             mounts: vec![Pose::identity(); self.bodies.len()],
+            boxes: vec![Aabb::new_invalid(); self.bodies.len()],
+            axes: vec![Vector::X; self.pairs.len()],
+            simplex: VoronoiSimplex::new(),
         }
     }
 
@@ -302,16 +311,32 @@ impl Scene {
     }
 
     /// Calls `each(pair, distance)` for every checked pair closer than `margin` in the state
-    /// `poses`: the bounding boxes first (the broad phase), the exact distance only for the pairs
-    /// whose boxes are closer than the margin. Allocation-free.
+    /// `poses`: each body's bounding box once, then per pair the boxes' gap (the broad phase),
+    /// GJK stopped as soon as it proves a gap of at least `margin` (started from the pair's
+    /// axis of the state before, so it converges in a step or two) only for the pairs whose
+    /// boxes are closer, and the exact distance only for those under the margin. Every step
+    /// is a lower bound of the distance or the distance itself, so no pair under the margin is
+    /// left out. Allocation-free.
     pub fn pairs_within(
         &self,
-        poses: &Poses,
+        poses: &mut Poses,
         margin: f64,
         mut each: impl FnMut((usize, usize), f64),
     ) {
-        for &pair in &self.pairs {
-            if self.lower_bound(pair, poses) >= margin || !self.within(pair, poses, margin) {
+        for ((body, pose), b) in self.bodies.iter().zip(&poses.mounts).zip(&mut poses.boxes) {
+            if body.mount != Mount::Floor {
+                *b = body.local_aabb.transform_by(pose);
+            }
+        }
+        for (k, &pair) in self.pairs.iter().enumerate() {
+            if self.box_gap(pair, poses) >= margin {
+                continue;
+            }
+            let mut axis = poses.axes[k];
+            let mut simplex = poses.simplex.clone();
+            let near = self.within_from(pair, poses, margin, &mut axis, &mut simplex);
+            poses.axes[k] = axis;
+            if !near {
                 continue;
             }
             let d = self.distance(pair, poses);
@@ -319,6 +344,59 @@ impl Scene {
                 each(pair, d);
             }
         }
+    }
+
+    /// The gap of pair `(a, b)`'s boxes in `poses.boxes` (the floor: the other's lowest point
+    /// above it).
+    fn box_gap(&self, (a, b): (usize, usize), poses: &Poses) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        if ba.mount == Mount::Floor {
+            return poses.boxes[b].mins.z - ba.parts[0].local.translation.z;
+        }
+        if bb.mount == Mount::Floor {
+            return poses.boxes[a].mins.z - bb.parts[0].local.translation.z;
+        }
+        let (x, y) = (&poses.boxes[a], &poses.boxes[b]);
+        let gap = (x.mins - y.maxs).max(y.mins - x.maxs).max(Vector::ZERO);
+        gap.length()
+    }
+
+    /// [`Scene::within`] with GJK started from `axis` (as [`Scene::distance_from`] takes it) and
+    /// `axis` updated to the separating axis it found.
+    fn within_from(
+        &self,
+        (a, b): (usize, usize),
+        poses: &Poses,
+        margin: f64,
+        axis: &mut Vector,
+        simplex: &mut VoronoiSimplex,
+    ) -> bool {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        for pa in &ba.parts {
+            let wa = poses.mounts[a] * pa.local;
+            for pb in &bb.parts {
+                let wb = poses.mounts[b] * pb.local;
+                let (Some(g1), Some(g2)) = (pa.support_map(), pb.support_map()) else {
+                    if self.part_distance(&wa, pa, &wb, pb) < margin {
+                        return true;
+                    }
+                    continue;
+                };
+                let pos12 = wa.inv_mul(&wb);
+                let dir = -(wa.rotation.inverse() * *axis);
+                let dir = if dir.length_squared() > 1e-24 {
+                    dir.normalize()
+                } else {
+                    Vector::X
+                };
+                simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
+                match gjk::closest_points(&pos12, g1, g2, margin, false, simplex) {
+                    GJKResult::NoIntersection(n) => *axis = wa.rotation * n,
+                    _ => return true,
+                }
+            }
+        }
+        false
     }
 
     /// This scene with the excluded pair of bodies named `a` and `b` checked after all (e.g.

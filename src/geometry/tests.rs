@@ -198,7 +198,7 @@ fn the_broad_phase_finds_exactly_the_pairs_under_the_margin() {
         let q = Joints::from_fn(|i, _| (k as f64 * 0.05 + 2.0 * i as f64).sin() * 1.4);
         scene.pose(&q, &mut poses);
         let mut found = Vec::new();
-        scene.pairs_within(&poses, margin, |pair, _| found.push(pair));
+        scene.pairs_within(&mut poses, margin, |pair, _| found.push(pair));
         let brute: Vec<_> = scene
             .pairs
             .iter()

@@ -148,7 +148,7 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
         let far = (forward(&model, q).position - goal).norm() > DEFAULT_APPROACH_LIFT_MM * 1e-3;
         let s = if far { &with_tip } else { &scene };
         s.pose(q, &mut poses);
-        s.pairs_within(&poses, 0.005, |pair, d| {
+        s.pairs_within(&mut poses, 0.005, |pair, d| {
             let (a, b) = s.pair_names(pair);
             panic!(
                 "executed approach cycle {n}: {a} / {b} at {:.1} mm",

@@ -107,7 +107,7 @@ fn main() {
             let mut count = 0usize;
             for q in rows {
                 scene.pose(q, &mut poses);
-                scene.pairs_within(&poses, 0.005, |_, _| count += 1);
+                scene.pairs_within(&mut poses, 0.005, |_, _| count += 1);
             }
             black_box(count);
         }) / n;
