@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use deburr::geometry::CellConfig;
+use deburr::geometry::{CellConfig, Scene};
 use deburr::job::BlockPath;
 use deburr::kinematics::{Joints, RobotModel};
 use deburr::offline::{self, ClearanceReport, DEFAULT_CLEARANCE_MM, DEFAULT_COLLISION_CYCLE_MS};
@@ -37,6 +37,31 @@ impl CollisionArgs {
             );
         }
         Ok(())
+    }
+
+    /// The bodies of `model` (read from `model_file`, or built in), the block of `path` and the
+    /// `cell`: built before planning, so that a bad mesh or cell is refused before any output.
+    pub fn scene(
+        &self,
+        model: &RobotModel,
+        model_file: Option<&Path>,
+        path: &BlockPath,
+        cell: &CellConfig,
+    ) -> Result<Scene> {
+        self.validate()?;
+        offline::scene_for(model, model_file, path, cell)
+            .context("cannot build the collision bodies")
+    }
+
+    /// Checks `rows` (`dt` apart) in `scene`.
+    pub fn check_in(&self, scene: &Scene, rows: &[Joints], dt: f64) -> ClearanceReport {
+        offline::check_collisions(
+            scene,
+            rows,
+            dt,
+            self.collision_cycle_ms * 1e-3,
+            self.clearance_mm * 1e-3,
+        )
     }
 
     /// Checks `rows` of `model` (read from `model_file`, or built in) against the block of

@@ -34,6 +34,10 @@ impl PlanCmd {
     pub fn run(self) -> Result<ExitCode> {
         self.collision.validate()?;
         let (model, job) = self.plan.resolve()?;
+        let cfg = self.plan.resolve_config()?;
+        let scene = self
+            .collision
+            .scene(&model, cfg.robot.as_deref(), &job.path, &cfg.cell)?;
         let recording = match &self.mcap {
             Some(path) => Some(
                 record_plan(path, &model, &job)
@@ -41,7 +45,6 @@ impl PlanCmd {
             ),
             None => None,
         };
-        let cfg = self.plan.resolve_config()?;
         let bar = ProgressBar::new(job.path.rows());
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed_precise} eta {eta}")
@@ -51,14 +54,7 @@ impl PlanCmd {
         bar.finish_and_clear();
         plan.write(&self.out)?;
         let mut report = plan.report(&model, &job, &self.out);
-        let clearance = self.collision.check(
-            &model,
-            cfg.robot.as_deref(),
-            &job.path,
-            &cfg.cell,
-            &plan.rows,
-            plan.dt,
-        )?;
+        let clearance = self.collision.check_in(&scene, &plan.rows, plan.dt);
         print!("{}{}", report.text(), clearance.text());
         let collides = clearance.violations();
         report.clearance = Some(clearance);

@@ -362,3 +362,120 @@ fn bad_cell_input_is_refused_naming_the_file_the_key_and_what_is_accepted() {
     ];
     assert_each_is_refused_clearly(&cases, 11);
 }
+
+/// A robot model file's text: `file` under deploy/robots with `from` replaced by `to`.
+fn model_text(file: &str, from: &str, to: &str) -> Vec<u8> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("deploy/robots")
+        .join(file);
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.contains(from), "{file} has no {from:?}");
+    text.replacen(from, to, 1).into_bytes()
+}
+
+#[test]
+fn bad_robot_model_bodies_and_approach_flags_are_refused_naming_the_file_the_key_and_what_is_accepted(
+) {
+    let plan = |name, files, stderr: &[&'static str]| {
+        case(
+            name,
+            files,
+            &[
+                "plan",
+                "--robot",
+                "model.toml",
+                "--turns",
+                "1",
+                "--out",
+                "out.trj",
+            ],
+            1,
+            stderr,
+        )
+        .outputs(&["out.trj"])
+    };
+    let link1 = "mesh = \"m16ib20/collision/link_1.stl\"";
+    let cases = vec![
+        // The model's meshes are not beside it.
+        plan(
+            "a model's missing mesh",
+            vec![("model.toml", model_text("m16ib20.toml", "", ""))],
+            &[
+                "[[body]] \"base_link\" mesh",
+                "m16ib20/collision/base_link.stl",
+                "cannot read",
+            ],
+        ),
+        plan(
+            "a model's malformed mesh",
+            vec![
+                ("model.toml", {
+                    let deploy = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20/");
+                    let text =
+                        String::from_utf8(model_text("m16ib20.toml", link1, "mesh = \"bad.stl\""))
+                            .unwrap();
+                    text.replace("mesh = \"m16ib20/", &format!("mesh = \"{deploy}"))
+                        .into_bytes()
+                }),
+                ("bad.stl", b"solid nothing\nthis is no facet\n".to_vec()),
+            ],
+            &["bad.stl", "ASCII STL"],
+        ),
+        plan(
+            "a negative spindle radius",
+            vec![(
+                "model.toml",
+                model_text(
+                    "m16ib20.toml",
+                    "spindle_radius_m = 0.030",
+                    "spindle_radius_m = -0.03",
+                ),
+            )],
+            &["model.toml", "spindle_radius_m", "-0.03"],
+        ),
+        plan(
+            "a capsule of zero radius",
+            vec![(
+                "model.toml",
+                model_text(
+                    "m16ib.toml",
+                    "dh_capsule_radius_m = 0.15",
+                    "dh_capsule_radius_m = 0.0",
+                ),
+            )],
+            &["model.toml", "dh_capsule_radius_m"],
+        ),
+        case(
+            "an approach lift of zero",
+            vec![],
+            &[
+                "controller",
+                "--robot-link",
+                "stmo://127.0.0.9",
+                "--approach-lift-mm",
+                "0",
+            ],
+            1,
+            &[
+                "--approach-lift-mm 0",
+                "accepted a number of millimetres from 1 to 500",
+            ],
+        )
+        .outputs(&[]),
+        case(
+            "an approach margin below zero",
+            vec![],
+            &[
+                "controller",
+                "--robot-link",
+                "stmo://127.0.0.9",
+                "--clearance-mm",
+                "-2",
+            ],
+            1,
+            &["--clearance-mm -2", "0 or more"],
+        )
+        .outputs(&[]),
+    ];
+    assert_each_is_refused_clearly(&cases, 6);
+}

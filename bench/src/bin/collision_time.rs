@@ -49,8 +49,8 @@ fn main() {
             Some(m16ib20.as_path()),
         ),
     ];
-    println!("| model | pairs | poses a state | one state, all pairs exact | one state, all pairs, broad phase | tracker a state (job at 4 ms) | exact distances a state | states | whole job at 4 ms |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| model | pairs | poses a state | one state, all pairs exact | one state, broad phase, former | one state, all pairs, broad phase | tracker a state (job at 4 ms) | exact distances a state | states | whole job at 4 ms |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (model, file) in &models {
         let mut job = JobSpec::default();
         if let Some(g) = model.start_guess {
@@ -111,6 +111,25 @@ fn main() {
             }
             black_box(count);
         }) / n;
+        // The broad phase as it was before (each pair's boxes transformed per pair, GJK from
+        // scratch), for the before/after figure on the same host at the same moment.
+        let former_s = quietest(args.runs, || {
+            let mut count = 0usize;
+            for q in rows {
+                scene.pose(q, &mut poses);
+                for &pair in &scene.pairs {
+                    if scene.lower_bound(pair, &poses) >= 0.005
+                        || !scene.within(pair, &poses, 0.005)
+                    {
+                        continue;
+                    }
+                    if scene.distance(pair, &poses) < 0.005 {
+                        count += 1;
+                    }
+                }
+            }
+            black_box(count);
+        }) / n;
         let mut states = 0;
         let whole_s = quietest(args.runs, || {
             let r = offline::check_collisions(&scene, rows, plan.dt, 0.004, 0.005);
@@ -128,11 +147,12 @@ fn main() {
             black_box(tracker.states);
         }) / (states as f64 - n);
         println!(
-            "| {} | {} | {:.2} us | {:.2} us | {:.2} us | {:.2} us | {exact:.2} | {states} | {:.1} ms |",
+            "| {} | {} | {:.2} us | {:.2} us | {:.2} us | {:.2} us | {:.2} us | {exact:.2} | {states} | {:.1} ms |",
             model.name,
             scene.pairs.len(),
             pose_s * 1e6,
             exact_s * 1e6,
+            former_s * 1e6,
             broad_s * 1e6,
             tracker_s * 1e6,
             whole_s * 1e3
