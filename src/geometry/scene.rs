@@ -333,6 +333,10 @@ impl Scene {
                 continue;
             }
             let mut axis = poses.axes[k];
+            if self.axis_gap(pair, poses, axis) >= margin {
+                // The last separating axis still shows the margin: no GJK.
+                continue;
+            }
             let mut simplex = poses.simplex.clone();
             let near = self.within_from(pair, poses, margin, &mut axis, &mut simplex);
             poses.axes[k] = axis;
@@ -359,6 +363,38 @@ impl Scene {
         let (x, y) = (&poses.boxes[a], &poses.boxes[b]);
         let gap = (x.mins - y.maxs).max(y.mins - x.maxs).max(Vector::ZERO);
         gap.length()
+    }
+
+    /// A lower bound of pair `(a, b)`'s distance: the gap between the two bodies' shadows on
+    /// the line of `axis` (either way along it; any unit direction's gap is at most the
+    /// distance), from each part's support point; `-inf` for the floor or a part without a
+    /// support map.
+    fn axis_gap(&self, (a, b): (usize, usize), poses: &Poses, axis: Vector) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let axis = axis.normalize_or_zero();
+        if ba.mount == Mount::Floor || bb.mount == Mount::Floor || axis == Vector::ZERO {
+            return f64::NEG_INFINITY;
+        }
+        // The largest of p . dir over a body's parts.
+        let reach = |body: &Body, mount: &Pose, dir: Vector| -> f64 {
+            let mut most = f64::NEG_INFINITY;
+            for p in &body.parts {
+                let Some(g) = p.support_map() else {
+                    return f64::INFINITY;
+                };
+                let w = *mount * p.local;
+                most = most.max(g.support_point(&w, dir).dot(dir));
+            }
+            most
+        };
+        let (ma, mb) = (&poses.mounts[a], &poses.mounts[b]);
+        let mut best = f64::NEG_INFINITY;
+        for dir in [axis, -axis] {
+            // B beyond A along dir: min over B of p . dir less max over A of p . dir.
+            let gap = -reach(bb, mb, -dir) - reach(ba, ma, dir);
+            best = best.max(gap);
+        }
+        best
     }
 
     /// [`Scene::within`] with GJK started from `axis` (as [`Scene::distance_from`] takes it) and
