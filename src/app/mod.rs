@@ -12,6 +12,8 @@
 //!   emulator started as a third process with its own temporary folder.
 //! - [`run_linked_controller`] (`link_controller`): the controller with a robot attached over
 //!   Stream Motion (`--robot-link`): the robot's cycle drives the controller core's tick.
+//! - [`route_approach`] (`approach_route`): the robot link's approach checked for collisions
+//!   before anything moves and routed through a via position above the block.
 //! - [`SimChild`] (`robot_sim_child`): the robot emulator as a child process (`demo
 //!   --robot-sim`, `soak --robot-sim`).
 //! - `runtime`: the controller's ports and threads, one runtime for both loops above, ended by
@@ -20,9 +22,11 @@
 //!   controller's telemetry and feedback services, taking a viewer's feed override.
 //! - [`write_atomically`] (`files`): output files written atomically.
 //!
-//! Arrows: `app` imports `stream`, `report`, `link`, `job`, `kinematics` and `trj`; nothing in the
+//! Arrows: `app` imports `stream`, `report`, `link`, `job`, `config`, `geometry`, `kinematics`,
+//! `motion` and `trj`; nothing in the
 //! library imports `app` (the command line does).
 
+pub(crate) mod approach_route;
 pub(crate) mod controller;
 pub(crate) mod files;
 pub(crate) mod link_controller;
@@ -33,6 +37,10 @@ pub(crate) mod runtime;
 pub(crate) mod two_process;
 pub(crate) mod with_robot;
 
+pub use approach_route::{
+    approach_router, check_route, route_approach, via_position, ApproachCheck, RouteCheck,
+    DEFAULT_APPROACH_LIFT_MM,
+};
 pub use controller::{run_controller, write_link_hgrm, ControllerOutputs};
 pub use files::{write_atomically, OutputError};
 pub use link_controller::{

@@ -2,6 +2,7 @@
 //! robot emulator started here as a third process on a loopback address, its files in a
 //! temporary folder of its own, removed after the run. What `deburr demo` and `deburr soak` run.
 
+use super::approach_route::ApproachCheck;
 use super::link_controller::LinkJob;
 use super::robot_sim_child::{SimChild, SimEnd, SimSetup};
 use super::two_process::{run_both, run_both_linked, PlannerChild, TwoProcessError, TwoProcessRun};
@@ -43,6 +44,9 @@ pub struct RunJob<'a> {
     pub stream: &'a StreamConfig,
     /// The controller's options.
     pub options: &'a ControllerOptions,
+    /// With a robot: the approach's collision check and route (`None`: the direct joint move,
+    /// unchecked).
+    pub approach_check: Option<ApproachCheck>,
 }
 
 /// What a run with a robot left besides the controller's report.
@@ -140,6 +144,7 @@ pub fn run_with_robot(
             ..link
         },
         job: run.job,
+        approach_check: run.approach_check.clone(),
     };
     let result = run_both_linked(child, run.stream, run.model, run.options, &link, recording);
     let sim_end = sim.map(|s| s.finish(Duration::from_secs(5)));

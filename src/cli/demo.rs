@@ -74,11 +74,16 @@ pub fn run_two_process(
             None => RunRobot::None,
         }
     };
+    let approach_check = match choice {
+        RunRobot::None => None,
+        _ => Some(robot.link.approach.check(&cfg, &tp.model, &tp.job)?),
+    };
     let run = RunJob {
         model: &tp.model,
         job: tp.job,
         stream: &tp.stream,
         options: &tp.options,
+        approach_check,
     };
     Ok(app::run_with_robot(child, &run, &choice, recording)?)
 }

@@ -1,5 +1,6 @@
 //! The command line: clap definitions, one file per subcommand. Only the binary uses it.
 
+mod approach_args;
 mod check;
 mod collision_args;
 mod common;
@@ -11,6 +12,7 @@ mod monitor;
 mod plan;
 mod planner;
 mod plot;
+mod plot_shapes;
 mod reach_map;
 mod robot_sim;
 mod soak;

@@ -5,6 +5,7 @@
 //! over a motion. Imports only `kinematics`; reads mesh files (STL) when a scene is built.
 
 mod clearance;
+mod outline;
 mod scene;
 mod solids;
 mod stl;
@@ -14,7 +15,7 @@ mod tests;
 pub use clearance::{
     ClearanceTracker, Collision, PairClearance, Place, MIN_TOLERANCE_FRACTION, MIN_TOLERANCE_M,
 };
-pub use scene::{Body, Mount, Poses, Scene, BLOCK, FLOOR};
+pub use scene::{Body, Mount, Poses, Scene, BLOCK, BURR_TIP, FLOOR};
 pub use solids::{
     default_floor_z, pose_of, BlockSolid, CellConfig, GeometryError, Obstacle, ObstacleShape, Part,
 };

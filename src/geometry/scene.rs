@@ -71,15 +71,23 @@ pub struct Scene {
     model: RobotModel,
 }
 
-/// Where each body is in one state (its mount's pose), reused from state to state.
+/// Where each body is in one state (its mount's pose), reused from state to state, with what
+/// [`Scene::pairs_within`] keeps between states (each body's box, each pair's last axis).
 #[derive(Clone)]
 pub struct Poses {
     /// The pose of each body's mount, base frame.
     pub mounts: Vec<Pose>,
+    /// Each body's bounding box in the base frame (set by [`Scene::pairs_within`]).
+    boxes: Vec<Aabb>,
+    /// Each checked pair's last separating axis found by [`Scene::pairs_within`], base frame.
+    axes: Vec<Vector>,
+    simplex: VoronoiSimplex,
 }
 
 /// The name of the fixed block body.
 pub const BLOCK: &str = "block";
+/// The name of the burr's tip zone (the part of the tool that cuts the edge).
+pub const BURR_TIP: &str = "burr tip";
 /// The name of the floor body.
 pub const FLOOR: &str = "floor";
 
@@ -164,6 +172,9 @@ impl Scene {
     pub fn poses(&self) -> Poses {
         Poses {
             mounts: vec![Pose::identity(); self.bodies.len()],
+            boxes: vec![Aabb::new_invalid(); self.bodies.len()],
+            axes: vec![Vector::X; self.pairs.len()],
+            simplex: VoronoiSimplex::new(),
         }
     }
 
@@ -300,16 +311,36 @@ impl Scene {
     }
 
     /// Calls `each(pair, distance)` for every checked pair closer than `margin` in the state
-    /// `poses`: the bounding boxes first (the broad phase), the exact distance only for the pairs
-    /// whose boxes are closer than the margin. Allocation-free.
+    /// `poses`: each body's bounding box once, then per pair the boxes' gap (the broad phase),
+    /// GJK stopped as soon as it proves a gap of at least `margin` (started from the pair's
+    /// axis of the state before, so it converges in a step or two) only for the pairs whose
+    /// boxes are closer, and the exact distance only for those under the margin. Every step
+    /// is a lower bound of the distance or the distance itself, so no pair under the margin is
+    /// left out. Allocation-free.
     pub fn pairs_within(
         &self,
-        poses: &Poses,
+        poses: &mut Poses,
         margin: f64,
         mut each: impl FnMut((usize, usize), f64),
     ) {
-        for &pair in &self.pairs {
-            if self.lower_bound(pair, poses) >= margin || !self.within(pair, poses, margin) {
+        for ((body, pose), b) in self.bodies.iter().zip(&poses.mounts).zip(&mut poses.boxes) {
+            if body.mount != Mount::Floor {
+                *b = body.local_aabb.transform_by(pose);
+            }
+        }
+        for (k, &pair) in self.pairs.iter().enumerate() {
+            if self.box_gap(pair, poses) >= margin {
+                continue;
+            }
+            let mut axis = poses.axes[k];
+            if self.axis_gap(pair, poses, axis) >= margin {
+                // The last separating axis still shows the margin: no GJK.
+                continue;
+            }
+            let mut simplex = poses.simplex.clone();
+            let near = self.within_from(pair, poses, margin, &mut axis, &mut simplex);
+            poses.axes[k] = axis;
+            if !near {
                 continue;
             }
             let d = self.distance(pair, poses);
@@ -317,6 +348,110 @@ impl Scene {
                 each(pair, d);
             }
         }
+    }
+
+    /// The gap of pair `(a, b)`'s boxes in `poses.boxes` (the floor: the other's lowest point
+    /// above it).
+    fn box_gap(&self, (a, b): (usize, usize), poses: &Poses) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        if ba.mount == Mount::Floor {
+            return poses.boxes[b].mins.z - ba.parts[0].local.translation.z;
+        }
+        if bb.mount == Mount::Floor {
+            return poses.boxes[a].mins.z - bb.parts[0].local.translation.z;
+        }
+        let (x, y) = (&poses.boxes[a], &poses.boxes[b]);
+        let gap = (x.mins - y.maxs).max(y.mins - x.maxs).max(Vector::ZERO);
+        gap.length()
+    }
+
+    /// A lower bound of pair `(a, b)`'s distance: the gap between the two bodies' shadows on
+    /// the line of `axis` (either way along it; any unit direction's gap is at most the
+    /// distance), from each part's support point; `-inf` for the floor or a part without a
+    /// support map.
+    fn axis_gap(&self, (a, b): (usize, usize), poses: &Poses, axis: Vector) -> f64 {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        let axis = axis.normalize_or_zero();
+        if ba.mount == Mount::Floor || bb.mount == Mount::Floor || axis == Vector::ZERO {
+            return f64::NEG_INFINITY;
+        }
+        // The largest of p . dir over a body's parts.
+        let reach = |body: &Body, mount: &Pose, dir: Vector| -> f64 {
+            let mut most = f64::NEG_INFINITY;
+            for p in &body.parts {
+                let Some(g) = p.support_map() else {
+                    return f64::INFINITY;
+                };
+                let w = *mount * p.local;
+                most = most.max(g.support_point(&w, dir).dot(dir));
+            }
+            most
+        };
+        let (ma, mb) = (&poses.mounts[a], &poses.mounts[b]);
+        let mut best = f64::NEG_INFINITY;
+        for dir in [axis, -axis] {
+            // B beyond A along dir: min over B of p . dir less max over A of p . dir.
+            let gap = -reach(bb, mb, -dir) - reach(ba, ma, dir);
+            best = best.max(gap);
+        }
+        best
+    }
+
+    /// [`Scene::within`] with GJK started from `axis` (as [`Scene::distance_from`] takes it) and
+    /// `axis` updated to the separating axis it found.
+    fn within_from(
+        &self,
+        (a, b): (usize, usize),
+        poses: &Poses,
+        margin: f64,
+        axis: &mut Vector,
+        simplex: &mut VoronoiSimplex,
+    ) -> bool {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        for pa in &ba.parts {
+            let wa = poses.mounts[a] * pa.local;
+            for pb in &bb.parts {
+                let wb = poses.mounts[b] * pb.local;
+                let (Some(g1), Some(g2)) = (pa.support_map(), pb.support_map()) else {
+                    if self.part_distance(&wa, pa, &wb, pb) < margin {
+                        return true;
+                    }
+                    continue;
+                };
+                let pos12 = wa.inv_mul(&wb);
+                let dir = -(wa.rotation.inverse() * *axis);
+                let dir = if dir.length_squared() > 1e-24 {
+                    dir.normalize()
+                } else {
+                    Vector::X
+                };
+                simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
+                match gjk::closest_points(&pos12, g1, g2, margin, false, simplex) {
+                    GJKResult::NoIntersection(n) => *axis = wa.rotation * n,
+                    _ => return true,
+                }
+            }
+        }
+        false
+    }
+
+    /// This scene with the excluded pair of bodies named `a` and `b` checked after all (e.g.
+    /// the burr's tip zone against the block, away from the edge it cuts); `None` when no such
+    /// pair is excluded.
+    pub fn with_pair_checked(&self, a: &str, b: &str) -> Option<Scene> {
+        let k = self.excluded.iter().position(|&(x, y, _)| {
+            let names = self.pair_names((x, y));
+            names == (a, b) || names == (b, a)
+        })?;
+        let mut scene = self.clone();
+        let (x, y, _) = scene.excluded.remove(k);
+        scene.pairs.push((x, y));
+        Some(scene)
+    }
+
+    /// The index of the body named `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
     }
 
     /// The two bodies of a pair by name.
@@ -341,7 +476,7 @@ fn why_excluded(model: &RobotModel, a: &Body, b: &Body) -> Option<&'static str> 
         return Some("the base stands on the floor");
     }
     let names = [a.name.as_str(), b.name.as_str()];
-    if names.contains(&BLOCK) && names.contains(&"burr tip") {
+    if names.contains(&BLOCK) && names.contains(&BURR_TIP) {
         return Some("the burr's tip zone cuts the block");
     }
     if model

@@ -8,11 +8,15 @@
 //! the robot's statuses, and ends with last-data, or stops and says why. See the parent
 //! module's docs for the threads and queues.
 
+mod error;
 mod report;
 mod threads;
 
+pub use error::LinkError;
+
 pub use report::{DriverCounts, LinkEnd, LinkOutcome, LinkReport};
 
+use super::approach::{ApproachRequest, ApproachRouter, ApproachSummary};
 use super::limits::{check_motion, AxisLimits, FitReport};
 use super::session::{CycleSource, Session, SessionState, StatusView, READY_FOR_COMMANDS, SYSRDY};
 use super::telemetry::{StatusEvent, Telemetry};
@@ -77,65 +81,6 @@ impl LinkOptions {
     }
 }
 
-/// Why the link did not start, or refused the job. Nothing was commanded in any of these.
-#[derive(Debug, thiserror::Error)]
-pub enum LinkError {
-    /// A setting is out of range.
-    #[error("{0}")]
-    Options(String),
-    /// The driver could not open its socket or thread.
-    #[error("cannot open the Stream Motion link to {addr}:{STMO_PORT}: {detail}")]
-    Connect {
-        /// The robot's address.
-        addr: IpAddr,
-        /// What failed.
-        detail: String,
-    },
-    /// No version reply to the start packet.
-    #[error("no robot answered at {addr}:{STMO_PORT} within {secs} s (is the controller's Stream Motion program (J519) running, and the address right?)")]
-    NoRobot {
-        /// The robot's address.
-        addr: IpAddr,
-        /// How long we waited.
-        secs: f64,
-    },
-    /// The limit tables did not all come in time.
-    #[error("the robot's velocity/acceleration/jerk tables did not all arrive within {secs} s ({received} of 18 replies)")]
-    LimitsTimeout {
-        /// The bound.
-        secs: f64,
-        /// Replies that came.
-        received: u64,
-    },
-    /// The robot's cycle could not be measured or does not match the one given.
-    #[error("{0}")]
-    Cycle(String),
-    /// The robot does not take commands.
-    #[error("the robot is not ready for commands (status bits {bits:#06b}: {why}); nothing was commanded")]
-    NotReady {
-        /// Its status bits.
-        bits: u8,
-        /// Which bit.
-        why: &'static str,
-    },
-    /// The job's motion exceeds the limits.
-    #[error(
-        "the job is too fast for this robot; refused before the start, nothing was commanded: {0}"
-    )]
-    TooFast(String),
-    /// The arm is farther from the job's start than the approach may go.
-    #[error("the arm is too far from the job's first position to approach it (--max-approach-deg {max}): {distances}; nothing was commanded")]
-    TooFar {
-        /// The allowed distance.
-        max: f64,
-        /// Each joint's distance, in words.
-        distances: String,
-    },
-    /// The link thread ended unexpectedly.
-    #[error("the link thread ended: {0}")]
-    LinkThread(String),
-}
-
 /// A Stream Motion link, connected and started, the robot's tables read; nothing commanded yet.
 pub struct RobotLink {
     options: LinkOptions,
@@ -149,6 +94,8 @@ pub struct RobotLink {
     thread: Option<JoinHandle<LinkThreadEnd>>,
     latest: Option<StatusEvent>,
     approach_cycles: u64,
+    router: Option<ApproachRouter>,
+    approach_summary: Option<ApproachSummary>,
 }
 
 impl RobotLink {
@@ -242,6 +189,8 @@ impl RobotLink {
             options,
             latest: None,
             approach_cycles: 0,
+            router: None,
+            approach_summary: None,
         };
         link.cycle = link.measure_cycle()?;
         Ok(link)
@@ -394,6 +343,13 @@ impl RobotLink {
         }
     }
 
+    /// Has `router` decide the approach before anything moves (else it is the direct joint
+    /// move): it is given where the arm is and the job's first position, and its refusal ends
+    /// the run with nothing commanded.
+    pub fn route_approach_with(&mut self, router: ApproachRouter) {
+        self.router = Some(router);
+    }
+
     /// Approaches the job's first position and streams the job from `source`, one position
     /// per robot cycle, ending with last-data; or refuses (nothing commanded) when the robot is
     /// not ready or the arm is farther from the start than `max_approach_deg`. Returns when the
@@ -460,7 +416,7 @@ impl RobotLink {
         }
         let limits = self.limits();
         let approach_limits = limits.scaled(self.options.approach_pct / 100.0);
-        let (session, first) = Session::new(
+        let (mut session, first) = Session::new(
             self.convention,
             source,
             &status,
@@ -483,6 +439,32 @@ impl RobotLink {
                     .join(", ");
                 self.shutdown();
                 return Err(LinkError::TooFar { max, distances });
+            }
+        }
+        if let Some(router) = self.router.as_mut() {
+            let request = ApproachRequest {
+                from_deg: status.joints_deg,
+                to_deg: self.convention.to_controller_deg(&first.joints),
+                limits: approach_limits,
+                cycle: self.cycle,
+            };
+            let routed = router(&request).and_then(|r| {
+                session.set_approach(r.approach)?;
+                Ok(r.summary)
+            });
+            // The check took robot cycles: start from the robot's latest status, the arm still
+            // where the approach starts.
+            let routed = routed.and_then(|summary| {
+                let now = self.latest_status().ok_or("no status from the robot")?;
+                session.resync(&now)?;
+                Ok(summary)
+            });
+            match routed {
+                Ok(summary) => self.approach_summary = Some(summary),
+                Err(why) => {
+                    self.shutdown();
+                    return Err(LinkError::ApproachRefused(why));
+                }
             }
         }
         self.approach_cycles = session.approach().cycles();
@@ -541,6 +523,7 @@ impl RobotLink {
             statuses_stale: counts.stale,
             commands: counts.commands,
             approach_cycles: self.approach_cycles,
+            approach: self.approach_summary.take(),
             commands_sent: self.shared.telemetry.commands_sent.load(Ordering::Relaxed),
             driver: link.stats.into(),
             commanded_max_ratio: tick_end.ratios,
