@@ -11,7 +11,9 @@
 //! bodies and the overlap or clearance, and nothing is commanded.
 
 use crate::geometry::{ClearanceTracker, Collision, PairClearance, Place, Scene, BLOCK, BURR_TIP};
-use crate::kinematics::{forward, reach, ReachConfig, ReachStatus, RobotModel, Target, JOINTS};
+use crate::kinematics::{
+    forward, reach, Joints, ReachConfig, ReachStatus, RobotModel, Target, JOINTS,
+};
 use crate::link::{Approach, ApproachRequest, ApproachRouter, ApproachSummary, RoutedApproach};
 
 /// The default lift of the via position above the first row, millimetres.
@@ -265,3 +267,28 @@ pub fn approach_router(model: &RobotModel, check: &ApproachCheck) -> ApproachRou
 #[cfg(test)]
 #[path = "approach_route_tests.rs"]
 mod tests;
+
+/// The job's motion as the robot will execute it (`motion`, one position per robot cycle of
+/// `cycle_s`, rows `dt` apart) checked against the job's scene under the margin, as `deburr
+/// plan` checks the rows: `Err` names the first collision (its row and time, the two bodies,
+/// the overlap or clearance). Runs once, before anything moves.
+pub fn check_job_motion(
+    check: &ApproachCheck,
+    motion: &[Joints],
+    cycle_s: f64,
+    dt: f64,
+) -> Result<(), Collision> {
+    let scene = &check.scene;
+    let mut tracker = ClearanceTracker::new(scene, check.clearance_m);
+    let mut poses = scene.poses();
+    for (k, q) in motion.iter().enumerate() {
+        scene.pose(q, &mut poses);
+        let time_s = k as f64 * cycle_s;
+        let row = (time_s / dt + 1e-9).floor() as usize;
+        tracker.observe(scene, &poses, Place { row, time_s });
+    }
+    match tracker.collisions(scene).into_iter().next() {
+        Some(c) => Err(c),
+        None => Ok(()),
+    }
+}

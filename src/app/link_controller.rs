@@ -88,6 +88,9 @@ pub enum LinkRunError {
         /// Its value in the controller's convention, degrees.
         value_deg: f64,
     },
+    /// The job's motion at the robot's cycle collides (or comes closer than the margin).
+    #[error("the job's motion at the robot's cycle collides: {0}; refused before the start, nothing was commanded")]
+    Collision(crate::geometry::Collision),
     /// The stream is not the job that was checked.
     #[error("the planner streams another job than the one checked against the robot ({0}); start the controller with the planner's job options; refused before the start, nothing was commanded")]
     NotTheJob(String),
@@ -283,6 +286,10 @@ pub fn run_linked_controller(
     let tight = tightened_model(model, &robot.limits());
     let motion = motion_at_cycle(&tight, &rows, link.job.dt, cycle);
     robot.check_fit(motion.iter().copied())?;
+    if let Some(check) = &link.approach_check {
+        super::approach_route::check_job_motion(check, &motion, cycle.as_secs_f64(), link.job.dt)
+            .map_err(LinkRunError::Collision)?;
+    }
     let fingerprint = link.job.fingerprint(model);
     let first_row = rows[0];
     drop(motion);

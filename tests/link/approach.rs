@@ -5,7 +5,9 @@
 //! the margin, and the emulator's record of the approach, checked here against the same bodies,
 //! keeps every pair (the burr's tip zone too, away from the first row) clear of the margin. An
 //! obstacle in the approach's way (a job config `[[cell.obstacle]]`) is refused before any
-//! motion command is sent: the emulator received none.
+//! motion command is sent: the emulator received none. So is one in the job's own way (a
+//! fixture where the tool passes at the third corner): the link checks the job's motion at the
+//! robot's cycle against the same bodies before it starts.
 
 use crate::common;
 
@@ -219,6 +221,49 @@ fn an_obstacle_in_the_approachs_way_is_refused_before_any_motion_command_is_sent
         assert!(err.contains(part), "{part}: {err}");
     }
     // Nothing moved: the emulator received and executed no motion command.
+    assert_eq!(sim.report["commands"], 0, "{:#}", sim.report);
+    assert_eq!(sim.report["executed"], 0, "{:#}", sim.report);
+}
+
+#[test]
+fn an_obstacle_in_the_jobs_way_is_refused_before_any_motion_command_is_sent() {
+    let _serial = serial();
+    let w = World::new("link_job_blocked");
+    let model = model();
+    first_row_deg(&w, &model);
+    // A ball at the tool point of row 200 (the third corner), far from the approach.
+    let rows = deburr::trj::read_file(&w.path("plan.trj"), None)
+        .unwrap()
+        .rows;
+    let p = forward(&model, &rows[200]).position;
+    let config = w.path("cell.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[[cell.obstacle]]\nname = \"fixture\"\nshape = \"sphere\"\ncentre_m = [{}, {}, {}]\nradius_m = 0.02\n",
+            p.x, p.y, p.z
+        ),
+    )
+    .unwrap();
+    let config = config.to_str().unwrap();
+    let (out, _, sim) = run_from_home(&w, &["--config", config]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    for part in [
+        "the job's motion at the robot's cycle collides",
+        "obstacle \"fixture\"",
+        "nothing was commanded",
+    ] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    // The row named is where the tool nears the fixture: before row 200, not at the start.
+    let row: usize = err
+        .split("collides: row ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no row named: {err}"));
+    assert!((100..=200).contains(&row), "row {row}: {err}");
     assert_eq!(sim.report["commands"], 0, "{:#}", sim.report);
     assert_eq!(sim.report["executed"], 0, "{:#}", sim.report);
 }
