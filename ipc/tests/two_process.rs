@@ -211,9 +211,16 @@ fn setpoints_of_a_killed_planner_stay_readable_and_a_new_planner_can_publish() {
         "readable after the kill"
     );
 
-    // A restarted planner: creating its node removes the dead one's resources.
+    // A restarted planner: creating its node removes the dead one's resources, or, when that
+    // look comes too early on a loaded host (iceoryx2 reports the cleanup failed and leaves it),
+    // creating its publisher does, finding the dead one's slot taken. Either way its publisher
+    // is the only one once it exists.
     let planner = env.node("planner-2");
-    assert_eq!(sub.planner_count(), 0);
+    let publisher = open_setpoint_service(&planner, &common::ns(), LOOKAHEAD, Role::Planner)
+        .unwrap()
+        .publisher(Duration::from_secs(1))
+        .unwrap();
+    assert_eq!(sub.planner_count(), 1, "the dead planner was cleaned up");
     let seqs: Vec<u64> = std::iter::from_fn(|| sub.receive().unwrap())
         .map(|s| s.seq)
         .collect();
@@ -222,11 +229,6 @@ fn setpoints_of_a_killed_planner_stay_readable_and_a_new_planner_can_publish() {
         vec![1, 2],
         "still readable after the dead planner was cleaned up"
     );
-
-    let publisher = open_setpoint_service(&planner, &common::ns(), LOOKAHEAD, Role::Planner)
-        .unwrap()
-        .publisher(Duration::from_secs(1))
-        .unwrap();
     sub.connect().unwrap();
     publisher.send(&setpoint(3)).unwrap();
     assert_eq!(sub.receive().unwrap().map(|s| s.seq), Some(3));
