@@ -2,13 +2,12 @@
 //! Foxglove WebSocket -> ws://HOST:8765), with the operator's feed override from the view
 //! (docs/monitor.md).
 
+use super::stream_args::ObserverArgs;
 use anyhow::Result;
 use clap::Args;
 use deburr::app::{run_monitor, MonitorOptions, DEFAULT_LISTEN, FEED_TOPIC};
-use deburr::config::{JobConfig, StreamOverrides};
 use std::io::Write;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Options of `deburr monitor`.
@@ -18,28 +17,14 @@ pub struct MonitorCmd {
     /// serves viewers on other hosts).
     #[arg(long, value_name = "ADDR:PORT", default_value = DEFAULT_LISTEN)]
     listen: SocketAddr,
-    /// iceoryx2 service namespace of the controller [default: deburr/m16ib].
-    #[arg(long, value_name = "NAME")]
-    service: Option<String>,
-    /// iceoryx2 config file [default: iceoryx2's built-in defaults].
-    #[arg(long, value_name = "FILE")]
-    iox_config: Option<PathBuf>,
-    /// Job config TOML file: its robot (joint names, link frames), its block (drawn on
-    /// /scene) and its `[stream]` table's service and iceoryx2 config (the flags override it).
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    observer: ObserverArgs,
 }
 
 impl MonitorCmd {
     /// Serves the live view until SIGINT or SIGTERM.
     pub fn run(self) -> Result<ExitCode> {
-        let cfg = JobConfig::load(self.config.as_deref())?;
-        let mut stream = cfg.stream.clone();
-        stream.apply(&StreamOverrides {
-            service: self.service.clone(),
-            iox_config: self.iox_config.clone(),
-            ..StreamOverrides::default()
-        })?;
+        let (cfg, stream) = self.observer.resolve()?;
         let options = MonitorOptions {
             listen: self.listen,
             namespace: stream.namespace()?,

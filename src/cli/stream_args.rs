@@ -43,6 +43,36 @@ impl ServiceArgs {
     }
 }
 
+/// How a command beside a running controller finds it (shared by `feed` and `monitor`): the
+/// controller's service and iceoryx2 config, each flag overriding the job config's `[stream]`.
+#[derive(Args, Clone, Debug)]
+pub struct ObserverArgs {
+    /// iceoryx2 service namespace of the controller [default: deburr/m16ib].
+    #[arg(long, value_name = "NAME")]
+    pub service: Option<String>,
+    /// iceoryx2 config file [default: iceoryx2's built-in defaults].
+    #[arg(long, value_name = "FILE")]
+    pub iox_config: Option<PathBuf>,
+    /// Job config TOML file: its `[stream]` table's service and iceoryx2 config (the flags
+    /// override it); `monitor` also draws its robot and block.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl ObserverArgs {
+    /// The job config and its `[stream]` settings with the flags applied, checked.
+    pub fn resolve(&self) -> Result<(JobConfig, StreamConfig)> {
+        let cfg = JobConfig::load(self.config.as_deref())?;
+        let mut stream = cfg.stream.clone();
+        stream.apply(&StreamOverrides {
+            service: self.service.clone(),
+            iox_config: self.iox_config.clone(),
+            ..StreamOverrides::default()
+        })?;
+        Ok((cfg, stream))
+    }
+}
+
 /// The controller's options (shared by `controller`, `demo` and `soak`).
 #[derive(Args, Clone, Debug)]
 pub struct ControllerArgs {

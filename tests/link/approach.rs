@@ -172,6 +172,25 @@ fn the_real_m16ib20_from_home_is_routed_through_the_via_position_clear_of_the_ma
     );
 }
 
+/// A job config with one `[[cell.obstacle]]`: a sphere `name` of `radius_m` at `p` (base frame).
+fn sphere_obstacle(
+    w: &World,
+    name: &str,
+    p: nalgebra::Vector3<f64>,
+    radius_m: f64,
+) -> std::path::PathBuf {
+    let config = w.path("cell.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[[cell.obstacle]]\nname = \"{name}\"\nshape = \"sphere\"\ncentre_m = [{}, {}, {}]\nradius_m = {radius_m}\n",
+            p.x, p.y, p.z
+        ),
+    )
+    .unwrap();
+    config
+}
+
 #[test]
 fn an_obstacle_in_the_approachs_way_is_refused_before_any_motion_command_is_sent() {
     let _serial = serial();
@@ -196,15 +215,7 @@ fn an_obstacle_in_the_approachs_way_is_refused_before_any_motion_command_is_sent
     let via = via_position(&model, &check, &first).unwrap();
     let mid: [f64; 6] = std::array::from_fn(|i| via[i] / 2.0);
     let p = forward(&model, &model.convention.from_controller_deg(&mid)).position;
-    let config = w.path("cell.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "[[cell.obstacle]]\nname = \"beam\"\nshape = \"sphere\"\ncentre_m = [{}, {}, {}]\nradius_m = 0.04\n",
-            p.x, p.y, p.z
-        ),
-    )
-    .unwrap();
+    let config = sphere_obstacle(&w, "beam", p, 0.04);
     let config = config.to_str().unwrap();
     let (out, _, sim) = run_from_home(&w, &["--config", config]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
@@ -236,15 +247,7 @@ fn an_obstacle_in_the_jobs_way_is_refused_before_any_motion_command_is_sent() {
         .unwrap()
         .rows;
     let p = forward(&model, &rows[200]).position;
-    let config = w.path("cell.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "[[cell.obstacle]]\nname = \"fixture\"\nshape = \"sphere\"\ncentre_m = [{}, {}, {}]\nradius_m = 0.02\n",
-            p.x, p.y, p.z
-        ),
-    )
-    .unwrap();
+    let config = sphere_obstacle(&w, "fixture", p, 0.02);
     let config = config.to_str().unwrap();
     let (out, _, sim) = run_from_home(&w, &["--config", config]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
