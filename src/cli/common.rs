@@ -254,8 +254,14 @@ pub fn init_logging(verbose: u8) {
         2 => "debug",
         _ => "trace",
     };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    // A viewer of `deburr monitor` that leaves without WebSocket's closing handshake (a closed
+    // laptop, a killed browser tab) is routine, yet the foxglove SDK's connection poller logs it
+    // as an ERROR; the monitor reports viewers coming and going itself (RUST_LOG shows it again).
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!(
+            "{level},foxglove::websocket::connected_client::poller=off"
+        ))
+    });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -2,8 +2,9 @@
 //! ephemeral port, read by viewers speaking Foxglove's WebSocket protocol (the Python
 //! `websockets` package, tests/stream/monitor_client.py): a first viewer gets every advertised
 //! channel at the tick rate, a second joining late gets them too, a feed override published from
-//! the view reaches the controller (its ticks and its report show it), and bad viewer messages
-//! are refused without stopping the stream; the tick still allocates nothing and takes no lock.
+//! the view reaches the controller (its ticks and its report show it), as a message and as the
+//! `/deburr/feed_override` parameter, and bad viewer messages and values are refused without
+//! stopping the stream; the tick still allocates nothing and takes no lock.
 //! A port in use is a clear error. The viewer test is ignored without python3's `websockets`
 //! (build.rs probes; CI installs it and always runs it).
 
@@ -102,7 +103,7 @@ fn viewers_get_every_channel_at_the_tick_rate_and_set_the_feed() {
     // The feed override from the view reached the controller, as `deburr feed 50` does.
     assert_eq!(
         result["feeds_seen"],
-        serde_json::json!([50, 100]),
+        serde_json::json!([50, 80, 100]),
         "{result:#}"
     );
     assert_eq!(
@@ -112,8 +113,40 @@ fn viewers_get_every_channel_at_the_tick_rate_and_set_the_feed() {
     );
     let r = json(&report);
     let overrides = r["motion"]["feed_overrides"].as_array().unwrap();
-    assert_eq!(overrides.len(), 1, "{r:#}");
+    assert_eq!(overrides.len(), 2, "{r:#}");
     assert_eq!(overrides[0]["to_percent"], 50, "{r:#}");
+    assert_eq!(overrides[1]["to_percent"], 80, "{r:#}");
+    // The parameter: read as the controller's feed (50 %), set to 80 (the viewer watching it
+    // sees the controller take it), and 150 refused, the value staying the controller's.
+    let p = &result["parameter"];
+    assert_eq!(p["read"], serde_json::json!([50]), "{result:#}");
+    // (The answer to the set is the controller's feed then: 50, or 80 on a host that held the
+    // monitor back past the controller's next tick.)
+    assert!(
+        [serde_json::json!([50]), serde_json::json!([80])].contains(&p["after_set"]),
+        "{result:#}"
+    );
+    assert!(
+        p["updates"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!(80)),
+        "{result:#}"
+    );
+    assert_eq!(p["after_refusal"], serde_json::json!([80]), "{result:#}");
+    assert_eq!(
+        p["infos"],
+        serde_json::json!(["feed 80 % sent"]),
+        "{result:#}"
+    );
+    let errors = p["errors"].as_array().unwrap();
+    assert_eq!(errors.len(), 1, "{result:#}");
+    assert!(
+        errors[0].as_str().unwrap().contains("150 %")
+            && errors[0].as_str().unwrap().contains("accepted: 1 to 100"),
+        "{result:#}"
+    );
+    assert!(p["ticks_after_refusal"].as_u64() >= Some(20), "{result:#}");
     // Refused, each with a reason and what is accepted; the stream went on.
     let errors: Vec<&str> = result["errors"]
         .as_array()
@@ -142,12 +175,17 @@ fn viewers_get_every_channel_at_the_tick_rate_and_set_the_feed() {
     assert!(out.status.success(), "monitor: {}", text(&out));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("1 feed overrides sent, 3 viewer messages refused"),
+        stderr.contains("2 feed overrides sent, 4 viewer messages refused"),
         "{stderr}"
     );
     assert!(
         stderr.contains("monitor: error: viewer"),
         "refusals are logged: {stderr}"
+    );
+    assert!(
+        stderr.contains("monitor: a viewer connected (2 viewing)")
+            && stderr.contains("monitor: a viewer left"),
+        "viewers coming and going are logged: {stderr}"
     );
 }
 

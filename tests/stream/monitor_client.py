@@ -5,7 +5,9 @@ foxglove.sdk.v1) with the `websockets` package, as tests/stream/monitor.rs and t
   monitor_client.py URL scenario   a first viewer subscribes to every channel (prints SUBSCRIBED),
                                    a second joins after 100 ticks; the first publishes a feed
                                    override of 50 % on /deburr/feed_override and sends three bad
-                                   messages; prints RESULT {json} and exits 0 (1 on a timeout).
+                                   messages; the second reads the parameter /deburr/feed_override,
+                                   subscribes to it, sets it to 80 and then to 150 (refused);
+                                   prints RESULT {json} and exits 0 (1 on a timeout).
   monitor_client.py URL read       subscribes to every channel and reads until killed
   monitor_client.py URL stall      subscribes to every channel and never reads again
 
@@ -23,6 +25,7 @@ import websockets
 SUBPROTOCOL = "foxglove.sdk.v1"
 TOPICS = ["/joint_states", "/tf", "/scene", "/deburr/tick", "/deburr/setpoint", "/deburr/feedback"]
 FEED_TOPIC = "/deburr/feed_override"
+FEED_PARAMETER = "/deburr/feed_override"
 TIMEOUT_S = 120
 
 
@@ -38,6 +41,7 @@ class Viewer:
         self.ticks = []
         self.feeds = []
         self.statuses = []
+        self.parameter_values = []
         self.bad_json = 0
 
     async def open(self):
@@ -77,6 +81,8 @@ class Viewer:
                 self.channels[c["topic"]] = c
         elif message.get("op") == "status":
             self.statuses.append(message)
+        elif message.get("op") == "parameterValues":
+            self.parameter_values.append(message)
 
     async def read_forever(self):
         async for frame in self.ws:
@@ -85,6 +91,20 @@ class Viewer:
     async def advertise(self, channel_id, topic):
         await self.ws.send(json.dumps({"op": "advertise", "channels": [
             {"id": channel_id, "topic": topic, "encoding": "json", "schemaName": "deburr.FeedOverride"}]}))
+
+    async def send(self, message):
+        await self.ws.send(json.dumps(message))
+
+    def errors(self):
+        return [s["message"] for s in self.statuses if s.get("level") == 2]
+
+    def infos(self):
+        return [s["message"] for s in self.statuses if s.get("level") == 0]
+
+    def parameter(self, request_id):
+        """The feed parameter's values in the answers with this id (None: the updates)."""
+        return [p.get("value") for m in self.parameter_values if m.get("id") == request_id
+                for p in m["parameters"] if p["name"] == FEED_PARAMETER]
 
     async def publish(self, channel_id, payload):
         await self.ws.send(bytes([1]) + struct.pack("<I", channel_id) + payload)
@@ -127,15 +147,31 @@ async def scenario(url):
     await first.publish(1, b"\xffnot json")
     await first.advertise(2, "/deburr/other")
     await first.publish(2, json.dumps({"percent": 40}).encode())
-    errors = lambda: [s for s in first.statuses if s.get("level") == 2]
-    await until("three refusals", lambda: len(errors()) >= 3)
+    await until("three refusals", lambda: len(first.errors()) >= 3)
     ticks_at_refusal = len(first.ticks)
     await until("the stream going on after the refusals", lambda: len(first.ticks) >= ticks_at_refusal + 20)
+    # The same override as a parameter, from the second viewer: read it, watch it, set it.
+    await late.send({"op": "subscribeParameterUpdates", "parameterNames": [FEED_PARAMETER]})
+    await late.send({"op": "getParameters", "parameterNames": [FEED_PARAMETER], "id": "get-1"})
+    await until("the parameter read back", lambda: late.parameter("get-1"))
+    await late.send({"op": "setParameters", "id": "set-1",
+                     "parameters": [{"name": FEED_PARAMETER, "value": 80}]})
+    await until("the controller at 80 %", lambda: 80 in first.feeds)
+    await until("the parameter's update to 80", lambda: 80 in late.parameter(None))
+    await late.send({"op": "setParameters", "id": "set-2",
+                     "parameters": [{"name": FEED_PARAMETER, "value": 150}]})
+    await until("the parameter's refusal", lambda: late.errors() and late.parameter("set-2"))
+    ticks_at_parameter_refusal = len(first.ticks)
+    await until("the stream going on after it", lambda: len(first.ticks) >= ticks_at_parameter_refusal + 20)
     result = {"first": first.summary(), "late": late.summary(),
               "feeds_seen": sorted(set(first.feeds)),
-              "errors": [s["message"] for s in errors()],
-              "infos": [s["message"] for s in first.statuses if s.get("level") == 0],
-              "ticks_after_refusals": len(first.ticks) - ticks_at_refusal}
+              "errors": first.errors(),
+              "infos": first.infos(),
+              "ticks_after_refusals": len(first.ticks) - ticks_at_refusal,
+              "parameter": {"read": late.parameter("get-1"), "updates": late.parameter(None),
+                            "after_set": late.parameter("set-1"), "after_refusal": late.parameter("set-2"),
+                            "errors": late.errors(), "infos": late.infos(),
+                            "ticks_after_refusal": len(first.ticks) - ticks_at_parameter_refusal}}
     print("RESULT " + json.dumps(result), flush=True)
     await first.ws.close()
     await late.ws.close()

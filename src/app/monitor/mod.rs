@@ -3,7 +3,8 @@
 //! across the network. It is an observer of the controller's iceoryx2 services in a process of
 //! its own: it reads `<ns>/telemetry` (what each tick did, published off the tick by the
 //! controller's reporter) and `<ns>/feedback`, and sends a viewer's feed override on `<ns>/feed`
-//! as `deburr feed` does (`viewer_feed`). The control path stays on the host: only telemetry
+//! as `deburr feed` does (`viewer_feed`: a client channel, or the `/deburr/feed_override`
+//! parameter). The control path stays on the host: only telemetry
 //! leaves it, and the feed override, bounded 1-100 %, is the one thing a viewer can send.
 //!
 //! Nothing here can slow the controller: the controller's telemetry publisher never waits for
@@ -15,7 +16,7 @@ mod channels;
 mod viewer_feed;
 
 pub use channels::LiveChannels;
-pub use viewer_feed::{ViewerFeed, FEED_TOPIC};
+pub use viewer_feed::{ViewerFeed, FEED_PARAMETER, FEED_TOPIC};
 
 use crate::job::BlockPath;
 use crate::kinematics::RobotModel;
@@ -117,6 +118,7 @@ pub fn run_monitor(
         .supported_encodings(["json"])
         .message_backlog_size(BACKLOG)
         .listener(viewer_feed.clone())
+        .parameter_handler(viewer_feed.clone())
         .start_blocking()
         .map_err(|e| MonitorError::Listen {
             addr: options.listen,
@@ -125,6 +127,7 @@ pub fn run_monitor(
     install_stop_handlers();
     on_ready(SocketAddr::new(ip, server.port()));
 
+    let mut feed_shown = None;
     let mut read_error_logged = false;
     let mut report = |what: &str, e: IpcError| {
         if !read_error_logged {
@@ -135,7 +138,20 @@ pub fn run_monitor(
     while !stop_requested() {
         loop {
             match telemetry.receive() {
-                Ok(Some(t)) => live.telemetry(&t),
+                Ok(Some(t)) => {
+                    live.telemetry(&t);
+                    if feed_shown != Some(t.feed_percent) {
+                        // The parameter's subscribers see the controller's feed as it ramps.
+                        feed_shown = Some(t.feed_percent);
+                        viewer_feed.controller_feed_is(t.feed_percent);
+                        server.publish_parameter_values(vec![
+                            foxglove::websocket::Parameter::integer(
+                                FEED_PARAMETER,
+                                i64::from(t.feed_percent),
+                            ),
+                        ]);
+                    }
+                }
                 Ok(None) => break,
                 Err(e) => {
                     report("the telemetry", e);
