@@ -1,4 +1,4 @@
-"""Opening deburr's two iceoryx2 services from Python exactly as deburr opens them.
+"""Opening deburr's iceoryx2 services from Python exactly as deburr opens them.
 
 A thin layer over the iceoryx2 Python bindings (``pip install iceoryx2==0.10.0``, the version
 deburr is built with: ``deburr_wire.ICEORYX2_VERSION``) and the generated ``deburr_wire`` module:
@@ -11,12 +11,17 @@ deburr is built with: ``deburr_wire.ICEORYX2_VERSION``) and the generated ``debu
   with deburr's QoS and, like deburr, refuse an existing service whose settings differ (iceoryx2
   alone accepts a service whose limits are larger than asked for).
 * :func:`setpoint_subscriber` and :func:`feedback_publisher` make the controller's two ports.
+* :func:`open_feed_service` and :func:`open_telemetry_service` open the operator's and the
+  observers' services: :func:`feed_publisher` and :func:`send_feed` set the feed override as
+  ``deburr feed`` does (1-100 %); :func:`telemetry_subscriber` and :func:`take_telemetry` read
+  what each controller tick did, as ``deburr monitor`` does.
 
 The rules a controller must follow are in docs/controller-contract.md.
 """
 
 import os
 import re
+import time
 
 import iceoryx2 as iox2
 
@@ -144,6 +149,109 @@ def open_feedback_service(node, namespace=wire.DEFAULT_NAMESPACE):
         ],
     )
     return service
+
+
+def _open_observed(node, namespace, suffix, payload, settings):
+    """Opens or creates ``<namespace>/<suffix>`` carrying ``payload`` with the QoS ``settings``
+    (``(iceoryx2 builder setting, value)`` pairs), refusing an existing service that differs."""
+    name = service_name(namespace, suffix)
+    builder = node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
+    for setting, value in settings:
+        builder = getattr(builder, setting)(value)
+    service = builder.open_or_create()
+    static_names = {
+        "max_publishers": "max_publishers",
+        "max_subscribers": "max_subscribers",
+        "subscriber_max_buffer_size": "subscriber_max_buffer_size",
+        "history_size": "history_size",
+        "subscriber_max_borrowed_samples": "subscriber_max_borrowed_samples",
+        "enable_safe_overflow": "has_safe_overflow",
+        "max_nodes": "max_nodes",
+    }
+    _check_existing(name, service.static_config, [(static_names[k], v) for k, v in settings])
+    return service
+
+
+def open_feed_service(node, namespace=wire.DEFAULT_NAMESPACE):
+    """Opens or creates ``<namespace>/feed`` (the operator's feed override) with deburr's QoS."""
+    return _open_observed(
+        node,
+        namespace,
+        wire.FEED_SUFFIX,
+        wire.FeedOverride,
+        [
+            ("max_publishers", wire.FEED_MAX_PUBLISHERS),
+            ("max_subscribers", wire.FEED_MAX_SUBSCRIBERS),
+            ("subscriber_max_buffer_size", wire.FEED_SUBSCRIBER_BUFFER_SIZE),
+            ("history_size", wire.FEED_HISTORY_SIZE),
+            ("subscriber_max_borrowed_samples", wire.FEED_SUBSCRIBER_MAX_BORROWED_SAMPLES),
+            ("enable_safe_overflow", wire.FEED_SAFE_OVERFLOW),
+            ("max_nodes", wire.MAX_NODES_PER_SERVICE),
+        ],
+    )
+
+
+def open_telemetry_service(node, namespace=wire.DEFAULT_NAMESPACE):
+    """Opens or creates ``<namespace>/telemetry`` (what each tick did) with deburr's QoS."""
+    return _open_observed(
+        node,
+        namespace,
+        wire.TELEMETRY_SUFFIX,
+        wire.Telemetry,
+        [
+            ("max_publishers", wire.TELEMETRY_MAX_PUBLISHERS),
+            ("max_subscribers", wire.TELEMETRY_MAX_SUBSCRIBERS),
+            ("subscriber_max_buffer_size", wire.TELEMETRY_SUBSCRIBER_BUFFER_SIZE),
+            ("history_size", wire.TELEMETRY_HISTORY_SIZE),
+            ("subscriber_max_borrowed_samples", wire.TELEMETRY_SUBSCRIBER_MAX_BORROWED_SAMPLES),
+            ("enable_safe_overflow", wire.TELEMETRY_SAFE_OVERFLOW),
+            ("max_nodes", wire.MAX_NODES_PER_SERVICE),
+        ],
+    )
+
+
+def feed_publisher(service):
+    """An operator's feed publisher, as ``deburr feed``'s: never waits on the controller."""
+    return (
+        service.publisher_builder()
+        .max_loaned_samples(wire.PUBLISHER_MAX_LOANED_SAMPLES)
+        .backpressure_strategy(getattr(iox2.BackpressureStrategy, wire.FEED_BACKPRESSURE))
+        .create()
+    )
+
+
+def send_feed(publisher, percent):
+    """Sends the feed override ``percent`` (an integer, 1-100) as ``deburr feed percent`` does."""
+    if isinstance(percent, bool) or not isinstance(percent, int) or not (
+        wire.MIN_FEED_PERCENT <= percent <= wire.MAX_FEED_PERCENT
+    ):
+        raise ContractError(
+            f"invalid feed override {percent!r}: accepted an integer from "
+            f"{wire.MIN_FEED_PERCENT} to {wire.MAX_FEED_PERCENT} (%)"
+        )
+    publisher.send_copy(
+        wire.FeedOverride(publish_time_ns=time.monotonic_ns(), percent=percent, sender_id=os.getpid())
+    )
+
+
+def telemetry_subscriber(service):
+    """An observer's telemetry subscriber: a buffer of the last ticks, the oldest lost if full."""
+    return (
+        service.subscriber_builder()
+        .buffer_size(wire.TELEMETRY_SUBSCRIBER_BUFFER_SIZE)
+        .create()
+    )
+
+
+def take_telemetry(subscriber):
+    """The oldest buffered tick as a ``deburr_wire.Telemetry`` copy (its slot freed), or None."""
+    sample = subscriber.receive()
+    if sample is None:
+        return None
+    try:
+        return wire.Telemetry.from_buffer_copy(sample.payload().contents)
+    finally:
+        sample.delete()
 
 
 def setpoint_subscriber(service, lookahead=wire.DEFAULT_LOOKAHEAD):

@@ -260,3 +260,37 @@ fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_fro
     );
     assert_record_is_plan(&record(&rec), 100..400, &plan);
 }
+
+/// What it checks: an observer written in Python (examples/controllers/python/observer.py, with
+/// deburr_iox.py's telemetry and feed services) reads a running demo's ticks in order and sets
+/// the feed override to 40 %: the ticks show the controller taking it, and the demo's report
+/// lists the one override, as for `deburr feed 40`.
+#[test]
+#[cfg_attr(
+    not(deburr_python_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
+)]
+fn a_python_observer_reads_the_telemetry_and_sets_the_feed() {
+    let w = World::new("pyobserver");
+    let observer = w.spawn(python(&w, "observer.py", &["--feed", "40", "--ticks", "30"]));
+    let report = w.path("report.json");
+    let mut demo = w.cmd("demo");
+    demo.args(["--turns", "1", "--period-ms", "10", "--report"])
+        .arg(&report);
+    let demo = w.spawn(demo);
+    let line = observer.wait_line("RESULT ", 3 * MINUTE);
+    let result: serde_json::Value = serde_json::from_str(&line["RESULT ".len()..]).unwrap();
+    let out = observer.wait(MINUTE);
+    assert!(out.status.success(), "observer: {}", text(&out));
+    let demo = demo.wait(3 * MINUTE);
+    assert!(demo.status.success(), "demo: {}", text(&demo));
+
+    assert!(result["ticks"].as_u64() >= Some(60), "{result:#}");
+    assert_eq!(result["increasing"], true, "{result:#}");
+    assert_eq!(result["feeds"], serde_json::json!([40, 100]), "{result:#}");
+    assert_eq!(result["last_feed"], 40, "{result:#}");
+    let r = common::json(&report);
+    let overrides = r["motion"]["feed_overrides"].as_array().unwrap();
+    assert_eq!(overrides.len(), 1, "{r:#}");
+    assert_eq!(overrides[0]["to_percent"], 40, "{r:#}");
+}
