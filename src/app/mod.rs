@@ -52,6 +52,7 @@ pub use monitor::{
 pub use planner::{run_streaming_planner, PlannerInput, PlannerRunError};
 pub use robot_sim_child::{free_loopback_address, SimChild, SimEnd, SimSetup};
 pub use two_process::{
-    dry_run_speed_check, run_both, run_both_linked, PlannerChild, TwoProcessError, TwoProcessRun,
+    dry_run_speed_check, run_both, run_both_linked, PlannerChild, PlannerReportFile,
+    TwoProcessError, TwoProcessRun,
 };
 pub use with_robot::{run_with_robot, RobotEnd, RobotRunError, RunJob, RunRobot};

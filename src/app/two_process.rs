@@ -51,6 +51,45 @@ impl PlannerChild {
     }
 }
 
+/// The planner child's JSON report (`--report`), in a file of this process's own in the
+/// temporary folder, removed when this drops: what the demo's planner line is read from.
+pub struct PlannerReportFile {
+    path: PathBuf,
+}
+
+impl PlannerReportFile {
+    /// Has `child` write its report to a new file of this process's.
+    pub fn attach(child: &mut PlannerChild) -> PlannerReportFile {
+        let path =
+            std::env::temp_dir().join(format!("deburr-demo-planner-{}.json", std::process::id()));
+        child.plan_args.push("--report".into());
+        child.plan_args.push(path.clone().into());
+        PlannerReportFile { path }
+    }
+
+    /// The planner's bursts and warm-up as one line of the demo's summary, if it wrote them.
+    pub fn bursts_line(&self) -> Option<String> {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&self.path).ok()?).ok()?;
+        let n = |k: &str| v[k].as_u64().unwrap_or(0);
+        let (bursts, planned) = (n("bursts"), n("planned"));
+        let w = &v["warm_up"];
+        let us = |k: &str| w[k].as_u64().unwrap_or(0) as f64 / 1000.0;
+        Some(format!(
+            "planner             {planned} rows solved in {bursts} bursts ({:.1} rows a burst, refill below {} queued); warm-up before each burst mean {:.1} us  max {:.1} us",
+            planned as f64 / bursts.max(1) as f64,
+            n("refill_below"),
+            us("mean_ns"),
+            us("max_ns"),
+        ))
+    }
+}
+
+impl Drop for PlannerReportFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// What a two-process run gives back.
 pub struct TwoProcessRun {
     /// The controller's report.

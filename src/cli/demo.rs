@@ -7,7 +7,9 @@ use super::common::PlanArgs;
 use super::stream_args::{ControllerArgs, LinkArgs, ServiceArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use deburr::app::{self, PlannerChild, RobotEnd, RunJob, RunRobot, TwoProcessRun};
+use deburr::app::{
+    self, PlannerChild, PlannerReportFile, RobotEnd, RunJob, RunRobot, TwoProcessRun,
+};
 use deburr::config::StreamConfig;
 use deburr::job::JobSpec;
 use deburr::kinematics::RobotModel;
@@ -204,22 +206,6 @@ fn offline_beside_streamed(model: &RobotModel, job: JobSpec, report: &Controller
     }
 }
 
-/// One line on how the planner child solved: its bursts and their warm-ups, from its report.
-fn planner_bursts(path: &std::path::Path) -> Option<String> {
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
-    let n = |k: &str| v[k].as_u64().unwrap_or(0);
-    let (bursts, planned) = (n("bursts"), n("planned"));
-    let w = &v["warm_up"];
-    let us = |k: &str| w[k].as_u64().unwrap_or(0) as f64 / 1000.0;
-    Some(format!(
-        "planner             {planned} rows solved in {bursts} bursts ({:.1} rows a burst, refill below {} queued); warm-up before each burst mean {:.1} us  max {:.1} us",
-        planned as f64 / bursts.max(1) as f64,
-        n("refill_below"),
-        us("mean_ns"),
-        us("max_ns"),
-    ))
-}
-
 impl DemoCmd {
     /// Runs planner and controller for the whole job.
     pub fn run(self) -> Result<ExitCode> {
@@ -243,10 +229,7 @@ impl DemoCmd {
             child.plan_args.push("--refill-below".into());
             child.plan_args.push(n.to_string().into());
         }
-        let planner_report =
-            std::env::temp_dir().join(format!("deburr-demo-planner-{}.json", std::process::id()));
-        child.plan_args.push("--report".into());
-        child.plan_args.push(planner_report.clone().into());
+        let planner_report = PlannerReportFile::attach(&mut child);
         eprintln!(
             "demo: {} setpoints at {} ms ({:.1} s) on {}",
             job.path.rows(),
@@ -278,10 +261,9 @@ impl DemoCmd {
         ) {
             deburr::app::write_link_hgrm(dir, outcome)?;
         }
-        if let Some(line) = planner_bursts(&planner_report) {
+        if let Some(line) = planner_report.bursts_line() {
             println!("{line}");
         }
-        let _ = std::fs::remove_file(&planner_report);
         println!("{}", offline_beside_streamed(&tp.model, tp.job, &report));
         if !report.finished {
             bail!("the job did not finish: {}", report.ending);

@@ -272,7 +272,11 @@ fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_fro
 )]
 fn a_python_observer_reads_the_telemetry_and_sets_the_feed() {
     let w = World::new("pyobserver");
-    let observer = w.spawn(python(&w, "observer.py", &["--feed", "40", "--ticks", "30"]));
+    let observer = w.spawn(python(
+        &w,
+        "observer.py",
+        &["--feed", "40", "--ticks", "30"],
+    ));
     let report = w.path("report.json");
     let mut demo = w.cmd("demo");
     demo.args(["--turns", "1", "--period-ms", "10", "--report"])
