@@ -350,3 +350,110 @@ fn the_scanners_see_what_they_should() {
         ["t", "the-controllers-report---report-filejson", "t-1"]
     );
 }
+
+/// The subcommands whose guide lines [`every_offline_command_in_the_guide_runs`] runs: the
+/// ones that work on files alone. The others (demo, soak, planner, controller, robot-sim, feed,
+/// monitor) need processes beside them and are run by the process tests (tests/stream,
+/// tests/link); `reach-map` plans 75 placements (minutes in the test profile) and is run on a
+/// small grid by tests/planning.
+const OFFLINE: [&str; 4] = ["plan", "check", "plot", "config"];
+
+/// Whether a guide line says, in its comment, that the command fails (`# exits 1: ...`).
+fn says_it_fails(line: &str) -> bool {
+    line.split_once('#')
+        .is_some_and(|(_, comment)| comment.contains("exits 1"))
+}
+
+/// The files a command reads that are not there: its positional `.trj`/`.json`/`.mcap`/`.toml`
+/// arguments and `--config`'s, relative to `dir`.
+fn missing_inputs(args: &[String], dir: &Path) -> Vec<String> {
+    let mut missing = Vec::new();
+    let mut previous: Option<&str> = None;
+    for a in args {
+        let takes_value = previous.is_some_and(|p| p.starts_with('-') && p != "--config");
+        let input = !a.starts_with('-')
+            && !takes_value
+            && [".trj", ".json", ".mcap", ".toml"]
+                .iter()
+                .any(|e| a.ends_with(e));
+        if input && !dir.join(a).exists() {
+            missing.push(a.clone());
+        }
+        previous = Some(a);
+    }
+    missing
+}
+
+#[test]
+fn every_offline_command_in_the_guide_runs() {
+    let mut ran = 0;
+    let mut waiting_on_a_stream = Vec::new();
+    let mut failures = Vec::new();
+    for file in guide_files() {
+        // Each page's commands run in order in a folder of their own, as a reader would run
+        // them from the repository's root: the repository's inputs are there (linked), what
+        // the commands write stays in the folder.
+        let dir = std::env::temp_dir().join(format!(
+            "deburr-guide-{}-{}",
+            std::process::id(),
+            shown(&file).replace('/', "_")
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("docs/img")).expect("a scratch folder");
+        for linked in ["tests", "deploy", "examples"] {
+            std::os::unix::fs::symlink(root().join(linked), dir.join(linked))
+                .expect("a link to the repository");
+        }
+        let text = std::fs::read_to_string(&file).expect("a guide file is readable");
+        for (line_no, line) in sh_lines(&text) {
+            let Some(args) = deburr_args(&line) else {
+                continue;
+            };
+            if !args.first().is_some_and(|s| OFFLINE.contains(&s.as_str())) {
+                continue;
+            }
+            let missing = missing_inputs(&args, &dir);
+            if !missing.is_empty() {
+                // Made by a streaming command of the page (a demo's report, a recording).
+                waiting_on_a_stream.push(format!(
+                    "{}:{line_no}: {}",
+                    shown(&file),
+                    missing.join(", ")
+                ));
+                continue;
+            }
+            ran += 1;
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_deburr"))
+                .args(&args)
+                .current_dir(&dir)
+                .output()
+                .expect("deburr runs");
+            let expected = if says_it_fails(&line) {
+                Some(1)
+            } else {
+                Some(0)
+            };
+            if out.status.code() != expected {
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                failures.push(format!(
+                    "{}:{line_no}: `{line}` exited {:?}, the guide says {expected:?}: {}",
+                    shown(&file),
+                    out.status.code(),
+                    stderr.lines().last().unwrap_or_default()
+                ));
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {ran} offline commands in the guide do not do what it says:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    // Most of them run; the rest read what a stream writes (listed if this fails).
+    assert!(
+        ran >= 30 && waiting_on_a_stream.len() <= 10,
+        "{ran} ran; waiting on a stream's files: {waiting_on_a_stream:#?}"
+    );
+}
