@@ -352,8 +352,17 @@ fn run(args: &Args) -> Result<bool, String> {
                     if let Some(c) = &cyclic {
                         eprintln!("        cyclictest {}", c.args().join(" "));
                     }
+                    let steal_before = machine::steal_ms();
                     let (run, cyclic) =
                         run_job(args, &deburr, &dir, n, period_ms, turns, rt, rt_cpu, cyclic);
+                    // What the hypervisor took from each CPU during the run: a guest's stalls
+                    // that neither the tick nor cyclictest can do anything about.
+                    let stolen: Vec<String> = machine::steal_ms()
+                        .iter()
+                        .zip(&steal_before)
+                        .enumerate()
+                        .map(|(cpu, (after, before))| format!("cpu{cpu} {} ms", after - before))
+                        .collect();
                     if interrupt::requested() {
                         return Err("interrupted; the CPU load and every child were ended".into());
                     }
@@ -375,6 +384,9 @@ fn run(args: &Args) -> Result<bool, String> {
                             }
                         ),
                         Err(e) => eprintln!("        FAILED: {e}"),
+                    }
+                    if !stolen.is_empty() {
+                        eprintln!("        steal during the run: {}", stolen.join(", "));
                     }
                     any_failed |= run.as_ref().map_or(true, |m| !m.finished)
                         || cyclic.as_ref().is_some_and(|c| c.is_err());

@@ -67,3 +67,16 @@ pub fn describe() -> String {
         head.join("\n")
     )
 }
+
+/// Each CPU's steal time so far, ms (`/proc/stat`'s eighth column: time the hypervisor ran
+/// something else while this guest's CPU wanted to run), or empty where the kernel does not say.
+pub fn steal_ms() -> Vec<u64> {
+    // USER_HZ, the unit of /proc/stat, is 100 on every Linux this runs on.
+    const MS_PER_TICK: u64 = 10;
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    stat.lines()
+        .filter(|l| l.starts_with("cpu") && l.as_bytes().get(3).is_some_and(u8::is_ascii_digit))
+        .filter_map(|l| l.split_whitespace().nth(8)?.parse::<u64>().ok())
+        .map(|ticks| ticks * MS_PER_TICK)
+        .collect()
+}
