@@ -15,6 +15,8 @@ pub(crate) mod read;
 pub(crate) mod recorder;
 pub(crate) mod scene;
 pub(crate) mod schemas;
+#[cfg(test)]
+mod urdf_tests;
 
 pub use file::{RecordError, Topic};
 pub use frames::{urdf_positions, FrameSet, JOINT_NAMES};
