@@ -162,6 +162,16 @@ impl RecordingFile {
             .library(concat!("deburr ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(write_err)?;
+        // The metadata first: writing it closes the open chunk, and a chunk closed before any
+        // message (holding only the schemas and channels) is indexed as starting at time 0,
+        // which viewers take as the recording's start (Lichtblick and Foxglove Studio then
+        // refuse to preload a range of 56 years, and their plots stay empty).
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "deburr".into(),
+                metadata,
+            })
+            .map_err(write_err)?;
         let mut channels = [0u16; Topic::ALL.len()];
         for &topic in topics {
             let schema = topic.schema();
@@ -174,12 +184,6 @@ impl RecordingFile {
                 .add_channel(schema_id, topic.name(), "json", &BTreeMap::new())
                 .map_err(write_err)?;
         }
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: "deburr".into(),
-                metadata,
-            })
-            .map_err(write_err)?;
         Ok(RecordingFile {
             writer,
             channels,
@@ -255,4 +259,40 @@ pub fn wall_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_chunk_is_indexed_at_its_messages_times_and_the_metadata_is_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.mcap");
+        let metadata = BTreeMap::from([("kind".to_string(), "controller".to_string())]);
+        let mut file = RecordingFile::create(&path, &Topic::ALL, metadata).unwrap();
+        let t0 = 1_798_000_000_000_000_000u64;
+        for i in 0..3 {
+            let message = serde_json::json!({"timestamp": stamp(t0 + i), "i": i});
+            file.write(Topic::Tick, t0 + i * 40_000_000, &message)
+                .unwrap();
+        }
+        file.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::read::Summary::read(&bytes)
+            .unwrap()
+            .expect("a summary");
+        assert!(!summary.chunk_indexes.is_empty());
+        for chunk in &summary.chunk_indexes {
+            assert!(
+                chunk.message_start_time >= t0 && chunk.message_end_time >= t0,
+                "a chunk indexed at {} .. {} (messages from {t0})",
+                chunk.message_start_time,
+                chunk.message_end_time
+            );
+        }
+        assert_eq!(summary.stats.unwrap().message_start_time, t0);
+        assert_eq!(summary.metadata_indexes.len(), 1);
+        assert_eq!(summary.channels.len(), Topic::ALL.len());
+    }
 }
