@@ -55,7 +55,7 @@ def main(path):
                 out["joint_positions"].append([j["position"] for j in data["joints"]])
             elif channel.topic == "/deburr/tick":
                 out["ticks"] += 1
-                if data["commanded_rad"] is not None:
+                if data.get("commanded_rad") is not None:
                     out["tick_commanded"].append(data["commanded_rad"])
             elif channel.topic == "/deburr/setpoint":
                 out["setpoint_seqs"].append(data["seq"])

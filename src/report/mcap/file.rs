@@ -205,7 +205,18 @@ impl RecordingFile {
         log_time_ns: u64,
         message: &Value,
     ) -> Result<(), RecordError> {
-        let data = serde_json::to_vec(message).expect("a message serialises");
+        let data = match message {
+            // A field without a value is left out rather than written as null: Lichtblick's and
+            // Foxglove Studio's JSON-schema readers take one type a field (no ["integer",
+            // "null"]) and refuse the whole channel otherwise. The report goes in as it is.
+            Value::Object(fields) if topic != Topic::Report => {
+                let present: BTreeMap<&String, &Value> =
+                    fields.iter().filter(|(_, v)| !v.is_null()).collect();
+                serde_json::to_vec(&present)
+            }
+            _ => serde_json::to_vec(message),
+        }
+        .expect("a message serialises");
         self.sequence = self.sequence.wrapping_add(1);
         let header = MessageHeader {
             channel_id: self.channels[topic as usize],
@@ -266,14 +277,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_chunk_is_indexed_at_its_messages_times_and_the_metadata_is_kept() {
+    fn every_chunk_is_indexed_at_its_messages_times_and_null_fields_are_left_out() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("run.mcap");
         let metadata = BTreeMap::from([("kind".to_string(), "controller".to_string())]);
         let mut file = RecordingFile::create(&path, &Topic::ALL, metadata).unwrap();
         let t0 = 1_798_000_000_000_000_000u64;
         for i in 0..3 {
-            let message = serde_json::json!({"timestamp": stamp(t0 + i), "i": i});
+            let message = serde_json::json!({"timestamp": stamp(t0 + i), "i": i, "at_seq": null});
             file.write(Topic::Tick, t0 + i * 40_000_000, &message)
                 .unwrap();
         }
@@ -294,5 +305,10 @@ mod tests {
         assert_eq!(summary.stats.unwrap().message_start_time, t0);
         assert_eq!(summary.metadata_indexes.len(), 1);
         assert_eq!(summary.channels.len(), Topic::ALL.len());
+        // A field without a value is left out (the viewers' schemas take one type a field).
+        for message in mcap::MessageStream::new(&bytes).unwrap() {
+            let v: Value = serde_json::from_slice(&message.unwrap().data).unwrap();
+            assert!(v.get("i").is_some() && v.get("at_seq").is_none(), "{v}");
+        }
     }
 }

@@ -125,7 +125,8 @@ fn integer(description: &str) -> Value {
     json!({"type": "integer", "minimum": 0, "description": description})
 }
 
-/// `deburr.Tick`: what one controller tick did.
+/// `deburr.Tick`: what one controller tick did; `scale` .. `reserve_setpoints` and
+/// `commanded_rad` are absent before the first command, `rejected` without a refusal.
 pub fn tick() -> Value {
     json!({"title": "deburr.Tick", "type": "object", "properties": {
         "timestamp": time(),
@@ -136,16 +137,16 @@ pub fn tick() -> Value {
         "motion": {"type": "string", "description": "what the commanded motion does"},
         "feed_percent": integer("the feed aimed at, %"),
         "feed_changed": {"type": "boolean"}, "feed_reached": {"type": "boolean"},
-        "scale": {"type": ["number", "null"], "description": "the time scale (the feed in normal running, 0 at rest)"},
-        "plan_seq": {"type": ["number", "null"], "description": "where in the plan the command is, in setpoints"},
-        "at_seq": {"type": ["integer", "null"], "description": "the last consumed setpoint the motion has reached"},
-        "reserve_setpoints": {"type": ["number", "null"], "description": "setpoints taken ahead of the commanded position (the braking reserve)"},
+        "scale": {"type": "number", "description": "the time scale (the feed in normal running, 0 at rest)"},
+        "plan_seq": {"type": "number", "description": "where in the plan the command is, in setpoints"},
+        "at_seq": {"type": "integer", "description": "the last consumed setpoint the motion has reached"},
+        "reserve_setpoints": {"type": "number", "description": "setpoints taken ahead of the commanded position (the braking reserve)"},
         "underrun": {"type": "boolean"}, "feedback_hold": {"type": "boolean"},
         "duplicates": integer("duplicates dropped this tick"),
-        "rejected": {"type": ["object", "null"], "properties": {
+        "rejected": {"type": "object", "properties": {
             "seq": {"type": "integer"}, "why": {"type": "string"}}},
-        "commanded_rad": {"oneOf": [joints_rad("what the arm is told"), {"type": "null"}]}},
-        "required": ["timestamp", "tick", "lateness_ns", "motion", "feed_percent", "commanded_rad"]})
+        "commanded_rad": joints_rad("what the arm is told")},
+        "required": ["timestamp", "tick", "lateness_ns", "motion", "feed_percent"]})
 }
 
 /// `deburr.Setpoint`: a setpoint the controller took, with the planner's figures.
@@ -168,8 +169,8 @@ pub fn setpoint() -> Value {
 pub fn feedback() -> Value {
     json!({"title": "deburr.Feedback", "type": "object", "properties": {
         "timestamp": time(),
-        "last_consumed_seq": {"type": ["integer", "null"]},
-        "last_executed_seq": {"type": ["integer", "null"]},
+        "last_consumed_seq": {"type": "integer"},
+        "last_executed_seq": {"type": "integer"},
         "consumed": integer("setpoints consumed so far"),
         "underruns": integer("underruns so far"), "tick": integer("tick"),
         "state": {"type": "string", "description": "waiting, running, holding or finished"},
