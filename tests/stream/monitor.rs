@@ -80,6 +80,12 @@ fn viewers_get_every_channel_at_the_tick_rate_and_set_the_feed() {
             );
         }
         assert_eq!(v["bad_json"], 0, "{who}: {result:#}");
+        // Every message as its advertised schema says (checked where jsonschema is installed).
+        assert_eq!(
+            v["schema_errors"],
+            serde_json::json!([]),
+            "{who}: {result:#}"
+        );
         assert_eq!(
             v["increasing"], true,
             "{who}: ticks out of order: {result:#}"

@@ -22,6 +22,14 @@ import time
 
 import websockets
 
+try:  # the advertised schemas are checked where jsonschema is installed (.ci/run installs it)
+    import jsonschema
+except ImportError:
+    jsonschema = None
+
+SCHEMA_CHECKS = 3
+"""Messages a topic checked against its advertised JSON schema."""
+
 SUBPROTOCOL = "foxglove.sdk.v1"
 TOPICS = ["/joint_states", "/tf", "/scene", "/deburr/tick", "/deburr/setpoint", "/deburr/feedback"]
 FEED_TOPIC = "/deburr/feed_override"
@@ -43,6 +51,8 @@ class Viewer:
         self.statuses = []
         self.parameter_values = []
         self.bad_json = 0
+        self.schema_checked = {t: 0 for t in TOPICS}
+        self.schema_errors = []
 
     async def open(self):
         kwargs = {"subprotocols": [SUBPROTOCOL], "max_size": None}
@@ -71,6 +81,7 @@ class Viewer:
                 self.bad_json += 1
                 return
             self.counts[topic] += 1
+            self.check_schema(topic, message)
             if topic == "/deburr/tick":
                 self.ticks.append(message["tick"])
                 self.feeds.append(message["feed_percent"])
@@ -83,6 +94,18 @@ class Viewer:
             self.statuses.append(message)
         elif message.get("op") == "parameterValues":
             self.parameter_values.append(message)
+
+    def check_schema(self, topic, message):
+        if jsonschema is None or self.schema_checked[topic] >= SCHEMA_CHECKS:
+            return
+        self.schema_checked[topic] += 1
+        channel = self.channels[topic]
+        if channel.get("schemaEncoding") != "jsonschema":
+            return
+        try:
+            jsonschema.validate(message, json.loads(channel["schema"]))
+        except jsonschema.ValidationError as e:
+            self.schema_errors.append(f"{topic}: {e.message}")
 
     async def read_forever(self):
         async for frame in self.ws:
@@ -115,7 +138,9 @@ class Viewer:
                 "first_tick": self.ticks[0] if self.ticks else None,
                 "last_tick": self.ticks[-1] if self.ticks else None,
                 "tick_span": span, "increasing": all(a < b for a, b in zip(self.ticks, self.ticks[1:])),
-                "bad_json": self.bad_json}
+                "bad_json": self.bad_json,
+                "schema_checked": sum(self.schema_checked.values()) if jsonschema else None,
+                "schema_errors": self.schema_errors}
 
 
 async def until(what, probe):

@@ -6,7 +6,7 @@
 
 use crate::job::BlockPath;
 use crate::kinematics::{forward, Joints, RobotModel};
-use crate::report::mcap::file::{stamp, wall_ns};
+use crate::report::mcap::file::{message_bytes, stamp, wall_ns};
 use crate::report::mcap::scene;
 use crate::report::mcap::{FrameSet, Topic};
 use deburr_ipc::{ControllerFeedback, Telemetry, NO_SEQ_CONSUMED};
@@ -83,8 +83,8 @@ impl LiveChannels {
 
     fn log(&self, topic: Topic, message: impl FnOnce() -> Value) {
         if let Some(c) = self.wanted(topic) {
-            let bytes = serde_json::to_vec(&message()).expect("a message serialises");
-            c.log(&bytes);
+            // As the recorder writes it: the same schemas, the same fields.
+            c.log(&message_bytes(topic, &message()));
         }
     }
 

@@ -205,18 +205,7 @@ impl RecordingFile {
         log_time_ns: u64,
         message: &Value,
     ) -> Result<(), RecordError> {
-        let data = match message {
-            // A field without a value is left out rather than written as null: Lichtblick's and
-            // Foxglove Studio's JSON-schema readers take one type a field (no ["integer",
-            // "null"]) and refuse the whole channel otherwise. The report goes in as it is.
-            Value::Object(fields) if topic != Topic::Report => {
-                let present: BTreeMap<&String, &Value> =
-                    fields.iter().filter(|(_, v)| !v.is_null()).collect();
-                serde_json::to_vec(&present)
-            }
-            _ => serde_json::to_vec(message),
-        }
-        .expect("a message serialises");
+        let data = message_bytes(topic, message);
         self.sequence = self.sequence.wrapping_add(1);
         let header = MessageHeader {
             channel_id: self.channels[topic as usize],
@@ -311,4 +300,20 @@ mod tests {
             assert!(v.get("i").is_some() && v.get("at_seq").is_none(), "{v}");
         }
     }
+}
+
+/// `message` as the JSON bytes of a message on `topic`, in a recording or to a live viewer. A
+/// field without a value is left out rather than sent as null: Lichtblick's and Foxglove
+/// Studio's JSON-schema readers take one type a field (no ["integer", "null"]) and refuse the
+/// whole channel otherwise. The report goes as it is.
+pub fn message_bytes(topic: Topic, message: &Value) -> Vec<u8> {
+    match message {
+        Value::Object(fields) if topic != Topic::Report => {
+            let present: BTreeMap<&String, &Value> =
+                fields.iter().filter(|(_, v)| !v.is_null()).collect();
+            serde_json::to_vec(&present)
+        }
+        _ => serde_json::to_vec(message),
+    }
+    .expect("a message serialises")
 }
