@@ -261,6 +261,22 @@ pub fn wall_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
+/// `message` as the JSON bytes of a message on `topic`, in a recording or to a live viewer. A
+/// field without a value is left out rather than sent as null: Lichtblick's and Foxglove
+/// Studio's JSON-schema readers take one type a field (no ["integer", "null"]) and refuse the
+/// whole channel otherwise. The report goes as it is.
+pub fn message_bytes(topic: Topic, message: &Value) -> Vec<u8> {
+    match message {
+        Value::Object(fields) if topic != Topic::Report => {
+            let present: BTreeMap<&String, &Value> =
+                fields.iter().filter(|(_, v)| !v.is_null()).collect();
+            serde_json::to_vec(&present)
+        }
+        _ => serde_json::to_vec(message),
+    }
+    .expect("a message serialises")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,20 +316,4 @@ mod tests {
             assert!(v.get("i").is_some() && v.get("at_seq").is_none(), "{v}");
         }
     }
-}
-
-/// `message` as the JSON bytes of a message on `topic`, in a recording or to a live viewer. A
-/// field without a value is left out rather than sent as null: Lichtblick's and Foxglove
-/// Studio's JSON-schema readers take one type a field (no ["integer", "null"]) and refuse the
-/// whole channel otherwise. The report goes as it is.
-pub fn message_bytes(topic: Topic, message: &Value) -> Vec<u8> {
-    match message {
-        Value::Object(fields) if topic != Topic::Report => {
-            let present: BTreeMap<&String, &Value> =
-                fields.iter().filter(|(_, v)| !v.is_null()).collect();
-            serde_json::to_vec(&present)
-        }
-        _ => serde_json::to_vec(message),
-    }
-    .expect("a message serialises")
 }
