@@ -4,11 +4,13 @@
 //! protocol (tests/stream/monitor_client.py: two that read everything, one that subscribes to
 //! every channel and never reads again), each run in its own iceoryx2 prefix, and prints the
 //! tick lateness of each run from its report (p50, p99, p99.9, max) with the p99.9 ratio of the
-//! viewed run to the run before it, and the tick-loop allocations.
+//! viewed run to the run before it, and the tick-loop allocations. With `--beside record` the
+//! second run of each pair records instead (`deburr demo --record FILE.mcap`): the demo's
+//! lateness with and without the recorder, side by side.
 //!
 //! ```text
 //! cargo build --release -p deburr --bin deburr
-//! cargo run --release -p deburr-bench --bin monitor_load -- [--runs 3] [--turns 1] [--period-ms 40]
+//! cargo run --release -p deburr-bench --bin monitor_load -- [--runs 3] [--turns 1] [--period-ms 40] [--beside viewers|record]
 //! ```
 //!
 //! Needs python3 with the `websockets` package.
@@ -35,6 +37,18 @@ struct Args {
     /// The deburr binary [default: target/release/deburr beside this benchmark].
     #[arg(long)]
     deburr: Option<PathBuf>,
+    /// What the second run of each pair adds: the monitor and its viewers, or a recording.
+    #[arg(long, value_enum, default_value_t = Beside::Viewers)]
+    beside: Beside,
+}
+
+/// What runs beside the demo in the second run of each pair.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Beside {
+    /// `deburr monitor` with two reading viewers and one stalled.
+    Viewers,
+    /// The demo records its run (`--record FILE.mcap`).
+    Record,
 }
 
 /// A child whose stdout lines arrive on a channel; killed when dropped.
@@ -96,12 +110,16 @@ struct Run {
     ticks: u64,
 }
 
-fn demo(deburr: &Path, args: &Args, prefix: &str, report: &Path) -> Run {
-    let status = Command::new(deburr)
-        .env("DEBURR_IOX_PREFIX", prefix)
+fn demo(deburr: &Path, args: &Args, prefix: &str, report: &Path, record: Option<&Path>) -> Run {
+    let mut cmd = Command::new(deburr);
+    cmd.env("DEBURR_IOX_PREFIX", prefix)
         .args(["demo", "--turns", &args.turns.to_string()])
         .args(["--period-ms", &args.period_ms.to_string(), "--report"])
-        .arg(report)
+        .arg(report);
+    if let Some(file) = record {
+        cmd.arg("--record").arg(file);
+    }
+    let status = cmd
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
@@ -140,7 +158,7 @@ fn viewed_demo(deburr: &Path, args: &Args, prefix: &str, report: &Path) -> Run {
             v
         })
         .collect();
-    let run = demo(deburr, args, prefix, report);
+    let run = demo(deburr, args, prefix, report, None);
     drop(viewers);
     monitor.interrupt();
     run
@@ -164,32 +182,36 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("monitor_load_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     println!(
-        "| run | viewers | ticks | p50 us | p99 us | p99.9 us | max us | p99.9 ratio | tick-loop allocations |"
+        "| run | beside the demo | ticks | p50 us | p99 us | p99.9 us | max us | p99.9 ratio | tick-loop allocations |"
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let mut ratios = Vec::new();
     for i in 1..=args.runs {
         let mut without_p999 = 0;
         for viewed in [false, true] {
             let prefix = format!("dbml{}_{i}_{}_", std::process::id(), viewed as u8);
             let report = dir.join(format!("report_{i}_{}.json", viewed as u8));
-            let run = if viewed {
-                viewed_demo(&deburr, &args, &prefix, &report)
-            } else {
-                demo(&deburr, &args, &prefix, &report)
+            let recording = dir.join(format!("run_{i}.mcap"));
+            let run = match (viewed, args.beside) {
+                (false, _) => demo(&deburr, &args, &prefix, &report, None),
+                (true, Beside::Viewers) => viewed_demo(&deburr, &args, &prefix, &report),
+                (true, Beside::Record) => demo(&deburr, &args, &prefix, &report, Some(&recording)),
             };
             let [p50, p99, p999, max] = run.lateness;
             let ratio = if viewed {
-                format!("{:.2}", p999 as f64 / without_p999.max(1) as f64)
+                let r = p999 as f64 / without_p999.max(1) as f64;
+                ratios.push(r);
+                format!("{r:.2}")
             } else {
                 without_p999 = p999;
                 "".into()
             };
             println!(
                 "| {i} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {ratio} | {} |",
-                if viewed {
-                    "monitor + 2 reading + 1 stalled"
-                } else {
-                    "none"
+                match (viewed, args.beside) {
+                    (false, _) => "none",
+                    (true, Beside::Viewers) => "monitor + 2 reading + 1 stalled",
+                    (true, Beside::Record) => "--record FILE.mcap",
                 },
                 run.ticks,
                 us(p50),
@@ -199,6 +221,13 @@ fn main() {
                 run.allocations
             );
         }
+    }
+    ratios.sort_by(f64::total_cmp);
+    if let Some(median) = ratios.get(ratios.len() / 2) {
+        println!(
+            "\nmedian p99.9 ratio (with / without) over {} pairs: {median:.2}",
+            ratios.len()
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
