@@ -56,7 +56,8 @@ pub fn parse_centre(text: &str) -> Result<[f64; 3], String> {
 /// The options that define a plan.
 #[derive(Args, Clone, Debug, Default)]
 pub struct PlanArgs {
-    /// Rows per edge (a turn has 4 x N rows) [default: 100].
+    /// Rows per edge with --timing smooth or uniform or --profile seed (a turn has 4 x N rows);
+    /// refused with the feed timing, which gives each edge the rows its time needs [default: 100].
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub points_per_edge: Option<u32>,
     /// Continuous turns around the block [default: 4].
@@ -71,16 +72,16 @@ pub struct PlanArgs {
     /// exact, or seed to reproduce the 2006 MATLAB program [default: exact].
     #[arg(long, value_parser = profile_values())]
     pub profile: Option<Profile>,
-    /// How the rows are timed along each edge [default: smooth].
+    /// How the rows are timed along each edge [default: feed].
     #[arg(long, value_parser = timing_values())]
     pub timing: Option<Timing>,
     /// Robot model: a TOML file, or a built-in model, m16ib20 (the real M-16iB/20) or seed (the
     /// seed's table) [default: m16ib20; seed for --profile seed].
     #[arg(long, value_name = "FILE|NAME")]
     pub robot: Option<PathBuf>,
-    /// The tool's speed along the edge, mm/s (the job config's `[path] feed_mm_s`): each edge
-    /// gets the rows its time needs, slowed only where a joint limit binds (--points-per-edge
-    /// is then not used) [default: none: --points-per-edge rows per edge; 66.6 is the seed program's mean feed].
+    /// The tool's speed along the edge, mm/s, of the feed timing (the job config's `[path]
+    /// feed_mm_s`): each edge gets the rows its time needs, slowed only where a joint limit binds
+    /// [default: 66.6, the seed program's mean feed].
     #[arg(long, value_name = "MM_S", allow_negative_numbers = true)]
     pub feed_mm_s: Option<f64>,
     /// The block's sphere centre in the robot's base frame, metres, as X,Y,Z (the job config's
@@ -124,7 +125,12 @@ impl PlanArgs {
         if let Some(v) = self.feed_mm_s {
             cfg.path.feed_mm_s = Some(v);
         }
-        cfg.job_spec().validate().map_err(|e| {
+        let job = cfg.job_spec();
+        let given = match self.points_per_edge {
+            Some(_) => job.validate_points_per_edge_given(),
+            None => Ok(()),
+        };
+        given.and_then(|()| job.validate()).map_err(|e| {
             // Name the command-line flag where the setting is one and was given.
             let flag = match e.key {
                 "dt" if self.dt.is_some() => Some("--dt"),
@@ -174,25 +180,47 @@ pub struct TrajectoryArgs {
     /// seed's table) [default: m16ib20].
     #[arg(long, value_name = "FILE|NAME")]
     pub robot: Option<PathBuf>,
-    /// Rows per edge of the path layout the rows are compared with (a turn is 4 x N rows).
+    /// Rows per edge of the path layout the rows are compared with, for --timing smooth or
+    /// uniform (a turn is 4 x N rows); refused with the feed timing [default: 100].
     #[arg(
         long,
         value_name = "N",
-        default_value_t = 100,
         value_parser = clap::value_parser!(u32).range(1..)
     )]
-    pub points_per_edge: u32,
+    pub points_per_edge: Option<u32>,
     /// The timing the rows were planned with (where along each edge row k lies); the 2006
-    /// program's files are uniform [default: smooth].
+    /// program's files are uniform [default: feed].
     #[arg(long, value_parser = timing_values())]
     pub timing: Option<Timing>,
     /// The block's sphere centre the rows were planned for, metres, as X,Y,Z [default: 0,1,0.3].
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_centre, allow_negative_numbers = true)]
     pub block_centre: Option<[f64; 3]>,
-    /// The feed the rows were planned with, mm/s (their layout is then the feed-timed law's)
-    /// [default: none: --points-per-edge rows per edge].
+    /// The feed the rows were planned with, mm/s, with the feed timing (the layout is the feed
+    /// law's at it) [default: 66.6].
     #[arg(long, value_name = "MM_S", value_parser = parse_feed)]
     pub feed_mm_s: Option<f64>,
+}
+
+impl TrajectoryArgs {
+    /// Why `t`'s rows match no path targets: not whole turns of the layout these flags give.
+    pub fn not_whole_turns(&self, t: &Trajectory) -> String {
+        let layout = match self.timing() {
+            Timing::Feed => format!(
+                "the feed timing's turns at {} mm/s on this robot at the file's dt {} s; pass the plan's --feed-mm-s, --robot and --timing",
+                self.feed_mm_s.unwrap_or(deburr::job::DEFAULT_FEED_MM_S),
+                t.dt
+            ),
+            timing => format!(
+                "4 x {} rows ({timing} timing); pass the plan's --points-per-edge N and --timing",
+                self.path().points_per_edge
+            ),
+        };
+        format!(
+            "{}: {} rows is not a whole number of turns of {layout}, so the rows cannot be matched with path targets",
+            self.file.display(),
+            t.rows.len()
+        )
+    }
 }
 
 /// A feed in mm/s: a finite number above 0 and at most `MAX_FEED_MM_S`.
@@ -210,24 +238,46 @@ impl TrajectoryArgs {
     /// The trajectory, read strictly: a `.trj`, or a recording's rows (`.mcap`: the setpoints
     /// a run took, or a plan's rows, at the plan's dt).
     pub fn read(&self) -> Result<Trajectory> {
+        self.validate()?;
         if deburr::report::mcap::is_mcap(&self.file) {
             return Ok(deburr::report::mcap::read_recording(&self.file)?.rows);
         }
         Ok(trj::read_file(&self.file, None)?)
     }
 
+    /// Refuses a layout flag the timing does not use: `--feed-mm-s` with `--timing smooth` or
+    /// `uniform`, `--points-per-edge` with the feed timing.
+    pub fn validate(&self) -> Result<()> {
+        let job = JobSpec {
+            path: self.path(),
+            timing: self.timing(),
+            ..JobSpec::default()
+        };
+        let given = match self.points_per_edge {
+            Some(_) => job.validate_points_per_edge_given(),
+            None => Ok(()),
+        };
+        given.and_then(|()| job.validate_feed()).map_err(|e| {
+            let flag = match e.key {
+                "path.points_per_edge" => "--points-per-edge",
+                _ => "--feed-mm-s",
+            };
+            anyhow::Error::new(e.for_flag(flag))
+        })
+    }
+
     /// The default path with `--points-per-edge` and `--block-centre`.
     pub fn path(&self) -> BlockPath {
         let defaults = BlockPath::default();
         BlockPath {
-            points_per_edge: self.points_per_edge,
+            points_per_edge: self.points_per_edge.unwrap_or(defaults.points_per_edge),
             centre: self.block_centre.unwrap_or(defaults.centre),
             feed_mm_s: self.feed_mm_s,
             ..defaults
         }
     }
 
-    /// The timing the rows were planned with.
+    /// The timing the rows were planned with (the feed timing unless given).
     pub fn timing(&self) -> Timing {
         self.timing.unwrap_or_default()
     }

@@ -5,7 +5,7 @@
 use super::common::{load_model, task_values, TrajectoryArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use deburr::job::{PathCheck, Profile, Tolerances};
+use deburr::job::{PathCheck, Profile, Timing, Tolerances};
 use deburr::kinematics::TaskMode;
 use deburr::report::mcap::{is_mcap, read_recording};
 use deburr::report::plot::{
@@ -263,18 +263,13 @@ impl PlotCmd {
                     plot::render(&picture, &a.out.out, size)?;
                     return done(&a.out.out, size);
                 }
-                if a.input.feed_mm_s.is_none() {
-                    bail!("deburr plot feed needs the plan's --feed-mm-s MM_S (the commanded feed and the rows' layout)");
+                if a.input.timing() != Timing::Feed {
+                    bail!("--timing {}: deburr plot feed draws a plan of the feed timing (the default; --feed-mm-s MM_S its feed), the commanded feed and the rows' layout", a.input.timing());
                 }
                 let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
                 let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(&model, &t, TaskMode::Full) else {
-                    bail!(
-                        "{}: {} rows is not a whole number of turns of the feed-timed layout at --feed-mm-s {}; pass the plan's --feed-mm-s, --robot and --dt",
-                        a.input.file.display(),
-                        t.rows.len(),
-                        a.input.feed_mm_s.unwrap_or_default()
-                    );
+                    bail!("{}", a.input.not_whole_turns(&t));
                 };
                 let picture = FeedPlot {
                     model: &model,
@@ -291,12 +286,7 @@ impl PlotCmd {
                 let model = load_model(a.input.robot.as_deref(), Profile::Exact)?;
                 let t = read_to_plot(&a.input)?;
                 let Some(layout) = a.input.layout(&model, &t, a.task) else {
-                    bail!(
-                        "{}: {} rows is not a whole number of turns of 4 x {} rows, so the rows cannot be matched with path targets; pass the plan's --points-per-edge N",
-                        a.input.file.display(),
-                        t.rows.len(),
-                        a.input.points_per_edge
-                    );
+                    bail!("{}", a.input.not_whole_turns(&t));
                 };
                 let picture = ErrorsPlot {
                     trajectory: &t,

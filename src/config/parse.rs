@@ -265,10 +265,17 @@ impl Parser<'_> {
         }
         // A refused value is placed at its line; one refused only through another key's value
         // (half_width left at its default, radius made smaller) has no line of its own.
-        cfg.validate().map_err(|e| match self.spans.get(e.key) {
-            Some(span) => self.at(span.start, e),
-            None => ConfigError::of(&self.origin, e),
-        })?;
+        let points_per_edge_given = raw.path.as_ref().is_some_and(|p| p.points_per_edge.is_some());
+        let given = match points_per_edge_given {
+            true => cfg.job_spec().validate_points_per_edge_given(),
+            false => Ok(()),
+        };
+        given
+            .and_then(|()| cfg.validate())
+            .map_err(|e| match self.spans.get(e.key) {
+                Some(span) => self.at(span.start, e),
+                None => ConfigError::of(&self.origin, e),
+            })?;
         Ok(cfg)
     }
 

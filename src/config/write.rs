@@ -48,7 +48,7 @@ profile = {profile}
 
 # How the rows are timed along each edge, one of:
 {timings}
-# The seed profile keeps its own rows.
+# The seed profile keeps its own rows (its points_per_edge).
 timing = {timing}
 
 # The block and the path on it: the four edges of a square of side 2 x half_width around
@@ -63,13 +63,14 @@ half_width = {half_width}
 # Direction x0 that fixes the tool's spin about its axis, [x, y, z] (any length above 0,
 # never along the tool axis on the path).
 spin_reference = {spin_reference}
-# Setpoints per edge N, a whole number of at least 1; a turn has 4 x N setpoints.
-points_per_edge = {points_per_edge}
+# Setpoints per edge N of timing "smooth" and "uniform" and of profile "seed", a whole
+# number of at least 1; a turn has 4 x N setpoints. Refused with timing "feed".
+{points_per_edge}
 # Continuous turns around the block, a whole number of at least 1.
 turns = {turns}
-# The tool point's speed along the edge, mm/s (smooth timing, exact profile): each edge then
-# gets as many setpoints as its time needs, slowed only where a joint limit binds
-# (points_per_edge is not used). Left out: points_per_edge setpoints per edge.
+# The tool point's speed along the edge, mm/s, of timing "feed" (exact profile): each edge
+# gets as many setpoints as its time needs, slowed only where a joint limit binds. Left out:
+# {default_feed}, the seed program's mean feed. Refused with the other timings.
 {feed_mm_s}
 
 # The setpoint stream from `deburr planner` to `deburr controller` (iceoryx2 shared memory).
@@ -112,7 +113,13 @@ approach_speed_pct = {approach_speed_pct}
             radius = f(p.radius),
             half_width = f(p.half_width),
             spin_reference = v3(p.spin_reference),
-            points_per_edge = p.points_per_edge,
+            points_per_edge = match self.profile == Profile::Seed
+                || self.timing.uses_points_per_edge()
+            {
+                true => format!("points_per_edge = {}", p.points_per_edge),
+                false => format!("# points_per_edge = {}", p.points_per_edge),
+            },
+            default_feed = f(crate::job::DEFAULT_FEED_MM_S),
             turns = p.turns,
             feed_mm_s = match p.feed_mm_s {
                 Some(v) => format!("feed_mm_s = {}", f(v)),

@@ -101,7 +101,8 @@ pub struct JobSpec {
     pub reach: ReachConfig,
     /// Exact or seed.
     pub profile: Profile,
-    /// How the rows are timed along each edge (the seed profile keeps its own rows).
+    /// How the rows are timed along each edge: the feed law by default (the seed profile keeps
+    /// its own rows).
     pub timing: Timing,
     /// Joints the first reach starts from, unless the search chose a start (`searched_start`);
     /// with a search, it breaks ties between equally good branches and lifts.
@@ -119,7 +120,7 @@ impl Default for JobSpec {
             dt: 0.04,
             reach: ReachConfig::default(),
             profile: Profile::Exact,
-            timing: Timing::Smooth,
+            timing: Timing::Feed,
             initial_guess: Joints::from(SEED_GUESS),
             searched_start: None,
         }

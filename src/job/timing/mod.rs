@@ -1,6 +1,7 @@
-//! The timing law along the edges: which spacing the rows get ([`Timing`]: the smooth
-//! rest-to-rest law, or the first version's uniform steps) and, for the smooth law, how long its
-//! ramps are, chosen from the robot's joint limits.
+//! The timing law along the edges: which spacing the rows get ([`Timing`]: the feed law, the
+//! exact profile's default; the smooth rest-to-rest law over `points_per_edge` rows; or the first
+//! version's uniform steps) and, for the smooth law, how long its ramps are, chosen from the
+//! robot's joint limits.
 //!
 //!
 //! How the smooth law's ramps are chosen is [`ramp`]'s; the feed-timed law (a job with a feed:
@@ -28,23 +29,29 @@ use crate::kinematics::{ReachConfig, RobotModel, TaskMode, UnknownName};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Timing {
     /// At rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed
-    /// (arc length per second) between (the default).
-    #[default]
+    /// (arc length per second) between, over `points_per_edge` rows an edge (the default before
+    /// the feed law).
     Smooth,
     /// Row k of N at k/N of the x-y line between the corners: the first version's plans, byte
     /// for byte, kept for comparison (full feed at the corners).
     Uniform,
+    /// The tool at the feed (`feed_mm_s`, default [`DEFAULT_FEED_MM_S`]) along the edge, at rest
+    /// at each corner, time-optimal under the joints' limits where the path is: each edge gets
+    /// the rows its time needs (the default).
+    #[default]
+    Feed,
 }
 
 impl Timing {
     /// Every timing, in the order of their codes.
-    pub const ALL: [Timing; 2] = [Timing::Smooth, Timing::Uniform];
+    pub const ALL: [Timing; 3] = [Timing::Smooth, Timing::Uniform, Timing::Feed];
 
     /// The name in the job config, on the command line and in reports.
     pub const fn name(self) -> &'static str {
         match self {
             Timing::Smooth => "smooth",
             Timing::Uniform => "uniform",
+            Timing::Feed => "feed",
         }
     }
 
@@ -52,10 +59,13 @@ impl Timing {
     pub const fn summary(self) -> &'static str {
         match self {
             Timing::Smooth => {
-                "at rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed between"
+                "points-per-edge rows an edge, at rest at each corner, jerk-limited ramps sized for the robot's limits, constant feed between"
             }
             Timing::Uniform => {
-                "equal x-y steps, full feed at the corners: the first version's plans"
+                "points-per-edge equal x-y steps an edge, full feed at the corners: the first version's plans"
+            }
+            Timing::Feed => {
+                "the tool at the feed (feed-mm-s, 66.6 mm/s by default) along the edge, slowed only where a joint limit binds, at rest at each corner (the default)"
             }
         }
     }
@@ -65,7 +75,14 @@ impl Timing {
         match self {
             Timing::Smooth => 0,
             Timing::Uniform => 1,
+            Timing::Feed => 2,
         }
+    }
+
+    /// Whether the rows per edge are `points_per_edge` (smooth and uniform) rather than the
+    /// feed law's own.
+    pub const fn uses_points_per_edge(self) -> bool {
+        !matches!(self, Timing::Feed)
     }
 }
 
@@ -112,7 +129,7 @@ pub fn timed_layout(
 /// What a job's timing law is, for reports.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TimingSummary {
-    /// `smooth`, `uniform`, `feed` (smooth with a feed), or `seed` (the seed profile's own rows).
+    /// `feed`, `smooth`, `uniform`, or `seed` (the seed profile's own rows).
     pub law: &'static str,
     /// Feed law: the commanded feed, m/s.
     pub feed_m_s: Option<f64>,
@@ -137,19 +154,50 @@ pub struct TimingSummary {
 }
 
 impl JobSpec {
-    /// Checks the feed: only the exact profile's smooth timing times rows by one (the path
-    /// checks its value).
-    pub(crate) fn validate_feed(&self) -> Result<(), InvalidValue> {
-        match self.path.feed_mm_s {
-            Some(feed) if self.profile != Profile::Exact || self.timing != Timing::Smooth => {
-                Err(InvalidValue::new(
-                    PathKey::FeedMmS.dotted(),
-                    feed.to_string(),
-                    "times the rows by the feed, which only the exact profile's smooth timing does; leave the feed out for --profile seed or --timing uniform",
-                ))
+    /// Checks the feed against the timing: a feed times the rows by the feed law, which is the
+    /// exact profile's `feed` timing only (the path checks its value).
+    pub fn validate_feed(&self) -> Result<(), InvalidValue> {
+        let Some(feed) = self.path.feed_mm_s else {
+            return Ok(());
+        };
+        let why = match (self.profile, self.timing) {
+            (Profile::Exact, Timing::Feed) => return Ok(()),
+            (Profile::Seed, _) => {
+                "times the rows by the feed law, which the seed profile does not have (it keeps the 2006 program's --points-per-edge rows); leave the feed out for --profile seed"
             }
-            _ => Ok(()),
+            (Profile::Exact, Timing::Smooth) => {
+                "times the rows by the feed law (--timing feed, the exact profile's default); --timing smooth spaces --points-per-edge rows with ramps sized for the limits: leave the feed out, or leave --timing smooth out"
+            }
+            (Profile::Exact, Timing::Uniform) => {
+                "times the rows by the feed law (--timing feed, the exact profile's default); --timing uniform spaces --points-per-edge equal steps: leave the feed out, or leave --timing uniform out"
+            }
+        };
+        Err(InvalidValue::new(
+            PathKey::FeedMmS.dotted(),
+            feed.to_string(),
+            why,
+        ))
+    }
+
+    /// Checks a `points_per_edge` the user gave (a flag or a config key, not the default):
+    /// only the timings over `points_per_edge` rows (smooth, uniform) and the seed profile use
+    /// it, so with the exact profile's feed timing it is refused rather than left unused.
+    pub fn validate_points_per_edge_given(&self) -> Result<(), InvalidValue> {
+        if self.profile == Profile::Seed || self.timing.uses_points_per_edge() {
+            return Ok(());
         }
+        Err(InvalidValue::new(
+            PathKey::PointsPerEdge.dotted(),
+            self.path.points_per_edge,
+            "sets the rows per edge of --timing smooth and uniform and of the seed profile; the feed timing (the exact profile's default) gives each edge the rows its time needs at --feed-mm-s: add --timing smooth (timing = \"smooth\") for that many rows an edge, or leave it out",
+        ))
+    }
+
+    /// The feed the rows are timed by, mm/s: the job's (or [`DEFAULT_FEED_MM_S`]) for the exact
+    /// profile's feed timing, `None` for the timings over `points_per_edge` rows.
+    pub fn feed_mm_s(&self) -> Option<f64> {
+        (self.profile == Profile::Exact && self.timing == Timing::Feed)
+            .then(|| self.path.feed_mm_s.unwrap_or(DEFAULT_FEED_MM_S))
     }
 
     /// Hashes the timing into a fingerprint: the law's code and the spacing it gives the rows.
@@ -206,11 +254,11 @@ impl JobSpec {
     }
 
     /// The spacing the rows of this job get with this robot: the feed-timed law for
-    /// `Timing::Smooth` with a feed, the smooth law's ramps for `Timing::Smooth`, uniform steps for `Timing::Uniform` and for the seed profile (which
-    /// keeps the 2006 program's own rows).
+    /// `Timing::Feed`, the smooth law's ramps for `Timing::Smooth`, uniform steps for
+    /// `Timing::Uniform` and for the seed profile (which keeps the 2006 program's own rows).
     pub fn spacing_for(&self, model: &RobotModel) -> Spacing {
         match (self.profile, self.timing) {
-            (Profile::Exact, Timing::Smooth) if self.path.feed_mm_s.is_some() => {
+            (Profile::Exact, Timing::Feed) => {
                 let feed = self.path.feed_mm_s.unwrap_or(DEFAULT_FEED_MM_S);
                 Spacing::Feed(feed_law_cached(model, &self.configured(model), feed))
             }
@@ -244,9 +292,9 @@ mod tests {
         let e = "fast".parse::<Timing>().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown timing; accepted: \"smooth\", \"uniform\""
+            "unknown timing; accepted: \"smooth\", \"uniform\", \"feed\""
         );
-        assert_eq!(Timing::default(), Timing::Smooth);
-        assert_eq!(Timing::ALL.map(Timing::code), [0, 1]);
+        assert_eq!(Timing::default(), Timing::Feed);
+        assert_eq!(Timing::ALL.map(Timing::code), [0, 1, 2]);
     }
 }
