@@ -70,8 +70,11 @@ fn replay_summary(path: &Path, source: &ReplaySource, robot: &str) -> String {
         .fold(f64::INFINITY, f64::min);
     let path_check = match source.layout() {
         Some(p) => format!(
-            "poses within tolerance of the path ({} turns of 4 x {} rows; max {:.3e} m, {:.3e} rad)",
-            p.turns, p.points_per_edge, s.max_position_error_m, s.max_orientation_error_rad
+            "poses within tolerance of the path ({} turns of {} rows; max {:.3e} m, {:.3e} rad)",
+            p.turns,
+            p.turn_rows_words(),
+            s.max_position_error_m,
+            s.max_orientation_error_rad
         ),
         None => "poses not compared (the rows are not whole turns of the path layout)".to_string(),
     };

@@ -43,10 +43,10 @@ impl ConfigCmd {
                     .map_or("built in".to_string(), |p| p.display().to_string())
             );
             println!(
-                "  job          {} setpoints ({} turns x 4 edges x {} per edge), dt {} s, task {}, profile {}, timing {}",
+                "  job          {} setpoints ({} turns of {}), dt {} s, task {}, profile {}, timing {}",
                 job.path.rows(),
                 job.path.turns,
-                job.path.points_per_edge,
+                job.path.turn_rows_words(),
                 job.dt,
                 cfg.task,
                 cfg.profile,

@@ -51,10 +51,10 @@ impl SoakCmd {
             ..self.controller.clone()
         };
         eprintln!(
-            "soak: {} setpoints ({} turns of 4 x {}) at {} ms ({:.1} s) on {}",
+            "soak: {} setpoints ({} turns of {}) at {} ms ({:.1} s) on {}",
             job.path.rows(),
             job.path.turns,
-            job.path.points_per_edge,
+            job.path.turn_rows_words(),
             stream.period_ms,
             job.path.rows() as f64 * period.as_secs_f64(),
             options.namespace.as_str()

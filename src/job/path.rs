@@ -329,6 +329,17 @@ impl BlockPath {
         }
     }
 
+    /// A turn's rows in words: `4 x N`, or each edge's own with the feed law (`108 + 107 + ...`).
+    pub fn turn_rows_words(&self) -> String {
+        match self.spacing {
+            Spacing::Feed(_) => (0..4)
+                .map(|e| self.edge_rows(e).to_string())
+                .collect::<Vec<_>>()
+                .join(" + "),
+            _ => format!("4 x {}", self.points_per_edge),
+        }
+    }
+
     /// The first row of edge `e` (0..=4: 4 is the next turn's first) within a turn.
     pub fn edge_first_row(&self, e: u32) -> u64 {
         (0..e.min(4)).map(|k| self.edge_rows(k) as u64).sum()

@@ -155,12 +155,12 @@ impl CheckReport {
         if let Some(path) = &self.layout {
             let timing = match path.spacing {
                 Spacing::Smooth { ramp_fraction } => format!(
-                    "smooth timing, ramps of {:.3} s",
+                    "smooth timing over --points-per-edge, ramps of {:.3} s",
                     ramp_fraction * path.points_per_edge as f64 * self.dt
                 ),
                 Spacing::Uniform => "uniform timing".to_string(),
                 Spacing::Feed(law) => format!(
-                    "feed-timed at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
+                    "feed timing at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
                     law.feed_m_s * 1000.0,
                     law.edges[0].duration_s(),
                     law.edges[1].duration_s(),
@@ -168,13 +168,7 @@ impl CheckReport {
                     law.edges[3].duration_s()
                 ),
             };
-            let rows = match path.spacing {
-                Spacing::Feed(_) => (0..4)
-                    .map(|e| path.edge_rows(e).to_string())
-                    .collect::<Vec<_>>()
-                    .join(" + "),
-                _ => format!("4 x {}", path.points_per_edge),
-            };
+            let rows = path.turn_rows_words();
             line(format!(
                 "targets                 {} turns of {rows} rows, {timing} (--timing)",
                 path.turns
@@ -208,7 +202,7 @@ impl CheckReport {
             }
         } else if let Some(turn) = self.feed_turn_rows {
             line(format!(
-                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned?)",
+                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned? --timing smooth or uniform and --points-per-edge for a plan of rows per edge)",
                 s.rows
             ));
         } else {

@@ -5,7 +5,7 @@
 use crate::job::check::{trajectory_stats, PathCheck, SpinUsed, Tolerances, TrajectoryStats};
 use crate::job::{
     feed_report, search_cached, ClosedTurn, Configuration, FeedReport, JobSpec, NoConfiguration,
-    PlannedRow, Planner, Profile, TimingSummary,
+    PlannedRow, Planner, Profile, Spacing, TimingSummary,
 };
 use crate::kinematics::{Joints, RobotModel, TaskMode};
 use crate::motion::check::summary as motion_summary;
@@ -23,10 +23,12 @@ pub const MAX_PLAN_ROWS: u64 = 10_000_000;
 #[derive(Debug, thiserror::Error)]
 pub enum PlanRequestError {
     /// More rows than [`MAX_PLAN_ROWS`].
-    #[error("--points-per-edge {points_per_edge} x 4 edges x --turns {turns} = {rows} rows: deburr plan keeps every row in memory and writes one file, so it accepts at most {MAX_PLAN_ROWS} rows")]
+    #[error("{rows_per_turn} rows a turn ({turn_rows}) x --turns {turns} = {rows} rows: deburr plan keeps every row in memory and writes one file, so it accepts at most {MAX_PLAN_ROWS} rows")]
     TooManyRows {
-        /// Rows per edge.
-        points_per_edge: u32,
+        /// Rows in a turn.
+        rows_per_turn: u64,
+        /// Where they come from (`4 x --points-per-edge N`, or the feed law's edges).
+        turn_rows: String,
         /// Turns.
         turns: u32,
         /// Rows of the job.
@@ -83,7 +85,11 @@ pub fn plan(
     let total = job.path.rows();
     if total > MAX_PLAN_ROWS {
         return Err(PlanRequestError::TooManyRows {
-            points_per_edge: job.path.points_per_edge,
+            rows_per_turn: job.path.rows_per_turn(),
+            turn_rows: match job.path.spacing {
+                Spacing::Feed(_) => format!("edges of {}", job.path.turn_rows_words()),
+                _ => format!("4 x --points-per-edge {}", job.path.points_per_edge),
+            },
             turns: job.path.turns,
             rows: total,
         });
@@ -261,7 +267,7 @@ pub enum PlanFault {
     },
     /// The rows ask a joint for more acceleration or jerk than its limit, at the plan's dt or
     /// interpolated at a servo cycle.
-    #[error("the plan asks more of the joints than their limits: {violations}; {out} is written but must not be streamed: use --timing smooth, more --points-per-edge or a longer --dt")]
+    #[error("the plan asks more of the joints than their limits: {violations}; {out} is written but must not be streamed: use the feed timing (the default, a lower --feed-mm-s), or with --timing smooth more --points-per-edge, or a longer --dt")]
     OverLimits {
         /// The worst velocity, acceleration and jerk ratio above 1, in words.
         violations: String,

@@ -76,7 +76,11 @@ pub struct SoakReport {
     pub checks: Vec<SoakCheck>,
     /// Rows in the job.
     pub total_rows: u64,
-    /// Rows per edge.
+    /// Rows in a turn (4 x points_per_edge, or the feed law's).
+    pub rows_per_turn: u64,
+    /// The feed the rows are timed by, mm/s (the feed timing); `None`: points_per_edge rows.
+    pub feed_mm_s: Option<f64>,
+    /// Rows per edge of the smooth and uniform timings and the seed profile (unused by the feed's).
     pub points_per_edge: u32,
     /// Turns around the block.
     pub turns: u32,
@@ -101,6 +105,8 @@ impl SoakReport {
             passed: verdict.passed,
             checks: verdict.checks.clone(),
             total_rows: job.path.rows(),
+            rows_per_turn: job.path.rows_per_turn(),
+            feed_mm_s: job.feed_mm_s(),
             points_per_edge: job.path.points_per_edge,
             turns: job.path.turns,
             period_ms: controller.period_ns as f64 / 1e6,

@@ -64,7 +64,7 @@ pub enum ReplayError {
     },
     /// The rows ask a joint for more acceleration or jerk than its limit, at the file's time
     /// step or after interpolation at a servo cycle.
-    #[error("{origin}: line {line}: {detail}; a robot controller would fault or leave the path, so it cannot be replayed (plan it with --timing smooth)")]
+    #[error("{origin}: line {line}: {detail}; a robot controller would fault or leave the path, so it cannot be replayed (plan it with deburr plan's feed timing, the default)")]
     OverLimits {
         /// The file.
         origin: String,

@@ -248,9 +248,17 @@ fn place(l: usize) -> (u32, f64) {
 }
 
 /// The row of `job` nearest fraction `u` of edge `e` (first turn; rows are placed by time, so
-/// this is the nearest in time at the job's mean pace).
+/// this is the nearest in time at the job's mean pace). With the feed timing the search comes
+/// before the feed law (which times the searched path), so an edge's rows are its arc at the
+/// feed over dt: the ramps' few rows left out, the row is a near one.
 fn row_near(job: &JobSpec, e: u32, u: f64) -> u64 {
-    let n = job.path.points_per_edge as u64;
+    let n = match job.feed_mm_s() {
+        Some(feed) => {
+            let seconds = job.path.edge_arc(e).length() / (feed * 1e-3);
+            ((seconds / job.dt).round() as u64).max(1)
+        }
+        None => job.path.points_per_edge as u64,
+    };
     e as u64 * n + ((u * n as f64).round() as u64).min(n - 1)
 }
 
@@ -505,7 +513,7 @@ pub fn search_cached(model: &RobotModel, job: &JobSpec) -> Result<Configuration,
             spin: SpinProfile::NONE,
             ..job.path
         },
-        timing: Default::default(),
+        // The timing stays: the failure rows are counted at its pace (`row_near`).
         ..*job
     };
     let remembered = |list: &Vec<Remembered>| {

@@ -52,7 +52,7 @@ pub enum ReadError {
 /// What a recording holds, read back.
 #[derive(Clone, Debug)]
 pub struct Recording {
-    /// The `deburr` metadata record (kind, robot, dt_s, period_ns, points_per_edge, ...).
+    /// The `deburr` metadata record (kind, robot, dt_s, period_ns, feed_mm_s or points_per_edge, rows_per_turn, ...).
     pub metadata: BTreeMap<String, String>,
     /// The setpoints taken, in order (a controller's), or the plan's rows (a plan's), at
     /// the plan's dt.

@@ -73,10 +73,15 @@ pub fn metadata(
     );
     if let Some(job) = job {
         m.insert("dt_s".into(), job.dt.to_string());
-        m.insert(
-            "points_per_edge".into(),
-            job.path.points_per_edge.to_string(),
-        );
+        // The layout the rows follow: the feed law's at its feed, or points_per_edge rows an edge.
+        match job.feed_mm_s() {
+            Some(feed) => m.insert("feed_mm_s".into(), feed.to_string()),
+            None => m.insert(
+                "points_per_edge".into(),
+                job.path.points_per_edge.to_string(),
+            ),
+        };
+        m.insert("rows_per_turn".into(), job.path.rows_per_turn().to_string());
         m.insert("turns".into(), job.path.turns.to_string());
         m.insert("timing".into(), job.timing.to_string());
         m.insert(

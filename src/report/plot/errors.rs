@@ -75,9 +75,9 @@ impl Picture for ErrorsPlot<'_> {
         ))?;
         header.draw(&Text::new(
             format!(
-                "tool pose by forward kinematics of each row against the row's target on the path ({} rows, {} per edge, {} task): {} rows beyond tolerance; solid lines: turn starts, dashed: corners",
+                "tool pose by forward kinematics of each row against the row's target on the path ({} rows, turns of {}, {} task): {} rows beyond tolerance; solid lines: turn starts, dashed: corners",
                 rows,
-                layout.points_per_edge,
+                layout.turn_rows_words(),
                 self.check.task(),
                 beyond
             ),
