@@ -271,6 +271,7 @@ mod tests {
     use crate::job::{JobSpec, Planner};
     use crate::kinematics::Joints;
 
+    /// One turn of the smooth timing at `points_per_edge` rows an edge, on the seed's table.
     fn trajectory(points_per_edge: u32) -> Trajectory {
         let job = JobSpec {
             path: BlockPath {
@@ -278,6 +279,7 @@ mod tests {
                 turns: 1,
                 ..BlockPath::default()
             },
+            timing: Timing::Smooth,
             ..JobSpec::default()
         };
         let rows: Vec<Joints> = Planner::new(&RobotModel::m16ib(), job)
@@ -305,8 +307,8 @@ mod tests {
     #[test]
     fn a_plan_passes_and_a_moved_row_is_a_tolerance_violation_at_its_line() {
         let model = RobotModel::m16ib();
-        // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
-        // its limit, and the motion check would refuse it.
+        // The smooth timing's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk
+        // within its limit, and the motion check would refuse it.
         let mut t = trajectory(100);
         let r = check_default(&t, &model, 100);
         assert_eq!(r.violations(), None);

@@ -18,18 +18,19 @@ fn job(points_per_edge: u32, centre: [f64; 3]) -> JobSpec {
 #[test]
 fn a_plan_is_written_read_back_and_judged_good() {
     let model = RobotModel::m16ib();
-    // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
-    // its limit, and the verdict would refuse the plan.
+    // The default job, the feed timing at 66.6 mm/s: the rows its law gives a turn.
     let job = job(100, BlockPath::default().centre);
+    let turn = job.path_for(&model).rows();
+    assert!((400..500).contains(&turn), "{turn} rows a turn");
     let mut seen = Vec::new();
     let plan = plan(&model, job, |row| seen.push(row)).unwrap();
-    assert_eq!((plan.rows.len(), plan.failure), (400, None));
+    assert_eq!((plan.rows.len() as u64, plan.failure), (turn, None));
     assert_eq!(seen, vec![0, 256], "progress every 256 rows");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p.trj");
     plan.write(&out).unwrap();
     let back = trj::read_file(&out, Some(&model)).unwrap();
-    assert_eq!(back.rows.len(), 400);
+    assert_eq!(back.rows.len() as u64, turn);
     let report = plan.report(&model, &job, &out);
     assert_eq!(
         (report.task.as_str(), report.profile.as_str()),

@@ -1,5 +1,5 @@
-//! The controller core's commanded motion on the real default plan (one turn, 100 points per
-//! edge, 40 ms), driven by a scripted ring: normal running, a stream that runs dry, a refused
+//! The controller core's commanded motion on the real plan of the smooth timing (one turn, 100
+//! points per edge, 40 ms; the feed timing's stops are `local_stop`'s), driven by a scripted ring: normal running, a stream that runs dry, a refused
 //! setpoint, a feed override, a robot's cycle as the clock, a successor starting mid-job and a
 //! signal. Each judges the commanded positions by finite differences at the tick and after C2
 //! interpolation at 8 and 4 ms (`motion_check`), by forward kinematics against the path, and the
@@ -30,12 +30,16 @@ fn plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| {
         let model = RobotModel::m16ib();
-        let mut job = JobSpec::default();
+        // The smooth law over 100 rows an edge: the path between rows is its closed form.
+        let mut job = JobSpec {
+            timing: crate::job::Timing::Smooth,
+            ..JobSpec::default()
+        };
         job.path.turns = 1;
         let planner = Planner::new(&model, job);
         let job = *planner.job();
         let Spacing::Smooth { ramp_fraction } = job.path.spacing else {
-            panic!("the default job is smooth");
+            panic!("the job is smooth");
         };
         let planned: Vec<_> = planner.collect();
         let total = planned.len() as u64;
