@@ -130,7 +130,7 @@ impl PlanArgs {
             Some(_) => job.validate_points_per_edge_given(),
             None => Ok(()),
         };
-        given.and_then(|()| job.validate()).map_err(|e| {
+        job.validate().and(given).map_err(|e| {
             // Name the command-line flag where the setting is one and was given.
             let flag = match e.key {
                 "dt" if self.dt.is_some() => Some("--dt"),

@@ -33,8 +33,10 @@ impl PlanCmd {
     /// Runs the planner over the job.
     pub fn run(self) -> Result<ExitCode> {
         self.collision.validate()?;
-        let (model, job) = self.plan.resolve()?;
         let cfg = self.plan.resolve_config()?;
+        // Before the feed law is timed at this step.
+        deburr::offline::check_dt_in_header(cfg.dt)?;
+        let (model, job) = self.plan.resolve()?;
         let scene = self
             .collision
             .scene(&model, cfg.robot.as_deref(), &job.path, &cfg.cell)?;

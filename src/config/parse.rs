@@ -270,8 +270,8 @@ impl Parser<'_> {
             true => cfg.job_spec().validate_points_per_edge_given(),
             false => Ok(()),
         };
-        given
-            .and_then(|()| cfg.validate())
+        cfg.validate()
+            .and(given)
             .map_err(|e| match self.spans.get(e.key) {
                 Some(span) => self.at(span.start, e),
                 None => ConfigError::of(&self.origin, e),

@@ -101,8 +101,7 @@ pub struct JobSpec {
     pub reach: ReachConfig,
     /// Exact or seed.
     pub profile: Profile,
-    /// How the rows are timed along each edge: the feed law by default (the seed profile keeps
-    /// its own rows).
+    /// How the rows are timed along each edge: the feed law by default (seed: its own rows).
     pub timing: Timing,
     /// Joints the first reach starts from, unless the search chose a start (`searched_start`);
     /// with a search, it breaks ties between equally good branches and lifts.

@@ -75,6 +75,15 @@ pub struct Plan {
     pub configuration: Option<Configuration>,
 }
 
+/// Refuses a time step the `.trj` header cannot carry; cheap, so a caller can ask before the
+/// feed law (whose rows a fine step multiplies) is computed.
+pub fn check_dt_in_header(dt: f64) -> Result<(), PlanRequestError> {
+    match format!("{dt:.5}").parse::<f64>().ok() == Some(dt) {
+        true => Ok(()),
+        false => Err(PlanRequestError::DtNotInHeader { dt }),
+    }
+}
+
 /// Solves every row of `job` on `model` (which must have passed validation), calling
 /// `progress(row)` now and then (every 256 rows).
 pub fn plan(
@@ -94,9 +103,7 @@ pub fn plan(
             rows: total,
         });
     }
-    if format!("{:.5}", job.dt).parse::<f64>().ok() != Some(job.dt) {
-        return Err(PlanRequestError::DtNotInHeader { dt: job.dt });
-    }
+    check_dt_in_header(job.dt)?;
     let configuration = match job.profile {
         Profile::Seed => None,
         Profile::Exact => match search_cached(model, &job) {

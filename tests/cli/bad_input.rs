@@ -422,7 +422,7 @@ fn cases() -> Vec<Case> {
         ),
         bad_plan_args(
             "too many rows for one file",
-            &["--points-per-edge", "4294967295"],
+            &["--timing", "smooth", "--points-per-edge", "4294967295"],
             1,
             &["68719476720 rows", "accepts at most 10000000 rows"],
         ),

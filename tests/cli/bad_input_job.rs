@@ -264,7 +264,7 @@ fn cases() -> Vec<Case> {
         bad_args(
             "plan into a directory",
             "plan",
-            &["--points-per-edge", "1", "--turns", "1", "--out", "."],
+            &["--timing", "smooth", "--points-per-edge", "1", "--turns", "1", "--out", "."],
             1,
             &["cannot write .: it is a directory", "give a file name"],
         ),

@@ -80,7 +80,14 @@ fn the_printed_default_plans_byte_identically_to_the_built_in_defaults() {
         .arg("--out")
         .arg(&b));
     let (a, b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-    assert_eq!(header_of(&a), "      1600    0.04000 ");
+    // The feed timing's rows on the default robot.
+    let rows = JobSpec {
+        initial_guess: model.start_guess.expect("the model has a start guess"),
+        ..JobSpec::default()
+    }
+    .path_for(&model)
+    .rows();
+    assert_eq!(header_of(&a), format!("{rows:10}    0.04000 "));
     assert!(
         a == b,
         "the plan from the printed config differs from the default plan"
@@ -97,13 +104,13 @@ fn header_of(bytes: &[u8]) -> String {
 
 #[test]
 fn command_line_flags_override_the_config_which_overrides_the_default() {
-    // Small jobs, slow enough for the joints' limits (4 s or more per edge): `plan` exits 1 on a
-    // plan beyond them.
+    // Small jobs of the smooth timing, slow enough for the joints' limits (4 s or more per
+    // edge): `plan` exits 1 on a plan beyond them.
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(
         dir.path(),
         "job.toml",
-        "dt = 0.4\n[path]\npoints_per_edge = 10\nturns = 2\n",
+        "dt = 0.4\ntiming = \"smooth\"\n[path]\npoints_per_edge = 10\nturns = 2\n",
     );
     let out = dir.path().join("a.trj");
     ok(deburr()
@@ -234,7 +241,7 @@ fn a_relative_robot_path_is_taken_from_the_config_folder() {
         "cell/job.toml",
         // Not coarser: at 5 points an edge and 0.8 s the motion between rows takes the burr to
         // the collision check's 5 mm margin from the block (issue 24).
-        "robot = \"robots/custom.toml\"\ndt = 0.4\n[path]\npoints_per_edge = 10\nturns = 1\n",
+        "robot = \"robots/custom.toml\"\ndt = 0.4\ntiming = \"smooth\"\n[path]\npoints_per_edge = 10\nturns = 1\n",
     );
     let cfg = JobConfig::from_file(&cfg_path).unwrap();
     assert_eq!(
@@ -298,7 +305,7 @@ fn a_robot_flag_overrides_the_config_and_is_taken_from_the_working_directory() {
         "cfg/job.toml",
         // Not coarser: at 2 points an edge the motion between the corners takes the burr
         // under the collision check's 5 mm margin from the block (issue 24).
-        "dt = 0.4\n[path]\npoints_per_edge = 10\nturns = 1\n",
+        "dt = 0.4\ntiming = \"smooth\"\n[path]\npoints_per_edge = 10\nturns = 1\n",
     );
     let out = ok(deburr()
         .current_dir(dir.path())

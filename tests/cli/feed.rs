@@ -2,7 +2,8 @@
 //! the seed's table holds 66.6 mm/s (by forward kinematics of the rows as written, in the
 //! test) over at least 90 % of each edge's length within every limit at 40, 8 and 4 ms; the
 //! M-16iB/20 at the seed's placement passes the check and its report names each stretch below
-//! the feed; a feed with the uniform timing or the seed profile is refused, naming the flag.
+//! the feed; a feed with the smooth or uniform timing or the seed profile is refused, naming the
+//! flag, and so are rows per edge with the feed timing (the default).
 
 use crate::common;
 
@@ -220,7 +221,8 @@ fn plot_feed_draws_the_tool_speed_of_a_feed_timed_file_and_needs_its_feed() {
     let png = std::fs::read(dir.path().join("feed.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     assert!(png.len() > 20_000, "{} bytes", png.len());
-    // Without the plan's feed there is no commanded feed to draw against.
+    // Without the plan's feed its rows are read as the default feed's (66.6 mm/s), which they
+    // are not: refused, naming the flag.
     let out = deburr(
         dir.path(),
         &["plot", "feed", "f.trj", "--robot", &robot, "-o", "feed.png"],
@@ -233,7 +235,11 @@ fn plot_feed_draws_the_tool_speed_of_a_feed_timed_file_and_needs_its_feed() {
 fn a_feed_is_refused_where_the_rows_are_not_feed_timed() {
     let dir = tempfile::tempdir().unwrap();
     let robot = robot("m16ib.toml");
-    for extra in [["--timing", "uniform"], ["--profile", "seed"]] {
+    for extra in [
+        ["--timing", "uniform"],
+        ["--timing", "smooth"],
+        ["--profile", "seed"],
+    ] {
         let mut args = vec![
             "plan",
             "--robot",
@@ -268,4 +274,49 @@ fn a_feed_is_refused_where_the_rows_are_not_feed_timed() {
         assert!(!out.status.success(), "--feed-mm-s {bad} accepted");
         assert!(text(&out).contains("--feed-mm-s"), "{}", text(&out));
     }
+}
+
+#[test]
+fn rows_per_edge_are_refused_with_the_feed_timing_and_taken_with_the_smooth_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = robot("m16ib.toml");
+    let refused = [
+        vec!["plan", "--robot", &robot, "--points-per-edge", "10"],
+        vec!["plan", "--robot", &robot, "--timing", "feed", "--points-per-edge", "10"],
+        vec!["check", "f.trj", "--robot", &robot, "--points-per-edge", "10"],
+    ];
+    std::fs::write(dir.path().join("f.trj"), "         1    0.04000 \n0 0 0 0 0 0 \n").unwrap();
+    for args in refused {
+        let out = deburr(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {}", text(&out));
+        let message = text(&out);
+        assert!(
+            message.contains("--points-per-edge 10:")
+                && message.contains("the feed timing (the exact profile's default)")
+                && message.contains("add --timing smooth"),
+            "{args:?}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+    }
+    // The same in a job config: the key's line, and what would be accepted.
+    std::fs::write(dir.path().join("job.toml"), "[path]\npoints_per_edge = 10\n").unwrap();
+    let out = deburr(dir.path(), &["config", "--check", "job.toml"]);
+    assert!(!out.status.success());
+    let message = text(&out);
+    assert!(
+        message.contains("job.toml:2:19")
+            && message.contains("path.points_per_edge = 10")
+            && message.contains("timing = \"smooth\""),
+        "{message}"
+    );
+    // With the smooth timing the rows per edge are the layout: 4 x 10 rows a turn.
+    let out = deburr(
+        dir.path(),
+        &[
+            "plan", "--robot", &robot, "--timing", "smooth", "--points-per-edge", "10", "--turns",
+            "1", "--dt", "0.4", "--out", "s.trj",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("40 rows written"), "{}", text(&out));
 }

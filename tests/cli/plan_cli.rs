@@ -1,5 +1,6 @@
 //! `deburr plan` and `deburr check` through the real binary, in temporary directories: the
-//! default plan (1600 rows) and the 1000-point one (16000 rows) meet the tolerances by forward
+//! default plan (the feed timing at 66.6 mm/s, its rows the law's) and the smooth timing's at 1000
+//! points per edge (16000 rows) meet the tolerances by forward
 //! kinematics of the angles as written, and no joint is faster than its max speed; the seed
 //! profile equals the MATLAB/Octave output byte for byte; a failing plan says which row failed and
 //! keeps the good rows; the `.trj` writer and reader round-trip.
@@ -7,7 +8,7 @@
 use crate::common;
 
 use common::path::rotation_angle;
-use deburr::job::{trajectory_stats, BlockPath, JobSpec, PathCheck, Tolerances};
+use deburr::job::{trajectory_stats, BlockPath, JobSpec, PathCheck, Timing, Tolerances};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::trj;
 use proptest::prelude::*;
@@ -59,25 +60,43 @@ fn number(report: &Value, path: &str) -> f64 {
         .unwrap_or_else(|| panic!("report `{path}` is not a number: {v}"))
 }
 
-/// Plans with `extra` arguments and checks the file and report against the demands:
-/// `rows` rows, no reach error, every row within 1e-4 m and 1e-3 rad of its target by forward
-/// kinematics (computed here), no joint faster than its max speed, and a report that agrees.
-fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
+/// Plans the default job (the feed timing), or with `smooth` the smooth timing at that many
+/// points per edge, and checks the file and report against the demands: the rows of
+/// the job's layout, no reach error, every row within 1e-4 m and 1e-3 rad of its target by
+/// forward kinematics (computed here), no joint faster than its max speed, and a report that
+/// agrees.
+fn plan_and_verify(smooth: Option<u32>) {
     let dir = tempfile::tempdir().unwrap();
-    let ppe = points_per_edge.to_string();
-    let mut args = vec![
-        "plan",
-        "--out",
-        "plan.trj",
-        "--report",
-        "plan.json",
-        "--points-per-edge",
-        &ppe,
-    ];
-    args.extend_from_slice(extra);
+    let ppe = smooth.map(|n| n.to_string());
+    let layout: Vec<&str> = match &ppe {
+        Some(n) => vec!["--timing", "smooth", "--points-per-edge", n],
+        None => vec![],
+    };
+    let mut args = vec!["plan", "--out", "plan.trj", "--report", "plan.json"];
+    args.extend_from_slice(&layout);
     let out = deburr(dir.path(), &args);
     assert_success(&out, "deburr plan");
-    let rows = 16 * points_per_edge as usize;
+    // The default robot: the built-in M-16iB/20, its start guess the first reach's.
+    let model = RobotModel::m16ib20();
+    // The targets of the job's timing for this robot.
+    let path = JobSpec {
+        path: BlockPath {
+            points_per_edge: smooth.unwrap_or(100),
+            ..BlockPath::default()
+        },
+        timing: match smooth {
+            Some(_) => Timing::Smooth,
+            None => Timing::Feed,
+        },
+        initial_guess: model.start_guess.expect("the model has a start guess"),
+        ..JobSpec::default()
+    }
+    .path_for(&model);
+    let rows = path.rows() as usize;
+    if smooth.is_none() {
+        // 66.6 mm/s along edges of 0.26 m at rest at each corner: a little over 4 s an edge.
+        assert!((1600..2000).contains(&rows), "{rows} rows");
+    }
 
     let report: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("plan.json")).unwrap())
@@ -117,7 +136,7 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
     // points per edge and nearly every row at 1000, where neither the reach nor the polish
     // iterates: one evaluation of the forward kinematics a row, two where the start needs the
     // polish's step.
-    let (most_updates, most_evaluations) = if points_per_edge >= 1000 {
+    let (most_updates, most_evaluations) = if smooth.is_some_and(|n| n >= 1000) {
         (0.05, 1.05)
     } else {
         (0.5, 1.4)
@@ -137,21 +156,9 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
         "{evaluations} evaluations a row"
     );
 
-    // The default robot: the built-in M-16iB/20, its start guess the first reach's.
-    let model = RobotModel::m16ib20();
     let t = trj::read_file(&dir.path().join("plan.trj"), Some(&model)).expect("plan re-reads");
     assert_eq!(t.rows.len(), rows);
     assert_eq!(t.dt, 0.04);
-    // The targets of the default (smooth) timing for this robot.
-    let path = JobSpec {
-        path: BlockPath {
-            points_per_edge,
-            ..BlockPath::default()
-        },
-        initial_guess: model.start_guess.expect("the model has a start guess"),
-        ..JobSpec::default()
-    }
-    .path_for(&model);
     let (mut worst_p, mut worst_o) = (0.0f64, 0.0f64);
     for (i, q) in t.rows.iter().enumerate() {
         let target = path.target(i as u64);
@@ -198,23 +205,27 @@ fn plan_and_verify(points_per_edge: u32, extra: &[&str]) {
         (0, 0, 0)
     );
 
-    // `deburr check` agrees: exit 0.
-    let check = deburr(
-        dir.path(),
-        &["check", "plan.trj", "--points-per-edge", &ppe],
-    );
+    // `deburr check` agrees: exit 0, with the rows compared with the same targets.
+    let mut check_args = vec!["check", "plan.trj"];
+    check_args.extend_from_slice(&layout);
+    let check = deburr(dir.path(), &check_args);
     assert_success(&check, "deburr check of the plan");
-    assert!(text(&check.stdout).contains("verdict                 ok"));
+    let said = text(&check.stdout);
+    assert!(said.contains("verdict                 ok"), "{said}");
+    assert!(
+        said.contains(&format!("targets                 4 turns of {}", path.turn_rows_words())),
+        "{said}"
+    );
 }
 
 #[test]
-fn default_plan_has_1600_rows_within_tolerance_and_speed() {
-    plan_and_verify(100, &[]);
+fn default_plan_of_the_feed_timing_is_within_tolerance_and_speed() {
+    plan_and_verify(None);
 }
 
 #[test]
 fn plan_at_1000_points_per_edge_has_16000_rows_within_tolerance_and_speed() {
-    plan_and_verify(1000, &[]);
+    plan_and_verify(Some(1000));
 }
 
 #[test]
@@ -223,10 +234,17 @@ fn plan_defaults_write_full_path_trj_in_the_working_directory() {
     let out = deburr(dir.path(), &["plan"]);
     assert_success(&out, "deburr plan");
     let stdout = text(&out.stdout);
-    assert!(stdout.contains("1600 rows"), "{stdout}");
+    // The feed timing's rows on the default robot (the M-16iB/20).
+    let model = RobotModel::m16ib20();
+    let job = JobSpec {
+        initial_guess: model.start_guess.expect("the model has a start guess"),
+        ..JobSpec::default()
+    };
+    let rows = job.path_for(&model).rows() as usize;
+    assert!(stdout.contains(&format!("{rows} rows")), "{stdout}");
     assert!(stdout.contains("reach errors            0"), "{stdout}");
     let t = trj::read_file(&dir.path().join("full_path.trj"), None).unwrap();
-    assert_eq!((t.rows.len(), t.dt), (1600, 0.04));
+    assert_eq!((t.rows.len(), t.dt), (rows, 0.04));
     assert!(!trj::partial_path(&dir.path().join("full_path.trj")).exists());
 }
 

@@ -32,6 +32,14 @@ fn plan() -> &'static Path {
     path
 }
 
+/// The rows of [`plan`]: the feed timing's on the default robot (its header's count).
+fn plan_rows() -> usize {
+    let text = std::fs::read_to_string(plan()).unwrap();
+    let header = text.lines().next().unwrap_or("");
+    let rows = header.split_whitespace().next().unwrap_or("");
+    rows.parse().unwrap_or_else(|_| panic!("header {header:?}"))
+}
+
 fn seed_file() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/seed/full_path4_100.trj")
 }
@@ -167,12 +175,12 @@ fn joints_svg_has_six_series_their_legends_limit_zones_and_corner_marks() {
     plot(&[os("joints"), plan().as_os_str(), os("-o"), out.as_os_str()]);
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    // Six series of one point per row (1600 rows).
+    // Six series of one point per row.
     let long: Vec<usize> = svg_polyline_points(&svg)
         .into_iter()
         .filter(|&n| n >= 1000)
         .collect();
-    assert_eq!(long, vec![1600; 6], "series point counts");
+    assert_eq!(long, vec![plan_rows(); 6], "series point counts");
     let texts = svg_texts(&svg);
     for j in 1..=6 {
         let legend = format!("J{j}  ");
@@ -270,6 +278,8 @@ fn joints_of_rows_off_the_layout_say_so_instead_of_marking_corners() {
     plot(&[
         os("joints"),
         plan().as_os_str(),
+        os("--timing"),
+        os("smooth"),
         os("--points-per-edge"),
         os("7"),
         os("-o"),
@@ -301,18 +311,20 @@ fn robot_png_and_svg_show_the_arm_block_and_tool_axis_at_the_chosen_moments() {
     ]);
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     let texts = svg_texts(&svg);
-    // One panel per fraction: rows 0, 800 (round(0.5 x 1599)) and 1599.
+    // One panel per fraction: rows 0, round(0.5 x last) and the last.
+    let last = plan_rows() - 1;
     for row in [
-        "row 0 (0.0% of the job)",
-        "row 800 (50.0%",
-        "row 1599 (100.0%",
+        "row 0 (0.0% of the job)".to_string(),
+        format!("row {} (50.0%", (0.5 * last as f64).round()),
+        format!("row {last} (100.0%"),
     ] {
         assert!(
-            texts.iter().any(|t| t.contains(row)),
+            texts.iter().any(|t| t.contains(&row)),
             "no panel for {row}: {texts:?}"
         );
     }
-    // Row 0 is corner 1 of turn 1; row 800 the same corner of turn 3.
+    // Row 0 is corner 1 of turn 1; the middle row the same corner of turn 3 (within a row: the
+    // feed law's turns are whole).
     assert!(texts.iter().any(|t| t.starts_with("turn 1, at corner C1")));
     assert!(texts.iter().any(|t| t.starts_with("turn 3, at corner C1")));
     // Each panel: whole view and close-up, each with the joints, corners and sphere centre.
@@ -364,7 +376,7 @@ fn errors_of_the_exact_plan_stay_under_the_tolerance_lines() {
         .into_iter()
         .filter(|&n| n >= 1000)
         .collect();
-    assert_eq!(long, vec![1600; 2]);
+    assert_eq!(long, vec![plan_rows(); 2]);
 }
 
 #[test]
@@ -548,9 +560,11 @@ fn latency_of_a_real_controller_report() {
         .args([
             "--period-ms",
             "1",
+            "--timing",
+            "smooth",
             "--points-per-edge",
             "25",
-            // The default job's speeds in 25 rows per edge (0.04 s would ask J4 for more than
+            // The smooth timing's speeds in 25 rows per edge (0.04 s would ask J4 for more than
             // its acceleration limit, which the controller's gate refuses).
             "--dt",
             "0.16",
@@ -639,6 +653,8 @@ fn bad_input_is_refused_clearly_and_leaves_no_picture() {
         &[
             os("errors"),
             plan().as_os_str(),
+            os("--timing"),
+            os("smooth"),
             os("--points-per-edge"),
             os("7"),
             os("-o"),
@@ -773,6 +789,9 @@ fn robot_shapes_draw_the_bodies_at_the_row_of_the_smallest_clearance_and_mark_th
         ],
         "--row 99999",
     );
-    assert!(err.contains("accepted 0 to 1599"), "{err}");
+    assert!(
+        err.contains(&format!("accepted 0 to {}", plan_rows() - 1)),
+        "{err}"
+    );
     assert!(!dir.path().join("no.png").exists());
 }

@@ -80,15 +80,18 @@ pub fn planner(w: &World, name: &str, extra: &[&str]) -> Command {
     c
 }
 
-/// `deburr plan` of the default job on [`TEST_ROBOT`] at `points` per edge, at the time step that keeps the
-/// default job's speeds (4 s per edge: [`plan_dt`]), written to `plan<points>.trj`. A faster
-/// plan would be beyond the joints' acceleration and jerk limits, and `plan` exits 1 on it.
+/// `deburr plan` of the default job on [`TEST_ROBOT`] with the smooth timing at `points` per
+/// edge, at the time step that keeps its speeds (4 s per edge: [`plan_dt`]), written to
+/// `plan<points>.trj`. A faster plan would be beyond the joints' acceleration and jerk limits,
+/// and `plan` exits 1 on it.
 pub fn plan_file(w: &World, points: u32) -> PathBuf {
     let out = w.path(&format!("plan{points}.trj"));
     let run = w
         .cmd("plan")
         .args([TEST_ROBOT.0, TEST_ROBOT.1])
         .args([
+            "--timing",
+            "smooth",
             "--points-per-edge",
             &points.to_string(),
             "--dt",
