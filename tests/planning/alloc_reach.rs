@@ -65,12 +65,12 @@ fn reach_does_not_allocate() {
     }
 }
 
-/// The exact planner's `next()`: 1000 rows after construction and a warm-up row, no allocation.
+/// The exact planner's `next()` on the default job (the feed timing): 1000 rows after
+/// construction and a warm-up row, no allocation.
 #[test]
 fn planner_next_does_not_allocate() {
     let model = RobotModel::m16ib();
-    let mut job = JobSpec::default();
-    job.path.points_per_edge = 1000;
+    let job = JobSpec::default();
     assert_eq!(job.profile, Profile::Exact);
     job.validate().unwrap();
     let mut planner = Planner::new(&model, job);
@@ -80,7 +80,7 @@ fn planner_next_does_not_allocate() {
     let mut last_row = 0u64;
     let n = allocations_in(|| {
         for _ in 0..1000 {
-            let row = planner.next().expect("the job has 16000 rows");
+            let row = planner.next().expect("the job has over 1600 rows");
             good += row.is_good() as usize;
             last_row = row.row;
             black_box(&row);

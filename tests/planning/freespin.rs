@@ -12,7 +12,7 @@ use crate::common;
 
 use common::alloc::allocations_in;
 use common::{json, text};
-use deburr::job::{BlockPath, JobSpec, Planner};
+use deburr::job::{BlockPath, JobSpec, Planner, Timing};
 use deburr::kinematics::{forward, reach, ReachConfig, ReachStatus, RobotModel, TaskMode};
 use nalgebra::{Matrix4, Rotation3, Vector3};
 use proptest::prelude::*;
@@ -182,6 +182,8 @@ fn free_spin(dir: &Path, points_per_edge: u32, turns: u32) -> Plan {
         &[
             "--task",
             "free-spin",
+            "--timing",
+            "smooth",
             "--points-per-edge",
             &points_per_edge.to_string(),
             "--turns",
@@ -220,7 +222,7 @@ fn free_spin_plan_meets_the_issue(points_per_edge: u32, turns: u32) -> Plan {
     let ramp = p.report["timing"]["ramp_fraction"].as_f64();
     assert!(
         ramp.is_some(),
-        "the default timing is smooth: {:#}",
+        "the timing is smooth: {:#}",
         p.report
     );
     for (i, q) in p.rows.iter().enumerate() {
@@ -322,7 +324,11 @@ fn free_spin_spares_the_wrist() {
     let dir = tempfile::tempdir().unwrap();
     for points in [100u32, 1000] {
         let n = points.to_string();
-        let full = plan(dir.path(), &format!("full_{n}"), &["--points-per-edge", &n]);
+        let full = plan(
+            dir.path(),
+            &format!("full_{n}"),
+            &["--timing", "smooth", "--points-per-edge", &n],
+        );
         let free = free_spin(dir.path(), points, 4);
         let (fv, fa, fj, f5) = motion_peaks(&full.rows, 0.04);
         let (sv, sa, sj, s5) = motion_peaks(&free.rows, 0.04);
@@ -451,7 +457,7 @@ fn check_compares_the_tool_point_and_axis_and_reports_the_spin() {
     let file = dir.path().join("free_100_4.trj");
     let check = |task: &str| {
         Command::new(env!("CARGO_BIN_EXE_deburr"))
-            .args(["check", "--robot", "seed", "--task", task])
+            .args(["check", "--robot", "seed", "--timing", "smooth", "--task", task])
             .arg(&file)
             .output()
             .unwrap()
@@ -478,6 +484,7 @@ fn free_spin_job(points_per_edge: u32, turns: u32) -> JobSpec {
             turns,
             ..BlockPath::default()
         },
+        timing: Timing::Smooth,
         ..JobSpec::default()
     };
     job.reach.task = TaskMode::FreeSpin;

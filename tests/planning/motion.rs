@@ -1,4 +1,4 @@
-//! Motion a real controller accepts (issue 11): the default plans, through the real binary, keep
+//! Motion a real controller accepts (issue 11): the smooth timing's plans, through the real binary, keep
 //! every joint within its speed, acceleration and jerk limits at 40 ms and after interpolation at
 //! 8 and 4 ms (differences recomputed here), stay on their edges, and hold a constant feed over
 //! most of each edge; the first version's uniform timing shows the corner figures the issue
@@ -9,7 +9,7 @@ use crate::common;
 
 use common::alloc::allocations_in;
 use common::path::rotation_angle;
-use deburr::job::{BlockPath, JobSpec, Planner, Spacing};
+use deburr::job::{BlockPath, JobSpec, Planner, Spacing, Timing};
 use deburr::kinematics::{forward, Joints, RobotModel, JOINTS};
 use deburr::motion::{
     interpolant_peaks, JointLimits, PlanMaxima, RatioMeter, ScaleBounds, ServoInterpolator,
@@ -136,7 +136,8 @@ fn distance_from_edge(path: &BlockPath, e: u32, q: &Joints, model: &RobotModel) 
     )
 }
 
-/// Plans the default job at `points` per edge through the binary and checks the issue's demands.
+/// Plans the default job with the smooth timing at `points` per edge through the binary and
+/// checks the issue's demands (the feed timing's are tests/cli/feed.rs').
 fn default_plan_is_executable(points: u32) {
     let dir = tempfile::tempdir().unwrap();
     let ppe = points.to_string();
@@ -146,6 +147,8 @@ fn default_plan_is_executable(points: u32) {
             "plan",
             "--robot",
             "seed",
+            "--timing",
+            "smooth",
             "--points-per-edge",
             &ppe,
             "--out",
@@ -263,6 +266,8 @@ fn default_plan_is_executable(points: u32) {
             "--robot",
             "seed",
             "plan.trj",
+            "--timing",
+            "smooth",
             "--points-per-edge",
             &ppe,
         ],
@@ -281,12 +286,12 @@ fn default_plan_is_executable(points: u32) {
 }
 
 #[test]
-fn default_plan_at_100_points_is_within_every_limit_on_its_edges_at_constant_feed() {
+fn smooth_plan_at_100_points_is_within_every_limit_on_its_edges_at_constant_feed() {
     default_plan_is_executable(100);
 }
 
 #[test]
-fn default_plan_at_1000_points_is_within_every_limit_on_its_edges_at_constant_feed() {
+fn smooth_plan_at_1000_points_is_within_every_limit_on_its_edges_at_constant_feed() {
     default_plan_is_executable(1000);
 }
 
@@ -344,20 +349,24 @@ fn the_uniform_timing_shows_the_corner_figures_of_issue_11() {
     assert!((pose.position - uniform.target(50).position).norm() <= 1e-4);
 }
 
-/// A stop from full scale at three moments of the default plan (mid-edge at full feed, in the
+/// A stop from full scale at three moments of the smooth timing's plan (mid-edge at full feed, in the
 /// ramp before a corner, and where the plan's own jerk is largest), then a ramp back up: the
 /// commanded positions (the interpolated plan at the time scale's plan time, every 4 ms) keep
 /// every joint within its limits and the tool within 1e-4 m of the path, the stop covers the plan
 /// time `braking_distance` predicted, and the stepping allocates nothing.
 #[test]
-fn a_stop_from_full_scale_keeps_within_the_limits_on_the_default_plan() {
+fn a_stop_from_full_scale_keeps_within_the_limits_on_the_smooth_plan() {
     let model = RobotModel::m16ib();
     let limits = JointLimits::of(&model);
-    let job = JobSpec::default();
+    // The smooth timing: the path between rows is its closed form.
+    let job = JobSpec {
+        timing: Timing::Smooth,
+        ..JobSpec::default()
+    };
     let planner = Planner::new(&model, job);
     let path = planner.job().path;
     let Spacing::Smooth { ramp_fraction } = path.spacing else {
-        panic!("the default job is smooth");
+        panic!("the job is smooth");
     };
     let rows: Vec<Joints> = planner
         .map(|r| trj::as_written(&r.outcome.joints))

@@ -289,13 +289,17 @@ fn the_default_path_planned_with_it_stays_inside_every_limit() {
     };
     let mut rows = 0;
     let mut margin = f64::INFINITY;
-    for row in Planner::new(&model, job) {
+    let planner = Planner::new(&model, job);
+    // The feed timing's rows (the default's): 66.6 mm/s, a little over 4 s an edge.
+    let expected = planner.job().path.rows();
+    assert!((1600..2000).contains(&expected), "{expected} rows");
+    for row in planner {
         assert!(row.is_good(), "row {}: {:?}", row.row, row.outcome.status);
         assert_eq!(model.limit_violation(&row.outcome.joints), None);
         margin = margin.min(limit_margin(&model, &row.outcome.joints));
         rows += 1;
     }
-    assert_eq!(rows, 1600);
+    assert_eq!(rows, expected);
     assert!(margin > 0.1, "a row comes within {margin} rad of a limit");
 }
 
