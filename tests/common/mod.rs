@@ -111,7 +111,27 @@ pub fn plan_dt(points: u32) -> String {
     format!("{}", 4.0 / points as f64)
 }
 
-/// The rows of `deburr plan` of the default job at `points` per edge, as the file writes them.
+/// `deburr plan` of the default job (the feed timing at 66.6 mm/s) on [`TEST_ROBOT`], written
+/// to `plan.trj`: the rows a planner of the default job streams.
+pub fn default_plan_file(w: &World) -> PathBuf {
+    let out = w.path("plan.trj");
+    let run = w
+        .cmd("plan")
+        .args([TEST_ROBOT.0, TEST_ROBOT.1])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    out
+}
+
+/// The rows of [`default_plan_file`], as the file writes them.
+pub fn default_plan_rows(w: &World) -> Vec<String> {
+    trj_rows(&default_plan_file(w))
+}
+
+/// The rows of `deburr plan` of the smooth timing at `points` per edge, as the file writes them.
 pub fn plan_rows(w: &World, points: u32) -> Vec<String> {
     trj_rows(&plan_file(w, points))
 }

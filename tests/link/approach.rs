@@ -23,14 +23,15 @@ use std::time::Duration;
 
 const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib20.toml");
 
-/// One turn of the real arm at 40 ms rows, as planner and controller take it.
+/// One turn of the real arm at 40 ms rows, as planner and controller take it (the smooth timing's
+/// 100 rows an edge: the fixture's row below is counted in them).
 const JOB: [&str; 8] = [
     "--turns",
     "1",
     "--dt",
     "0.04",
-    "--points-per-edge",
-    "100",
+    "--timing",
+    "smooth",
     "--robot",
     M16IB20,
 ];

@@ -23,7 +23,7 @@ fn m16ib20() -> RobotModel {
     RobotModel::from_toml_str(&std::fs::read_to_string(M16IB20).unwrap(), M16IB20).unwrap()
 }
 
-/// The default job's corners (rows 0, 100, 200, 300 and 0 again) as waypoints of a test job:
+/// The default job's corners (each edge's first row, and row 0 again) as waypoints of a test job:
 /// the real plan's joint angles, joined by jerk-limited joint moves (not on the path between
 /// them: until the servo-rate interpolator lands, this is what the link streams).
 fn corner_waypoints(model: &RobotModel) -> Vec<Joints> {
@@ -33,11 +33,14 @@ fn corner_waypoints(model: &RobotModel) -> Vec<Joints> {
             .unwrap_or(JobSpec::default().initial_guess),
         ..JobSpec::default()
     };
-    let rows: Vec<Joints> = Planner::new(model, job)
-        .take(400)
+    let planner = Planner::new(model, job);
+    let path = planner.job().path;
+    let rows: Vec<Joints> = planner
+        .take(path.rows_per_turn() as usize)
         .map(|r| r.outcome.joints)
         .collect();
-    vec![rows[0], rows[100], rows[200], rows[300], rows[0]]
+    let corner = |e: u32| rows[path.edge_first_row(e) as usize];
+    vec![corner(0), corner(1), corner(2), corner(3), rows[0]]
 }
 
 /// The controller's degrees of DH angles `q`, as `--start-deg` takes them.

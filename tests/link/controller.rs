@@ -26,7 +26,7 @@ const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib2
 
 const MINUTE: Duration = Duration::from_secs(60);
 
-/// A seq well into a one-turn job (400 rows of 40 ms): 4 s of motion, past the approach and
+/// A seq well into a one-turn job (about 430 rows of 40 ms): 4 s of motion, past the approach and
 /// the filling of the braking reserve.
 const WELL_INTO_THE_JOB: u64 = 100;
 
@@ -34,10 +34,11 @@ const WELL_INTO_THE_JOB: u64 = 100;
 #[derive(Clone, Copy)]
 struct Job<'a> {
     turns: &'a str,
-    points: &'a str,
+    /// `--timing smooth --points-per-edge N`; `None`: the feed timing (the default).
+    points: Option<&'a str>,
     dt: &'a str,
     robot: Option<&'a str>,
-    /// `--feed-mm-s` (issue 23's feed-timed law); `None`: `points` rows per edge.
+    /// `--feed-mm-s` of the feed timing; `None`: its default, 66.6 mm/s.
     feed: Option<&'a str>,
 }
 
@@ -48,9 +49,10 @@ impl Job<'_> {
             self.turns.into(),
             "--dt".into(),
             self.dt.into(),
-            "--points-per-edge".into(),
-            self.points.into(),
         ];
+        if let Some(n) = self.points {
+            a.extend(["--timing", "smooth", "--points-per-edge", n].map(String::from));
+        }
         // No model named: the seed's table (the built-in default is the M-16iB/20).
         a.extend(["--robot".into(), self.robot.unwrap_or("seed").into()]);
         if let Some(f) = self.feed {
@@ -331,14 +333,14 @@ fn clean(name: &str, job: Job, cycle_ms: &str) {
 
 const ONE_TURN: Job = Job {
     turns: "1",
-    points: "100",
+    points: None,
     dt: "0.04",
     robot: None,
     feed: None,
 };
 
 const FOUR_TURNS: Job = Job {
-    points: "100",
+    points: None,
     turns: "4",
     dt: "0.04",
     robot: None,
@@ -350,7 +352,7 @@ const FOUR_TURNS: Job = Job {
 // the assumed jerk limit, so these jobs used to run at 60 ms per row).
 const M16IB20_ONE_TURN: Job = Job {
     turns: "1",
-    points: "100",
+    points: None,
     dt: "0.04",
     robot: Some(M16IB20),
     feed: None,
@@ -358,7 +360,7 @@ const M16IB20_ONE_TURN: Job = Job {
 
 const M16IB20_FOUR_TURNS: Job = Job {
     turns: "4",
-    points: "100",
+    points: None,
     dt: "0.04",
     robot: Some(M16IB20),
     feed: None,
@@ -408,7 +410,7 @@ const M16IB: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib.to
 const fn fed(robot: &'static str, feed: &'static str, turns: &'static str) -> Job<'static> {
     Job {
         turns,
-        points: "100",
+        points: None,
         dt: "0.04",
         robot: Some(robot),
         feed: Some(feed),
@@ -450,7 +452,7 @@ fn a_plan_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
     std::fs::write(
         &config,
         format!(
-            "[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
+            "timing = \"smooth\"\n[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
             sim.addr
         ),
     )

@@ -26,7 +26,9 @@ fn a_recording_with_the_emulator_holds_the_robots_statuses_and_the_commands_it_w
     assert_eq!(report["tick_loop_allocations"], 0, "{report:#}");
     assert!(report["link"].is_object(), "{report:#}");
     let rec = read_recording(&mcap).unwrap();
-    assert_eq!(rec.seqs, (0..400).collect::<Vec<u64>>());
+    // One turn of the default job (the feed timing), its rows the recording's metadata's.
+    let turn: u64 = rec.metadata["rows_per_turn"].parse().unwrap();
+    assert_eq!(rec.seqs, (0..turn).collect::<Vec<u64>>());
     let statuses = &rec.robot_statuses;
     assert!(statuses.len() > 1000, "{} statuses", statuses.len());
     assert!(

@@ -7,7 +7,9 @@
 use crate::common;
 
 use common::observer::Observer;
-use common::{controller, json, plan_rows, poll_until, serial, text, trj_rows, Proc, World};
+use common::{
+    controller, default_plan_rows, json, poll_until, serial, text, trj_rows, Proc, World,
+};
 use deburr_ipc::{
     build_config, create_node, open_setpoint_service, ControllerFeedback, Namespace, Role,
 };
@@ -61,7 +63,8 @@ fn latest_feedback(w: &World) -> Option<ControllerFeedback> {
 fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successor() {
     let _serial = serial();
     let w = World::new("naive");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
+    let rows = expected.len() as u64;
     let first = w.spawn(planner(&w, "first", &[]));
     let took = naive_controller_takes(&w, &first, 100);
     assert_eq!(took, (0..100).collect::<Vec<u64>>());
@@ -114,8 +117,8 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
     assert!(second.status.success(), "planner: {}", text(&second));
     let r = json(&w.path("successor.json"));
     assert_eq!(r["first_seq"], 100, "{r:#}");
-    assert_eq!(r["last_seq"], 1599, "{r:#}");
-    assert_eq!(r["consumed"], 1500, "{r:#}");
+    assert_eq!(r["last_seq"], rows - 1, "{r:#}");
+    assert_eq!(r["consumed"], rows - 100, "{r:#}");
     assert_eq!(r["rejected"], 0, "{r:#}");
     assert_eq!(r["ending_code"], "finished", "{r:#}");
     assert_eq!(
@@ -131,15 +134,17 @@ fn a_controller_that_took_100_without_feedback_is_never_replayed_to_its_successo
 #[test]
 fn resume_from_past_the_end_of_the_job_is_refused_clearly() {
     let w = World::new("resumeend");
+    let rows = default_plan_rows(&w).len();
     let out = w
-        .spawn(planner(&w, "p", &["--resume-from", "1600"]))
+        .spawn(planner(&w, "p", &["--resume-from", &rows.to_string()]))
         .wait(MINUTE);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains(
-            "--resume-from 1600: the job has 1600 rows (seq 0 to 1599); accepted a seq below 1600"
-        ),
+        err.contains(&format!(
+            "--resume-from {rows}: the job has {rows} rows (seq 0 to {}); accepted a seq below {rows}",
+            rows - 1
+        )),
         "{err}"
     );
 }

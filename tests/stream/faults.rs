@@ -11,7 +11,10 @@
 use crate::common;
 
 use common::observer::Observer;
-use common::{controller, json, plan_rows, planner, poll_until, serial, text, trj_rows, World};
+use common::{
+    controller, default_plan_rows, json, plan_rows, planner, poll_until, serial, text, trj_rows,
+    World,
+};
 use deburr_ipc::iceoryx2::node::Node;
 use deburr_ipc::iceoryx2::prelude::{
     CallbackProgression, NodeState, SemanticString, ServiceName, ZeroCopySend,
@@ -27,10 +30,8 @@ use std::time::{Duration, Instant};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
-/// Rows of the default job (100 points per edge, four turns).
-const ROWS: u64 = 1600;
-
-/// The controller's options for the 400-row plans (25 points per edge at 0.16 s): steps and
+/// The controller's options for the 400-row plans (the smooth timing, 25 points per edge at
+/// 0.16 s): steps and
 /// the commanded motion over their own dt.
 const PLAN_016: &[&str] = &["--speed-check-period-ms", "160"];
 
@@ -70,13 +71,13 @@ fn number_after(text: &str, key: &str) -> Option<u64> {
     digits.parse().ok()
 }
 
-/// The controller's report of a whole job that was consumed to the end, in order.
-fn assert_finished_in_order(report: &serde_json::Value, first: u64) {
+/// The controller's report of a whole job of `rows` that was consumed to the end, in order.
+fn assert_finished_in_order(report: &serde_json::Value, first: u64, rows: u64) {
     let r = report;
     assert_eq!(r["finished"], true, "{r:#}");
     assert_eq!(r["first_seq"], first, "{r:#}");
-    assert_eq!(r["last_seq"], ROWS - 1, "{r:#}");
-    assert_eq!(r["consumed"], ROWS - first, "{r:#}");
+    assert_eq!(r["last_seq"], rows - 1, "{r:#}");
+    assert_eq!(r["consumed"], rows - first, "{r:#}");
     assert_eq!(r["rejected"], 0, "{r:#}");
     assert_eq!(r["gaps"], 0, "{r:#}");
 }
@@ -85,7 +86,8 @@ fn assert_finished_in_order(report: &serde_json::Value, first: u64) {
 fn planner_killed_at_five_points_and_restarted_gives_the_uninterrupted_stream() {
     let _serial = serial();
     let w = World::new("plnkill");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
+    let rows = expected.len() as u64;
     let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, "controller", &[]));
     let mut p = w.spawn(planner(&w, "planner", &[]));
@@ -127,14 +129,14 @@ fn planner_killed_at_five_points_and_restarted_gives_the_uninterrupted_stream() 
             last["resumed_at"].as_u64().unwrap()
         };
         assert!(
-            resumed > kills[i].0 && resumed < ROWS,
+            resumed > kills[i].0 && resumed < rows,
             "planner {i} resumed at {resumed}, after seq {} was consumed",
             kills[i].0
         );
         kills[i].2 = resumed;
     }
     let r = json(&w.path("controller.json"));
-    assert_finished_in_order(&r, 0);
+    assert_finished_in_order(&r, 0, rows);
     assert_eq!(
         trj_rows(&w.path("controller.trj")),
         expected,
@@ -156,7 +158,8 @@ fn planner_killed_at_five_points_and_restarted_gives_the_uninterrupted_stream() 
 fn planner_paused_longer_than_the_lookahead_holds_counts_underruns_and_loses_nothing() {
     let _serial = serial();
     let w = World::new("plnstop");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
+    let rows = expected.len() as u64;
     let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, "controller", &[]));
     let p = w.spawn(planner(&w, "planner", &[]));
@@ -185,7 +188,7 @@ fn planner_paused_longer_than_the_lookahead_holds_counts_underruns_and_loses_not
     assert!(p.status.success(), "planner: {}", text(&p));
 
     let r = json(&w.path("controller.json"));
-    assert_finished_in_order(&r, 0);
+    assert_finished_in_order(&r, 0, rows);
     let underruns = r["underruns"].as_u64().unwrap();
     assert!(underruns >= paused.underruns, "{r:#}");
     assert_eq!(r["duplicates"], 0, "{r:#}");
@@ -259,7 +262,8 @@ fn controller_killed_without_successor_the_planner_gives_up_within_its_timeout()
 fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     let _serial = serial();
     let w = World::new("ctlrestart");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
+    let rows = expected.len() as u64;
     let mut obs = Observer::new(&w);
     let first = w.spawn(controller(&w, "first", &[]));
     let p = w.spawn(planner(&w, "planner", &[]));
@@ -310,7 +314,7 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
     let r = json(&w.path("second.json"));
     let first_seq = r["first_seq"].as_u64().expect("first_seq");
     assert!(first_seq > 0, "{r:#}");
-    assert_finished_in_order(&r, first_seq);
+    assert_finished_in_order(&r, first_seq, rows);
     assert_eq!(r["duplicates"], 0, "{r:#}");
     let planner = json(&w.path("planner.json"));
     // "went away ...; waiting ... to continue at seq N" when the planner notices the death
@@ -353,7 +357,8 @@ fn controller_killed_and_restarted_continues_without_a_lost_setpoint() {
 fn a_second_planner_is_refused_and_the_running_job_is_not_disturbed() {
     let _serial = serial();
     let w = World::new("secondpln");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
+    let rows = expected.len() as u64;
     let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, "controller", &[]));
     let p = w.spawn(planner(&w, "planner", &[]));
@@ -370,7 +375,7 @@ fn a_second_planner_is_refused_and_the_running_job_is_not_disturbed() {
     );
     let during = obs.poll().unwrap();
     assert!(
-        during.last_consumed().unwrap() < ROWS - 1,
+        during.last_consumed().unwrap() < rows - 1,
         "the intruder was refused while the job ran: {during:?}"
     );
     let c = c.wait(MINUTE);
@@ -380,7 +385,7 @@ fn a_second_planner_is_refused_and_the_running_job_is_not_disturbed() {
     assert!(c.status.success(), "controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
     let r = json(&w.path("controller.json"));
-    assert_finished_in_order(&r, 0);
+    assert_finished_in_order(&r, 0, rows);
     assert_eq!(r["duplicates"], 0, "{r:#}");
     assert_eq!(r["underruns"], 0, "{r:#}");
     assert_eq!(json(&w.path("planner.json"))["resumed_at"], 0);
@@ -471,7 +476,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
     let p = w.spawn(planner(
         &w,
         "planner",
-        &["--points-per-edge", "25", "--dt", "0.16"],
+        &["--timing", "smooth", "--points-per-edge", "25", "--dt", "0.16"],
     ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -563,7 +568,7 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
     let p = w.spawn(planner(
         &w,
         "planner",
-        &["--points-per-edge", "25", "--dt", "0.16"],
+        &["--timing", "smooth", "--points-per-edge", "25", "--dt", "0.16"],
     ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);

@@ -41,7 +41,8 @@ fn one_turn_plan(w: &World) -> Vec<String> {
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let rows = trj_rows(&out);
-    assert_eq!(rows.len(), 400);
+    // One turn of the feed timing: a little over 4 s an edge at 40 ms.
+    assert!((400..500).contains(&rows.len()), "{} rows", rows.len());
     rows
 }
 
@@ -118,12 +119,16 @@ fn python_controller_takes_one_turn(controller_first: bool) {
     let p = p.wait(MINUTE);
     assert!(c.status.success(), "python controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
+    let n = plan.len();
     assert!(
-        String::from_utf8_lossy(&c.stdout).contains("consumed 400 (seq 0 .. 399) of 400"),
+        String::from_utf8_lossy(&c.stdout).contains(&format!(
+            "consumed {n} (seq 0 .. {}) of {n}",
+            n - 1
+        )),
         "{}",
         text(&c)
     );
-    assert_record_is_plan(&record(&rec), 0..400, &plan);
+    assert_record_is_plan(&record(&rec), 0..n, &plan);
 }
 
 #[test]
@@ -258,5 +263,5 @@ fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_fro
         "resumed planner: {}",
         text(&resumed)
     );
-    assert_record_is_plan(&record(&rec), 100..400, &plan);
+    assert_record_is_plan(&record(&rec), 100..plan.len(), &plan);
 }

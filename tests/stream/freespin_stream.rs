@@ -56,7 +56,7 @@ fn free_spin_soak_at_2_ms_passes_and_reports_the_spin() {
     );
     let r = json(&w.path("soak.json"));
     assert_eq!(r["verdict"], "PASS", "{r:#}");
-    assert_eq!(r["controller"]["consumed"], 1600, "{r:#}");
+    assert_eq!(r["controller"]["consumed"], expected.len(), "{r:#}");
     assert_eq!(
         trj_rows(&w.path("record.trj")),
         expected,
@@ -75,8 +75,10 @@ fn a_killed_free_spin_planner_resumes_with_the_same_values() {
     let c = w.spawn(controller(&w, "controller", &[]));
     let mut p = w.spawn(free_spin_planner("planner0"));
     let mut consumed_at_kill = Vec::new();
-    // Mid-turn of turn 2 and just after turn 3 started.
-    for (i, at) in [620u64, 1210].into_iter().enumerate() {
+    // Mid-turn of turn 2 and just after turn 3 started (four turns of the feed timing's rows).
+    let rows = expected.len() as u64;
+    let turn = rows / 4;
+    for (i, at) in [turn + turn / 2, 2 * turn + 10].into_iter().enumerate() {
         consumed_at_kill.push(obs.wait_consumed(at, MINUTE).last_consumed().unwrap());
         p.signal(libc::SIGKILL);
         let out = p.wait(MINUTE);
@@ -91,14 +93,14 @@ fn a_killed_free_spin_planner_resumes_with_the_same_values() {
         .as_u64()
         .unwrap();
     assert!(
-        resumed > consumed_at_kill[1] && resumed < 1600,
+        resumed > consumed_at_kill[1] && resumed < rows,
         "resumed at {resumed} after seq {} was consumed",
         consumed_at_kill[1]
     );
     let r = json(&w.path("controller.json"));
     assert_eq!(r["finished"], true, "{r:#}");
     assert_eq!(r["first_seq"], 0, "{r:#}");
-    assert_eq!(r["consumed"], 1600, "{r:#}");
+    assert_eq!(r["consumed"], rows, "{r:#}");
     assert_eq!(r["rejected"], 0, "{r:#}");
     assert_eq!(
         trj_rows(&w.path("controller.trj")),

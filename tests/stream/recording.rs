@@ -108,9 +108,13 @@ fn a_one_turn_demo_recording_opens_with_the_mcap_package_a_message_per_tick_and_
     ] {
         assert_eq!(schemas[topic], schema, "{seen}");
     }
-    // One setpoint message per take, in order.
+    // One setpoint message per take, in order: the turn's rows of the feed timing, as the
+    // recording's metadata says.
+    let turn = report["consumed"].as_u64().unwrap();
+    assert!((400..500).contains(&turn), "{report}");
+    assert_eq!(seen["metadata"]["rows_per_turn"], turn.to_string(), "{seen}");
     let seqs: Vec<u64> = serde_json::from_value(seen["setpoint_seqs"].clone()).unwrap();
-    assert_eq!(seqs, (0..400).collect::<Vec<u64>>());
+    assert_eq!(seqs, (0..turn).collect::<Vec<u64>>());
     // One tick message per tick run, one feedback per tick.
     assert_eq!(counts["/deburr/tick"], report["ticks"], "{counts} {report}");
     assert_eq!(counts["/deburr/feedback"], report["ticks"]);
@@ -149,7 +153,14 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
     let (mcap, commanded, report) = one_turn_demo(&w);
     let rec = read_recording(&mcap).unwrap();
     assert_eq!(rec.metadata["kind"], "controller");
-    assert_eq!(rec.seqs, (0..400).collect::<Vec<u64>>());
+    // One turn of the default job: the feed timing at 66.6 mm/s, its rows the metadata's.
+    assert_eq!(
+        (rec.metadata["timing"].as_str(), rec.metadata["feed_mm_s"].as_str()),
+        ("feed", "66.6")
+    );
+    let turn: u64 = rec.metadata["rows_per_turn"].parse().unwrap();
+    assert!((400..500).contains(&turn), "{turn}");
+    assert_eq!(rec.seqs, (0..turn).collect::<Vec<u64>>());
     assert_eq!(rec.rows.dt, 0.04);
     let rows = trj_numbers(&commanded);
     assert_eq!(rec.commanded.len(), rows.len());
@@ -185,7 +196,7 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
     let plan = trj_numbers(&plan_trj);
     let planned = read_recording(&plan_mcap).unwrap();
     assert_eq!(planned.metadata["kind"], "plan");
-    assert_eq!(planned.rows.rows.len(), 400);
+    assert_eq!(planned.rows.rows.len() as u64, turn);
     for (i, ((taken, recorded), written)) in rec
         .rows
         .rows
@@ -208,7 +219,7 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
         .unwrap();
     assert!(check.status.success(), "{}", text(&check));
     let said = String::from_utf8_lossy(&check.stdout);
-    assert!(said.contains("400 rows, dt 0.04 s"), "{said}");
+    assert!(said.contains(&format!("{turn} rows, dt 0.04 s")), "{said}");
     assert!(said.contains("position error          max"), "{said}");
     assert!(
         said.contains(&format!("commanded motion        {} commands", rows.len())),

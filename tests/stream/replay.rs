@@ -17,8 +17,8 @@ use std::process::Command;
 use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
-/// Rows per edge of the test plans, and their time step: the default job's speeds (4 s per edge)
-/// in 400 rows, within every joint's speed, acceleration and jerk limits at that dt.
+/// Rows per edge of the test plans (the smooth timing), and their time step: 4 s per edge in 400
+/// rows, within every joint's speed, acceleration and jerk limits at that dt.
 const POINTS: &str = "25";
 const DT: &str = "0.16";
 const ROWS: usize = 400;
@@ -67,11 +67,12 @@ fn replay(w: &World, file: &Path) -> Command {
     replay_with(w, file, &[])
 }
 
-/// A replaying planner with `extra` arguments.
+/// A replaying planner with `extra` arguments; the file's layout is the smooth timing's at
+/// `POINTS` per edge unless `extra` gives a timing.
 fn replay_with(w: &World, file: &Path, extra: &[&str]) -> Command {
     let file = file.to_str().expect("a UTF-8 temporary path");
     let mut args = vec!["--trj", file, "--points-per-edge", POINTS];
-    args.extend_from_slice(extra);
+    args.extend(common::unless_given(&[("--timing", "smooth")], extra));
     common::planner(w, "planner", &args)
 }
 
@@ -115,6 +116,7 @@ fn a_replay_streams_the_planned_file_row_for_row() {
             ..BlockPath::default()
         },
         dt: 0.16,
+        timing: Timing::Smooth,
         ..JobSpec::default()
     }
     .fingerprint(&RobotModel::m16ib());
@@ -357,7 +359,8 @@ fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let c = w.spawn(controller(&w, "20", "10"));
     obs.wait_ticking(MINUTE);
     let mut planned = w.cmd("planner");
-    planned.args(["--points-per-edge", POINTS, "--dt", DT, "--robot", "seed"]);
+    planned.args(["--timing", "smooth", "--points-per-edge", POINTS, "--dt", DT]);
+    planned.args(["--robot", "seed"]);
     planned.args(["--controller-timeout-s", "20"]);
     let planned = w.spawn(planned);
     // Mid-way: 100 of the 400 rows consumed.

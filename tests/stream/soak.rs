@@ -1,12 +1,12 @@
 //! `deburr soak` with the real processes (the planner as a child process of the soak, the
 //! controller in it) over real iceoryx2 services, each test in its own iceoryx2 prefix: the
-//! 400-rows-per-turn job at 1, 2 and 4 ms periods passes every check; a robot whose speed limit
+//! default job (the feed timing) at 1, 2 and 4 ms periods passes every check; a robot whose speed limit
 //! the plan exceeds makes the verdict FAIL with a non-zero exit; the real 40 ms runs are
 //! `#[ignore]`d (run them with `cargo test --release --test stream -- --ignored soak::`).
 
 use crate::common;
 
-use common::{json, plan_rows, serial, text, trj_rows, World};
+use common::{default_plan_rows, json, plan_rows, serial, text, trj_rows, World};
 use std::process::Output;
 use std::time::Duration;
 
@@ -34,22 +34,22 @@ fn soak(w: &World, args: &[&str], timeout: Duration) -> Output {
     out
 }
 
-/// A soak of `points` per edge at `period_ms` passes every check, and its figures agree with
-/// what the record file and `deburr plan` say independently.
-fn soak_passes(name: &str, points: u32, period_ms: &str, timeout: Duration) {
+/// A soak of the default job (or with `smooth`, the smooth timing at that many points per
+/// edge) at `period_ms` passes every check, and its figures agree with what the record file and
+/// `deburr plan` say independently.
+fn soak_passes(name: &str, smooth: Option<u32>, period_ms: &str, timeout: Duration) {
     let w = World::new(name);
-    let expected = plan_rows(&w, points);
+    let points = smooth.map(|n| n.to_string());
+    let mut args = vec!["--period-ms", period_ms];
+    let expected = match &points {
+        Some(n) => {
+            args.extend(["--timing", "smooth", "--points-per-edge", n]);
+            plan_rows(&w, smooth.unwrap_or_default())
+        }
+        None => default_plan_rows(&w),
+    };
     let total = expected.len() as u64;
-    let out = soak(
-        &w,
-        &[
-            "--points-per-edge",
-            &points.to_string(),
-            "--period-ms",
-            period_ms,
-        ],
-        timeout,
-    );
+    let out = soak(&w, &args, timeout);
     assert!(out.status.success(), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     for check in CHECKS {
@@ -64,6 +64,10 @@ fn soak_passes(name: &str, points: u32, period_ms: &str, timeout: Duration) {
         "{}",
         text(&out)
     );
+    // The job's line counts the rows a turn as the plan lays them out.
+    let err = String::from_utf8_lossy(&out.stderr);
+    let turn = if smooth.is_some() { "4 turns of 4 x " } else { " + " };
+    assert!(err.contains(&format!("soak: {total} setpoints (")) && err.contains(turn), "{err}");
 
     let r = json(&w.path("soak.json"));
     assert_eq!(r["verdict"], "PASS", "{r:#}");
@@ -101,18 +105,18 @@ fn soak_passes(name: &str, points: u32, period_ms: &str, timeout: Duration) {
 }
 
 #[test]
-fn soak_400_rows_per_turn_at_1_ms_passes() {
-    soak_passes("soak1ms", 100, "1", Duration::from_secs(60));
+fn soak_of_the_default_job_at_1_ms_passes() {
+    soak_passes("soak1ms", None, "1", Duration::from_secs(60));
 }
 
 #[test]
-fn soak_400_rows_per_turn_at_2_ms_passes() {
-    soak_passes("soak2ms", 100, "2", Duration::from_secs(60));
+fn soak_of_the_default_job_at_2_ms_passes() {
+    soak_passes("soak2ms", None, "2", Duration::from_secs(60));
 }
 
 #[test]
-fn soak_400_rows_per_turn_at_4_ms_passes() {
-    soak_passes("soak4ms", 100, "4", Duration::from_secs(90));
+fn soak_of_the_smooth_timing_at_4_ms_passes() {
+    soak_passes("soak4ms", Some(100), "4", Duration::from_secs(90));
 }
 
 /// A robot model whose joint 1 may turn 1 deg/s only: the plan (made for 165 deg/s) steps
@@ -191,12 +195,12 @@ fn soak_of_one_turn_is_refused_clearly() {
     );
 }
 
-/// The real job at the real period: 1600 setpoints at 40 ms, about 64 s.
-/// Run with `cargo test --release --test stream -- --ignored soak::`.
+/// The real job at the real period: the default job's setpoints (about 1730) at 40 ms, about
+/// 70 s. Run with `cargo test --release --test stream -- --ignored soak::`.
 #[test]
-#[ignore = "the real 40 ms run takes about 64 s: cargo test --release --test stream -- --ignored soak::"]
-fn soak_real_40_ms_1600_setpoints() {
-    soak_passes("soak40ms1600", 100, "40", Duration::from_secs(180));
+#[ignore = "the real 40 ms run takes about 70 s: cargo test --release --test stream -- --ignored soak::"]
+fn soak_real_40_ms_default_job() {
+    soak_passes("soak40ms", None, "40", Duration::from_secs(180));
 }
 
 /// The long real job: 1000 points per edge, 16000 setpoints at 40 ms, about 11 minutes.
@@ -204,7 +208,7 @@ fn soak_real_40_ms_1600_setpoints() {
 #[test]
 #[ignore = "the real 40 ms run of 16000 setpoints takes about 11 minutes: cargo test --release --test stream -- --ignored soak::"]
 fn soak_real_40_ms_16000_setpoints() {
-    soak_passes("soak40ms16000", 1000, "40", Duration::from_secs(20 * 60));
+    soak_passes("soak40ms16000", Some(1000), "40", Duration::from_secs(20 * 60));
 }
 
 /// The block elsewhere, on the real arm: the soak's planner child plans the block where the

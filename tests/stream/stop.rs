@@ -13,7 +13,9 @@ use crate::common;
 
 use common::observer::Observer;
 use common::path::distance_to_path;
-use common::{controller, json, plan_rows, planner, poll_until, serial, text, trj_rows, World};
+use common::{
+    controller, default_plan_rows, json, planner, poll_until, serial, text, trj_rows, World,
+};
 use deburr::job::JobSpec;
 use deburr::kinematics::{forward, Joints, RobotModel};
 use deburr::motion::{servo_ratios, JointLimits, SERVO_CYCLES_S};
@@ -112,7 +114,7 @@ fn longest_rest(rows: &[Joints]) -> usize {
 fn planner_paused_past_ring_and_reserve_the_arm_stops_on_the_path_and_resumes() {
     let _serial = serial();
     let w = World::new("stopdry");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
     let cmd = w.path("commanded.trj");
     let mut obs = Observer::new(&w);
     let cmd_arg = cmd.to_str().unwrap();
@@ -264,7 +266,7 @@ fn a_refused_setpoint_stops_the_arm_within_the_limits_then_the_controller_faults
 fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() {
     let _serial = serial();
     let w = World::new("stopfeed");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
     let cmd = w.path("commanded.trj");
     let mut obs = Observer::new(&w);
     let c = w.spawn(controller(
@@ -347,9 +349,11 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
             "{slowed} ticks slowed rebuilding the reserve after {host_delays} delayed takes (the host's load)"
         );
     }
-    // At 30 % for a while: more ticks than rows (1600 + the reserve and the prefill at 100 %).
+    // At 30 % for a while: more ticks than rows (the job's + the reserve and the prefill at
+    // 100 %).
     let ticks = r["ticks"].as_u64().unwrap();
-    assert!(ticks > 1600 + 200, "{ticks} ticks");
+    let planned = expected.len() as u64;
+    assert!(ticks > planned + 200, "{ticks} ticks");
     let (rows, dt) = commanded(&cmd);
     let ratios = assert_within_limits("feed override", &rows, dt);
     let off = assert_on_path("feed override", &rows);
@@ -359,7 +363,7 @@ fn a_feed_override_from_100_to_30_and_back_keeps_the_limits_and_loses_nothing() 
         "{table}"
     );
     eprintln!(
-        "feed 100 -> 30 -> 100 %: {ticks} ticks for 1600 rows; ramps {:.2} s and {:.2} s; {ratios}; poses within {off:.1e} m of the path",
+        "feed 100 -> 30 -> 100 %: {ticks} ticks for {planned} rows; ramps {:.2} s and {:.2} s; {ratios}; poses within {off:.1e} m of the path",
         overrides[0]["reached_s"].as_f64().unwrap() - overrides[0]["at_s"].as_f64().unwrap(),
         overrides[1]["reached_s"].as_f64().unwrap() - overrides[1]["at_s"].as_f64().unwrap(),
     );

@@ -4,7 +4,7 @@
 use crate::common;
 
 use common::observer::Observer;
-use common::{json, plan_rows, text, trj_rows, unless_given, World};
+use common::{default_plan_rows, json, text, trj_rows, unless_given, World};
 use std::time::Duration;
 
 const MINUTE: Duration = Duration::from_secs(60);
@@ -77,8 +77,9 @@ fn assert_complete_job(w: &World, rows: usize) {
 #[test]
 fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() {
     let w = World::new("ctlfirst");
-    let expected = plan_rows(&w, 100);
-    assert_eq!(expected.len(), 1600);
+    let expected = default_plan_rows(&w);
+    // The feed timing's rows on the seed's table: four turns of a little over 4 s of 40 ms rows.
+    assert!((1600..2000).contains(&expected.len()), "{}", expected.len());
     let mut obs = Observer::new(&w);
     let c = w.spawn(controller(&w, &[]));
     obs.wait_ticking(MINUTE);
@@ -87,7 +88,7 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
     let p = p.wait(MINUTE);
     assert!(c.status.success(), "controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
-    assert_complete_job(&w, 1600);
+    assert_complete_job(&w, expected.len());
     assert_eq!(
         trj_rows(&w.path("controller.trj")),
         expected,
@@ -95,7 +96,7 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
     );
     let header = std::fs::read_to_string(w.path("controller.trj")).unwrap();
     assert!(
-        header.starts_with("      1600    0.00200 \n"),
+        header.starts_with(&format!("{:10}    0.00200 \n", expected.len())),
         "record header gives the period"
     );
 }
@@ -103,7 +104,7 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
 #[test]
 fn planner_first_works_too() {
     let w = World::new("plnfirst");
-    let expected = plan_rows(&w, 100);
+    let expected = default_plan_rows(&w);
     let p = w.spawn(planner(&w, &[]));
     p.wait_stderr("waiting for a controller", MINUTE);
     let c = w.spawn(controller(&w, &[]));
@@ -111,7 +112,7 @@ fn planner_first_works_too() {
     let p = p.wait(MINUTE);
     assert!(c.status.success(), "controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
-    assert_complete_job(&w, 1600);
+    assert_complete_job(&w, expected.len());
     assert_eq!(trj_rows(&w.path("controller.trj")), expected);
 }
 
@@ -143,7 +144,7 @@ fn controller_that_exits_early_is_reported_by_the_planner() {
     let c = w.spawn(controller(&w, &[]));
     obs.wait_ticking(MINUTE);
     let p = w.spawn(planner(&w, &["--controller-timeout-s", "2"]));
-    // Mid-job: 100 of the 1600 setpoints consumed.
+    // Mid-job: 100 of the job's setpoints consumed.
     obs.wait_consumed(100, MINUTE);
     c.signal(libc::SIGTERM);
     let c = c.wait(MINUTE);
