@@ -20,7 +20,8 @@ use deburr::kinematics::{forward, task_errors, Joints, ReachConfig, RobotModel, 
 use std::hint::black_box;
 use std::time::Instant;
 
-/// The default job (SPEC section 5) at `points_per_edge` and `turns`.
+/// The default job (SPEC section 5) with the smooth timing at `points_per_edge` and `turns`
+/// (the benches' figures are per rows per edge).
 pub fn job(points_per_edge: u32, turns: u32) -> JobSpec {
     JobSpec {
         path: BlockPath {
@@ -28,6 +29,7 @@ pub fn job(points_per_edge: u32, turns: u32) -> JobSpec {
             turns,
             ..BlockPath::default()
         },
+        timing: deburr::job::Timing::Smooth,
         ..JobSpec::default()
     }
 }

@@ -128,7 +128,7 @@ fn python_controller_takes_one_turn(controller_first: bool) {
         "{}",
         text(&c)
     );
-    assert_record_is_plan(&record(&rec), 0..n, &plan);
+    assert_record_is_plan(&record(&rec), 0..n as u64, &plan);
 }
 
 #[test]
@@ -263,5 +263,5 @@ fn after_a_naive_controller_no_successor_gets_a_seq_below_100_without_resume_fro
         "resumed planner: {}",
         text(&resumed)
     );
-    assert_record_is_plan(&record(&rec), 100..plan.len(), &plan);
+    assert_record_is_plan(&record(&rec), 100..plan.len() as u64, &plan);
 }

@@ -547,6 +547,8 @@ fn controller_run(
             "--controller-timeout-s",
             "30",
         ])
+        // Rows per edge: the smooth timing's (the feed timing, the default, has its own).
+        .args(["--timing", "smooth"])
         .args(["--points-per-edge", &args.points_per_edge.to_string()])
         .args(["--turns", &turns.to_string()])
         .arg("--report")
