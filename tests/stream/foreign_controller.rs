@@ -136,7 +136,7 @@ fn python_controller_takes_one_turn(controller_first: bool) {
     not(deburr_python_iceoryx2),
     ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
 )]
-fn python_controller_started_first_takes_400_of_400_in_order_equal_to_the_plan() {
+fn python_controller_started_first_takes_a_whole_turn_in_order_equal_to_the_plan() {
     python_controller_takes_one_turn(true);
 }
 
@@ -145,7 +145,7 @@ fn python_controller_started_first_takes_400_of_400_in_order_equal_to_the_plan()
     not(deburr_python_iceoryx2),
     ignore = "needs python3 with the iceoryx2 0.10.0 module (pip install iceoryx2==0.10.0; .ci/run installs it)"
 )]
-fn python_controller_started_second_takes_400_of_400_in_order_equal_to_the_plan() {
+fn python_controller_started_second_takes_a_whole_turn_in_order_equal_to_the_plan() {
     python_controller_takes_one_turn(false);
 }
 
