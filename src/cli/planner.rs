@@ -36,8 +36,9 @@ pub struct PlannerCmd {
     report: Option<PathBuf>,
     /// Stream this pre-recorded .trj file instead of solving. It is checked before anything is
     /// published: the strict reader with the model's joint limits, every step within the joint
-    /// speeds over the file's dt, and, where the rows are whole turns of 4 x --points-per-edge,
-    /// every pose within the tolerances of its target (--task, --config geometry).
+    /// speeds over the file's dt, and, where the rows are whole turns of the layout (the feed
+    /// timing's at --feed-mm-s, or 4 x --points-per-edge with --timing smooth or uniform), every
+    /// pose within the tolerances of its target (--task, --config geometry).
     #[arg(long, value_name = "FILE.trj", conflicts_with_all = ["dt", "turns", "profile"])]
     trj: Option<PathBuf>,
     /// Start the stream at this seq, flagged as a stream start, whatever the controller's

@@ -297,4 +297,66 @@ mod tests {
         assert_eq!(Timing::default(), Timing::Feed);
         assert_eq!(Timing::ALL.map(Timing::code), [0, 1, 2]);
     }
+
+    #[test]
+    fn the_feed_is_the_default_and_a_layout_flag_its_timing_does_not_use_is_refused() {
+        let job = JobSpec::default();
+        assert_eq!(job.feed_mm_s(), Some(DEFAULT_FEED_MM_S));
+        let with = |timing, profile, feed| {
+            let mut j = JobSpec {
+                timing,
+                profile,
+                ..JobSpec::default()
+            };
+            j.path.feed_mm_s = feed;
+            j
+        };
+        // A feed: the exact profile's feed timing only.
+        assert_eq!(with(Timing::Feed, Profile::Exact, Some(150.0)).validate_feed(), Ok(()));
+        for (timing, profile, names) in [
+            (Timing::Smooth, Profile::Exact, "--timing smooth"),
+            (Timing::Uniform, Profile::Exact, "--timing uniform"),
+            (Timing::Feed, Profile::Seed, "--profile seed"),
+        ] {
+            let e = with(timing, profile, Some(66.6)).validate_feed().unwrap_err();
+            assert_eq!(e.key, "path.feed_mm_s");
+            assert!(e.accepted.contains(names), "{e}");
+            assert_eq!(with(timing, profile, None).validate_feed(), Ok(()));
+        }
+        // Rows per edge: the timings over them and the seed profile only.
+        let e = job.validate_points_per_edge_given().unwrap_err();
+        assert_eq!(e.key, "path.points_per_edge");
+        assert!(e.accepted.contains("add --timing smooth"), "{e}");
+        for (timing, profile) in [
+            (Timing::Smooth, Profile::Exact),
+            (Timing::Uniform, Profile::Exact),
+            (Timing::Feed, Profile::Seed),
+        ] {
+            let j = with(timing, profile, None);
+            assert_eq!(j.validate_points_per_edge_given(), Ok(()));
+            assert_eq!(j.feed_mm_s(), None);
+        }
+    }
+
+    #[test]
+    fn the_default_feed_plans_and_fingerprints_as_the_feed_given() {
+        let model = RobotModel::m16ib();
+        let default = JobSpec::default();
+        let mut given = default;
+        given.path.feed_mm_s = Some(DEFAULT_FEED_MM_S);
+        let smooth = JobSpec {
+            timing: Timing::Smooth,
+            ..default
+        };
+        assert_eq!(default.path_for(&model).rows(), given.path_for(&model).rows());
+        assert_eq!(default.fingerprint(&model), given.fingerprint(&model));
+        assert_ne!(default.fingerprint(&model), smooth.fingerprint(&model));
+        // The feed law's turn: the four edges at 66.6 mm/s and their rests, not 4 x 100.
+        let path = default.path_for(&model);
+        assert!(matches!(path.spacing, Spacing::Feed(_)));
+        assert_eq!(smooth.path_for(&model).rows_per_turn(), 400);
+        assert!((401..500).contains(&path.rows_per_turn()), "{}", path.rows_per_turn());
+        let words = path.turn_rows_words();
+        assert_eq!(words.split(" + ").count(), 4, "{words}");
+    }
 }
