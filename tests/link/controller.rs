@@ -350,9 +350,11 @@ const FOUR_TURNS: Job = Job {
 // The real M-16iB/20 at the mission's 40 ms per row, in the branch the search chooses (issue 22;
 // the start guess's branch took J5 within 7 deg of the wrist singularity and J4's cruise over
 // the assumed jerk limit, so these jobs used to run at 60 ms per row).
+// The clean one-turn runs at 4 ms keep the smooth timing's 100 rows an edge, so the link runs
+// both laws: the feed timing's (the default job's) are `fed`'s below.
 const M16IB20_ONE_TURN: Job = Job {
     turns: "1",
-    points: None,
+    points: Some("100"),
     dt: "0.04",
     robot: Some(M16IB20),
     feed: None,
@@ -366,12 +368,17 @@ const M16IB20_FOUR_TURNS: Job = Job {
     feed: None,
 };
 
-// At 4 ms, the default job too: its last row is one row before its closing corner, still
-// slowing, and the controller's end of a job is a stop on its last setpoint (a stream that
-// stopped dead there was J2 jerk 1.43 x the limit at 4 ms, refused by the fit check).
+// At 4 ms, the smooth timing's job too (the feed timing's, the default, are `fed`'s below): its
+// last row is one row before its closing corner, still slowing, and the controller's end of a
+// job is a stop on its last setpoint (a stream that stopped dead there was J2 jerk 1.43 x the
+// limit at 4 ms, refused by the fit check).
 #[test]
-fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
-    clean("link_ctl_4ms", ONE_TURN, "4");
+fn one_turn_of_the_smooth_timing_through_the_controller_to_the_emulator_at_4_ms() {
+    let smooth = Job {
+        points: Some("100"),
+        ..ONE_TURN
+    };
+    clean("link_ctl_4ms", smooth, "4");
 }
 
 #[test]
@@ -387,7 +394,7 @@ fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
 }
 
 #[test]
-fn the_real_m16ib20_one_turn_at_40_ms_rows_through_the_emulator_at_4_ms() {
+fn the_real_m16ib20_one_turn_of_the_smooth_timing_through_the_emulator_at_4_ms() {
     clean("link_ctl_m20_4", M16IB20_ONE_TURN, "4");
 }
 
@@ -424,8 +431,8 @@ fn the_seed_table_at_66_6_and_150_mm_s_one_turn_each_through_the_emulator_at_4_m
 }
 
 #[test]
-/// The real arm at the robot's two cycles: 66.6 mm/s at 4 ms, 150 mm/s at 8 ms (its rows of
-/// 40 ms at 4 ms are the test above).
+/// The real arm at the robot's two cycles: 66.6 mm/s (the default job) at 4 ms, 150 mm/s at
+/// 8 ms (its smooth timing's 40 ms rows at 4 ms are the test above).
 fn the_real_m16ib20_at_66_6_mm_s_at_4_ms_and_150_mm_s_at_8_ms_one_turn_each_through_the_emulator() {
     clean("link_feed_m20_66", fed(M16IB20, "66.6", "1"), "4");
     clean("link_feed_m20_150", fed(M16IB20, "150", "1"), "8");
