@@ -265,7 +265,10 @@ impl Parser<'_> {
         }
         // A refused value is placed at its line; one refused only through another key's value
         // (half_width left at its default, radius made smaller) has no line of its own.
-        let points_per_edge_given = raw.path.as_ref().is_some_and(|p| p.points_per_edge.is_some());
+        let points_per_edge_given = raw
+            .path
+            .as_ref()
+            .is_some_and(|p| p.points_per_edge.is_some());
         let given = match points_per_edge_given {
             true => cfg.job_spec().validate_points_per_edge_given(),
             false => Ok(()),

@@ -113,12 +113,11 @@ approach_speed_pct = {approach_speed_pct}
             radius = f(p.radius),
             half_width = f(p.half_width),
             spin_reference = v3(p.spin_reference),
-            points_per_edge = match self.profile == Profile::Seed
-                || self.timing.uses_points_per_edge()
-            {
-                true => format!("points_per_edge = {}", p.points_per_edge),
-                false => format!("# points_per_edge = {}", p.points_per_edge),
-            },
+            points_per_edge =
+                match self.profile == Profile::Seed || self.timing.uses_points_per_edge() {
+                    true => format!("points_per_edge = {}", p.points_per_edge),
+                    false => format!("# points_per_edge = {}", p.points_per_edge),
+                },
             default_feed = f(crate::job::DEFAULT_FEED_MM_S),
             turns = p.turns,
             feed_mm_s = match p.feed_mm_s {

@@ -14,5 +14,7 @@ pub use collision::{
     block_solid, check_collisions, scene_for, ClearanceReport, DEFAULT_CLEARANCE_MM,
     DEFAULT_COLLISION_CYCLE_MS,
 };
-pub use plan::{check_dt_in_header, plan, Plan, PlanFault, PlanReport, PlanRequestError, MAX_PLAN_ROWS};
+pub use plan::{
+    check_dt_in_header, plan, Plan, PlanFault, PlanReport, PlanRequestError, MAX_PLAN_ROWS,
+};
 pub use reach_map::{reach_map, GridAxis, ReachMap, ReachMapError, ReachPoint, MAX_GRID_POINTS};

@@ -282,10 +282,29 @@ fn rows_per_edge_are_refused_with_the_feed_timing_and_taken_with_the_smooth_one(
     let robot = robot("m16ib.toml");
     let refused = [
         vec!["plan", "--robot", &robot, "--points-per-edge", "10"],
-        vec!["plan", "--robot", &robot, "--timing", "feed", "--points-per-edge", "10"],
-        vec!["check", "f.trj", "--robot", &robot, "--points-per-edge", "10"],
+        vec![
+            "plan",
+            "--robot",
+            &robot,
+            "--timing",
+            "feed",
+            "--points-per-edge",
+            "10",
+        ],
+        vec![
+            "check",
+            "f.trj",
+            "--robot",
+            &robot,
+            "--points-per-edge",
+            "10",
+        ],
     ];
-    std::fs::write(dir.path().join("f.trj"), "         1    0.04000 \n0 0 0 0 0 0 \n").unwrap();
+    std::fs::write(
+        dir.path().join("f.trj"),
+        "         1    0.04000 \n0 0 0 0 0 0 \n",
+    )
+    .unwrap();
     for args in refused {
         let out = deburr(dir.path(), &args);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {}", text(&out));
@@ -299,7 +318,11 @@ fn rows_per_edge_are_refused_with_the_feed_timing_and_taken_with_the_smooth_one(
         assert!(!message.contains("panicked"), "{message}");
     }
     // The same in a job config: the key's line, and what would be accepted.
-    std::fs::write(dir.path().join("job.toml"), "[path]\npoints_per_edge = 10\n").unwrap();
+    std::fs::write(
+        dir.path().join("job.toml"),
+        "[path]\npoints_per_edge = 10\n",
+    )
+    .unwrap();
     let out = deburr(dir.path(), &["config", "--check", "job.toml"]);
     assert!(!out.status.success());
     let message = text(&out);
@@ -313,8 +336,19 @@ fn rows_per_edge_are_refused_with_the_feed_timing_and_taken_with_the_smooth_one(
     let out = deburr(
         dir.path(),
         &[
-            "plan", "--robot", &robot, "--timing", "smooth", "--points-per-edge", "10", "--turns",
-            "1", "--dt", "0.4", "--out", "s.trj",
+            "plan",
+            "--robot",
+            &robot,
+            "--timing",
+            "smooth",
+            "--points-per-edge",
+            "10",
+            "--turns",
+            "1",
+            "--dt",
+            "0.4",
+            "--out",
+            "s.trj",
         ],
     );
     assert!(out.status.success(), "{}", text(&out));

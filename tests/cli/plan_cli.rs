@@ -213,7 +213,10 @@ fn plan_and_verify(smooth: Option<u32>) {
     let said = text(&check.stdout);
     assert!(said.contains("verdict                 ok"), "{said}");
     assert!(
-        said.contains(&format!("targets                 4 turns of {}", path.turn_rows_words())),
+        said.contains(&format!(
+            "targets                 4 turns of {}",
+            path.turn_rows_words()
+        )),
         "{said}"
     );
 }

@@ -26,14 +26,7 @@ const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib2
 /// One turn of the real arm at 40 ms rows, as planner and controller take it (the smooth timing's
 /// 100 rows an edge: the fixture's row below is counted in them).
 const JOB: [&str; 8] = [
-    "--turns",
-    "1",
-    "--dt",
-    "0.04",
-    "--timing",
-    "smooth",
-    "--robot",
-    M16IB20,
+    "--turns", "1", "--dt", "0.04", "--timing", "smooth", "--robot", M16IB20,
 ];
 
 fn model() -> RobotModel {

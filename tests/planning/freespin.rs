@@ -220,11 +220,7 @@ fn free_spin_plan_meets_the_issue(points_per_edge: u32, turns: u32) -> Plan {
     );
     let (mut worst_point, mut worst_axis, mut worst_margin) = (0.0f64, 0.0f64, f64::INFINITY);
     let ramp = p.report["timing"]["ramp_fraction"].as_f64();
-    assert!(
-        ramp.is_some(),
-        "the timing is smooth: {:#}",
-        p.report
-    );
+    assert!(ramp.is_some(), "the timing is smooth: {:#}", p.report);
     for (i, q) in p.rows.iter().enumerate() {
         let t = tool_pose(q);
         let (point, axis) = path_point_and_axis(i, n, ramp);
@@ -457,7 +453,9 @@ fn check_compares_the_tool_point_and_axis_and_reports_the_spin() {
     let file = dir.path().join("free_100_4.trj");
     let check = |task: &str| {
         Command::new(env!("CARGO_BIN_EXE_deburr"))
-            .args(["check", "--robot", "seed", "--timing", "smooth", "--task", task])
+            .args([
+                "check", "--robot", "seed", "--timing", "smooth", "--task", task,
+            ])
             .arg(&file)
             .output()
             .unwrap()

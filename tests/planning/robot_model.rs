@@ -428,7 +428,9 @@ fn the_free_spin_plans_and_passes_check_wherever_a_cell_would_put_the_block() {
         }
         let rows = deburr::trj::read_file(&trj, None).unwrap().rows;
         // Two turns of the feed timing's edges, as the report gives them.
-        let edges = report["timing"]["edge_rows"].as_array().expect("feed timing");
+        let edges = report["timing"]["edge_rows"]
+            .as_array()
+            .expect("feed timing");
         let turn: u64 = edges.iter().map(|e| e.as_u64().unwrap()).sum();
         assert!((400..500).contains(&turn), "{centre}: {turn} rows a turn");
         assert_eq!(rows.len() as u64, 2 * turn, "{centre}");

@@ -476,7 +476,14 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
     let p = w.spawn(planner(
         &w,
         "planner",
-        &["--timing", "smooth", "--points-per-edge", "25", "--dt", "0.16"],
+        &[
+            "--timing",
+            "smooth",
+            "--points-per-edge",
+            "25",
+            "--dt",
+            "0.16",
+        ],
     ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
@@ -568,7 +575,14 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
     let p = w.spawn(planner(
         &w,
         "planner",
-        &["--timing", "smooth", "--points-per-edge", "25", "--dt", "0.16"],
+        &[
+            "--timing",
+            "smooth",
+            "--points-per-edge",
+            "25",
+            "--dt",
+            "0.16",
+        ],
     ));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);

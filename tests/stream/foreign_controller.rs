@@ -121,10 +121,8 @@ fn python_controller_takes_one_turn(controller_first: bool) {
     assert!(p.status.success(), "planner: {}", text(&p));
     let n = plan.len();
     assert!(
-        String::from_utf8_lossy(&c.stdout).contains(&format!(
-            "consumed {n} (seq 0 .. {}) of {n}",
-            n - 1
-        )),
+        String::from_utf8_lossy(&c.stdout)
+            .contains(&format!("consumed {n} (seq 0 .. {}) of {n}", n - 1)),
         "{}",
         text(&c)
     );

@@ -112,7 +112,11 @@ fn a_one_turn_demo_recording_opens_with_the_mcap_package_a_message_per_tick_and_
     // recording's metadata says.
     let turn = report["consumed"].as_u64().unwrap();
     assert!((400..500).contains(&turn), "{report}");
-    assert_eq!(seen["metadata"]["rows_per_turn"], turn.to_string(), "{seen}");
+    assert_eq!(
+        seen["metadata"]["rows_per_turn"],
+        turn.to_string(),
+        "{seen}"
+    );
     let seqs: Vec<u64> = serde_json::from_value(seen["setpoint_seqs"].clone()).unwrap();
     assert_eq!(seqs, (0..turn).collect::<Vec<u64>>());
     // One tick message per tick run, one feedback per tick.
@@ -155,7 +159,10 @@ fn a_recording_reads_back_as_the_setpoints_taken_the_commands_given_and_the_repo
     assert_eq!(rec.metadata["kind"], "controller");
     // One turn of the default job: the feed timing at 66.6 mm/s, its rows the metadata's.
     assert_eq!(
-        (rec.metadata["timing"].as_str(), rec.metadata["feed_mm_s"].as_str()),
+        (
+            rec.metadata["timing"].as_str(),
+            rec.metadata["feed_mm_s"].as_str()
+        ),
         ("feed", "66.6")
     );
     let turn: u64 = rec.metadata["rows_per_turn"].parse().unwrap();

@@ -359,7 +359,14 @@ fn a_controller_mid_way_in_a_planned_job_refuses_a_replay() {
     let c = w.spawn(controller(&w, "20", "10"));
     obs.wait_ticking(MINUTE);
     let mut planned = w.cmd("planner");
-    planned.args(["--timing", "smooth", "--points-per-edge", POINTS, "--dt", DT]);
+    planned.args([
+        "--timing",
+        "smooth",
+        "--points-per-edge",
+        POINTS,
+        "--dt",
+        DT,
+    ]);
     planned.args(["--robot", "seed"]);
     planned.args(["--controller-timeout-s", "20"]);
     let planned = w.spawn(planned);

@@ -66,8 +66,15 @@ fn soak_passes(name: &str, smooth: Option<u32>, period_ms: &str, timeout: Durati
     );
     // The job's line counts the rows a turn as the plan lays them out.
     let err = String::from_utf8_lossy(&out.stderr);
-    let turn = if smooth.is_some() { "4 turns of 4 x " } else { " + " };
-    assert!(err.contains(&format!("soak: {total} setpoints (")) && err.contains(turn), "{err}");
+    let turn = if smooth.is_some() {
+        "4 turns of 4 x "
+    } else {
+        " + "
+    };
+    assert!(
+        err.contains(&format!("soak: {total} setpoints (")) && err.contains(turn),
+        "{err}"
+    );
 
     let r = json(&w.path("soak.json"));
     assert_eq!(r["verdict"], "PASS", "{r:#}");
@@ -208,7 +215,12 @@ fn soak_real_40_ms_default_job() {
 #[test]
 #[ignore = "the real 40 ms run of 16000 setpoints takes about 11 minutes: cargo test --release --test stream -- --ignored soak::"]
 fn soak_real_40_ms_16000_setpoints() {
-    soak_passes("soak40ms16000", Some(1000), "40", Duration::from_secs(20 * 60));
+    soak_passes(
+        "soak40ms16000",
+        Some(1000),
+        "40",
+        Duration::from_secs(20 * 60),
+    );
 }
 
 /// The block elsewhere, on the real arm: the soak's planner child plans the block where the

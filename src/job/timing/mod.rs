@@ -312,13 +312,18 @@ mod tests {
             j
         };
         // A feed: the exact profile's feed timing only.
-        assert_eq!(with(Timing::Feed, Profile::Exact, Some(150.0)).validate_feed(), Ok(()));
+        assert_eq!(
+            with(Timing::Feed, Profile::Exact, Some(150.0)).validate_feed(),
+            Ok(())
+        );
         for (timing, profile, names) in [
             (Timing::Smooth, Profile::Exact, "--timing smooth"),
             (Timing::Uniform, Profile::Exact, "--timing uniform"),
             (Timing::Feed, Profile::Seed, "--profile seed"),
         ] {
-            let e = with(timing, profile, Some(66.6)).validate_feed().unwrap_err();
+            let e = with(timing, profile, Some(66.6))
+                .validate_feed()
+                .unwrap_err();
             assert_eq!(e.key, "path.feed_mm_s");
             assert!(e.accepted.contains(names), "{e}");
             assert_eq!(with(timing, profile, None).validate_feed(), Ok(()));
@@ -348,14 +353,21 @@ mod tests {
             timing: Timing::Smooth,
             ..default
         };
-        assert_eq!(default.path_for(&model).rows(), given.path_for(&model).rows());
+        assert_eq!(
+            default.path_for(&model).rows(),
+            given.path_for(&model).rows()
+        );
         assert_eq!(default.fingerprint(&model), given.fingerprint(&model));
         assert_ne!(default.fingerprint(&model), smooth.fingerprint(&model));
         // The feed law's turn: the four edges at 66.6 mm/s and their rests, not 4 x 100.
         let path = default.path_for(&model);
         assert!(matches!(path.spacing, Spacing::Feed(_)));
         assert_eq!(smooth.path_for(&model).rows_per_turn(), 400);
-        assert!((401..500).contains(&path.rows_per_turn()), "{}", path.rows_per_turn());
+        assert!(
+            (401..500).contains(&path.rows_per_turn()),
+            "{}",
+            path.rows_per_turn()
+        );
         let words = path.turn_rows_words();
         assert_eq!(words.split(" + ").count(), 4, "{words}");
     }
