@@ -535,3 +535,27 @@ pub fn search_cached(model: &RobotModel, job: &JobSpec) -> Result<Configuration,
     }
     found
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::job::Timing;
+
+    #[test]
+    fn a_failure_row_is_counted_at_the_pace_of_the_jobs_timing() {
+        let smooth = JobSpec {
+            timing: Timing::Smooth,
+            ..JobSpec::default()
+        };
+        assert_eq!(row_near(&smooth, 1, 0.5), 150);
+        // The feed timing at 66.6 mm/s: an edge of about 0.26 m is about 98 rows of 40 ms at
+        // the feed (the law adds its ramps' few).
+        let feed = JobSpec::default();
+        let n = (feed.path.edge_arc(1).length() / 0.0666 / 0.04).round() as u64;
+        assert!((90..110).contains(&n), "{n}");
+        assert_eq!(row_near(&feed, 1, 0.5), n + (0.5 * n as f64).round() as u64);
+        let mut fast = feed;
+        fast.path.feed_mm_s = Some(133.2);
+        assert!(row_near(&fast, 1, 0.5) < row_near(&feed, 1, 0.5));
+    }
+}
