@@ -155,12 +155,12 @@ impl CheckReport {
         if let Some(path) = &self.layout {
             let timing = match path.spacing {
                 Spacing::Smooth { ramp_fraction } => format!(
-                    "smooth timing, ramps of {:.3} s",
+                    "smooth timing over --points-per-edge, ramps of {:.3} s",
                     ramp_fraction * path.points_per_edge as f64 * self.dt
                 ),
                 Spacing::Uniform => "uniform timing".to_string(),
                 Spacing::Feed(law) => format!(
-                    "feed-timed at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
+                    "feed timing at {:.1} mm/s (--feed-mm-s), edges of {:.3} {:.3} {:.3} {:.3} s",
                     law.feed_m_s * 1000.0,
                     law.edges[0].duration_s(),
                     law.edges[1].duration_s(),
@@ -168,13 +168,7 @@ impl CheckReport {
                     law.edges[3].duration_s()
                 ),
             };
-            let rows = match path.spacing {
-                Spacing::Feed(_) => (0..4)
-                    .map(|e| path.edge_rows(e).to_string())
-                    .collect::<Vec<_>>()
-                    .join(" + "),
-                _ => format!("4 x {}", path.points_per_edge),
-            };
+            let rows = path.turn_rows_words();
             line(format!(
                 "targets                 {} turns of {rows} rows, {timing} (--timing)",
                 path.turns
@@ -208,7 +202,7 @@ impl CheckReport {
             }
         } else if let Some(turn) = self.feed_turn_rows {
             line(format!(
-                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned?)",
+                "path errors             not compared: {} rows is not a whole number of turns of the feed-timed layout's {turn} rows (--feed-mm-s, --robot and the file's dt as planned? --timing smooth or uniform and --points-per-edge for a plan of rows per edge)",
                 s.rows
             ));
         } else {
@@ -277,6 +271,7 @@ mod tests {
     use crate::job::{JobSpec, Planner};
     use crate::kinematics::Joints;
 
+    /// One turn of the smooth timing at `points_per_edge` rows an edge, on the seed's table.
     fn trajectory(points_per_edge: u32) -> Trajectory {
         let job = JobSpec {
             path: BlockPath {
@@ -284,6 +279,7 @@ mod tests {
                 turns: 1,
                 ..BlockPath::default()
             },
+            timing: Timing::Smooth,
             ..JobSpec::default()
         };
         let rows: Vec<Joints> = Planner::new(&RobotModel::m16ib(), job)
@@ -311,8 +307,8 @@ mod tests {
     #[test]
     fn a_plan_passes_and_a_moved_row_is_a_tolerance_violation_at_its_line() {
         let model = RobotModel::m16ib();
-        // The default job's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk within
-        // its limit, and the motion check would refuse it.
+        // The smooth timing's speeds (4 s per edge): twice as fast, no ramp keeps J4's jerk
+        // within its limit, and the motion check would refuse it.
         let mut t = trajectory(100);
         let r = check_default(&t, &model, 100);
         assert_eq!(r.violations(), None);

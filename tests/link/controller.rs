@@ -26,7 +26,7 @@ const M16IB20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib2
 
 const MINUTE: Duration = Duration::from_secs(60);
 
-/// A seq well into a one-turn job (400 rows of 40 ms): 4 s of motion, past the approach and
+/// A seq well into a one-turn job (about 430 rows of 40 ms): 4 s of motion, past the approach and
 /// the filling of the braking reserve.
 const WELL_INTO_THE_JOB: u64 = 100;
 
@@ -34,10 +34,11 @@ const WELL_INTO_THE_JOB: u64 = 100;
 #[derive(Clone, Copy)]
 struct Job<'a> {
     turns: &'a str,
-    points: &'a str,
+    /// `--timing smooth --points-per-edge N`; `None`: the feed timing (the default).
+    points: Option<&'a str>,
     dt: &'a str,
     robot: Option<&'a str>,
-    /// `--feed-mm-s` (issue 23's feed-timed law); `None`: `points` rows per edge.
+    /// `--feed-mm-s` of the feed timing; `None`: its default, 66.6 mm/s.
     feed: Option<&'a str>,
 }
 
@@ -48,9 +49,10 @@ impl Job<'_> {
             self.turns.into(),
             "--dt".into(),
             self.dt.into(),
-            "--points-per-edge".into(),
-            self.points.into(),
         ];
+        if let Some(n) = self.points {
+            a.extend(["--timing", "smooth", "--points-per-edge", n].map(String::from));
+        }
         // No model named: the seed's table (the built-in default is the M-16iB/20).
         a.extend(["--robot".into(), self.robot.unwrap_or("seed").into()]);
         if let Some(f) = self.feed {
@@ -331,14 +333,14 @@ fn clean(name: &str, job: Job, cycle_ms: &str) {
 
 const ONE_TURN: Job = Job {
     turns: "1",
-    points: "100",
+    points: None,
     dt: "0.04",
     robot: None,
     feed: None,
 };
 
 const FOUR_TURNS: Job = Job {
-    points: "100",
+    points: None,
     turns: "4",
     dt: "0.04",
     robot: None,
@@ -348,9 +350,11 @@ const FOUR_TURNS: Job = Job {
 // The real M-16iB/20 at the mission's 40 ms per row, in the branch the search chooses (issue 22;
 // the start guess's branch took J5 within 7 deg of the wrist singularity and J4's cruise over
 // the assumed jerk limit, so these jobs used to run at 60 ms per row).
+// The clean one-turn runs at 4 ms keep the smooth timing's 100 rows an edge, so the link runs
+// both laws: the feed timing's (the default job's) are `fed`'s below.
 const M16IB20_ONE_TURN: Job = Job {
     turns: "1",
-    points: "100",
+    points: Some("100"),
     dt: "0.04",
     robot: Some(M16IB20),
     feed: None,
@@ -358,18 +362,23 @@ const M16IB20_ONE_TURN: Job = Job {
 
 const M16IB20_FOUR_TURNS: Job = Job {
     turns: "4",
-    points: "100",
+    points: None,
     dt: "0.04",
     robot: Some(M16IB20),
     feed: None,
 };
 
-// At 4 ms, the default job too: its last row is one row before its closing corner, still
-// slowing, and the controller's end of a job is a stop on its last setpoint (a stream that
-// stopped dead there was J2 jerk 1.43 x the limit at 4 ms, refused by the fit check).
+// At 4 ms, the smooth timing's job too (the feed timing's, the default, are `fed`'s below): its
+// last row is one row before its closing corner, still slowing, and the controller's end of a
+// job is a stop on its last setpoint (a stream that stopped dead there was J2 jerk 1.43 x the
+// limit at 4 ms, refused by the fit check).
 #[test]
-fn one_turn_through_the_controller_to_the_emulator_at_4_ms() {
-    clean("link_ctl_4ms", ONE_TURN, "4");
+fn one_turn_of_the_smooth_timing_through_the_controller_to_the_emulator_at_4_ms() {
+    let smooth = Job {
+        points: Some("100"),
+        ..ONE_TURN
+    };
+    clean("link_ctl_4ms", smooth, "4");
 }
 
 #[test]
@@ -385,7 +394,7 @@ fn four_turns_through_the_controller_to_the_emulator_at_4_ms() {
 }
 
 #[test]
-fn the_real_m16ib20_one_turn_at_40_ms_rows_through_the_emulator_at_4_ms() {
+fn the_real_m16ib20_one_turn_of_the_smooth_timing_through_the_emulator_at_4_ms() {
     clean("link_ctl_m20_4", M16IB20_ONE_TURN, "4");
 }
 
@@ -408,7 +417,7 @@ const M16IB: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/robots/m16ib.to
 const fn fed(robot: &'static str, feed: &'static str, turns: &'static str) -> Job<'static> {
     Job {
         turns,
-        points: "100",
+        points: None,
         dt: "0.04",
         robot: Some(robot),
         feed: Some(feed),
@@ -422,8 +431,8 @@ fn the_seed_table_at_66_6_and_150_mm_s_one_turn_each_through_the_emulator_at_4_m
 }
 
 #[test]
-/// The real arm at the robot's two cycles: 66.6 mm/s at 4 ms, 150 mm/s at 8 ms (its rows of
-/// 40 ms at 4 ms are the test above).
+/// The real arm at the robot's two cycles: 66.6 mm/s (the default job) at 4 ms, 150 mm/s at
+/// 8 ms (its smooth timing's 40 ms rows at 4 ms are the test above).
 fn the_real_m16ib20_at_66_6_mm_s_at_4_ms_and_150_mm_s_at_8_ms_one_turn_each_through_the_emulator() {
     clean("link_feed_m20_66", fed(M16IB20, "66.6", "1"), "4");
     clean("link_feed_m20_150", fed(M16IB20, "150", "1"), "8");
@@ -450,7 +459,7 @@ fn a_plan_too_fast_for_the_robots_tables_is_refused_before_anything_moves() {
     std::fs::write(
         &config,
         format!(
-            "[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
+            "timing = \"smooth\"\n[path]\npoints_per_edge = 25\nturns = 1\n[robot_link]\naddress = \"stmo://{}\"\nstart_move = 3\n",
             sim.addr
         ),
     )

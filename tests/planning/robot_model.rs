@@ -289,13 +289,17 @@ fn the_default_path_planned_with_it_stays_inside_every_limit() {
     };
     let mut rows = 0;
     let mut margin = f64::INFINITY;
-    for row in Planner::new(&model, job) {
+    let planner = Planner::new(&model, job);
+    // The feed timing's rows (the default's): 66.6 mm/s, a little over 4 s an edge.
+    let expected = planner.job().path.rows();
+    assert!((1600..2000).contains(&expected), "{expected} rows");
+    for row in planner {
         assert!(row.is_good(), "row {}: {:?}", row.row, row.outcome.status);
         assert_eq!(model.limit_violation(&row.outcome.joints), None);
         margin = margin.min(limit_margin(&model, &row.outcome.joints));
         rows += 1;
     }
-    assert_eq!(rows, 1600);
+    assert_eq!(rows, expected);
     assert!(margin > 0.1, "a row comes within {margin} rad of a limit");
 }
 
@@ -423,7 +427,13 @@ fn the_free_spin_plans_and_passes_check_wherever_a_cell_would_put_the_block() {
             }
         }
         let rows = deburr::trj::read_file(&trj, None).unwrap().rows;
-        assert_eq!(rows.len(), 800);
+        // Two turns of the feed timing's edges, as the report gives them.
+        let edges = report["timing"]["edge_rows"]
+            .as_array()
+            .expect("feed timing");
+        let turn: u64 = edges.iter().map(|e| e.as_u64().unwrap()).sum();
+        assert!((400..500).contains(&turn), "{centre}: {turn} rows a turn");
+        assert_eq!(rows.len() as u64, 2 * turn, "{centre}");
         for q in &rows {
             // The joint limits and the controller's stroke.
             let margin = limit_margin(&model, q);
