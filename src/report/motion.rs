@@ -107,12 +107,26 @@ impl MotionLog {
     pub fn absorb(&mut self, rec: &TickRecord) {
         let at_s = rec.motion_time_ns as f64 / 1e9;
         self.first_feed.get_or_insert(rec.feed_percent);
-        let command = match rec.command {
-            Some(c) => c,
-            None => {
-                self.last_feed = rec.feed_percent;
-                return;
+        if rec.feed_changed {
+            // A change superseded before it was reached stays unreached. One taken before
+            // the motion starts (the operator's feed for the job) is listed at plan position 0.
+            self.feed_changes.push(FeedChange {
+                from_percent: self.last_feed,
+                to_percent: rec.feed_percent,
+                tick: rec.tick,
+                at_s,
+                at_seq: rec.command.map_or(0.0, |c| c.plan_seq),
+                reached_s: None,
+            });
+        }
+        self.last_feed = rec.feed_percent;
+        if rec.feed_reached {
+            if let Some(change) = self.feed_changes.last_mut() {
+                change.reached_s.get_or_insert(at_s);
             }
+        }
+        let Some(command) = rec.command else {
+            return;
         };
         let q = Joints::from(command.joints);
         if self.keep_commanded {
@@ -130,23 +144,6 @@ impl MotionLog {
                 self.lowest_scale
                     .map_or(command.scale, |s| s.min(command.scale)),
             );
-        }
-        if rec.feed_changed {
-            // A change superseded before it was reached stays unreached.
-            self.feed_changes.push(FeedChange {
-                from_percent: self.last_feed,
-                to_percent: rec.feed_percent,
-                tick: rec.tick,
-                at_s,
-                at_seq: command.plan_seq,
-                reached_s: None,
-            });
-        }
-        self.last_feed = rec.feed_percent;
-        if rec.feed_reached {
-            if let Some(change) = self.feed_changes.last_mut() {
-                change.reached_s.get_or_insert(at_s);
-            }
         }
         self.follow_stops(rec, at_s, command.plan_seq);
         self.last_s = at_s;
@@ -450,6 +447,29 @@ mod tests {
             lines.contains("COMMANDED MOTION OVER THE LIMITS"),
             "0.1 rad per tick: {lines}"
         );
+    }
+
+    #[test]
+    fn a_feed_set_before_the_motion_starts_is_listed_at_plan_position_0() {
+        let mut log = MotionLog::default();
+        let mut idle = rec(0, MotionState::Idle, 0.0);
+        idle.command = None;
+        log.absorb(&idle);
+        let mut set = rec(1, MotionState::Idle, 0.0);
+        set.command = None;
+        set.feed_percent = 40;
+        set.feed_changed = true;
+        log.absorb(&set);
+        let mut running = rec(2, MotionState::Running, 0.4);
+        running.feed_percent = 40;
+        running.feed_reached = true;
+        log.absorb(&running);
+        assert_eq!(log.feed_changes.len(), 1);
+        let f = &log.feed_changes[0];
+        assert_eq!((f.from_percent, f.to_percent, f.tick), (100, 40, 1));
+        assert_eq!(f.at_seq, 0.0);
+        assert!((f.reached_s.unwrap() - 0.08).abs() < 1e-9);
+        assert_eq!((log.first_feed, log.last_feed), (Some(100), 40));
     }
 
     #[test]
