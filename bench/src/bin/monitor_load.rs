@@ -37,6 +37,9 @@ struct Args {
     /// The deburr binary [default: target/release/deburr beside this benchmark].
     #[arg(long)]
     deburr: Option<PathBuf>,
+    /// Run the demo's controller with `--rt` (SCHED_FIFO, mlockall, a CPU of its own).
+    #[arg(long)]
+    rt: bool,
     /// What the second run of each pair adds: the monitor and its viewers, or a recording.
     #[arg(long, value_enum, default_value_t = Beside::Viewers)]
     beside: Beside,
@@ -118,6 +121,9 @@ fn demo(deburr: &Path, args: &Args, prefix: &str, report: &Path, record: Option<
         .arg(report);
     if let Some(file) = record {
         cmd.arg("--record").arg(file);
+    }
+    if args.rt {
+        cmd.arg("--rt");
     }
     let status = cmd
         .stdout(Stdio::null())
