@@ -489,7 +489,7 @@ typedef struct deburr_telemetry {
     uint32_t has_command;
     /** 1 when the tick took the setpoint `setpoint_seq`, else 0. */
     uint32_t took_setpoint;
-    /** Whole periods overrun before this tick. */
+    /** Ticks skipped before this one (their deadlines had passed when the loop asked). */
     uint32_t skipped;
 } deburr_telemetry_t;
 

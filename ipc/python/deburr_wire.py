@@ -395,7 +395,7 @@ class Telemetry(ctypes.Structure):
         ("has_command", ctypes.c_uint32),
         # 1 when the tick took the setpoint `setpoint_seq`, else 0.
         ("took_setpoint", ctypes.c_uint32),
-        # Whole periods overrun before this tick.
+        # Ticks skipped before this one (their deadlines had passed when the loop asked).
         ("skipped", ctypes.c_uint32),
     ]
 

@@ -52,7 +52,7 @@ pub struct Tick {
     pub deadline_ns: u64,
     /// How late the ticker woke up after `deadline_ns`, in ns.
     pub lateness_ns: u64,
-    /// Ticks skipped since the previous one because the caller overran whole periods.
+    /// Ticks skipped before this one: their deadlines had passed when the caller asked.
     pub skipped: u64,
 }
 
@@ -86,15 +86,17 @@ impl Ticker {
         self.period_ns
     }
 
-    /// Sleeps until the next due tick and returns it; if whole periods were overrun, the missed
-    /// ticks are skipped (reported in [`Tick::skipped`]) rather than fired in a burst.
+    /// Sleeps until the next due tick and returns it. A tick whose deadline has already passed
+    /// when the caller asks (the previous tick overran, or its wake-up came late) is skipped
+    /// (counted in [`Tick::skipped`]), as cyclictest skips it: every tick returned is a wake-up
+    /// at its own deadline, never one fired at once behind a late one.
     pub fn wait(&mut self) -> Tick {
         let now = monotonic_ns();
         let mut index = self.next_index;
         let mut deadline = self.deadline_of(index);
         let mut skipped = 0;
-        if now > deadline {
-            let behind = (now - deadline) / self.period_ns;
+        if now >= deadline {
+            let behind = (now - deadline) / self.period_ns + 1;
             skipped = behind;
             index += behind;
             deadline = self.deadline_of(index);
@@ -145,8 +147,23 @@ mod tests {
     fn ticker_skips_overrun_periods() {
         let mut t = Ticker::new(Duration::from_millis(2));
         sleep_until_ns(monotonic_ns() + 7_000_000);
+        let asked_at = monotonic_ns();
         let tick = t.wait();
-        assert!(tick.skipped >= 2, "{tick:?}");
+        assert!(tick.skipped >= 3, "{tick:?}");
         assert_eq!(tick.index, tick.skipped);
+        assert!(tick.deadline_ns > asked_at, "{tick:?} fired behind its deadline");
+    }
+
+    #[test]
+    fn a_tick_due_before_the_call_is_skipped_not_fired_at_once() {
+        let start = monotonic_ns();
+        let mut t = Ticker::starting_at(start, Duration::from_millis(2));
+        // Tick 0 was due at start + 2 ms; ask 1 ms after it: it is skipped and tick 1 is
+        // returned at its own deadline, start + 4 ms.
+        sleep_until_ns(start + 3_000_000);
+        let tick = t.wait();
+        assert_eq!((tick.index, tick.skipped), (1, 1), "{tick:?}");
+        assert_eq!(tick.deadline_ns, start + 4_000_000);
+        assert!(monotonic_ns() >= tick.deadline_ns);
     }
 }

@@ -434,7 +434,7 @@ pub struct Telemetry {
     pub has_command: u32,
     /// 1 when the tick took the setpoint `setpoint_seq`, else 0.
     pub took_setpoint: u32,
-    /// Whole periods overrun before this tick.
+    /// Ticks skipped before this one (their deadlines had passed when the loop asked).
     pub skipped: u32,
 }
 

@@ -109,7 +109,7 @@ pub struct StreamCounts {
     pub feedback_holds: u64,
     /// Ticks run.
     pub ticks: u64,
-    /// Whole periods overrun (ticks skipped, not fired late in a burst).
+    /// Ticks skipped because their deadline had passed (never fired late in a burst).
     pub skipped_ticks: u64,
     /// Rows in the job, from the setpoints.
     pub total_rows: u64,

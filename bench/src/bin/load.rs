@@ -1,7 +1,7 @@
 //! `load`: the load benchmark of issues 5 and 13. For each condition (idle; both cores loaded),
 //! each period and with and without `--rt`, it runs the real `deburr controller` and `deburr
 //! planner` processes for a full job and, at the same time, `cyclictest` at the same period,
-//! policy and priority on the other CPU as the floor for tick lateness; it repeats each case
+//! policy and priority on the tick's CPU as the floor for tick lateness; it repeats each case
 //! (`--repeats`, 3) and prints one markdown table per condition with the medians of the runs
 //! and the median and spread of the lateness-to-cyclictest ratios at p99 and p99.9, so that one
 //! host stall does not decide the verdict.
@@ -64,8 +64,10 @@ struct Args {
     /// CPU of the tick thread with --rt [default: the last CPU, as deburr].
     #[arg(long, value_name = "N")]
     rt_cpu: Option<usize>,
-    /// CPU of cyclictest, which runs beside the controller [default: the first CPU that is not
-    /// the tick's].
+    /// CPU of cyclictest, which runs beside the controller [default: the tick's]. On the tick's
+    /// CPU both meet the same host: on a virtual machine the hypervisor takes one vCPU at a time
+    /// for a millisecond or more (the steal the runs print), so a cyclictest on the other CPU
+    /// measures another host than the tick's and the ratio swings both ways.
     #[arg(long, value_name = "N")]
     cyclictest_cpu: Option<usize>,
     /// Runs of each case (period, --rt, condition); the table gives their medians and the
@@ -150,6 +152,8 @@ struct Measured {
 struct Attempt {
     run: Result<Measured, String>,
     cyclic: Option<Result<Summary, String>>,
+    /// What the hypervisor took from each CPU during the run (`cpu0 10 ms, cpu1 20 ms`).
+    stolen: String,
 }
 
 impl Attempt {
@@ -287,11 +291,8 @@ fn run(args: &Args) -> Result<bool, String> {
     if args.repeats == 0 {
         return Err("--repeats 0: accepted 1 or more".into());
     }
-    // cyclictest beside the controller, on a CPU of its own (on one CPU, the same one).
-    let floor_cpu = args
-        .cyclictest_cpu
-        .or_else(|| (0..load::online_cpus()).find(|&c| c != rt_cpu))
-        .or(Some(rt_cpu));
+    // cyclictest beside the controller, on the tick's CPU unless asked otherwise.
+    let floor_cpu = Some(args.cyclictest_cpu.unwrap_or(rt_cpu));
     let rt_settings: &[bool] = match args.rt {
         RtChoice::Both => &[false, true],
         RtChoice::On => &[true],
@@ -390,7 +391,11 @@ fn run(args: &Args) -> Result<bool, String> {
                     }
                     any_failed |= run.as_ref().map_or(true, |m| !m.finished)
                         || cyclic.as_ref().is_some_and(|c| c.is_err());
-                    attempts.push(Attempt { run, cyclic });
+                    attempts.push(Attempt {
+                        run,
+                        cyclic,
+                        stolen: stolen.join(", "),
+                    });
                 }
                 rows.push(Row {
                     period_ms,
@@ -816,8 +821,14 @@ fn render(
                 let each: Vec<String> = r
                     .attempts
                     .iter()
-                    .filter_map(Attempt::ratios)
-                    .map(|(a, b)| format!("{a:.2}/{b:.2}"))
+                    .filter_map(|a| {
+                        let (p99, p999) = a.ratios()?;
+                        Some(if a.stolen.is_empty() {
+                            format!("{p99:.2}/{p999:.2}")
+                        } else {
+                            format!("{p99:.2}/{p999:.2} (steal {})", a.stolen)
+                        })
+                    })
                     .collect();
                 notes.push(format!(
                     "{} ms{}: p99/p99.9 ratio of each run {}",

@@ -132,7 +132,7 @@ pub fn tick() -> Value {
         "timestamp": time(),
         "tick": integer("tick number from 0 (skipped periods count)"),
         "lateness_ns": integer("wake-up minus deadline, ns"),
-        "skipped": integer("whole periods overrun before this tick"),
+        "skipped": integer("ticks skipped before this one (their deadlines had passed when the loop asked)"),
         "motion_time_ns": integer("the commanded motion's clock, ns"),
         "motion": {"type": "string", "description": "what the commanded motion does"},
         "feed_percent": integer("the feed aimed at, %"),

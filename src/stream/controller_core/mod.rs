@@ -99,7 +99,7 @@ pub struct TickInput {
     pub time_ns: u64,
     /// Wake-up minus deadline, ns.
     pub lateness_ns: u64,
-    /// Whole periods overrun before this tick.
+    /// Ticks skipped before this one (their deadlines had passed when the loop asked).
     pub skipped: u64,
     /// `consumed` of the newest feedback that has been published (by the feedback thread).
     pub announced_consumed: u64,
@@ -117,7 +117,7 @@ pub struct TickRecord {
     pub tick: u64,
     /// Wake-up minus deadline, ns.
     pub lateness_ns: u64,
-    /// Whole periods overrun before this tick.
+    /// Ticks skipped before this one (their deadlines had passed when the loop asked).
     pub skipped: u64,
     /// The setpoint taken this tick.
     pub consumed: Option<Setpoint>,
