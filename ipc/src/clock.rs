@@ -63,6 +63,7 @@ pub struct Ticker {
     period_ns: u64,
     start_ns: u64,
     next_index: u64,
+    wake_ahead_ns: u64,
 }
 
 impl Ticker {
@@ -78,7 +79,16 @@ impl Ticker {
             period_ns,
             start_ns,
             next_index: 0,
+            wake_ahead_ns: 0,
         }
+    }
+
+    /// The same ticker, but each wait sleeps until `ahead` before the deadline and spins on the
+    /// clock for the rest: a wake-up delayed by less than `ahead` no longer makes the tick late,
+    /// at the cost of up to `ahead` of busy CPU a tick. `ahead` is capped at half the period.
+    pub fn waking_ahead(mut self, ahead: Duration) -> Self {
+        self.wake_ahead_ns = (ahead.as_nanos() as u64).min(self.period_ns / 2);
+        self
     }
 
     /// The period in ns.
@@ -101,8 +111,12 @@ impl Ticker {
             index += behind;
             deadline = self.deadline_of(index);
         }
-        sleep_until_ns(deadline);
-        let woke = monotonic_ns();
+        sleep_until_ns(deadline - self.wake_ahead_ns.min(deadline));
+        let mut woke = monotonic_ns();
+        while woke < deadline {
+            core::hint::spin_loop();
+            woke = monotonic_ns();
+        }
         self.next_index = index + 1;
         Tick {
             index,
@@ -151,7 +165,31 @@ mod tests {
         let tick = t.wait();
         assert!(tick.skipped >= 3, "{tick:?}");
         assert_eq!(tick.index, tick.skipped);
-        assert!(tick.deadline_ns > asked_at, "{tick:?} fired behind its deadline");
+        assert!(
+            tick.deadline_ns > asked_at,
+            "{tick:?} fired behind its deadline"
+        );
+    }
+
+    #[test]
+    fn a_ticker_waking_ahead_returns_at_its_deadlines_not_before() {
+        let start = monotonic_ns();
+        let period = Duration::from_millis(2);
+        let mut t = Ticker::starting_at(start, period).waking_ahead(Duration::from_micros(300));
+        for _ in 0..10 {
+            let tick = t.wait();
+            let now = monotonic_ns();
+            assert!(
+                now >= tick.deadline_ns,
+                "{tick:?} returned {} ns early",
+                tick.deadline_ns - now
+            );
+            assert_eq!(tick.deadline_ns, start + (tick.index + 1) * 2_000_000);
+        }
+        // More than half the period is capped: the ticker still ticks at its deadlines.
+        let mut capped = Ticker::new(period).waking_ahead(Duration::from_secs(1));
+        let tick = capped.wait();
+        assert!(monotonic_ns() >= tick.deadline_ns);
     }
 
     #[test]

@@ -104,6 +104,11 @@ pub struct ControllerArgs {
     /// CPU for the tick thread with --rt [default: the last CPU].
     #[arg(long, value_name = "N")]
     pub rt_cpu: Option<usize>,
+    /// With --rt, wake this many µs before each deadline and spin on the clock to it (0-1000,
+    /// under half the period): a late wake-up within it no longer makes the tick late, for up
+    /// to that much busy CPU a tick [default: 0, sleep to the deadline].
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    pub rt_spin_us: u32,
     /// Feed override to start at, % of the plan's speed (1-100); `deburr feed PCT` changes it
     /// while the controller runs.
     #[arg(long, value_name = "PCT", default_value_t = 100, value_parser = clap::value_parser!(u8).range(1..=100))]
@@ -139,6 +144,23 @@ impl ControllerArgs {
             bail!("--rt-priority {}: accepted 1 to 99", self.rt_priority);
         }
         let period = stream.period();
+        if self.rt_spin_us > 0 {
+            if !self.rt {
+                bail!(
+                    "--rt-spin-us {}: accepted with --rt only (a tick without SCHED_FIFO can be \
+                     preempted while it spins)",
+                    self.rt_spin_us
+                );
+            }
+            let spin = Duration::from_micros(u64::from(self.rt_spin_us));
+            if self.rt_spin_us > 1000 || spin >= period / 2 {
+                bail!(
+                    "--rt-spin-us {}: accepted 0 to 1000 and under half the period ({} us)",
+                    self.rt_spin_us,
+                    (period / 2).as_micros()
+                );
+            }
+        }
         Ok(ControllerOptions {
             namespace: stream.namespace()?,
             lookahead: stream.lookahead,
@@ -148,6 +170,7 @@ impl ControllerArgs {
             rt: self.rt.then_some(RtRequest {
                 priority: self.rt_priority,
                 cpu: self.rt_cpu,
+                spin: Duration::from_micros(u64::from(self.rt_spin_us)),
             }),
             iox_config: stream.iox_config.clone(),
             feed_percent: self.feed,

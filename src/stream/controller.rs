@@ -189,7 +189,8 @@ pub fn run_tick_loop(
     feed: &FeedListener,
     records: &ArrayQueue<TickRecord>,
 ) -> ControllerRun {
-    let mut ticker = Ticker::new(options.period);
+    let mut ticker =
+        Ticker::new(options.period).waking_ahead(options.rt.map_or(Duration::ZERO, |r| r.spin));
     let period_ns = ticker.period_ns();
     let mut core = ControllerCore::new(
         model,

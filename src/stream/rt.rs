@@ -8,6 +8,9 @@ pub struct RtRequest {
     pub priority: i32,
     /// CPU to pin the thread to; `None` = the last online CPU.
     pub cpu: Option<usize>,
+    /// How long before each deadline the tick wakes and spins on the clock (`--rt-spin-us`; 0:
+    /// it sleeps to the deadline).
+    pub spin: std::time::Duration,
 }
 
 impl Default for RtRequest {
@@ -15,6 +18,7 @@ impl Default for RtRequest {
         RtRequest {
             priority: 80,
             cpu: None,
+            spin: std::time::Duration::ZERO,
         }
     }
 }
@@ -73,6 +77,12 @@ pub fn apply(request: RtRequest) -> RtOutcome {
                 std::io::Error::last_os_error()
             ));
         }
+    }
+    if !request.spin.is_zero() {
+        out.notes.push(format!(
+            "the tick wakes {} us before each deadline and spins to it",
+            request.spin.as_micros()
+        ));
     }
     out
 }

@@ -528,6 +528,20 @@ fn cases() -> Vec<Case> {
             &["--rt-priority -3: accepted 1 to 99"],
         ),
         bad_args(
+            "controller spinning without --rt",
+            "controller",
+            &["--rt-spin-us", "50"],
+            1,
+            &["--rt-spin-us 50: accepted with --rt only"],
+        ),
+        bad_args(
+            "controller spinning for half its period",
+            "controller",
+            &["--rt", "--period-ms", "1", "--rt-spin-us", "500"],
+            1,
+            &["--rt-spin-us 500: accepted 0 to 1000 and under half the period (500 us)"],
+        ),
+        bad_args(
             "controller with a zero speed-check period",
             "controller",
             &["--speed-check-period-ms", "0"],

@@ -102,6 +102,30 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
 }
 
 #[test]
+fn a_controller_spinning_to_its_deadlines_streams_the_whole_job_without_allocating_or_locking() {
+    let w = World::new("ctlspin");
+    let expected = default_plan_rows(&w);
+    let mut obs = Observer::new(&w);
+    let c = w.spawn(controller(&w, &["--rt", "--rt-spin-us", "200"]));
+    obs.wait_ticking(MINUTE);
+    let p = w.spawn(planner(&w, &[]));
+    let c = c.wait(MINUTE);
+    let p = p.wait(MINUTE);
+    assert!(c.status.success(), "controller: {}", text(&c));
+    assert!(p.status.success(), "planner: {}", text(&p));
+    assert_complete_job(&w, expected.len());
+    assert_eq!(trj_rows(&w.path("controller.trj")), expected);
+    let r = json(&w.path("controller.json"));
+    let said_it_spins = r["rt"].as_array().is_some_and(|notes| {
+        notes.iter().any(|n| {
+            n.as_str()
+                .is_some_and(|n| n.contains("wakes 200 us before each deadline"))
+        })
+    });
+    assert!(said_it_spins, "the report's rt lines: {r:#}");
+}
+
+#[test]
 fn planner_first_works_too() {
     let w = World::new("plnfirst");
     let expected = default_plan_rows(&w);

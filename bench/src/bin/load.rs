@@ -61,6 +61,10 @@ struct Args {
     /// SCHED_FIFO priority of the controller's tick and of cyclictest with --rt.
     #[arg(long, value_name = "P", default_value_t = 80)]
     rt_priority: i32,
+    /// The controller's `--rt-spin-us` with --rt: it wakes this many µs before each deadline
+    /// and spins to it [default: 0, as deburr].
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    rt_spin_us: u32,
     /// CPU of the tick thread with --rt [default: the last CPU, as deburr].
     #[arg(long, value_name = "N")]
     rt_cpu: Option<usize>,
@@ -553,6 +557,9 @@ fn controller_run(
             .arg("--rt")
             .args(["--rt-priority", &args.rt_priority.to_string()])
             .args(["--rt-cpu", &rt_cpu.to_string()]);
+        if args.rt_spin_us > 0 {
+            controller.args(["--rt-spin-us", &args.rt_spin_us.to_string()]);
+        }
     }
     let mut planner = Command::new(deburr);
     planner
