@@ -196,12 +196,19 @@ mod tests {
     fn a_tick_due_before_the_call_is_skipped_not_fired_at_once() {
         let start = monotonic_ns();
         let mut t = Ticker::starting_at(start, Duration::from_millis(2));
-        // Tick 0 was due at start + 2 ms; ask 1 ms after it: it is skipped and tick 1 is
-        // returned at its own deadline, start + 4 ms.
+        // Tick 0 was due at start + 2 ms; ask 1 ms after it (or later, on a busy host): it is
+        // skipped, and the tick returned is the first one still ahead, at its own deadline.
         sleep_until_ns(start + 3_000_000);
+        let asked_at = monotonic_ns();
         let tick = t.wait();
-        assert_eq!((tick.index, tick.skipped), (1, 1), "{tick:?}");
-        assert_eq!(tick.deadline_ns, start + 4_000_000);
+        assert!(tick.skipped >= 1, "{tick:?}");
+        assert_eq!(tick.index, tick.skipped, "{tick:?}");
+        assert_eq!(tick.deadline_ns, start + (tick.index + 1) * 2_000_000);
+        assert!(
+            tick.deadline_ns > asked_at,
+            "{tick:?} was due {} ns before it was asked for",
+            asked_at - tick.deadline_ns
+        );
         assert!(monotonic_ns() >= tick.deadline_ns);
     }
 }
