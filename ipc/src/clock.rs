@@ -111,7 +111,7 @@ impl Ticker {
             index += behind;
             deadline = self.deadline_of(index);
         }
-        sleep_until_ns(deadline - self.wake_ahead_ns.min(deadline));
+        sleep_until_ns(deadline.saturating_sub(self.wake_ahead_ns));
         let mut woke = monotonic_ns();
         while woke < deadline {
             core::hint::spin_loop();

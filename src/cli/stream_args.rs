@@ -144,6 +144,7 @@ impl ControllerArgs {
             bail!("--rt-priority {}: accepted 1 to 99", self.rt_priority);
         }
         let period = stream.period();
+        let spin = Duration::from_micros(u64::from(self.rt_spin_us));
         if self.rt_spin_us > 0 {
             if !self.rt {
                 bail!(
@@ -152,7 +153,6 @@ impl ControllerArgs {
                     self.rt_spin_us
                 );
             }
-            let spin = Duration::from_micros(u64::from(self.rt_spin_us));
             if self.rt_spin_us > 1000 || spin >= period / 2 {
                 bail!(
                     "--rt-spin-us {}: accepted 0 to 1000 and under half the period ({} us)",
@@ -170,7 +170,7 @@ impl ControllerArgs {
             rt: self.rt.then_some(RtRequest {
                 priority: self.rt_priority,
                 cpu: self.rt_cpu,
-                spin: Duration::from_micros(u64::from(self.rt_spin_us)),
+                spin,
             }),
             iox_config: stream.iox_config.clone(),
             feed_percent: self.feed,

@@ -557,20 +557,9 @@ fn latency_of_a_real_controller_report() {
     let report = w.path("controller.json");
     let out = w
         .cmd("demo")
-        .args([
-            "--period-ms",
-            "1",
-            "--timing",
-            "smooth",
-            "--points-per-edge",
-            "25",
-            // The smooth timing's speeds in 25 rows per edge (0.04 s would ask J4 for more than
-            // its acceleration limit, which the controller's gate refuses).
-            "--dt",
-            "0.16",
-            "--turns",
-            "2",
-        ])
+        .args(["--period-ms", "1"])
+        .args(common::SMOOTH_25_AT_016)
+        .args(["--turns", "2"])
         .arg("--report")
         .arg(&report)
         .output()

@@ -46,6 +46,17 @@ pub fn unless_given<'a>(defaults: &[(&'a str, &'a str)], extra: &[&'a str]) -> V
 /// streamed by tests/planning/robot_model.rs and tests/link).
 pub const TEST_ROBOT: (&str, &str) = ("--robot", "seed");
 
+/// A short job: the smooth timing's 25 rows per edge, 0.16 s apart (0.04 s would ask J4 for
+/// more than its acceleration limit, which the controller's gate refuses).
+pub const SMOOTH_25_AT_016: &[&str] = &[
+    "--timing",
+    "smooth",
+    "--points-per-edge",
+    "25",
+    "--dt",
+    "0.16",
+];
+
 /// A controller at 2 ms periods with steps checked over the plans' 40 ms (a dry run 20x faster
 /// than real time) and an idle timeout of 20 s, for [`TEST_ROBOT`], writing `name`.json (its
 /// report) and `name`.trj (its record); `extra` follows, and replaces any of those defaults it

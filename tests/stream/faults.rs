@@ -30,19 +30,9 @@ use std::time::{Duration, Instant};
 
 const MINUTE: Duration = Duration::from_secs(60);
 
-/// The controller's options for the 400-row plans (the smooth timing, 25 points per edge at
-/// 0.16 s): steps and
-/// the commanded motion over their own dt.
+/// The controller's options for the 400-row plans (`common::SMOOTH_25_AT_016`): steps and the
+/// commanded motion over their own dt.
 const PLAN_016: &[&str] = &["--speed-check-period-ms", "160"];
-/// The planner's side of [`PLAN_016`]: the smooth timing's 25 rows per edge, 0.16 s apart.
-const SMOOTH_25_AT_016: &[&str] = &[
-    "--timing",
-    "smooth",
-    "--points-per-edge",
-    "25",
-    "--dt",
-    "0.16",
-];
 
 /// stderr without ANSI colour sequences.
 fn stderr_of(out: &Output) -> String {
@@ -482,7 +472,7 @@ fn a_peer_with_another_setpoint_layout_is_refused_on_both_sides() {
         )
     );
     eprintln!("the v3 peer against deburr's service: {err:?} ({err})");
-    let p = w.spawn(planner(&w, "planner", SMOOTH_25_AT_016));
+    let p = w.spawn(planner(&w, "planner", common::SMOOTH_25_AT_016));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
     no_panic("controller", &c);
@@ -570,7 +560,7 @@ fn resources_of_killed_processes_are_reclaimed_on_the_next_start() {
 
     // A fresh planner and controller, nothing deleted by hand: they complete a job...
     let c = w.spawn(controller(&w, "controller", PLAN_016));
-    let p = w.spawn(planner(&w, "planner", SMOOTH_25_AT_016));
+    let p = w.spawn(planner(&w, "planner", common::SMOOTH_25_AT_016));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
     no_panic("controller", &c);

@@ -74,26 +74,33 @@ fn assert_complete_job(w: &World, rows: usize) {
     assert_eq!(p["resumed_at"], 0, "{p:#}");
 }
 
-#[test]
-fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() {
-    let w = World::new("ctlfirst");
-    let expected = default_plan_rows(&w);
-    // The feed timing's rows on the seed's table: four turns of a little over 4 s of 40 ms rows.
-    assert!((1600..2000).contains(&expected.len()), "{}", expected.len());
-    let mut obs = Observer::new(&w);
-    let c = w.spawn(controller(&w, &[]));
+/// The default job streamed controller first (the controller with `controller_extra`): both
+/// exit 0, the job is complete and the recorded rows are `deburr plan`'s. Returns those rows.
+fn controller_first_streams_the_plan(w: &World, controller_extra: &[&str]) -> Vec<String> {
+    let expected = default_plan_rows(w);
+    let mut obs = Observer::new(w);
+    let c = w.spawn(controller(w, controller_extra));
     obs.wait_ticking(MINUTE);
-    let p = w.spawn(planner(&w, &[]));
+    let p = w.spawn(planner(w, &[]));
     let c = c.wait(MINUTE);
     let p = p.wait(MINUTE);
     assert!(c.status.success(), "controller: {}", text(&c));
     assert!(p.status.success(), "planner: {}", text(&p));
-    assert_complete_job(&w, expected.len());
+    assert_complete_job(w, expected.len());
     assert_eq!(
         trj_rows(&w.path("controller.trj")),
         expected,
         "recorded rows differ from deburr plan"
     );
+    expected
+}
+
+#[test]
+fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() {
+    let w = World::new("ctlfirst");
+    let expected = controller_first_streams_the_plan(&w, &[]);
+    // The feed timing's rows on the seed's table: four turns of a little over 4 s of 40 ms rows.
+    assert!((1600..2000).contains(&expected.len()), "{}", expected.len());
     let header = std::fs::read_to_string(w.path("controller.trj")).unwrap();
     assert!(
         header.starts_with(&format!("{:10}    0.00200 \n", expected.len())),
@@ -104,17 +111,7 @@ fn controller_first_four_turns_every_setpoint_once_in_order_and_equal_to_plan() 
 #[test]
 fn a_controller_spinning_to_its_deadlines_streams_the_whole_job_without_allocating_or_locking() {
     let w = World::new("ctlspin");
-    let expected = default_plan_rows(&w);
-    let mut obs = Observer::new(&w);
-    let c = w.spawn(controller(&w, &["--rt", "--rt-spin-us", "200"]));
-    obs.wait_ticking(MINUTE);
-    let p = w.spawn(planner(&w, &[]));
-    let c = c.wait(MINUTE);
-    let p = p.wait(MINUTE);
-    assert!(c.status.success(), "controller: {}", text(&c));
-    assert!(p.status.success(), "planner: {}", text(&p));
-    assert_complete_job(&w, expected.len());
-    assert_eq!(trj_rows(&w.path("controller.trj")), expected);
+    controller_first_streams_the_plan(&w, &["--rt", "--rt-spin-us", "200"]);
     let r = json(&w.path("controller.json"));
     let said_it_spins = r["rt"].as_array().is_some_and(|notes| {
         notes.iter().any(|n| {
